@@ -1,0 +1,5 @@
+//! Output: CSV at fixed significant figures (flushed row by row), and figures.
+
+pub mod csv_out;
+
+pub use csv_out::{fmt_sig, CsvOut};

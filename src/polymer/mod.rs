@@ -1,0 +1,19 @@
+//! The micro scale: Brownian configuration fields of free-draining bead-spring chains.
+//!
+//! Usable on its own for homogeneous flows (no SPH). Dimensionless throughout: time in
+//! λ_H = ζ/4H, connector lengths in √(kT/H), stress in n k T, velocity gradient κ̂ = λ_H κ.
+
+pub mod chain;
+pub mod error;
+pub mod fields;
+pub mod integrator;
+pub mod noise;
+pub mod observables;
+pub mod spring;
+
+pub use chain::Chain;
+pub use error::PolymerError;
+pub use fields::ConfigFields;
+pub use integrator::{ChainIntegrator, Mat3, Scheme, Scratch, StepContext, SweepStats, ZERO3};
+pub use noise::NoiseTable;
+pub use spring::Spring;

@@ -1,0 +1,207 @@
+//! Ensemble observables at one material point, each with its standard error over the
+//! N_f configuration fields (SE = sample std / √N_f; fields are independent chains).
+//!
+//! * Kramers stress (METHOD.md §1.2), in units of n k T:
+//!   τ_p/(nkT) = ⟨Σᵢ f(Qᵢ)**Q**ᵢ**Q**ᵢ⟩ − (M − 1)**I**; N1 = τxx − τyy, N2 = τyy − τzz.
+//! * Molecular information (METHOD.md §5), computed only when asked for:
+//!   stretch S = √⟨R²⟩/L with L = (M−1)√b (FENE) or √(⟨R²⟩/⟨R²⟩_eq), ⟨R²⟩_eq = 3(M−1)
+//!   (Hookean); orientation angle χ = ½ atan2(2⟨G_xy⟩, ⟨G_xx⟩ − ⟨G_yy⟩) in degrees
+//!   (Hur, Shaqfeh & Larson 2000); thickness δ₂ = √⟨G_yy⟩ (gradient direction), where
+//!   **G** = (1/M)Σ_ν(**r**_ν − **r**_c)(**r**_ν − **r**_c) is the gyration tensor, built in O(M)
+//!   from bead positions **r**₁ = 0, **r**_{ν+1} = **r**_ν + **Q**_ν.
+//!   SEs of derived quantities use the delta method.
+
+use super::spring::Spring;
+
+/// Symmetric-tensor component order used throughout: xx, yy, zz, xy, xz, yz.
+pub const COMPONENTS: [&str; 6] = ["xx", "yy", "zz", "xy", "xz", "yz"];
+
+/// Sum, sum of squares and cross moments accumulated sequentially (deterministic).
+#[derive(Debug, Clone, Copy, Default)]
+struct Acc {
+    s: f64,
+    s2: f64,
+}
+impl Acc {
+    #[inline(always)]
+    fn add(&mut self, v: f64) {
+        self.s += v;
+        self.s2 += v * v;
+    }
+    fn mean_se(&self, n: f64) -> (f64, f64) {
+        let m = self.s / n;
+        if n < 2.0 {
+            return (m, f64::NAN);
+        }
+        let var = ((self.s2 - n * m * m) / (n - 1.0)).max(0.0);
+        (m, (var / n).sqrt())
+    }
+}
+
+/// Polymer stress estimate at a point (units n k T).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StressEstimate {
+    /// τ_p components (xx, yy, zz, xy, xz, yz).
+    pub tau: [f64; 6],
+    /// Standard errors of `tau`.
+    pub tau_se: [f64; 6],
+    /// First normal stress difference τxx − τyy and its SE.
+    pub n1: f64,
+    /// SE of N1.
+    pub n1_se: f64,
+    /// Second normal stress difference τyy − τzz.
+    pub n2: f64,
+    /// SE of N2.
+    pub n2_se: f64,
+    /// Mean square connector length ⟨Σᵢ Qᵢ²⟩/(M − 1), per spring.
+    pub q2: f64,
+    /// SE of `q2`.
+    pub q2_se: f64,
+}
+
+/// Molecular information at a point.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct MolecularEstimate {
+    /// Fractional stretch √⟨R²⟩/L (FENE) or √(⟨R²⟩/⟨R²⟩_eq) (Hookean).
+    pub stretch: f64,
+    /// SE of `stretch`.
+    pub stretch_se: f64,
+    /// Orientation angle χ in degrees (45° at rest limit of weak shear, → 0 in strong shear).
+    pub orientation_angle: f64,
+    /// SE of χ in degrees.
+    pub orientation_angle_se: f64,
+    /// Thickness √⟨G_yy⟩ in √(kT/H).
+    pub thickness: f64,
+    /// SE of thickness.
+    pub thickness_se: f64,
+    /// Mean gyration tensor (xx, yy, zz, xy, xz, yz).
+    pub gyration: [f64; 6],
+}
+
+/// Kramers stress of the chains in `qx, qy, qz` (`fields × springs` values each).
+pub fn stress(spring: &Spring, springs: usize, qx: &[f64], qy: &[f64], qz: &[f64]) -> StressEstimate {
+    let nf = qx.len() / springs;
+    let mut acc = [Acc::default(); 6];
+    let mut n1 = Acc::default();
+    let mut n2 = Acc::default();
+    let mut q2a = Acc::default();
+    for k in 0..nf {
+        let mut t = [0.0f64; 6];
+        let mut q2s = 0.0;
+        for i in k * springs..(k + 1) * springs {
+            let (x, y, z) = (qx[i], qy[i], qz[i]);
+            let q2 = x * x + y * y + z * z;
+            let f = spring.factor(q2);
+            q2s += q2;
+            t[0] += f * x * x;
+            t[1] += f * y * y;
+            t[2] += f * z * z;
+            t[3] += f * x * y;
+            t[4] += f * x * z;
+            t[5] += f * y * z;
+        }
+        for c in 0..6 {
+            acc[c].add(t[c]);
+        }
+        n1.add(t[0] - t[1]);
+        n2.add(t[1] - t[2]);
+        q2a.add(q2s / springs as f64);
+    }
+    let n = nf as f64;
+    let mut out = StressEstimate::default();
+    for c in 0..6 {
+        let (m, se) = acc[c].mean_se(n);
+        out.tau[c] = if c < 3 { m - springs as f64 } else { m };
+        out.tau_se[c] = se;
+    }
+    (out.n1, out.n1_se) = n1.mean_se(n);
+    (out.n2, out.n2_se) = n2.mean_se(n);
+    (out.q2, out.q2_se) = q2a.mean_se(n);
+    out
+}
+
+/// Molecular stretch, orientation angle and thickness of the chains in `qx, qy, qz`.
+pub fn molecular(spring: &Spring, springs: usize, qx: &[f64], qy: &[f64], qz: &[f64]) -> MolecularEstimate {
+    let nf = qx.len() / springs;
+    let m = (springs + 1) as f64;
+    let mut r2 = Acc::default();
+    let mut g = [Acc::default(); 6];
+    // cross moment of X = Gxx − Gyy and Y = 2Gxy for the angle's SE
+    let mut xy_cross = 0.0;
+    let mut xa = Acc::default();
+    let mut ya = Acc::default();
+    for k in 0..nf {
+        let base = k * springs;
+        // bead positions relative to bead 1; centre of mass via running sums
+        let (mut rx, mut ry, mut rz) = (0.0, 0.0, 0.0);
+        let (mut sx, mut sy, mut sz) = (0.0, 0.0, 0.0);
+        let mut sm = [0.0f64; 6];
+        for i in 0..=springs {
+            if i > 0 {
+                rx += qx[base + i - 1];
+                ry += qy[base + i - 1];
+                rz += qz[base + i - 1];
+            }
+            sx += rx;
+            sy += ry;
+            sz += rz;
+            sm[0] += rx * rx;
+            sm[1] += ry * ry;
+            sm[2] += rz * rz;
+            sm[3] += rx * ry;
+            sm[4] += rx * rz;
+            sm[5] += ry * rz;
+        }
+        r2.add(rx * rx + ry * ry + rz * rz);
+        let (cx, cy, cz) = (sx / m, sy / m, sz / m);
+        let gk = [
+            sm[0] / m - cx * cx,
+            sm[1] / m - cy * cy,
+            sm[2] / m - cz * cz,
+            sm[3] / m - cx * cy,
+            sm[4] / m - cx * cz,
+            sm[5] / m - cy * cz,
+        ];
+        for c in 0..6 {
+            g[c].add(gk[c]);
+        }
+        let xk = gk[0] - gk[1];
+        let yk = 2.0 * gk[3];
+        xa.add(xk);
+        ya.add(yk);
+        xy_cross += xk * yk;
+    }
+    let n = nf as f64;
+    let (r2m, r2se) = r2.mean_se(n);
+    let norm = match spring.max_extension() {
+        Some(sb) => (springs as f64 * sb).powi(2),
+        None => 3.0 * springs as f64,
+    };
+    let stretch = (r2m / norm).sqrt();
+    let stretch_se = if stretch > 0.0 { r2se / norm / (2.0 * stretch) } else { 0.0 };
+    let mut gm = [0.0; 6];
+    for c in 0..6 {
+        gm[c] = g[c].mean_se(n).0;
+    }
+    let (xm, xse) = xa.mean_se(n);
+    let (ym, yse) = ya.mean_se(n);
+    let chi = 0.5 * ym.atan2(xm);
+    let cov = if n > 1.0 { (xy_cross - n * xm * ym) / (n - 1.0) / n } else { 0.0 };
+    let den = xm * xm + ym * ym;
+    let var_chi = if den > 0.0 {
+        0.25 * (xm * xm * yse * yse + ym * ym * xse * xse - 2.0 * xm * ym * cov) / (den * den)
+    } else {
+        f64::NAN
+    };
+    let (gyy, gyy_se) = g[1].mean_se(n);
+    let thickness = gyy.max(0.0).sqrt();
+    MolecularEstimate {
+        stretch,
+        stretch_se,
+        orientation_angle: chi.to_degrees(),
+        orientation_angle_se: var_chi.max(0.0).sqrt().to_degrees(),
+        thickness,
+        thickness_se: if thickness > 0.0 { gyy_se / (2.0 * thickness) } else { 0.0 },
+        gyration: gm,
+    }
+}

@@ -1,0 +1,80 @@
+//! Run-level plumbing shared by all scene drivers: stop requests (SIGINT/SIGTERM), progress
+//! reporting, run summaries and the run error type.
+
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use thiserror::Error;
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Ask every running driver to stop cleanly after its current step.
+pub fn request_stop() {
+    STOP.store(true, Ordering::SeqCst);
+}
+
+/// Whether a stop was requested.
+pub fn stop_requested() -> bool {
+    STOP.load(Ordering::Relaxed)
+}
+
+/// Clear a stop request (tests).
+pub fn clear_stop() {
+    STOP.store(false, Ordering::SeqCst);
+}
+
+/// Receives progress and messages from a driver (the CLI draws a progress bar).
+pub trait Monitor {
+    /// `done` of `total` steps finished.
+    fn progress(&mut self, done: u64, total: u64);
+    /// An informational line (parameters, warnings).
+    fn message(&mut self, text: &str);
+}
+
+/// A monitor that discards everything.
+pub struct Silent;
+impl Monitor for Silent {
+    fn progress(&mut self, _: u64, _: u64) {}
+    fn message(&mut self, _: &str) {}
+}
+
+/// Why a run ended without error.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopReason {
+    /// Reached t_end.
+    Completed,
+    /// A stop was requested (signal); output is complete up to `t_reached`.
+    Interrupted,
+}
+
+/// What a finished run reports.
+#[derive(Debug, Clone)]
+pub struct RunSummary {
+    pub steps: u64,
+    pub t_reached: f64,
+    pub wall_seconds: f64,
+    pub stop: StopReason,
+    /// Mean corrector sweeps per chain-step (0 for Euler or Newtonian runs).
+    pub mean_sweeps: f64,
+    pub files: Vec<PathBuf>,
+}
+
+/// A run that failed; all output rows written before the failure are kept on disk.
+#[derive(Debug, Error)]
+pub enum RunError {
+    #[error("cannot write {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("polymer integration failed at t = {t:.6} ({units}): {source}")]
+    Polymer { t: f64, units: &'static str, source: crate::polymer::PolymerError },
+    #[error("{0}")]
+    Scene(#[from] crate::scene::SceneError),
+    #[error("{0}")]
+    Other(String),
+}
+
+impl RunError {
+    /// Wrap an I/O error with its path.
+    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+        RunError::Io { path: path.into(), source }
+    }
+}

@@ -1,0 +1,165 @@
+//! The homogeneous-flow driver: one material point, a prescribed velocity gradient, no SPH.
+//!
+//! Time in λ_H. The fields start at equilibrium (exact sampling) and the flow starts at
+//! t = 0⁺; with `flow_stop` it stops at that time (relaxation). Output: `history.csv`.
+
+use std::path::Path;
+use std::time::Instant;
+
+use super::validate::{FlowType, HomogeneousScene};
+use crate::output::CsvOut;
+use crate::polymer::{observables, ConfigFields, Mat3, NoiseTable, ZERO3};
+use crate::run::{stop_requested, Monitor, RunError, RunSummary, StopReason};
+
+/// Column names of `history.csv`.
+pub fn history_header(molecular: bool) -> Vec<String> {
+    let mut h: Vec<String> = [
+        "t", "tau_xx", "tau_yy", "tau_zz", "tau_xy", "tau_xy_se", "n1", "n1_se", "n2", "n2_se", "tau_xx_se",
+        "tau_yy_se", "tau_zz_se", "q2", "q2_se", "mean_sweeps",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    if molecular {
+        for s in ["stretch", "stretch_se", "orientation_angle", "orientation_angle_se", "thickness", "thickness_se"] {
+            h.push(s.to_string());
+        }
+    }
+    h
+}
+
+/// One `history.csv` row from the current fields.
+pub fn history_row(scene: &HomogeneousScene, fields: &ConfigFields, t: f64, mean_sweeps: f64) -> Vec<f64> {
+    let p = &scene.polymer;
+    let (qx, qy, qz) = fields.point(0);
+    let s = observables::stress(&p.spring, fields.springs, qx, qy, qz);
+    let mut row = vec![
+        t,
+        s.tau[0],
+        s.tau[1],
+        s.tau[2],
+        s.tau[3],
+        s.tau_se[3],
+        s.n1,
+        s.n1_se,
+        s.n2,
+        s.n2_se,
+        s.tau_se[0],
+        s.tau_se[1],
+        s.tau_se[2],
+        s.q2,
+        s.q2_se,
+        mean_sweeps,
+    ];
+    if scene.molecular {
+        let m = observables::molecular(&p.spring, fields.springs, qx, qy, qz);
+        row.extend_from_slice(&[
+            m.stretch,
+            m.stretch_se,
+            m.orientation_angle,
+            m.orientation_angle_se,
+            m.thickness,
+            m.thickness_se,
+        ]);
+    }
+    row
+}
+
+/// κ̂ on the step [t0, t0 + dt]: the flow is piecewise constant, switched on at 0⁺ and off at
+/// `flow_stop` (a step boundary, checked by validation), so κⁿ = κⁿ⁺¹ = κ(step midpoint).
+pub fn kappa_on_step(scene: &HomogeneousScene, t0: f64) -> Mat3 {
+    let mid = t0 + 0.5 * scene.dt;
+    match scene.flow_stop {
+        Some(fs) if mid > fs => ZERO3,
+        _ => scene.flow.kappa(scene.rate),
+    }
+}
+
+/// Everything a homogeneous run evolves (used by the driver and by tests/benches).
+pub struct HomogeneousState {
+    pub fields: ConfigFields,
+    pub noise: NoiseTable,
+    pub step: u64,
+    pub sweeps: crate::polymer::SweepStats,
+}
+
+impl HomogeneousState {
+    /// Equilibrium start.
+    pub fn new(scene: &HomogeneousScene) -> Self {
+        let p = &scene.polymer;
+        let integ = p.integrator();
+        let fields = ConfigFields::equilibrium(1, p.fields, &integ.chain, &p.spring, p.seed);
+        let noise = NoiseTable::new(p.fields, &integ.chain);
+        HomogeneousState { fields, noise, step: 0, sweeps: Default::default() }
+    }
+
+    /// Advance one step.
+    pub fn advance(&mut self, scene: &HomogeneousScene, integ: &crate::polymer::ChainIntegrator) -> Result<(), RunError> {
+        let p = &scene.polymer;
+        let t0 = self.step as f64 * scene.dt;
+        let k = kappa_on_step(scene, t0);
+        let err = |e| RunError::Polymer { t: t0, units: "λ_H", source: e };
+        let ctx = integ.context(&k, &k, scene.dt, self.step, 0).map_err(err)?;
+        self.noise.fill(p.seed, self.step, scene.dt, &integ.chain);
+        let st = integ.advance(&mut self.fields, std::slice::from_ref(&ctx), &self.noise, self.step).map_err(err)?;
+        self.sweeps = self.sweeps.merge(st);
+        self.step += 1;
+        Ok(())
+    }
+}
+
+/// Run a homogeneous scene, writing `out_dir/history.csv`.
+pub fn run(scene: &HomogeneousScene, out_dir: &Path, monitor: &mut dyn Monitor) -> Result<RunSummary, RunError> {
+    let start = Instant::now();
+    let p = &scene.polymer;
+    let integ = p.integrator();
+    monitor.message(&format!(
+        "homogeneous {:?} at rate {} (λ_H units), M = {}, N_f = {}, {:?}, {} steps; C = (M²−1)/3·b/(b+5) = {:.6}, λ₁/λ_H = {:.6}",
+        scene.flow,
+        scene.rate,
+        p.beads,
+        p.fields,
+        p.scheme,
+        scene.steps,
+        p.zero_shear_factor(),
+        p.longest_relaxation()
+    ));
+    if scene.flow != FlowType::None && p.spring.is_hookean() && scene.flow != FlowType::Shear && scene.rate.abs() > 0.5 / p.longest_relaxation() {
+        monitor.message("warning: Hookean chains are unbounded in extension above rate·λ₁ = 0.5 (coil-stretch); expect the run to diverge");
+    }
+    std::fs::create_dir_all(out_dir).map_err(|e| RunError::io(out_dir, e))?;
+    let path = out_dir.join("history.csv");
+    let mut csv = CsvOut::create(&path, &history_header(scene.molecular), scene.significant_figures)
+        .map_err(|e| RunError::io(&path, e))?;
+    let mut state = HomogeneousState::new(scene);
+    csv.row(&history_row(scene, &state.fields, 0.0, 0.0)).map_err(|e| RunError::io(&path, e))?;
+    let mut stop = StopReason::Completed;
+    let mut window = crate::polymer::SweepStats::default();
+    while state.step < scene.steps {
+        let before = state.sweeps;
+        state.advance(scene, &integ)?;
+        window = window.merge(crate::polymer::SweepStats {
+            chains: state.sweeps.chains - before.chains,
+            sweeps: state.sweeps.sweeps - before.sweeps,
+            max_sweeps: state.sweeps.max_sweeps,
+        });
+        if state.step % scene.output_every == 0 || state.step == scene.steps {
+            let t = state.step as f64 * scene.dt;
+            csv.row(&history_row(scene, &state.fields, t, window.mean())).map_err(|e| RunError::io(&path, e))?;
+            window = Default::default();
+            monitor.progress(state.step, scene.steps);
+        }
+        if stop_requested() {
+            stop = StopReason::Interrupted;
+            break;
+        }
+    }
+    Ok(RunSummary {
+        steps: state.step,
+        t_reached: state.step as f64 * scene.dt,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        stop,
+        mean_sweeps: state.sweeps.mean(),
+        files: vec![path],
+    })
+}

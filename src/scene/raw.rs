@@ -1,0 +1,90 @@
+//! The scene file schema as written by users (TOML). Every table denies unknown keys, so a
+//! misspelt key is an error that names it. Values are checked in [`super::validate`].
+
+use serde::Deserialize;
+
+/// Whole scene file.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawScene {
+    pub scene: Option<RawSceneTable>,
+    pub polymer: Option<RawPolymer>,
+    pub observables: Option<RawObservables>,
+    pub flow: Option<RawFlow>,
+    pub sph: Option<RawSph>,
+    pub output: Option<RawOutput>,
+}
+
+/// `[scene]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSceneTable {
+    pub kind: Option<String>,
+    pub flow: Option<String>,
+    pub rate: Option<f64>,
+    pub t_end: Option<f64>,
+    pub dt: Option<f64>,
+    pub output_interval: Option<f64>,
+    /// Homogeneous: the flow stops at this time (relaxation after cessation).
+    pub flow_stop: Option<f64>,
+    /// Channel scenes: "sph" (default) or "channel_1d".
+    pub solver: Option<String>,
+}
+
+/// `[polymer]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawPolymer {
+    pub spring: Option<String>,
+    pub b: Option<f64>,
+    pub beads: Option<i64>,
+    pub fields: Option<i64>,
+    pub integrator: Option<String>,
+    pub seed: Option<i64>,
+    pub tolerance: Option<f64>,
+    pub max_sweeps: Option<i64>,
+    pub stress_scale: Option<String>,
+    pub substeps: Option<i64>,
+}
+
+/// `[observables]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawObservables {
+    pub molecular: Option<bool>,
+}
+
+/// `[flow]` (channel scenes).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawFlow {
+    pub re: Option<f64>,
+    pub wi: Option<f64>,
+    pub beta: Option<f64>,
+}
+
+/// `[sph]` (channel scenes).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSph {
+    pub particles_across: Option<i64>,
+    pub kernel: Option<String>,
+    pub columns: Option<i64>,
+    pub dt: Option<f64>,
+    pub allow_unstable_dt: Option<bool>,
+    pub density_error_limit: Option<f64>,
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawOutput {
+    /// Significant figures of CSV values (default 10).
+    pub significant_figures: Option<i64>,
+    /// Number of y-bins of profile.csv (channel scenes).
+    pub bins: Option<i64>,
+    /// Probe heights for history.csv (channel scenes).
+    pub probes: Option<Vec<f64>>,
+    /// Write a VTK particle snapshot at every output time (channel SPH scenes).
+    pub vtk: Option<bool>,
+}
