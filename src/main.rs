@@ -67,7 +67,7 @@ fn main() -> Result<()> {
             let mut bar = Bar(pb);
             let summary = match &sc {
                 Scene::Homogeneous(h) => chainsph::scene::homogeneous::run(h, &out, &mut bar),
-                Scene::Channel(_) => Err(chainsph::run::RunError::Other("channel scenes are not implemented yet".into())),
+                Scene::Channel(c) => chainsph::scene::channel::run(c, &out, &mut bar),
             };
             bar.0.finish_and_clear();
             let summary = summary.with_context(|| format!("run of {} (output so far kept in {})", path.display(), out.display()))?;

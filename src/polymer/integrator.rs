@@ -320,7 +320,7 @@ impl ChainIntegrator {
                     let s = q / gn;
                     [g[0] * s, g[1] * s, g[2] * s]
                 } else {
-                    fene_flow_solve(ctx, g, c, b, q_guess)
+                    fene_flow_solve(ctx, g, c, b, 1.0 + c / (1.0 - (q_guess * q_guess / b).min(1.0 - 1e-16)))
                 }
             }
         }
@@ -386,6 +386,30 @@ impl ChainIntegrator {
         let dt = ctx.dt;
         let a = 0.25 * dt;
         let sp = self.spring;
+        if ns == 1 && self.implicit_flow && self.scheme != Scheme::Euler {
+            // Dumbbell: Γ has no neighbour terms and the flow term is in the solve, so the
+            // corrector is exact in one sweep and the predictor is not needed.
+            let q = [qx[0], qy[0], qz[0]];
+            let q2 = dot(q, q);
+            let f = sp.factor(q2);
+            let kq = mv(&ctx.kn, q);
+            let theta = self.scheme.theta();
+            let ex = 1.0 - 2.0 * (1.0 - theta) * a * f;
+            let g = [
+                ex * q[0] + 0.5 * dt * kq[0] + db[0],
+                ex * q[1] + 0.5 * dt * kq[1] + db[1],
+                ex * q[2] + 0.5 * dt * kq[2] + db[2],
+            ];
+            let qn = self.solve_spring(ctx, g, 2.0 * a * theta, q2.sqrt());
+            let n2 = dot(qn, qn);
+            if !n2.is_finite() || n2 > 1e200 {
+                return Err(ChainFail::NonFinite { spring: 0, magnitude: n2.sqrt() });
+            }
+            qx[0] = qn[0];
+            qy[0] = qn[1];
+            qz[0] = qn[2];
+            return Ok(1);
+        }
         let mut qnorm2 = 0.0;
         // Time-n connectors and forces.
         for i in 0..ns {
@@ -526,64 +550,67 @@ impl ChainIntegrator {
     }
 }
 
-/// FENE per-spring solve with the implicit flow term: find q ∈ [0, √b) with
-/// q = N(s(q)), N(s) = |adj(sI − K)**Γ**| / |det(sI − K)|, s(q) = 1 + c/(1 − q²/b).
-/// Then **Q** = adj(sI − K)**Γ**/det(sI − K). Safeguarded Newton on F(q) = q − N(s(q)),
-/// bracketed by F(0) < 0 < F(√b⁻) = √b.
+/// FENE per-spring solve with the implicit flow term, in the unknown s = 1 + c f(Q) ≥ 1 + c:
+/// with **v**(s) = adj(sI − K)**Γ** = s²**Γ** + s·adj1·**Γ** + adj2·**Γ** and D(s) = det(sI − K),
+/// **Q** = **v**/D, and Q² = b(1 − c/(s − 1)) turns q = |(sI − K)⁻¹**Γ**| into the polynomial
+///
+///   P(s) = b(s − 1 − c)D(s)² − (s − 1)|**v**(s)|² = 0,
+///
+/// with P(1 + c) = −c|**v**|² ≤ 0 and P → +∞ as s → ∞. Safeguarded Newton on P (no square
+/// roots, one division per iteration) from the time-n factor `s_guess`; the bracket keeps
+/// s ∈ [1 + c, ∞), so |**Q**|² = b(1 − c/(s − 1)) < b. With K = 0 this is the cubic of
+/// METHOD.md §3.1 multiplied by s⁴.
 #[inline]
-fn fene_flow_solve(ctx: &StepContext, g: [f64; 3], c: f64, b: f64, q_guess: f64) -> [f64; 3] {
+fn fene_flow_solve(ctx: &StepContext, g: [f64; 3], c: f64, b: f64, s_guess: f64) -> [f64; 3] {
     let u = mv(&ctx.adj1, g);
     let w = mv(&ctx.adj2, g);
-    let sb = b.sqrt();
-    let inv_b = 1.0 / b;
     let (t1, t2, t3) = (ctx.t1, ctx.t2, ctx.t3);
-    let eval = |q: f64| {
-        let e = 1.0 - q * q * inv_b;
-        let sv = 1.0 + c / e;
-        let v = [
-            sv * sv * g[0] + sv * u[0] + w[0],
-            sv * sv * g[1] + sv * u[1] + w[1],
-            sv * sv * g[2] + sv * u[2] + w[2],
-        ];
-        let d = ((sv - t1) * sv + t2) * sv - t3;
-        let vn = dot(v, v).sqrt();
-        let n = vn / d.abs();
+    let eval = |sv: f64| {
+        let s2 = sv * sv;
+        let v = [s2 * g[0] + sv * u[0] + w[0], s2 * g[1] + sv * u[1] + w[1], s2 * g[2] + sv * u[2] + w[2]];
         let vp = [2.0 * sv * g[0] + u[0], 2.0 * sv * g[1] + u[1], 2.0 * sv * g[2] + u[2]];
+        let d = ((sv - t1) * sv + t2) * sv - t3;
         let dp = (3.0 * sv - 2.0 * t1) * sv + t2;
-        let dn = if vn > 0.0 { (dot(v, vp) / vn - vn * dp / d) / d.abs() } else { 0.0 };
-        let ds = c * 2.0 * q * inv_b / (e * e);
-        (q - n, 1.0 - dn * ds, sv, v, d)
+        let e = sv - 1.0 - c;
+        let vv = dot(v, v);
+        let pv = b * e * d * d - (sv - 1.0) * vv;
+        let pp = b * d * d + 2.0 * b * e * d * dp - vv - 2.0 * (sv - 1.0) * dot(v, vp);
+        (pv, pp, v, d)
     };
-    let mut lo = 0.0;
-    let mut hi = sb;
-    let mut q = if q_guess > 0.0 && q_guess < sb { q_guess } else { 0.5 * sb };
-    let mut out = eval(q);
-    for _ in 0..200 {
-        let (fv, dfv, _, _, _) = out;
-        if fv > 0.0 {
-            hi = q;
-        } else if fv < 0.0 {
-            lo = q;
+    let lo0 = 1.0 + c;
+    let mut lo = lo0;
+    let mut hi = f64::INFINITY;
+    let mut sv = if s_guess > lo0 && s_guess.is_finite() { s_guess } else { lo0 * (1.0 + 1e-3) };
+    let mut out = eval(sv);
+    for _ in 0..300 {
+        let (pv, pp, _, _) = out;
+        if pv > 0.0 {
+            hi = sv;
+        } else if pv < 0.0 {
+            lo = sv;
         } else {
             break;
         }
-        let mut qn = if dfv > 0.0 { q - fv / dfv } else { 0.5 * (lo + hi) };
-        if !(qn > lo && qn < hi) {
-            qn = 0.5 * (lo + hi);
+        let mut sn = if pp > 0.0 { sv - pv / pp } else { f64::NAN };
+        if !(sn > lo && sn < hi) {
+            sn = if hi.is_finite() { 0.5 * (lo + hi) } else { 2.0 * lo };
         }
-        let done = (qn - q).abs() <= 4.0 * f64::EPSILON * qn.max(1e-300) || hi - lo <= 4.0 * f64::EPSILON * hi;
-        q = qn;
-        out = eval(q);
+        let done = (sn - sv).abs() <= 1e-9 * (sn - 1.0) || (hi - lo) <= 4.0 * f64::EPSILON * hi;
+        sv = sn;
+        out = eval(sv);
         if done {
             break;
         }
     }
-    let (_, _, _, v, d) = out;
-    let mut r = [v[0] / d, v[1] / d, v[2] / d];
-    // Round-off can leave |r| a hair off q; rescale to exactly q (< √b).
-    let rn = dot(r, r).sqrt();
-    if rn > 0.0 {
-        let sc = q.min(sb * (1.0 - 1e-15)) / rn;
+    let (_, _, v, d) = out;
+    let id = 1.0 / d;
+    let mut r = [v[0] * id, v[1] * id, v[2] * id];
+    // Guarantee |Q| < √b against round-off in v/D (a guard, not a clamp of a legitimate
+    // state: the exact root has |Q|² = b(1 − c/(s − 1)) < b).
+    let rn2 = dot(r, r);
+    if rn2 >= b {
+        let x = b * (1.0 - c / (sv - 1.0));
+        let sc = (x.min(b * (1.0 - 2e-15)) / rn2).sqrt();
         r = [r[0] * sc, r[1] * sc, r[2] * sc];
     }
     r

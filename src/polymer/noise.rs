@@ -1,4 +1,4 @@
-//! Counter-based random streams keyed by (seed, purpose, step, field).
+//! Counter-based random streams keyed by (seed, purpose, step, field or block of fields).
 //!
 //! Every stream is an independent Xoshiro256++ generator whose 256-bit state is derived
 //! from the key by SplitMix64 mixing (Steele, Lea & Flood 2014). A field's increments at a
@@ -69,6 +69,9 @@ pub fn chain_increments(rng: &mut Xoshiro256PlusPlus, chain: &Chain, dt: f64, db
     }
 }
 
+/// Fields per random stream in a [`NoiseTable`] (amortises stream set-up).
+pub const FIELD_BLOCK: usize = 64;
+
 /// One step's table of Wiener increments for all fields, shared by every material point
 /// (the BCF rule, METHOD.md §2.2 rule 2). Layout: field-major, `3(M−1)` values per field.
 #[derive(Debug, Clone)]
@@ -86,14 +89,18 @@ impl NoiseTable {
         NoiseTable { db: vec![0.0; fields * stride], stride }
     }
 
-    /// Fill the table for step `step` with time step `dt` (λ_H units); parallel over
-    /// fields, deterministic because each field has its own keyed stream.
+    /// Fill the table for step `step` with time step `dt` (λ_H units); parallel over blocks
+    /// of [`FIELD_BLOCK`] fields, each block drawn from its own stream keyed by
+    /// (seed, step, block): deterministic for any thread count, and a field's increments do
+    /// not depend on the total number of fields.
     pub fn fill(&mut self, seed: u64, step: u64, dt: f64, chain: &Chain) {
         use rayon::prelude::*;
         let stride = self.stride;
-        self.db.par_chunks_mut(stride).enumerate().for_each(|(k, db)| {
-            let mut rng = stream(seed, Purpose::Wiener, step, k as u64);
-            chain_increments(&mut rng, chain, dt, db);
+        self.db.par_chunks_mut(stride * FIELD_BLOCK).enumerate().for_each(|(blk, db)| {
+            let mut rng = stream(seed, Purpose::Wiener, step, blk as u64);
+            for f in db.chunks_exact_mut(stride) {
+                chain_increments(&mut rng, chain, dt, f);
+            }
         });
     }
 

@@ -123,7 +123,8 @@ pub fn fene_root(gn: f64, c: f64, b: f64, q_guess: f64) -> f64 {
         if !(qn > lo && qn < hi) {
             qn = 0.5 * (lo + hi);
         }
-        if (qn - q).abs() <= 4.0 * f64::EPSILON * qn.max(1e-300) || hi - lo <= 2.0 * f64::EPSILON * hi {
+        // Quadratic convergence: a step below 1e-8·q leaves an error ~1e-16·q in qn.
+        if (qn - q).abs() <= 1e-8 * qn || hi - lo <= 2.0 * f64::EPSILON * hi {
             q = qn;
             break;
         }

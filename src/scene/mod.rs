@@ -4,6 +4,7 @@
 //! * `kind = "couette" | "poiseuille"`: channel flows (SPH or the 1-D channel solver).
 
 pub mod error;
+pub mod channel;
 pub mod homogeneous;
 pub mod raw;
 pub mod validate;

@@ -1,0 +1,76 @@
+//! Spring-update throughput of the polymer core (Throughput::Elements = springs advanced).
+//!
+//! (a) one material point, 10 000 fields, noise generated every step (homogeneous scene);
+//! (b) 1000 points × 100 fields sharing one noise table per step (the SPH coupling).
+//! Hookean/Euler and FENE(b = 50)/semi-implicit, M = 2 and M = 10, simple shear Wi = 1,
+//! Δt = 1e-3 λ_H.
+
+use chainsph::polymer::{ChainIntegrator, ConfigFields, Mat3, NoiseTable, Scheme, Spring, ZERO3};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+
+fn shear() -> Mat3 {
+    let mut k = ZERO3;
+    k[0][1] = 1.0;
+    k
+}
+
+fn setups() -> Vec<(&'static str, Spring, Scheme)> {
+    vec![
+        ("hookean_euler", Spring::Hookean, Scheme::Euler),
+        ("fene_semi_implicit", Spring::Fene { b: 50.0 }, Scheme::SemiImplicit),
+    ]
+}
+
+fn bench_single_point(c: &mut Criterion) {
+    let mut g = c.benchmark_group("polymer_single_point");
+    let nf = 10_000;
+    for beads in [2usize, 10] {
+        for (name, spring, scheme) in setups() {
+            let integ = ChainIntegrator::new(spring, beads, scheme);
+            let mut fields = ConfigFields::equilibrium(1, nf, &integ.chain, &spring, 1);
+            let mut noise = NoiseTable::new(nf, &integ.chain);
+            let k = shear();
+            let dt = 1e-3;
+            let ctx = integ.context(&k, &k, dt, 0, 0).expect("context");
+            g.throughput(Throughput::Elements((nf * (beads - 1)) as u64));
+            let mut step = 0u64;
+            g.bench_function(BenchmarkId::new(name, format!("M{beads}")), |b| {
+                b.iter(|| {
+                    noise.fill(1, step, dt, &integ.chain);
+                    integ.advance(&mut fields, std::slice::from_ref(&ctx), &noise, step).expect("step");
+                    step += 1;
+                })
+            });
+        }
+    }
+    g.finish();
+}
+
+fn bench_shared_noise(c: &mut Criterion) {
+    let mut g = c.benchmark_group("polymer_shared_noise");
+    let (points, nf) = (1000, 100);
+    for beads in [2usize, 10] {
+        for (name, spring, scheme) in setups() {
+            let integ = ChainIntegrator::new(spring, beads, scheme);
+            let mut fields = ConfigFields::equilibrium(points, nf, &integ.chain, &spring, 1);
+            let mut noise = NoiseTable::new(nf, &integ.chain);
+            noise.fill(1, 0, 1e-3, &integ.chain);
+            // every point its own shear rate, as in a channel
+            let ctx: Vec<_> = (0..points)
+                .map(|p| {
+                    let mut k = ZERO3;
+                    k[0][1] = 1.0 + p as f64 * 1e-3;
+                    integ.context(&k, &k, 1e-3, 0, p).expect("context")
+                })
+                .collect();
+            g.throughput(Throughput::Elements((points * nf * (beads - 1)) as u64));
+            g.bench_function(BenchmarkId::new(name, format!("M{beads}")), |b| {
+                b.iter(|| integ.advance(&mut fields, &ctx, &noise, 0).expect("step"))
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_single_point, bench_shared_noise);
+criterion_main!(benches);

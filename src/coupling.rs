@@ -1,0 +1,172 @@
+//! The polymer side of a coupled flow: configuration fields at every material point (SPH
+//! particle or 1-D grid node), advanced with the local velocity gradient, giving the
+//! polymer stress in flow units (METHOD.md §1.4, §2.2, §4.7).
+//!
+//! Units: flow time in L/U, κ in U/L. The polymer core works in λ_H units, so
+//! Δt̂ = Δt/Wi and κ̂ = Wi·κ. Stress: τ_p = G_p [⟨Σᵢ f **Q**ᵢ**Q**ᵢ⟩ − (M − 1)**I**] in η₀U/L with
+//! G_p = (1 − β)/Wi (`stress_scale = "dumbbell"`, convention A) or (1 − β)/(Wi·C),
+//! C = (M² − 1)/3 · b/(b + 5) (`"zero_shear"`, convention B; METHOD.md §1.3).
+//!
+//! BCF rules: one table of Wiener increments per polymer step, shared by every point; all
+//! points start from the same equilibrium fields. So two points with identical κ histories
+//! have identical fields, and τ_p is smooth in space.
+//!
+//! Multi-rate stepping (`substeps = n`): the fields advance once every n flow steps with
+//! Δt_Q = nΔt. For n = 1 the step uses κⁿ and κⁿ⁺¹ exactly (METHOD.md §4.7); for n > 1 both
+//! are replaced by the trapezoidal time average of κ over the interval (a first-order
+//! coupling error, measured in the verification suite).
+
+use crate::polymer::observables::{self, MolecularEstimate, StressEstimate};
+use crate::polymer::{ChainIntegrator, ConfigFields, Mat3, NoiseTable, PolymerError, SweepStats, ZERO3};
+use crate::scene::{PolymerParams, StressScale};
+
+/// Configuration fields of every point of a coupled flow.
+pub struct PolymerCoupling {
+    pub params: PolymerParams,
+    pub integ: ChainIntegrator,
+    pub fields: ConfigFields,
+    noise: NoiseTable,
+    /// Wi = λ_H U/L.
+    pub wi: f64,
+    /// Stress prefactor G_p in η₀U/L.
+    pub g_p: f64,
+    /// κ at the start of the current polymer interval (flow units), per point.
+    kappa_begin: Vec<Mat3>,
+    /// κ at the end of the last flow step, per point.
+    kappa_last: Vec<Mat3>,
+    /// Trapezoidal sum Σ ½(κ_last + κ_new) over the interval's flow steps, per point.
+    kappa_sum: Vec<Mat3>,
+    pending: usize,
+    /// Flow time accumulated in the current interval (L/U).
+    dt_acc: f64,
+    /// Polymer steps taken (the noise-stream step index).
+    pub poly_steps: u64,
+    pub sweeps: SweepStats,
+}
+
+/// G_p for parameters, Wi and β.
+pub fn stress_prefactor(params: &PolymerParams, wi: f64, beta: f64) -> f64 {
+    match params.stress_scale {
+        StressScale::Dumbbell => (1.0 - beta) / wi,
+        StressScale::ZeroShear => (1.0 - beta) / (wi * params.zero_shear_factor()),
+    }
+}
+
+/// A 2-D velocity gradient as a 3×3 matrix.
+pub fn kappa2(xx: f64, xy: f64, yx: f64, yy: f64) -> Mat3 {
+    let mut k = ZERO3;
+    k[0][0] = xx;
+    k[0][1] = xy;
+    k[1][0] = yx;
+    k[1][1] = yy;
+    k
+}
+
+fn scaled(k: &Mat3, s: f64) -> Mat3 {
+    let mut r = *k;
+    for row in r.iter_mut() {
+        for v in row.iter_mut() {
+            *v *= s;
+        }
+    }
+    r
+}
+
+impl PolymerCoupling {
+    /// Equilibrium fields at `points` points, with κ(0) = `kappa0` per point (flow units).
+    pub fn new(params: &PolymerParams, points: usize, wi: f64, beta: f64, kappa0: &[Mat3]) -> Self {
+        let integ = params.integrator();
+        let fields = ConfigFields::equilibrium(points, params.fields, &integ.chain, &params.spring, params.seed);
+        let noise = NoiseTable::new(params.fields, &integ.chain);
+        PolymerCoupling {
+            params: params.clone(),
+            integ,
+            fields,
+            noise,
+            wi,
+            g_p: stress_prefactor(params, wi, beta),
+            kappa_begin: kappa0.to_vec(),
+            kappa_last: kappa0.to_vec(),
+            kappa_sum: vec![ZERO3; points],
+            pending: 0,
+            dt_acc: 0.0,
+            poly_steps: 0,
+            sweeps: SweepStats::default(),
+        }
+    }
+
+    /// Number of points.
+    pub fn points(&self) -> usize {
+        self.fields.points
+    }
+
+    /// Record one flow step of length `dt` (L/U) that ended with velocity gradients
+    /// `kappa_new` (flow units, per point). Every `substeps` flow steps the fields advance;
+    /// returns Ok(true) when they did (the caller then refreshes τ_p).
+    pub fn after_flow_step(&mut self, kappa_new: &[Mat3], dt: f64) -> Result<bool, PolymerError> {
+        let n = self.params.substeps;
+        for p in 0..self.points() {
+            let (s, l, k) = (&mut self.kappa_sum[p], &self.kappa_last[p], &kappa_new[p]);
+            for a in 0..3 {
+                for b in 0..3 {
+                    s[a][b] += 0.5 * (l[a][b] + k[a][b]);
+                }
+            }
+        }
+        self.kappa_last.copy_from_slice(kappa_new);
+        self.pending += 1;
+        self.dt_acc += dt;
+        if self.pending < n {
+            return Ok(false);
+        }
+        let dt_hat = self.dt_acc / self.wi;
+        self.dt_acc = 0.0;
+        let wi = self.wi;
+        let ctx: Result<Vec<_>, _> = (0..self.points())
+            .map(|p| {
+                let (kn, kn1) = if n == 1 {
+                    (scaled(&self.kappa_begin[p], wi), scaled(&kappa_new[p], wi))
+                } else {
+                    let avg = scaled(&self.kappa_sum[p], wi / n as f64);
+                    (avg, avg)
+                };
+                self.integ.context(&kn, &kn1, dt_hat, self.poly_steps, p)
+            })
+            .collect();
+        let ctx = ctx?;
+        self.noise.fill(self.params.seed, self.poly_steps, dt_hat, &self.integ.chain);
+        let st = self.integ.advance(&mut self.fields, &ctx, &self.noise, self.poly_steps)?;
+        self.sweeps = self.sweeps.merge(st);
+        self.poly_steps += 1;
+        self.pending = 0;
+        for s in self.kappa_sum.iter_mut() {
+            *s = ZERO3;
+        }
+        self.kappa_begin.copy_from_slice(kappa_new);
+        Ok(true)
+    }
+
+    /// Polymer stress (xx, yy, xy) in η₀U/L at every point, computed in parallel.
+    pub fn stress_components(&self) -> Vec<[f64; 3]> {
+        use rayon::prelude::*;
+        (0..self.points())
+            .into_par_iter()
+            .map(|p| {
+                let e = self.estimate(p);
+                [self.g_p * e.tau[0], self.g_p * e.tau[1], self.g_p * e.tau[3]]
+            })
+            .collect()
+    }
+
+    /// Kramers estimate at point `p` in n k T units (multiply by `g_p` for η₀U/L).
+    pub fn estimate(&self, p: usize) -> StressEstimate {
+        let (qx, qy, qz) = self.fields.point(p);
+        observables::stress(&self.params.spring, self.fields.springs, qx, qy, qz)
+    }
+
+    /// Molecular information at point `p`.
+    pub fn molecular(&self, p: usize) -> MolecularEstimate {
+        let (qx, qy, qz) = self.fields.point(p);
+        observables::molecular(&self.params.spring, self.fields.springs, qx, qy, qz)
+    }
+}

@@ -1,0 +1,466 @@
+//! The channel-flow driver (Couette / Poiseuille) for both solvers: SPH (coupled to the
+//! configuration fields when the scene has a polymer) and the 1-D channel solver.
+//!
+//! Output (time in L/U, lengths in L, velocity in U, stress in η₀U/L, density in the units
+//! of ρ₀ = Re, pressure in η₀U/L):
+//! * `profile.csv`: one row per y-bin per output time: `t,y,u,v,rho,p` and, with a polymer,
+//!   `tau_p_xx,tau_p_yy,tau_p_xy,tau_p_xy_se,n1,n1_se` (+ `stretch,orientation_angle,thickness`
+//!   with `[observables] molecular = true`; angle in degrees).
+//! * `history.csv`: one row per output time: `t`, the total wall shear stress
+//!   (β u_y + τ_p,xy) at both walls, and the profile quantities at the probe heights
+//!   (linear interpolation between bin centres), with suffix `_y<height>`.
+//!
+//! Output rows are written when the simulated time first reaches each multiple of
+//! `output_interval` (SPH steps are not shortened to land on it: the `t` column is the
+//! actual time), and flushed at once.
+//!
+//! Bin averages of τ_p over SPH particles: the fields are driven by shared noise (BCF
+//! rule), so particle estimates in one bin are strongly correlated; the bin SE is the mean
+//! of the particles' SEs (conservative), not divided by √(count).
+
+use std::path::Path;
+use std::time::Instant;
+
+use super::validate::{ChannelKind, ChannelScene, ChannelSolver, KernelChoice};
+use crate::channel1d::Channel1d;
+use crate::coupling::{kappa2, stress_prefactor, PolymerCoupling};
+use crate::output::CsvOut;
+use crate::polymer::Mat3;
+use crate::run::{stop_requested, Monitor, RunError, RunSummary, StopReason};
+use crate::sph::channel::{ChannelConfig, ChannelSim, FlowKind};
+use crate::sph::kernel::Kernel;
+
+/// Profile data at one output time (bin centres).
+#[derive(Debug, Clone, Default)]
+pub struct Frame {
+    pub t: f64,
+    pub y: Vec<f64>,
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    pub rho: Vec<f64>,
+    pub p: Vec<f64>,
+    /// Per bin: τxx, τyy, τxy, SE τxy, N1, SE N1 (η₀U/L). Empty for Newtonian runs.
+    pub tau: Vec<[f64; 6]>,
+    /// Per bin: stretch, orientation angle (deg), thickness. Empty unless molecular.
+    pub mol: Vec<[f64; 3]>,
+    /// Total shear stress at the bottom and top walls.
+    pub wall: (f64, f64),
+}
+
+fn interp(y: &[f64], v: &[f64], at: f64) -> f64 {
+    let n = y.len();
+    if n == 1 || at <= y[0] {
+        return v[0];
+    }
+    if at >= y[n - 1] {
+        return v[n - 1];
+    }
+    let mut j = 0;
+    while y[j + 1] < at {
+        j += 1;
+    }
+    let w = (at - y[j]) / (y[j + 1] - y[j]);
+    v[j] * (1.0 - w) + v[j + 1] * w
+}
+
+fn polymer_cols(molecular: bool) -> Vec<&'static str> {
+    let mut c = vec!["tau_p_xx", "tau_p_yy", "tau_p_xy", "tau_p_xy_se", "n1", "n1_se"];
+    if molecular {
+        c.extend(["stretch", "orientation_angle", "thickness"]);
+    }
+    c
+}
+
+/// Column names of `profile.csv`.
+pub fn profile_header(polymer: bool, molecular: bool) -> Vec<String> {
+    let mut h: Vec<String> = ["t", "y", "u", "v", "rho", "p"].iter().map(|s| s.to_string()).collect();
+    if polymer {
+        h.extend(polymer_cols(molecular).iter().map(|s| s.to_string()));
+    }
+    h
+}
+
+/// Column names of `history.csv`.
+pub fn history_header(polymer: bool, molecular: bool, probes: &[f64]) -> Vec<String> {
+    let mut h: Vec<String> = ["t", "wall_shear_stress_bottom", "wall_shear_stress_top"].iter().map(|s| s.to_string()).collect();
+    for y in probes {
+        h.push(format!("u_y{y}"));
+        if polymer {
+            for c in polymer_cols(molecular) {
+                h.push(format!("{c}_y{y}"));
+            }
+        }
+    }
+    h
+}
+
+impl Frame {
+    fn profile_rows(&self) -> Vec<Vec<f64>> {
+        (0..self.y.len())
+            .map(|i| {
+                let mut r = vec![self.t, self.y[i], self.u[i], self.v[i], self.rho[i], self.p[i]];
+                if !self.tau.is_empty() {
+                    r.extend_from_slice(&self.tau[i]);
+                }
+                if !self.mol.is_empty() {
+                    r.extend_from_slice(&self.mol[i]);
+                }
+                r
+            })
+            .collect()
+    }
+
+    fn history_row(&self, probes: &[f64]) -> Vec<f64> {
+        let mut r = vec![self.t, self.wall.0, self.wall.1];
+        let col = |k: usize, src: &Vec<[f64; 6]>| src.iter().map(|a| a[k]).collect::<Vec<_>>();
+        let colm = |k: usize| self.mol.iter().map(|a| a[k]).collect::<Vec<_>>();
+        for &yp in probes {
+            r.push(interp(&self.y, &self.u, yp));
+            if !self.tau.is_empty() {
+                for k in 0..6 {
+                    r.push(interp(&self.y, &col(k, &self.tau), yp));
+                }
+            }
+            if !self.mol.is_empty() {
+                for k in 0..3 {
+                    r.push(interp(&self.y, &colm(k), yp));
+                }
+            }
+        }
+        r
+    }
+}
+
+/// Per-point polymer output (τ in η₀U/L with SEs, and molecular info) for `points`.
+fn point_polymer(pc: &PolymerCoupling, molecular: bool) -> (Vec<[f64; 6]>, Vec<[f64; 3]>) {
+    use rayon::prelude::*;
+    let g = pc.g_p;
+    (0..pc.points())
+        .into_par_iter()
+        .map(|p| {
+            let e = pc.estimate(p);
+            let t = [g * e.tau[0], g * e.tau[1], g * e.tau[3], g * e.tau_se[3], g * e.n1, g * e.n1_se];
+            let m = if molecular {
+                let m = pc.molecular(p);
+                [m.stretch, m.orientation_angle, m.thickness]
+            } else {
+                [0.0; 3]
+            };
+            (t, m)
+        })
+        .unzip()
+}
+
+/// The SPH configuration a channel scene describes (G_p enters the sound speed).
+pub fn sph_config(scene: &ChannelScene) -> ChannelConfig {
+    let mut cfg = match scene.kind {
+        ChannelKind::Couette => ChannelConfig::couette(scene.re, scene.particles_across),
+        ChannelKind::Poiseuille => ChannelConfig::poiseuille(scene.re, scene.particles_across),
+    };
+    cfg.kind = match scene.kind {
+        ChannelKind::Couette => FlowKind::Couette,
+        ChannelKind::Poiseuille => FlowKind::Poiseuille,
+    };
+    cfg.eta_s = scene.beta;
+    cfg.kernel = match scene.kernel {
+        KernelChoice::Quintic => Kernel::Quintic,
+        KernelChoice::WendlandC2 => Kernel::WendlandC2,
+    };
+    if let Some(c) = scene.columns {
+        cfg.columns = c;
+    }
+    cfg.dt = scene.dt;
+    cfg.allow_unstable_dt = scene.allow_unstable_dt;
+    cfg.density_error_limit = scene.density_error_limit;
+    if let (Some(p), Some(wi)) = (&scene.polymer, scene.wi) {
+        cfg.g_p = stress_prefactor(p, wi, scene.beta);
+    }
+    cfg
+}
+
+/// A channel simulation of either kind, stepping and sampling frames.
+pub enum ChannelRun {
+    Sph { sim: Box<ChannelSim>, polymer: Option<PolymerCoupling> },
+    OneD(Box<Channel1d>),
+}
+
+fn sph_kappa(sim: &ChannelSim) -> Vec<Mat3> {
+    let k = sim.kappa();
+    (0..k.xx.len()).map(|i| kappa2(k.xx[i], k.xy[i], k.yx[i], k.yy[i])).collect()
+}
+
+impl ChannelRun {
+    /// Build the solver a scene asks for.
+    pub fn new(scene: &ChannelScene) -> Result<Self, RunError> {
+        match scene.solver {
+            ChannelSolver::Channel1d => Ok(ChannelRun::OneD(Box::new(Channel1d::new(scene)))),
+            ChannelSolver::Sph => {
+                let sim = ChannelSim::new(&sph_config(scene)).map_err(|e| RunError::Other(format!("SPH set-up: {e}")))?;
+                let polymer = match (&scene.polymer, scene.wi) {
+                    (Some(p), Some(wi)) => Some(PolymerCoupling::new(p, sim.fluid_count(), wi, scene.beta, &sph_kappa(&sim))),
+                    _ => None,
+                };
+                Ok(ChannelRun::Sph { sim: Box::new(sim), polymer })
+            }
+        }
+    }
+
+    /// Simulated time (L/U).
+    pub fn time(&self) -> f64 {
+        match self {
+            ChannelRun::Sph { sim, .. } => sim.time(),
+            ChannelRun::OneD(c) => c.t,
+        }
+    }
+
+    /// Flow time step (L/U).
+    pub fn dt(&self) -> f64 {
+        match self {
+            ChannelRun::Sph { sim, .. } => sim.dt(),
+            ChannelRun::OneD(c) => c.dt,
+        }
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        match self {
+            ChannelRun::Sph { sim, .. } => sim.step_count(),
+            ChannelRun::OneD(c) => c.steps,
+        }
+    }
+
+    /// The polymer coupling, if any.
+    pub fn polymer(&self) -> Option<&PolymerCoupling> {
+        match self {
+            ChannelRun::Sph { polymer, .. } => polymer.as_ref(),
+            ChannelRun::OneD(c) => c.polymer.as_ref(),
+        }
+    }
+
+    /// One flow step (and the polymer update it triggers).
+    pub fn step(&mut self) -> Result<(), RunError> {
+        let t = self.time();
+        let perr = |e| RunError::Polymer { t, units: "L/U", source: e };
+        match self {
+            ChannelRun::OneD(c) => c.step().map_err(perr),
+            ChannelRun::Sph { sim, polymer } => {
+                sim.step().map_err(|e| RunError::Other(format!("SPH step failed at t = {t:.6} (L/U): {e}")))?;
+                if let Some(pc) = polymer.as_mut() {
+                    let k = sph_kappa(sim);
+                    let dt = sim.dt();
+                    if pc.after_flow_step(&k, dt).map_err(|e| {
+                        let pos = match &e {
+                            crate::polymer::PolymerError::NotConverged { point, .. }
+                            | crate::polymer::PolymerError::OverExtended { point, .. }
+                            | crate::polymer::PolymerError::NonFinite { point, .. }
+                            | crate::polymer::PolymerError::SingularFlowTerm { point, .. } => *point,
+                        };
+                        let (x, y) = (sim.particles().x()[pos], sim.particles().y()[pos]);
+                        RunError::Other(format!(
+                            "polymer integration failed at t = {t:.6} (L/U), particle {pos} at (x, y) = ({x:.5}, {y:.5}): {e}"
+                        ))
+                    })? {
+                        let s = pc.stress_components();
+                        let tau = sim.tau_mut();
+                        for (i, v) in s.iter().enumerate() {
+                            tau.xx[i] = v[0];
+                            tau.yy[i] = v[1];
+                            tau.xy[i] = v[2];
+                        }
+                        sim.sync_wall_tau().map_err(|e| RunError::Other(format!("wall stress: {e}")))?;
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Sample a frame with `bins` bins (SPH) or at the cell centres (1-D).
+    pub fn frame(&self, scene: &ChannelScene, bins: usize) -> Frame {
+        let molecular = scene.molecular;
+        match self {
+            ChannelRun::OneD(c) => {
+                let n = c.n;
+                let y: Vec<f64> = (0..n).map(|j| (j as f64 + 0.5) * c.dy).collect();
+                let (tau, mol) = match &c.polymer {
+                    Some(pc) => point_polymer(pc, molecular),
+                    None => (vec![], vec![]),
+                };
+                Frame {
+                    t: c.t,
+                    u: c.u_centres(),
+                    v: vec![0.0; n],
+                    rho: vec![c.re; n],
+                    p: vec![0.0; n],
+                    tau,
+                    mol: if molecular { mol } else { vec![] },
+                    wall: c.wall_shear_stress(),
+                    y,
+                }
+            }
+            ChannelRun::Sph { sim, polymer } => {
+                let rows = sim.profile(bins);
+                let y: Vec<f64> = rows.iter().map(|r| r.y).collect();
+                let u: Vec<f64> = rows.iter().map(|r| r.u).collect();
+                let mut tau = vec![];
+                let mut mol = vec![];
+                if let Some(pc) = polymer {
+                    let (pt, pm) = point_polymer(pc, molecular);
+                    let ys = sim.particles().y();
+                    let mut sum = vec![[0.0; 6]; bins];
+                    let mut msum = vec![[0.0; 3]; bins];
+                    let mut cnt = vec![0usize; bins];
+                    for i in 0..pt.len() {
+                        let b = ((ys[i] * bins as f64).floor().max(0.0) as usize).min(bins - 1);
+                        cnt[b] += 1;
+                        for k in 0..6 {
+                            sum[b][k] += pt[i][k];
+                        }
+                        for k in 0..3 {
+                            msum[b][k] += pm[i][k];
+                        }
+                    }
+                    for b in 0..bins {
+                        let c = cnt[b].max(1) as f64;
+                        for k in 0..6 {
+                            sum[b][k] /= c;
+                        }
+                        for k in 0..3 {
+                            msum[b][k] /= c;
+                        }
+                    }
+                    tau = sum;
+                    if molecular {
+                        mol = msum;
+                    }
+                }
+                // wall stress: quadratic through the wall value and the first two bin centres
+                let h = 1.0 / bins as f64;
+                let top_u = match scene.kind {
+                    ChannelKind::Couette => 1.0,
+                    ChannelKind::Poiseuille => 0.0,
+                };
+                let nb = u.len();
+                let (uy0, uy1, t0, t1) = if nb >= 2 {
+                    let uy0 = (9.0 * u[0] - u[1]) / (3.0 * h);
+                    let uy1 = (8.0 * top_u - 9.0 * u[nb - 1] + u[nb - 2]) / (3.0 * h);
+                    let (t0, t1) = if tau.len() >= 2 {
+                        (1.5 * tau[0][2] - 0.5 * tau[1][2], 1.5 * tau[nb - 1][2] - 0.5 * tau[nb - 2][2])
+                    } else {
+                        (0.0, 0.0)
+                    };
+                    (uy0, uy1, t0, t1)
+                } else {
+                    (0.0, 0.0, 0.0, 0.0)
+                };
+                Frame {
+                    t: sim.time(),
+                    v: rows.iter().map(|r| r.v).collect(),
+                    rho: rows.iter().map(|r| r.rho).collect(),
+                    p: rows.iter().map(|r| r.p).collect(),
+                    wall: (scene.beta * uy0 + t0, scene.beta * uy1 + t1),
+                    tau,
+                    mol,
+                    y,
+                    u,
+                }
+            }
+        }
+    }
+}
+
+/// Run a channel scene, writing `profile.csv` and `history.csv` into `out_dir`.
+pub fn run(scene: &ChannelScene, out_dir: &Path, monitor: &mut dyn Monitor) -> Result<RunSummary, RunError> {
+    let start = Instant::now();
+    let mut run = ChannelRun::new(scene)?;
+    if let ChannelRun::Sph { sim, .. } = &run {
+        let l = sim.limits();
+        monitor.message(&format!(
+            "SPH: {} fluid particles, h = {:.5}, c = {:.4}, dt limits CFL {:.3e} viscous {:.3e} body {:.3e}; dt = {:.3e} ({} limit)",
+            sim.fluid_count(),
+            l.h,
+            l.sound_speed,
+            l.cfl,
+            l.viscous,
+            l.body_force,
+            l.dt,
+            l.limiting()
+        ));
+        if let Some(w) = sim.dt_warning() {
+            monitor.message(&format!("warning: {w}"));
+        }
+    }
+    if let (Some(p), Some(wi)) = (&scene.polymer, scene.wi) {
+        let g = stress_prefactor(p, wi, scene.beta);
+        let c = p.zero_shear_factor();
+        monitor.message(&format!(
+            "polymer: M = {}, {:?}, N_f = {}, {:?}, substeps {}; G_p = {:.6} η₀U/L, C = {:.6}, zero-shear η_p = {:.6} η₀, λ₁ = {:.6} L/U",
+            p.beads,
+            p.spring,
+            p.fields,
+            p.scheme,
+            p.substeps,
+            g,
+            c,
+            g * wi * c,
+            wi * p.longest_relaxation()
+        ));
+    }
+    std::fs::create_dir_all(out_dir).map_err(|e| RunError::io(out_dir, e))?;
+    let polymer = scene.polymer.is_some();
+    let bins = match scene.solver {
+        ChannelSolver::Sph => scene.bins,
+        ChannelSolver::Channel1d => scene.particles_across,
+    };
+    let ppath = out_dir.join("profile.csv");
+    let hpath = out_dir.join("history.csv");
+    let sig = scene.significant_figures;
+    let mut prof = CsvOut::create(&ppath, &profile_header(polymer, scene.molecular), sig).map_err(|e| RunError::io(&ppath, e))?;
+    let mut hist = CsvOut::create(&hpath, &history_header(polymer, scene.molecular, &scene.probes), sig).map_err(|e| RunError::io(&hpath, e))?;
+    let mut files = vec![ppath.clone(), hpath.clone()];
+    let mut write = |run: &ChannelRun, k: usize| -> Result<(), RunError> {
+        let f = run.frame(scene, bins);
+        for r in f.profile_rows() {
+            prof.row(&r).map_err(|e| RunError::io(&ppath, e))?;
+        }
+        hist.row(&f.history_row(&scene.probes)).map_err(|e| RunError::io(&hpath, e))?;
+        if scene.vtk {
+            if let ChannelRun::Sph { sim, polymer } = run {
+                let path = out_dir.join(format!("particles_{k:05}.vtu"));
+                crate::output::vtk::write_particles(&path, sim.particles(), sim.fluid_count(), polymer.is_some())
+                    .map_err(|e| RunError::io(&path, e))?;
+            }
+        }
+        Ok(())
+    };
+    write(&run, 0)?;
+    let total = (scene.t_end / run.dt()).ceil() as u64;
+    let mut k_out = 1usize;
+    let mut stop = StopReason::Completed;
+    let eps = 1e-9 * run.dt();
+    while run.time() < scene.t_end - eps {
+        run.step()?;
+        if run.time() >= k_out as f64 * scene.output_interval - eps || run.time() >= scene.t_end - eps {
+            write(&run, k_out)?;
+            while k_out as f64 * scene.output_interval <= run.time() + eps {
+                k_out += 1;
+            }
+            monitor.progress(run.steps(), total);
+        }
+        if stop_requested() {
+            stop = StopReason::Interrupted;
+            break;
+        }
+    }
+    if scene.vtk {
+        files.push(out_dir.join("particles_*.vtu"));
+    }
+    Ok(RunSummary {
+        steps: run.steps(),
+        t_reached: run.time(),
+        wall_seconds: start.elapsed().as_secs_f64(),
+        stop,
+        mean_sweeps: run.polymer().map(|p| p.sweeps.mean()).unwrap_or(0.0),
+        files,
+    })
+}

@@ -1,0 +1,519 @@
+//! The periodic plane channel: start-up Couette and Poiseuille flow (METHOD.md §4.6, §6.2).
+//!
+//! Geometry and units (METHOD.md §1.4): walls at `y = 0` and `y = 1`, periodic in `x` with
+//! width `L_x = N_x Δx`, `Δx = 1/N_y`; `ρ₀ = Re`, `η₀ = 1`, `η_s = β`. Fluid particles start
+//! at rest on the lattice `((i + ½)Δx, (j + ½)Δx)`, `i < N_x`, `j < N_y`, with mass `ρ₀Δx²`;
+//! `layers` rows of wall particles continue the lattice beyond each wall.
+//!
+//! * **Couette**: the top wall moves at `U = 1` from `t = 0⁺` (impulsive start), the bottom
+//!   wall is fixed, no body force.
+//! * **Poiseuille**: both walls fixed, body force per unit mass `g = 8/Re` in `x` (so `ρ₀ g = 8`
+//!   and the steady Newtonian centreline speed is 1).
+//!
+//! The sound speed follows METHOD.md §4.4 with `U = L = 1`, `ν₀ = 1/Re`, `|f| = g`, the
+//! polymer modulus `G_p` passed in by the coupling, and `δ = 0.01`.
+//!
+//! This module only builds and runs the simulation and exposes its data; writing files and
+//! parsing scenes are done by the caller.
+
+use super::equations::{sound_speed, EquationOfState, FluidParams, SoundSpeedInputs};
+use super::integrator::{SphSystem, StabilityGuard, TimeStepLimits};
+use super::kernel::Kernel;
+use super::particles::{ParticleInit, ParticleKind, Particles};
+use super::walls::{layers_for_support, push_wall_particles, WallLattice, WallSet, DEFAULT_BETA_MAX};
+use super::{invalid, SphError};
+use serde::{Deserialize, Serialize};
+
+/// Which channel flow.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum FlowKind {
+    /// Lid-driven: top wall at speed 1, bottom fixed, no body force.
+    Couette,
+    /// Body-force driven between fixed walls, `g = 8/Re`.
+    Poiseuille,
+}
+
+/// Target relative density variation `δ` of the sound-speed rule (METHOD.md §4.4).
+pub const SOUND_SPEED_DELTA: f64 = 0.01;
+
+/// Channel configuration. [`ChannelConfig::default`] gives a Newtonian Couette start-up at
+/// `Re = 1`, 40 particles across.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct ChannelConfig {
+    /// Couette or Poiseuille.
+    pub kind: FlowKind,
+    /// Reynolds number `Re = ρ₀UL/η₀` (= `ρ₀`). Must be positive.
+    pub re: f64,
+    /// Solvent viscosity ratio `β = η_s/η₀` in `[0, 1]` (1 for a Newtonian fluid).
+    pub eta_s: f64,
+    /// Fluid particles across the channel, `N_y` (`Δx = 1/N_y`). At least 4.
+    pub particles_across: usize,
+    /// Particle columns `N_x` (strip width `N_x Δx`). At least `⌈2 r_c/Δx⌉` (6 for both
+    /// kernels) so that the minimum image is valid; default 10 (METHOD.md §6.2).
+    pub columns: usize,
+    /// Kernel (quintic with `h = Δx`, or Wendland C2 with `h = 1.5Δx`).
+    pub kernel: Kernel,
+    /// Requested time step; `None` uses the smallest stability limit.
+    pub dt: Option<f64>,
+    /// Accept a requested `dt` above the stability limit (a warning is then returned by
+    /// [`ChannelSim::dt_warning`]).
+    pub allow_unstable_dt: bool,
+    /// Polymer elastic modulus `G_p`, used only in the sound speed (default 0).
+    pub g_p: f64,
+    /// Bound on `|ρ/ρ₀ − 1|` checked after every step (default 0.05).
+    pub density_error_limit: f64,
+    /// Equation of state (default linear, Morris 1997).
+    pub eos: EquationOfState,
+    /// First-order correction of `κ` (default on).
+    pub kappa_correction: bool,
+    /// Clip of the Morris artificial-velocity factor (default
+    /// [`crate::sph::walls::DEFAULT_BETA_MAX`]; Morris et al. used 1.5, see
+    /// [`crate::sph::walls`] for why that is not the default).
+    pub beta_max: f64,
+    /// Wall layers per wall; `None` = `max(3, ⌈r_c/Δx⌉)`.
+    pub wall_layers: Option<usize>,
+    /// Regulariser `ε` of the Morris term (`r² + ε²h²`; default 0, Morris used 0.1).
+    pub viscous_epsilon: f64,
+}
+
+impl Default for ChannelConfig {
+    fn default() -> Self {
+        ChannelConfig {
+            kind: FlowKind::Couette,
+            re: 1.0,
+            eta_s: 1.0,
+            particles_across: 40,
+            columns: 10,
+            kernel: Kernel::Quintic,
+            dt: None,
+            allow_unstable_dt: false,
+            g_p: 0.0,
+            density_error_limit: 0.05,
+            eos: EquationOfState::Linear,
+            kappa_correction: true,
+            beta_max: DEFAULT_BETA_MAX,
+            wall_layers: None,
+            viscous_epsilon: 0.0,
+        }
+    }
+}
+
+impl ChannelConfig {
+    /// Newtonian start-up Couette flow at `re` with `particles_across` particles across.
+    pub fn couette(re: f64, particles_across: usize) -> Self {
+        ChannelConfig {
+            kind: FlowKind::Couette,
+            re,
+            particles_across,
+            ..Self::default()
+        }
+    }
+
+    /// Newtonian start-up Poiseuille flow at `re` with `particles_across` particles across.
+    pub fn poiseuille(re: f64, particles_across: usize) -> Self {
+        ChannelConfig {
+            kind: FlowKind::Poiseuille,
+            re,
+            particles_across,
+            ..Self::default()
+        }
+    }
+
+    /// Lattice spacing `Δx = 1/N_y`.
+    pub fn spacing(&self) -> f64 {
+        1.0 / self.particles_across as f64
+    }
+
+    /// Body force per unit mass in `x`: `8/Re` for Poiseuille, 0 for Couette.
+    pub fn body_force(&self) -> f64 {
+        match self.kind {
+            FlowKind::Couette => 0.0,
+            FlowKind::Poiseuille => 8.0 / self.re,
+        }
+    }
+
+    /// Smallest admissible column count, `⌈2 r_c/Δx⌉`.
+    pub fn min_columns(&self) -> usize {
+        let support_over_dx = self.kernel.support_factor() * self.kernel.h_over_dx();
+        ((2.0 * support_over_dx) - 1e-9).ceil() as usize
+    }
+
+    /// Check every field's range.
+    pub fn validate(&self) -> Result<(), SphError> {
+        if !(self.re.is_finite() && self.re > 0.0) {
+            return Err(invalid("re", self.re, "must be positive and finite"));
+        }
+        if !(self.eta_s.is_finite() && (0.0..=1.0).contains(&self.eta_s)) {
+            return Err(invalid("eta_s", self.eta_s, "the viscosity ratio beta must lie in [0, 1]"));
+        }
+        if self.particles_across < 4 {
+            return Err(invalid("particles_across", self.particles_across, "must be at least 4"));
+        }
+        if self.columns < self.min_columns() {
+            return Err(invalid(
+                "columns",
+                self.columns,
+                &format!(
+                    "must be at least {} (twice the kernel support in lattice spacings)",
+                    self.min_columns()
+                ),
+            ));
+        }
+        if !(self.g_p.is_finite() && self.g_p >= 0.0) {
+            return Err(invalid("g_p", self.g_p, "must be finite and non-negative"));
+        }
+        if !(self.density_error_limit.is_finite() && self.density_error_limit > 0.0) {
+            return Err(invalid(
+                "density_error_limit",
+                self.density_error_limit,
+                "must be positive and finite",
+            ));
+        }
+        if let Some(dt) = self.dt {
+            if !(dt.is_finite() && dt > 0.0) {
+                return Err(invalid("dt", dt, "must be positive and finite"));
+            }
+        }
+        if !(self.beta_max >= 1.0) {
+            return Err(invalid("beta_max", self.beta_max, "must be at least 1"));
+        }
+        if !(self.viscous_epsilon.is_finite() && self.viscous_epsilon >= 0.0) {
+            return Err(invalid("viscous_epsilon", self.viscous_epsilon, "must be finite and non-negative"));
+        }
+        if let Some(l) = self.wall_layers {
+            let need = self.needed_layers();
+            if l < need {
+                return Err(invalid(
+                    "wall_layers",
+                    l,
+                    &format!("must be at least {need} to fill the kernel support"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn needed_layers(&self) -> usize {
+        let dx = self.spacing();
+        let h = self.kernel.h_over_dx() * dx;
+        layers_for_support(self.kernel.support_radius(h), dx)
+    }
+}
+
+/// One `y`-bin of a channel profile (averages over the fluid particles in the bin).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProfileRow {
+    /// Bin centre.
+    pub y: f64,
+    /// Mean `v_x`.
+    pub u: f64,
+    /// Mean `v_y`.
+    pub v: f64,
+    /// Mean density.
+    pub rho: f64,
+    /// Mean pressure.
+    pub p: f64,
+    /// Number of particles in the bin (all means are NaN when 0).
+    pub count: usize,
+}
+
+/// Read-only view of `κ` at the fluid particles (`κ_{αβ} = ∂v_α/∂x_β`), current and previous.
+#[derive(Clone, Copy, Debug)]
+pub struct KappaView<'a> {
+    /// `κ_xx`, current.
+    pub xx: &'a [f64],
+    /// `κ_xy`, current.
+    pub xy: &'a [f64],
+    /// `κ_yx`, current.
+    pub yx: &'a [f64],
+    /// `κ_yy`, current.
+    pub yy: &'a [f64],
+    /// `κ_xx` before the last step.
+    pub xx_prev: &'a [f64],
+    /// `κ_xy` before the last step.
+    pub xy_prev: &'a [f64],
+    /// `κ_yx` before the last step.
+    pub yx_prev: &'a [f64],
+    /// `κ_yy` before the last step.
+    pub yy_prev: &'a [f64],
+}
+
+/// Mutable view of `τ_p` at the fluid particles.
+#[derive(Debug)]
+pub struct TauViewMut<'a> {
+    /// `τ_xx`.
+    pub xx: &'a mut [f64],
+    /// `τ_xy`.
+    pub xy: &'a mut [f64],
+    /// `τ_yy`.
+    pub yy: &'a mut [f64],
+}
+
+/// A running channel simulation.
+#[derive(Clone, Debug)]
+pub struct ChannelSim {
+    config: ChannelConfig,
+    system: SphSystem,
+    limits: TimeStepLimits,
+    warning: Option<String>,
+}
+
+impl ChannelSim {
+    /// Build the lattice, walls, parameters and time step from `config`.
+    pub fn new(config: &ChannelConfig) -> Result<Self, SphError> {
+        config.validate()?;
+        let ny = config.particles_across;
+        let nx = config.columns;
+        let dx = config.spacing();
+        let h = config.kernel.h_over_dx() * dx;
+        let rho0 = config.re;
+        let eta0 = 1.0;
+        let mass = rho0 * dx * dx;
+        let g = config.body_force();
+        let c = sound_speed(&SoundSpeedInputs {
+            velocity: 1.0,
+            length: 1.0,
+            kinematic_viscosity: eta0 / rho0,
+            body_force: g,
+            elastic_modulus: config.g_p,
+            rho0,
+            delta: SOUND_SPEED_DELTA,
+        })?;
+        let (limits, warning) = TimeStepLimits::new(h, c, rho0, eta0, g)?
+            .with_requested(config.dt, config.allow_unstable_dt)?;
+        let walls = WallSet {
+            y_bottom: 0.0,
+            y_top: 1.0,
+            bottom_speed: 0.0,
+            top_speed: match config.kind {
+                FlowKind::Couette => 1.0,
+                FlowKind::Poiseuille => 0.0,
+            },
+            beta_max: config.beta_max,
+        };
+        let layers = config.wall_layers.unwrap_or_else(|| config.needed_layers());
+        let mut particles = Particles::with_capacity(nx * (ny + 2 * layers));
+        for j in 0..ny {
+            for i in 0..nx {
+                particles.push(ParticleInit {
+                    kind: ParticleKind::Fluid,
+                    x: (i as f64 + 0.5) * dx,
+                    y: (j as f64 + 0.5) * dx,
+                    vx: 0.0,
+                    vy: 0.0,
+                    rho: rho0,
+                    mass,
+                })?;
+            }
+        }
+        push_wall_particles(
+            &mut particles,
+            &walls,
+            &WallLattice {
+                columns: nx,
+                dx,
+                layers,
+                rho0,
+                mass,
+            },
+        )?;
+        let params = FluidParams {
+            rho0,
+            eta_s: config.eta_s,
+            sound_speed: c,
+            eos: config.eos,
+            body_force: [g, 0.0],
+            kernel: config.kernel,
+            h,
+            kappa_correction: config.kappa_correction,
+            viscous_epsilon: config.viscous_epsilon,
+        };
+        let guard = StabilityGuard {
+            density_error_limit: config.density_error_limit,
+        };
+        let system = SphSystem::new(particles, walls, params, nx as f64 * dx, guard)?;
+        Ok(ChannelSim {
+            config: config.clone(),
+            system,
+            limits,
+            warning,
+        })
+    }
+
+    /// One step of size [`ChannelSim::dt`].
+    pub fn step(&mut self) -> Result<(), SphError> {
+        self.system.step(self.limits.dt)
+    }
+
+    /// Step until `time() ≥ t_end` (to within `10⁻⁹ dt`), shortening the last step so that
+    /// the run ends exactly at `t_end`. Returns the number of steps taken.
+    pub fn advance_to(&mut self, t_end: f64) -> Result<u64, SphError> {
+        if !t_end.is_finite() {
+            return Err(invalid("t_end", t_end, "must be finite"));
+        }
+        let dt = self.limits.dt;
+        let mut n = 0;
+        while self.time() < t_end - 1e-9 * dt {
+            let step = (t_end - self.time()).min(dt);
+            self.system.step(step)?;
+            n += 1;
+        }
+        Ok(n)
+    }
+
+    /// The configuration this simulation was built from.
+    pub fn config(&self) -> &ChannelConfig {
+        &self.config
+    }
+
+    /// Simulated time.
+    pub fn time(&self) -> f64 {
+        self.system.time()
+    }
+
+    /// Steps taken.
+    pub fn step_count(&self) -> u64 {
+        self.system.steps()
+    }
+
+    /// The time step in use.
+    pub fn dt(&self) -> f64 {
+        self.limits.dt
+    }
+
+    /// The three stability limits, the sound speed and the step in use.
+    pub fn limits(&self) -> &TimeStepLimits {
+        &self.limits
+    }
+
+    /// The warning produced when `allow_unstable_dt` let a too-large `dt` through.
+    pub fn dt_warning(&self) -> Option<&str> {
+        self.warning.as_deref()
+    }
+
+    /// Lattice spacing `Δx`.
+    pub fn spacing(&self) -> f64 {
+        self.config.spacing()
+    }
+
+    /// The underlying SPH system.
+    pub fn system(&self) -> &SphSystem {
+        &self.system
+    }
+
+    /// The underlying SPH system, mutable (for the polymer coupling).
+    pub fn system_mut(&mut self) -> &mut SphSystem {
+        &mut self.system
+    }
+
+    /// All particles (fluid first).
+    pub fn particles(&self) -> &Particles {
+        self.system.particles()
+    }
+
+    /// All particles, mutable; call [`ChannelSim::refresh`] after moving particles or changing
+    /// velocities.
+    pub fn particles_mut(&mut self) -> &mut Particles {
+        self.system.particles_mut()
+    }
+
+    /// Rebuild neighbour lists and `κ` after external edits.
+    pub fn refresh(&mut self) -> Result<(), SphError> {
+        self.system.refresh()
+    }
+
+    /// Number of fluid particles (indices `0..fluid_count()`).
+    pub fn fluid_count(&self) -> usize {
+        self.system.particles().fluid_count()
+    }
+
+    /// `κ` at the fluid particles, current and previous.
+    pub fn kappa(&self) -> KappaView<'_> {
+        let p = self.system.particles();
+        let n = p.fluid_count();
+        KappaView {
+            xx: &p.kxx()[..n],
+            xy: &p.kxy()[..n],
+            yx: &p.kyx()[..n],
+            yy: &p.kyy()[..n],
+            xx_prev: &p.kxx_prev()[..n],
+            xy_prev: &p.kxy_prev()[..n],
+            yx_prev: &p.kyx_prev()[..n],
+            yy_prev: &p.kyy_prev()[..n],
+        }
+    }
+
+    /// `τ_p` at the fluid particles, mutable. After writing, call
+    /// [`ChannelSim::sync_wall_tau`] before the next step.
+    pub fn tau_mut(&mut self) -> TauViewMut<'_> {
+        let p = self.system.particles_mut();
+        let n = p.fluid_count();
+        let (xx, xy, yy) = p.tau_mut();
+        TauViewMut {
+            xx: &mut xx[..n],
+            xy: &mut xy[..n],
+            yy: &mut yy[..n],
+        }
+    }
+
+    /// Copy `τ_p` to the wall particles by the mirror rule.
+    pub fn sync_wall_tau(&mut self) -> Result<(), SphError> {
+        self.system.mirror_wall_tau()
+    }
+
+    /// Default number of profile bins: one per particle layer, `N_y`.
+    pub fn default_bins(&self) -> usize {
+        self.config.particles_across
+    }
+
+    /// Largest `|ρ/ρ₀ − 1|` over the fluid particles.
+    pub fn max_density_deviation(&self) -> f64 {
+        let p = self.system.particles();
+        let rho0 = self.system.params().rho0;
+        p.rho()[..p.fluid_count()]
+            .iter()
+            .map(|&r| (r / rho0 - 1.0).abs())
+            .fold(0.0, f64::max)
+    }
+
+    /// Profile over `n_bins` equal bins of `y ∈ [0, 1]`: means of `v_x, v_y, ρ, p` of the fluid
+    /// particles in each bin (particles outside `[0, 1]` count in the end bins). Empty for
+    /// `n_bins = 0`.
+    pub fn profile(&self, n_bins: usize) -> Vec<ProfileRow> {
+        let mut rows = vec![
+            ProfileRow {
+                y: 0.0,
+                u: 0.0,
+                v: 0.0,
+                rho: 0.0,
+                p: 0.0,
+                count: 0
+            };
+            n_bins
+        ];
+        if n_bins == 0 {
+            return rows;
+        }
+        let p = self.system.particles();
+        for i in 0..p.fluid_count() {
+            let f = p.y()[i] * n_bins as f64;
+            let k = if f <= 0.0 { 0 } else { (f as usize).min(n_bins - 1) };
+            let r = &mut rows[k];
+            r.u += p.vx()[i];
+            r.v += p.vy()[i];
+            r.rho += p.rho()[i];
+            r.p += p.p()[i];
+            r.count += 1;
+        }
+        for (k, r) in rows.iter_mut().enumerate() {
+            r.y = (k as f64 + 0.5) / n_bins as f64;
+            let c = r.count as f64;
+            r.u /= c;
+            r.v /= c;
+            r.rho /= c;
+            r.p /= c;
+        }
+        rows
+    }
+}

@@ -1,0 +1,517 @@
+//! Time marching, time-step limits and the stability guard (METHOD.md §4.5, §4.7).
+//!
+//! **Scheme: symplectic Euler (kick–drift)**, METHOD.md §4.7 option 1:
+//!
+//! `vⁿ⁺¹ = vⁿ + Δt aⁿ`, `xⁿ⁺¹ = xⁿ + Δt vⁿ⁺¹`, `ρⁿ⁺¹ = ρⁿ + Δt (dρ/dt)ⁿ`, `pⁿ⁺¹ = p(ρⁿ⁺¹)`,
+//!
+//! with `aⁿ, (dρ/dt)ⁿ` from the state at `tⁿ` (including `τ_pⁿ`). Wall particles translate
+//! with their wall speed. Why this scheme: every force evaluation needs only the state at one
+//! time level, so the polymer stress enters once per step, exactly where the configuration-field
+//! update of METHOD.md §4.7 produces it; one neighbour build per step serves both `κⁿ⁺¹` and the
+//! next step's rates; and since the viscous limit `Δt ∝ h²` is far below the inertial time
+//! scales in the low-Re channel, the first-order time error (`O(Δt)`, `Δt ≈ 10⁻⁴`) is far below
+//! the spatial error. A KDK variant would need the viscous rate (which depends on `v`) at the
+//! half step and gains nothing here.
+//!
+//! **Order inside [`SphSystem::step`]** (the split METHOD.md §4.7 needs):
+//!
+//! 1. rates from the current state and the current `τ_p` arrays;
+//! 2. kick, drift, density and pressure update; `t ← t + Δt`;
+//! 3. stability guard on `x, y, v, ρ, p` (non-finite values; `|ρ/ρ₀ − 1|` bound);
+//! 4. rebuild the cell and neighbour lists at `xⁿ⁺¹`;
+//! 5. `κ_prev ← κⁿ`, then `κⁿ⁺¹` from `vⁿ⁺¹` at `xⁿ⁺¹`; guard on `κ`.
+//!
+//! The coupling then advances the configuration fields with `(κ_prev, κ)`, writes `τ_pⁿ⁺¹` at
+//! the fluid particles and calls [`SphSystem::mirror_wall_tau`]; the next `step` uses them.
+//!
+//! **Time-step limits** (METHOD.md §4.5): `Δt_CFL = 0.25 h/c`, `Δt_visc = 0.125 h² ρ₀/η₀` with
+//! the *total* viscosity `η₀` (the polymer stress is explicit too), `Δt_f = 0.25 √(h/|f|)`.
+
+use super::equations::{compute_rates, velocity_gradient, FluidParams, Rates};
+use super::kernel::KernelEval;
+use super::neighbors::{CellList, NeighborList, PAR_MIN_LEN};
+use super::particles::{ParticleKind, Particles};
+use super::walls::{mirror_wall_tau, WallSet};
+use super::SphError;
+use rayon::prelude::*;
+
+/// The stability limits on `Δt` and the chosen step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeStepLimits {
+    /// Smoothing length `h` used in the limits.
+    pub h: f64,
+    /// Sound speed `c`.
+    pub sound_speed: f64,
+    /// `0.25 h/c`.
+    pub cfl: f64,
+    /// `0.125 h² ρ₀/η₀` (total viscosity).
+    pub viscous: f64,
+    /// `0.25 √(h/|f|)`; infinite without body force.
+    pub body_force: f64,
+    /// The step in use: the smallest limit unless a step was requested.
+    pub dt: f64,
+}
+
+impl TimeStepLimits {
+    /// Compute the three limits for smoothing length `h`, sound speed `c`, reference density
+    /// `rho0`, total viscosity `eta0` and body-force magnitude `f`; `dt` is set to the smallest.
+    pub fn new(h: f64, c: f64, rho0: f64, eta0: f64, f: f64) -> Result<Self, SphError> {
+        for (name, v) in [("h", h), ("sound_speed", c), ("rho0", rho0), ("eta0", eta0)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(super::invalid(name, v, "must be positive and finite"));
+            }
+        }
+        if !(f.is_finite() && f >= 0.0) {
+            return Err(super::invalid("body_force", f, "magnitude must be finite and non-negative"));
+        }
+        let body_force = if f > 0.0 { 0.25 * (h / f).sqrt() } else { f64::INFINITY };
+        let mut l = TimeStepLimits {
+            h,
+            sound_speed: c,
+            cfl: 0.25 * h / c,
+            viscous: 0.125 * h * h * rho0 / eta0,
+            body_force,
+            dt: 0.0,
+        };
+        l.dt = l.stable();
+        Ok(l)
+    }
+
+    /// The smallest of the three limits.
+    pub fn stable(&self) -> f64 {
+        self.cfl.min(self.viscous).min(self.body_force)
+    }
+
+    /// Name of the smallest limit: `"CFL"`, `"viscous"` or `"body force"`.
+    pub fn limiting(&self) -> &'static str {
+        let s = self.stable();
+        if s == self.cfl {
+            "CFL"
+        } else if s == self.viscous {
+            "viscous"
+        } else {
+            "body force"
+        }
+    }
+
+    /// Apply a requested step: `None` keeps the stable step; a smaller request is used as is;
+    /// a larger one is an error unless `allow_unstable`, in which case it is used and a warning
+    /// is returned for the caller to print.
+    pub fn with_requested(
+        mut self,
+        requested: Option<f64>,
+        allow_unstable: bool,
+    ) -> Result<(Self, Option<String>), SphError> {
+        let Some(dt) = requested else {
+            self.dt = self.stable();
+            return Ok((self, None));
+        };
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(super::invalid("dt", dt, "must be positive and finite"));
+        }
+        let limit = self.stable();
+        let mut warning = None;
+        if dt > limit {
+            if !allow_unstable {
+                return Err(SphError::TimeStepTooLarge {
+                    requested: dt,
+                    limit,
+                    limiting: self.limiting(),
+                });
+            }
+            warning = Some(format!(
+                "warning: time step {dt:e} exceeds the stable limit {limit:e} ({} limit; CFL \
+                 {:e}, viscous {:e}, body force {:e}); the run may blow up",
+                self.limiting(),
+                self.cfl,
+                self.viscous,
+                self.body_force
+            ));
+        }
+        self.dt = dt;
+        Ok((self, warning))
+    }
+}
+
+/// The post-step checks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StabilityGuard {
+    /// Bound on `|ρ/ρ₀ − 1|` at any particle (default 0.05).
+    pub density_error_limit: f64,
+}
+
+impl Default for StabilityGuard {
+    fn default() -> Self {
+        StabilityGuard {
+            density_error_limit: 0.05,
+        }
+    }
+}
+
+impl StabilityGuard {
+    /// Check `x, y, vx, vy, ρ, p` for non-finite values and `|ρ/ρ₀ − 1|` against the bound, at
+    /// every particle; report the lowest offending index.
+    pub fn check_state(&self, p: &Particles, rho0: f64, step: u64) -> Result<(), SphError> {
+        for i in 0..p.len() {
+            let fields: [(&'static str, f64); 6] = [
+                ("x", p.x[i]),
+                ("y", p.y[i]),
+                ("vx", p.vx[i]),
+                ("vy", p.vy[i]),
+                ("rho", p.rho[i]),
+                ("p", p.p[i]),
+            ];
+            for (quantity, value) in fields {
+                if !value.is_finite() {
+                    return Err(SphError::NonFinite {
+                        step,
+                        index: i,
+                        x: p.x[i],
+                        y: p.y[i],
+                        quantity,
+                        value,
+                    });
+                }
+            }
+            let deviation = p.rho[i] / rho0 - 1.0;
+            if deviation.abs() > self.density_error_limit {
+                return Err(SphError::DensityDeviation {
+                    step,
+                    index: i,
+                    x: p.x[i],
+                    y: p.y[i],
+                    deviation,
+                    limit: self.density_error_limit,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Check `κ` at the fluid particles for non-finite values.
+    pub fn check_kappa(&self, p: &Particles, step: u64) -> Result<(), SphError> {
+        for i in 0..p.fluid_count() {
+            let fields: [(&'static str, f64); 4] = [
+                ("kappa_xx", p.kxx[i]),
+                ("kappa_xy", p.kxy[i]),
+                ("kappa_yx", p.kyx[i]),
+                ("kappa_yy", p.kyy[i]),
+            ];
+            for (quantity, value) in fields {
+                if !value.is_finite() {
+                    return Err(SphError::NonFinite {
+                        step,
+                        index: i,
+                        x: p.x[i],
+                        y: p.y[i],
+                        quantity,
+                        value,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Wrap `x` into `[0, lx)`; NaN stays NaN (the guard reports it).
+#[inline(always)]
+fn wrap(x: f64, lx: f64) -> f64 {
+    let mut x = x;
+    if x >= lx {
+        x -= lx;
+    } else if x < 0.0 {
+        x += lx;
+    }
+    if !(x >= 0.0 && x < lx) && x.is_finite() {
+        x = x.rem_euclid(lx);
+        if x >= lx {
+            x = 0.0;
+        }
+    }
+    x
+}
+
+/// A complete SPH state with its neighbour data: particles, walls, parameters, cell and pair
+/// lists, scratch arrays, time and step counter. See the module documentation for
+/// [`SphSystem::step`].
+#[derive(Clone, Debug)]
+pub struct SphSystem {
+    particles: Particles,
+    walls: WallSet,
+    params: FluidParams,
+    kernel: KernelEval,
+    guard: StabilityGuard,
+    cells: CellList,
+    neighbors: NeighborList,
+    rates: Rates,
+    det: Vec<f64>,
+    lx: f64,
+    time: f64,
+    steps: u64,
+}
+
+impl SphSystem {
+    /// Assemble a system on the strip `[0, lx)` (periodic in `x`). Builds the neighbour lists
+    /// and `κ` at the initial state (and sets `κ_prev = κ`), and runs the guard on it.
+    ///
+    /// Fails on invalid parameters, on particles outside the strip, on a strip narrower than
+    /// twice the kernel support, or on a degenerate initial state.
+    pub fn new(
+        particles: Particles,
+        walls: WallSet,
+        params: FluidParams,
+        lx: f64,
+        guard: StabilityGuard,
+    ) -> Result<Self, SphError> {
+        params.validate()?;
+        walls.validate()?;
+        if !(guard.density_error_limit.is_finite() && guard.density_error_limit > 0.0) {
+            return Err(super::invalid(
+                "density_error_limit",
+                guard.density_error_limit,
+                "must be positive and finite",
+            ));
+        }
+        let kernel = KernelEval::new(params.kernel, params.h);
+        let cells = CellList::new(lx, kernel.radius)?;
+        let n = particles.len();
+        let mut sys = SphSystem {
+            particles,
+            walls,
+            params,
+            kernel,
+            guard,
+            cells,
+            neighbors: NeighborList::new(),
+            rates: Rates::new(n),
+            det: Vec::new(),
+            lx,
+            time: 0.0,
+            steps: 0,
+        };
+        for i in 0..n {
+            let rho = sys.particles.rho[i];
+            sys.particles.p[i] = sys.params.pressure(rho);
+        }
+        sys.guard.check_state(&sys.particles, sys.params.rho0, 0)?;
+        sys.refresh()?;
+        sys.particles.store_kappa_as_previous();
+        Ok(sys)
+    }
+
+    /// Rebuild the cell and neighbour lists and recompute `κ` at the current state, e.g. after
+    /// the particle arrays were edited through [`SphSystem::particles_mut`]. `κ_prev` is left
+    /// unchanged.
+    pub fn refresh(&mut self) -> Result<(), SphError> {
+        self.rebuild_neighbors()?;
+        velocity_gradient(
+            &mut self.particles,
+            &self.neighbors,
+            &self.walls,
+            &self.params,
+            &mut self.det,
+            self.steps,
+        )?;
+        self.guard.check_kappa(&self.particles, self.steps)
+    }
+
+    fn rebuild_neighbors(&mut self) -> Result<(), SphError> {
+        let p = &self.particles;
+        self.cells.build(&p.x, &p.y)?;
+        let n_fluid = p.fluid_count();
+        let kernel = self.kernel;
+        self.neighbors.build(
+            &self.cells,
+            &p.x,
+            &p.y,
+            // Wall particles need only fluid neighbours (continuity of a rigid wall).
+            |a, b| a < n_fluid || b < n_fluid,
+            |r2| kernel.gradient_factor_r2(r2),
+        )
+    }
+
+    /// Advance by `dt` (see the module documentation for the order of operations). On error
+    /// the state is left as it was when the check failed (time and step already advanced).
+    pub fn step(&mut self, dt: f64) -> Result<(), SphError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(super::invalid("dt", dt, "must be positive and finite"));
+        }
+        if self.neighbors.len() != self.particles.len() {
+            return Err(SphError::InconsistentParticles(
+                "particles were added since the last neighbour build; call refresh()".into(),
+            ));
+        }
+        compute_rates(
+            &self.particles,
+            &self.neighbors,
+            &self.walls,
+            &self.params,
+            &mut self.rates,
+        );
+        self.kick_drift(dt);
+        self.time += dt;
+        self.steps += 1;
+        self.guard
+            .check_state(&self.particles, self.params.rho0, self.steps)?;
+        self.rebuild_neighbors()?;
+        self.particles.store_kappa_as_previous();
+        velocity_gradient(
+            &mut self.particles,
+            &self.neighbors,
+            &self.walls,
+            &self.params,
+            &mut self.det,
+            self.steps,
+        )?;
+        self.guard.check_kappa(&self.particles, self.steps)
+    }
+
+    fn kick_drift(&mut self, dt: f64) {
+        let lx = self.lx;
+        let params = self.params;
+        let Particles {
+            x,
+            y,
+            vx,
+            vy,
+            rho,
+            p,
+            kind,
+            ..
+        } = &mut self.particles;
+        let kind: &[ParticleKind] = kind;
+        let r = &self.rates;
+        (
+            x.par_iter_mut(),
+            y.par_iter_mut(),
+            vx.par_iter_mut(),
+            vy.par_iter_mut(),
+            rho.par_iter_mut(),
+            p.par_iter_mut(),
+        )
+            .into_par_iter()
+            .enumerate()
+            .with_min_len(PAR_MIN_LEN)
+            .for_each(|(i, (x, y, vx, vy, rho, p))| {
+                if kind[i] == ParticleKind::Fluid {
+                    *vx += dt * r.ax[i];
+                    *vy += dt * r.ay[i];
+                    *y += dt * *vy;
+                }
+                // Wall particles translate rigidly with their (constant) wall speed.
+                *x = wrap(*x + dt * *vx, lx);
+                *rho += dt * r.drho[i];
+                *p = params.pressure(*rho);
+            });
+    }
+
+    /// Set the wall particles' `τ_p` by the mirror rule ([`crate::sph::walls::mirror_wall_tau`]).
+    /// Call after writing `τ_p` at the fluid particles and before the next [`SphSystem::step`].
+    pub fn mirror_wall_tau(&mut self) -> Result<(), SphError> {
+        mirror_wall_tau(&mut self.particles, &self.cells, &self.walls)
+    }
+
+    /// The particles.
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+
+    /// The particles, mutable. After changing positions or velocities call
+    /// [`SphSystem::refresh`] so that the neighbour lists and `κ` match the new state.
+    pub fn particles_mut(&mut self) -> &mut Particles {
+        &mut self.particles
+    }
+
+    /// Wall geometry and motion.
+    pub fn walls(&self) -> &WallSet {
+        &self.walls
+    }
+
+    /// Fluid parameters.
+    pub fn params(&self) -> &FluidParams {
+        &self.params
+    }
+
+    /// The kernel bound to `h`.
+    pub fn kernel(&self) -> &KernelEval {
+        &self.kernel
+    }
+
+    /// The stability guard in use.
+    pub fn guard(&self) -> &StabilityGuard {
+        &self.guard
+    }
+
+    /// The neighbour lists at the current positions.
+    pub fn neighbors(&self) -> &NeighborList {
+        &self.neighbors
+    }
+
+    /// The cell list at the current positions.
+    pub fn cells(&self) -> &CellList {
+        &self.cells
+    }
+
+    /// The rates computed in the last step (at the state before it).
+    pub fn rates(&self) -> &Rates {
+        &self.rates
+    }
+
+    /// Normalised determinants `4 det M/(tr M)²` of the gradient correction, per fluid particle.
+    pub fn correction_determinants(&self) -> &[f64] {
+        &self.det
+    }
+
+    /// Strip width.
+    pub fn lx(&self) -> f64 {
+        self.lx
+    }
+
+    /// Simulated time.
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_maps_into_strip() {
+        let lx = 0.25;
+        for (x, want) in [(0.3, 0.05), (-0.01, 0.24), (0.1, 0.1), (0.0, 0.0), (1.1, 0.1)] {
+            let w = wrap(x, lx);
+            assert!((w - want).abs() < 1e-12 && (0.0..lx).contains(&w), "{x} -> {w}");
+        }
+        assert!(wrap(-1e-18, lx) < lx);
+        assert!(wrap(f64::NAN, lx).is_nan());
+    }
+
+    #[test]
+    fn limits_and_requests() {
+        let l = TimeStepLimits::new(0.025, 10.0, 1.0, 1.0, 8.0).unwrap();
+        assert!((l.cfl - 0.25 * 0.025 / 10.0).abs() < 1e-15);
+        assert!((l.viscous - 0.125 * 0.025 * 0.025).abs() < 1e-15);
+        assert!((l.body_force - 0.25 * (0.025f64 / 8.0).sqrt()).abs() < 1e-15);
+        assert_eq!(l.limiting(), "viscous");
+        assert_eq!(l.dt, l.viscous);
+        let (s, w) = l.with_requested(Some(1e-5), false).unwrap();
+        assert_eq!(s.dt, 1e-5);
+        assert!(w.is_none());
+        assert!(matches!(
+            l.with_requested(Some(1e-3), false),
+            Err(SphError::TimeStepTooLarge { .. })
+        ));
+        let (s, w) = l.with_requested(Some(1e-3), true).unwrap();
+        assert_eq!(s.dt, 1e-3);
+        assert!(w.is_some_and(|m| m.contains("exceeds")));
+        assert!(l.with_requested(Some(-1.0), true).is_err());
+    }
+}
