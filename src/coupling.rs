@@ -170,3 +170,58 @@ impl PolymerCoupling {
         observables::molecular(&self.params.spring, self.fields.springs, qx, qy, qz)
     }
 }
+
+fn flat(v: &[Mat3]) -> Vec<f64> {
+    v.iter().flat_map(|m| m.iter().flat_map(|r| r.iter().copied())).collect()
+}
+
+fn unflat(v: &[f64]) -> Vec<Mat3> {
+    v.chunks_exact(9)
+        .map(|c| {
+            let mut m = ZERO3;
+            for a in 0..3 {
+                for b in 0..3 {
+                    m[a][b] = c[3 * a + b];
+                }
+            }
+            m
+        })
+        .collect()
+}
+
+impl PolymerCoupling {
+    /// Append the full state to a checkpoint.
+    pub fn save(&self, w: &mut crate::output::checkpoint::Writer) {
+        w.f64s(&self.fields.qx);
+        w.f64s(&self.fields.qy);
+        w.f64s(&self.fields.qz);
+        w.f64s(&flat(&self.kappa_begin));
+        w.f64s(&flat(&self.kappa_last));
+        w.f64s(&flat(&self.kappa_sum));
+        w.u64(self.pending as u64);
+        w.f64(self.dt_acc);
+        w.u64(self.poly_steps);
+        w.u64(self.sweeps.chains);
+        w.u64(self.sweeps.sweeps);
+        w.u64(self.sweeps.max_sweeps as u64);
+    }
+
+    /// Restore the state written by [`PolymerCoupling::save`] for the same scene.
+    pub fn load(&mut self, r: &mut crate::output::checkpoint::Reader) -> Result<(), crate::output::checkpoint::CheckpointError> {
+        let n = self.fields.qx.len();
+        self.fields.qx = r.f64s(Some(n), "connector x components")?;
+        self.fields.qy = r.f64s(Some(n), "connector y components")?;
+        self.fields.qz = r.f64s(Some(n), "connector z components")?;
+        let np = self.points() * 9;
+        self.kappa_begin = unflat(&r.f64s(Some(np), "kappa_begin")?);
+        self.kappa_last = unflat(&r.f64s(Some(np), "kappa_last")?);
+        self.kappa_sum = unflat(&r.f64s(Some(np), "kappa_sum")?);
+        self.pending = r.u64()? as usize;
+        self.dt_acc = r.f64()?;
+        self.poly_steps = r.u64()?;
+        self.sweeps.chains = r.u64()?;
+        self.sweeps.sweeps = r.u64()?;
+        self.sweeps.max_sweeps = r.u64()? as u32;
+        Ok(())
+    }
+}

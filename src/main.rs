@@ -20,15 +20,46 @@ struct Cli {
 enum Cmd {
     /// Run a scene file (TOML).
     Run {
-        /// The scene file.
-        scene: PathBuf,
+        /// The scene file (omit with --resume: the scene copy in the run directory is used).
+        #[arg(required_unless_present = "resume")]
+        scene: Option<PathBuf>,
         /// Output directory (default: runs/<scene file stem>).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Only validate the scene and print what would run.
         #[arg(long)]
         check: bool,
+        /// Write DIR/checkpoint.bin (atomically) at the first output row after every T of
+        /// simulated time (scene time units).
+        #[arg(long, value_name = "T")]
+        checkpoint_every: Option<f64>,
+        /// Continue the run in DIR from its checkpoint (same scene, same seed).
+        #[arg(long, value_name = "DIR", conflicts_with_all = ["scene", "out"])]
+        resume: Option<PathBuf>,
     },
+    /// Run verification cases and write the report (index.md, CSV tables, PNG figures).
+    /// Exits non-zero if any case fails (after writing everything).
+    Verify {
+        /// Tier: quick (what `cargo test --release` runs) or full (higher resolution).
+        #[arg(long, value_enum, default_value_t = TierArg::Quick)]
+        tier: TierArg,
+        /// Output folder of the report.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+        /// Run only these cases (repeat or list several; default: all).
+        #[arg(long = "case", num_args = 1..)]
+        cases: Vec<String>,
+        /// List the cases with their requirements and exit.
+        #[arg(long)]
+        list: bool,
+    },
+}
+
+/// `chainsph verify --tier`.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum TierArg {
+    Quick,
+    Full,
 }
 
 struct Bar(ProgressBar);
@@ -48,16 +79,102 @@ fn default_out(scene_path: &Path) -> PathBuf {
     PathBuf::from("runs").join(stem)
 }
 
+/// `chainsph verify`: run the selected cases (continuing past failures and panics), write
+/// the report, exit 1 if any case failed.
+fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()> {
+    use chainsph::verify::{registry, Tier};
+    let all = registry();
+    if list {
+        println!(
+            "{} verification cases. Tiers: quick = what `cargo test --release` runs (also `verify --tier quick`); \
+             full = `verify --tier full` (more fields, longer times, finer grids).\n",
+            all.len()
+        );
+        for c in &all {
+            println!("{}\n  requirement: {}\n  tolerance:   {}\n", c.name, c.requirement, c.tolerance);
+        }
+        return Ok(());
+    }
+    let tier = match tier {
+        TierArg::Quick => Tier::Quick,
+        TierArg::Full => Tier::Full,
+    };
+    let selected: Vec<_> = if names.is_empty() {
+        all.clone()
+    } else {
+        let unknown: Vec<&String> = names.iter().filter(|n| !all.iter().any(|c| c.name == n.as_str())).collect();
+        if !unknown.is_empty() {
+            let known: Vec<&str> = all.iter().map(|c| c.name).collect();
+            anyhow::bail!("unknown case(s) {unknown:?}; known cases: {}", known.join(", "));
+        }
+        all.iter().filter(|c| names.iter().any(|n| n == c.name)).cloned().collect()
+    };
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let pb = ProgressBar::new(selected.len() as u64);
+    pb.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} cases  {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut outcomes = Vec::with_capacity(selected.len());
+    for c in selected {
+        pb.set_message(c.name);
+        let o = chainsph::report::run_case(&c, tier);
+        pb.println(format!(
+            "{} {} ({}/{} checks, {:.1} s): {}",
+            if o.passed() { "PASS" } else { "FAIL" },
+            c.name,
+            o.checks.iter().filter(|k| k.passed()).count(),
+            o.checks.len(),
+            o.wall_seconds,
+            o.headline
+        ));
+        pb.inc(1);
+        outcomes.push((c, o));
+    }
+    pb.finish_and_clear();
+    let info = chainsph::report::RunInfo::collect();
+    let summary = chainsph::report::write_report_with(&outcomes, tier, out, &info)
+        .with_context(|| format!("writing the report into {}", out.display()))?;
+    for w in &summary.warnings {
+        eprintln!("warning: {w}");
+    }
+    eprintln!("{} of {} cases pass, {} fail; report in {}", summary.passed, outcomes.len(), summary.failed, summary.index.display());
+    if summary.failed > 0 {
+        std::process::exit(1);
+    }
+    Ok(())
+}
+
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.cmd {
-        Cmd::Run { scene: path, out, check } => {
-            let sc = scene::load(&path).with_context(|| format!("scene {}", path.display()))?;
+        Cmd::Verify { tier, out, cases, list } => verify(tier, &out, &cases, list)?,
+        Cmd::Run { scene: path, out, check, checkpoint_every, resume } => {
+            let (path, out) = match (&resume, path) {
+                (Some(dir), _) => (dir.join(chainsph::run::SCENE_FILE), dir.clone()),
+                (None, Some(p)) => {
+                    let o = out.unwrap_or_else(|| default_out(&p));
+                    (p, o)
+                }
+                (None, None) => anyhow::bail!("a scene file or --resume DIR is required"),
+            };
+            let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read scene file {}", path.display()))?;
+            let sc = scene::parse_scene(&text).with_context(|| format!("scene {}", path.display()))?;
+            if let Some(t) = checkpoint_every {
+                if !(t.is_finite() && t > 0.0) {
+                    anyhow::bail!("invalid value for `--checkpoint-every`: {t} (allowed: a positive simulated time)");
+                }
+            }
             if check {
                 eprintln!("{}: valid\n{sc:#?}", path.display());
                 return Ok(());
             }
-            let out = out.unwrap_or_else(|| default_out(&path));
+            std::fs::create_dir_all(&out).with_context(|| format!("cannot create output directory {}", out.display()))?;
+            if resume.is_none() {
+                std::fs::write(out.join(chainsph::run::SCENE_FILE), &text)
+                    .with_context(|| format!("cannot write {}", out.join(chainsph::run::SCENE_FILE).display()))?;
+            }
+            let opts = chainsph::run::RunOptions { checkpoint_every, resume: resume.is_some() };
             ctrlc::set_handler(chainsph::run::request_stop).context("installing the SIGINT/SIGTERM handler")?;
             let pb = ProgressBar::new(1);
             pb.set_style(
@@ -66,8 +183,8 @@ fn main() -> Result<()> {
             );
             let mut bar = Bar(pb);
             let summary = match &sc {
-                Scene::Homogeneous(h) => chainsph::scene::homogeneous::run(h, &out, &mut bar),
-                Scene::Channel(c) => chainsph::scene::channel::run(c, &out, &mut bar),
+                Scene::Homogeneous(h) => chainsph::scene::homogeneous::run_with(h, &out, &mut bar, &opts),
+                Scene::Channel(c) => chainsph::scene::channel::run_with(c, &out, &mut bar, &opts),
             };
             bar.0.finish_and_clear();
             let summary = summary.with_context(|| format!("run of {} (output so far kept in {})", path.display(), out.display()))?;

@@ -38,6 +38,23 @@ impl Monitor for Silent {
     fn message(&mut self, _: &str) {}
 }
 
+/// Options of a run beyond its scene.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Write `checkpoint.bin` at the first output row after every this much simulated time
+    /// (scene time units).
+    pub checkpoint_every: Option<f64>,
+    /// Continue from `checkpoint.bin` in the output directory (rows written after the
+    /// checkpoint are dropped and recomputed, so the result is byte-identical to an
+    /// uninterrupted run).
+    pub resume: bool,
+}
+
+/// File name of the checkpoint inside an output directory.
+pub const CHECKPOINT_FILE: &str = "checkpoint.bin";
+/// File name of the scene copy inside an output directory (used by `--resume`).
+pub const SCENE_FILE: &str = "scene.toml";
+
 /// Why a run ended without error.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StopReason {
@@ -68,6 +85,8 @@ pub enum RunError {
     Polymer { t: f64, units: &'static str, source: crate::polymer::PolymerError },
     #[error("{0}")]
     Scene(#[from] crate::scene::SceneError),
+    #[error("{0}")]
+    Checkpoint(#[from] crate::output::checkpoint::CheckpointError),
     #[error("{0}")]
     Other(String),
 }

@@ -54,6 +54,11 @@ impl CsvOut {
         self.w.flush()
     }
 
+    /// Bytes on disk so far (every row is flushed).
+    pub fn bytes(&self) -> std::io::Result<u64> {
+        Ok(std::fs::metadata(&self.path)?.len())
+    }
+
     /// The file's path.
     pub fn path(&self) -> &Path {
         &self.path

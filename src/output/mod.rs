@@ -1,6 +1,8 @@
 //! Output: CSV at fixed significant figures (flushed row by row), and figures.
 
+pub mod checkpoint;
 pub mod csv_out;
+pub mod figures;
 pub mod vtk;
 
 pub use csv_out::{fmt_sig, CsvOut};

@@ -584,21 +584,29 @@ fn fene_flow_solve(ctx: &StepContext, g: [f64; 3], c: f64, b: f64, s_guess: f64)
     let mut out = eval(sv);
     for _ in 0..300 {
         let (pv, pp, _, _) = out;
-        if pv > 0.0 {
-            hi = sv;
-        } else if pv < 0.0 {
-            lo = sv;
-        } else {
+        if pv == 0.0 {
             break;
         }
-        let mut sn = if pp > 0.0 { sv - pv / pp } else { f64::NAN };
-        if !(sn > lo && sn < hi) {
+        if pv > 0.0 {
+            hi = sv;
+        } else {
+            lo = sv;
+        }
+        let step = if pp > 0.0 { pv / pp } else { f64::NAN };
+        // Newton step below round-off at the current iterate: converged here (without this,
+        // a step that lands exactly on the bracket end would trigger a needless bisection).
+        if step.abs() <= 4.0 * f64::EPSILON * sv {
+            break;
+        }
+        let mut sn = sv - step;
+        let newton = sn > lo && sn < hi;
+        if !newton {
             sn = if hi.is_finite() { 0.5 * (lo + hi) } else { 2.0 * lo };
         }
-        let done = (sn - sv).abs() <= 1e-9 * (sn - 1.0) || (hi - lo) <= 4.0 * f64::EPSILON * hi;
+        let done = newton && (sn - sv).abs() <= 1e-9 * (sn - 1.0);
         sv = sn;
         out = eval(sv);
-        if done {
+        if done || (hi - lo) <= 4.0 * f64::EPSILON * hi {
             break;
         }
     }

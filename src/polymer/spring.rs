@@ -111,24 +111,31 @@ pub fn fene_root(gn: f64, c: f64, b: f64, q_guess: f64) -> f64 {
     }
     for _ in 0..100 {
         let (hv, e) = h(q);
-        if hv > 0.0 {
-            hi = q;
-        } else if hv < 0.0 {
-            lo = q;
-        } else {
+        if hv == 0.0 {
             return q;
         }
-        let dh = 1.0 + c * (1.0 + q * q * inv_b) / (e * e);
-        let mut qn = q - hv / dh;
-        if !(qn > lo && qn < hi) {
-            qn = 0.5 * (lo + hi);
+        if hv > 0.0 {
+            hi = q;
+        } else {
+            lo = q;
         }
-        // Quadratic convergence: a step below 1e-8·q leaves an error ~1e-16·q in qn.
-        if (qn - q).abs() <= 1e-8 * qn || hi - lo <= 2.0 * f64::EPSILON * hi {
-            q = qn;
+        let dh = 1.0 + c * (1.0 + q * q * inv_b) / (e * e);
+        let step = hv / dh;
+        // a Newton step below round-off: converged at q
+        if step.abs() <= 4.0 * f64::EPSILON * q {
             break;
         }
+        let mut qn = q - step;
+        let newton = qn > lo && qn < hi;
+        if !newton {
+            qn = 0.5 * (lo + hi);
+        }
+        // Quadratic convergence: a Newton step below 1e-8·q leaves an error ~1e-16·q in qn.
+        let done = (newton && (qn - q).abs() <= 1e-8 * qn) || hi - lo <= 2.0 * f64::EPSILON * hi;
         q = qn;
+        if done {
+            break;
+        }
     }
     if q >= sb {
         sb * (1.0 - FENE_EDGE)

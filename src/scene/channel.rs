@@ -26,7 +26,8 @@ use crate::channel1d::Channel1d;
 use crate::coupling::{kappa2, stress_prefactor, PolymerCoupling};
 use crate::output::CsvOut;
 use crate::polymer::Mat3;
-use crate::run::{stop_requested, Monitor, RunError, RunSummary, StopReason};
+use crate::output::checkpoint::{Reader, Writer};
+use crate::run::{stop_requested, Monitor, RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE};
 use crate::sph::channel::{ChannelConfig, ChannelSim, FlowKind};
 use crate::sph::kernel::Kernel;
 
@@ -369,8 +370,70 @@ impl ChannelRun {
     }
 }
 
+const CHECKPOINT_KIND: u64 = 2;
+
+impl ChannelRun {
+    /// Append the solver state to a checkpoint.
+    pub fn save(&self, w: &mut Writer) {
+        match self {
+            ChannelRun::OneD(c) => {
+                w.u64(1);
+                w.f64s(&c.u);
+                w.f64s(&c.tau.iter().flatten().copied().collect::<Vec<_>>());
+                w.f64(c.t);
+                w.u64(c.steps);
+                if let Some(pc) = &c.polymer {
+                    pc.save(w);
+                }
+            }
+            ChannelRun::Sph { sim, polymer } => {
+                w.u64(2);
+                sim.system().save(w);
+                if let Some(pc) = polymer {
+                    pc.save(w);
+                }
+            }
+        }
+    }
+
+    /// Restore the state written by [`ChannelRun::save`] for the same scene.
+    pub fn load(&mut self, r: &mut Reader) -> Result<(), RunError> {
+        let tag = r.u64()?;
+        match self {
+            ChannelRun::OneD(c) => {
+                if tag != 1 {
+                    return Err(r.mismatch("solver (checkpoint is not from the 1-D solver)").into());
+                }
+                c.u = r.f64s(Some(c.u.len()), "velocity")?;
+                let t = r.f64s(Some(3 * c.tau.len()), "stress")?;
+                c.tau = t.chunks_exact(3).map(|x| [x[0], x[1], x[2]]).collect();
+                c.t = r.f64()?;
+                c.steps = r.u64()?;
+                if let Some(pc) = c.polymer.as_mut() {
+                    pc.load(r)?;
+                }
+            }
+            ChannelRun::Sph { sim, polymer } => {
+                if tag != 2 {
+                    return Err(r.mismatch("solver (checkpoint is not from the SPH solver)").into());
+                }
+                sim.system_mut().load(r).map_err(|e| RunError::Other(format!("restoring the SPH state: {e}")))?;
+                if let Some(pc) = polymer.as_mut() {
+                    pc.load(r)?;
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Run a channel scene, writing `profile.csv` and `history.csv` into `out_dir`.
 pub fn run(scene: &ChannelScene, out_dir: &Path, monitor: &mut dyn Monitor) -> Result<RunSummary, RunError> {
+    run_with(scene, out_dir, monitor, &RunOptions::default())
+}
+
+/// Run with checkpoint/resume options (see [`RunOptions`]).
+pub fn run_with(scene: &ChannelScene, out_dir: &Path, monitor: &mut dyn Monitor, opts: &RunOptions) -> Result<RunSummary, RunError> {
     let start = Instant::now();
     let mut run = ChannelRun::new(scene)?;
     if let ChannelRun::Sph { sim, .. } = &run {
@@ -415,10 +478,29 @@ pub fn run(scene: &ChannelScene, out_dir: &Path, monitor: &mut dyn Monitor) -> R
     let ppath = out_dir.join("profile.csv");
     let hpath = out_dir.join("history.csv");
     let sig = scene.significant_figures;
-    let mut prof = CsvOut::create(&ppath, &profile_header(polymer, scene.molecular), sig).map_err(|e| RunError::io(&ppath, e))?;
-    let mut hist = CsvOut::create(&hpath, &history_header(polymer, scene.molecular, &scene.probes), sig).map_err(|e| RunError::io(&hpath, e))?;
+    let ckpt = out_dir.join(CHECKPOINT_FILE);
+    let mut k_out = 1usize;
+    let (mut prof, mut hist) = if opts.resume {
+        let mut r = Reader::open(&ckpt, CHECKPOINT_KIND)?;
+        let plen = r.u64()?;
+        let hlen = r.u64()?;
+        k_out = r.u64()? as usize;
+        run.load(&mut r)?;
+        crate::output::checkpoint::truncate(&ppath, plen).map_err(|e| RunError::io(&ppath, e))?;
+        crate::output::checkpoint::truncate(&hpath, hlen).map_err(|e| RunError::io(&hpath, e))?;
+        monitor.message(&format!("resumed from {} at t = {}", ckpt.display(), run.time()));
+        (
+            CsvOut::append(&ppath, profile_header(polymer, scene.molecular).len(), sig).map_err(|e| RunError::io(&ppath, e))?,
+            CsvOut::append(&hpath, history_header(polymer, scene.molecular, &scene.probes).len(), sig).map_err(|e| RunError::io(&hpath, e))?,
+        )
+    } else {
+        (
+            CsvOut::create(&ppath, &profile_header(polymer, scene.molecular), sig).map_err(|e| RunError::io(&ppath, e))?,
+            CsvOut::create(&hpath, &history_header(polymer, scene.molecular, &scene.probes), sig).map_err(|e| RunError::io(&hpath, e))?,
+        )
+    };
     let mut files = vec![ppath.clone(), hpath.clone()];
-    let mut write = |run: &ChannelRun, k: usize| -> Result<(), RunError> {
+    let write = |run: &ChannelRun, k: usize, prof: &mut CsvOut, hist: &mut CsvOut| -> Result<(), RunError> {
         let f = run.frame(scene, bins);
         for r in f.profile_rows() {
             prof.row(&r).map_err(|e| RunError::io(&ppath, e))?;
@@ -433,19 +515,32 @@ pub fn run(scene: &ChannelScene, out_dir: &Path, monitor: &mut dyn Monitor) -> R
         }
         Ok(())
     };
-    write(&run, 0)?;
+    if !opts.resume {
+        write(&run, 0, &mut prof, &mut hist)?;
+    }
     let total = (scene.t_end / run.dt()).ceil() as u64;
-    let mut k_out = 1usize;
     let mut stop = StopReason::Completed;
     let eps = 1e-9 * run.dt();
+    let mut next_ckpt = opts.checkpoint_every.map(|d| run.time() + d);
     while run.time() < scene.t_end - eps {
         run.step()?;
         if run.time() >= k_out as f64 * scene.output_interval - eps || run.time() >= scene.t_end - eps {
-            write(&run, k_out)?;
+            write(&run, k_out, &mut prof, &mut hist)?;
             while k_out as f64 * scene.output_interval <= run.time() + eps {
                 k_out += 1;
             }
             monitor.progress(run.steps(), total);
+            if let (Some(nc), Some(every)) = (next_ckpt, opts.checkpoint_every) {
+                if run.time() >= nc - eps {
+                    let mut w = Writer::new(CHECKPOINT_KIND);
+                    w.u64(prof.bytes().map_err(|e| RunError::io(&ppath, e))?);
+                    w.u64(hist.bytes().map_err(|e| RunError::io(&hpath, e))?);
+                    w.u64(k_out as u64);
+                    run.save(&mut w);
+                    w.save(&ckpt).map_err(|e| RunError::io(&ckpt, e))?;
+                    next_ckpt = Some(run.time() + every);
+                }
+            }
         }
         if stop_requested() {
             stop = StopReason::Interrupted;

@@ -9,7 +9,7 @@ use std::time::Instant;
 use super::validate::{FlowType, HomogeneousScene};
 use crate::output::CsvOut;
 use crate::polymer::{observables, ConfigFields, Mat3, NoiseTable, ZERO3};
-use crate::run::{stop_requested, Monitor, RunError, RunSummary, StopReason};
+use crate::run::{stop_requested, Monitor, RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE};
 
 /// Column names of `history.csv`.
 pub fn history_header(molecular: bool) -> Vec<String> {
@@ -108,8 +108,63 @@ impl HomogeneousState {
     }
 }
 
+const CHECKPOINT_KIND: u64 = 1;
+
+fn save_checkpoint(
+    path: &Path,
+    state: &HomogeneousState,
+    window: &crate::polymer::SweepStats,
+    hist_len: u64,
+) -> Result<(), RunError> {
+    use crate::output::checkpoint::Writer;
+    let mut w = Writer::new(CHECKPOINT_KIND);
+    w.u64(state.step);
+    for s in [&state.sweeps, window] {
+        w.u64(s.chains);
+        w.u64(s.sweeps);
+        w.u64(s.max_sweeps as u64);
+    }
+    w.u64(hist_len);
+    w.f64s(&state.fields.qx);
+    w.f64s(&state.fields.qy);
+    w.f64s(&state.fields.qz);
+    w.save(path).map_err(|e| RunError::io(path, e))
+}
+
+fn load_checkpoint(
+    path: &Path,
+    state: &mut HomogeneousState,
+) -> Result<(crate::polymer::SweepStats, u64), RunError> {
+    use crate::output::checkpoint::Reader;
+    let mut r = Reader::open(path, CHECKPOINT_KIND)?;
+    state.step = r.u64()?;
+    let mut st = [crate::polymer::SweepStats::default(); 2];
+    for s in st.iter_mut() {
+        s.chains = r.u64()?;
+        s.sweeps = r.u64()?;
+        s.max_sweeps = r.u64()? as u32;
+    }
+    state.sweeps = st[0];
+    let hist_len = r.u64()?;
+    let n = state.fields.qx.len();
+    state.fields.qx = r.f64s(Some(n), "connector x components")?;
+    state.fields.qy = r.f64s(Some(n), "connector y components")?;
+    state.fields.qz = r.f64s(Some(n), "connector z components")?;
+    Ok((st[1], hist_len))
+}
+
 /// Run a homogeneous scene, writing `out_dir/history.csv`.
 pub fn run(scene: &HomogeneousScene, out_dir: &Path, monitor: &mut dyn Monitor) -> Result<RunSummary, RunError> {
+    run_with(scene, out_dir, monitor, &RunOptions::default())
+}
+
+/// Run with checkpoint/resume options (see [`RunOptions`]).
+pub fn run_with(
+    scene: &HomogeneousScene,
+    out_dir: &Path,
+    monitor: &mut dyn Monitor,
+    opts: &RunOptions,
+) -> Result<RunSummary, RunError> {
     let start = Instant::now();
     let p = &scene.polymer;
     let integ = p.integrator();
@@ -129,12 +184,24 @@ pub fn run(scene: &HomogeneousScene, out_dir: &Path, monitor: &mut dyn Monitor) 
     }
     std::fs::create_dir_all(out_dir).map_err(|e| RunError::io(out_dir, e))?;
     let path = out_dir.join("history.csv");
-    let mut csv = CsvOut::create(&path, &history_header(scene.molecular), scene.significant_figures)
-        .map_err(|e| RunError::io(&path, e))?;
+    let ckpt = out_dir.join(CHECKPOINT_FILE);
     let mut state = HomogeneousState::new(scene);
-    csv.row(&history_row(scene, &state.fields, 0.0, 0.0)).map_err(|e| RunError::io(&path, e))?;
-    let mut stop = StopReason::Completed;
     let mut window = crate::polymer::SweepStats::default();
+    let mut csv = if opts.resume {
+        let (w, hist_len) = load_checkpoint(&ckpt, &mut state)?;
+        window = w;
+        crate::output::checkpoint::truncate(&path, hist_len).map_err(|e| RunError::io(&path, e))?;
+        monitor.message(&format!("resumed from {} at step {}", ckpt.display(), state.step));
+        CsvOut::append(&path, history_header(scene.molecular).len(), scene.significant_figures)
+            .map_err(|e| RunError::io(&path, e))?
+    } else {
+        let mut c = CsvOut::create(&path, &history_header(scene.molecular), scene.significant_figures)
+            .map_err(|e| RunError::io(&path, e))?;
+        c.row(&history_row(scene, &state.fields, 0.0, 0.0)).map_err(|e| RunError::io(&path, e))?;
+        c
+    };
+    let mut next_ckpt = opts.checkpoint_every.map(|dt| state.step as f64 * scene.dt + dt);
+    let mut stop = StopReason::Completed;
     while state.step < scene.steps {
         let before = state.sweeps;
         state.advance(scene, &integ)?;
@@ -148,6 +215,13 @@ pub fn run(scene: &HomogeneousScene, out_dir: &Path, monitor: &mut dyn Monitor) 
             csv.row(&history_row(scene, &state.fields, t, window.mean())).map_err(|e| RunError::io(&path, e))?;
             window = Default::default();
             monitor.progress(state.step, scene.steps);
+            if let (Some(nc), Some(every)) = (next_ckpt, opts.checkpoint_every) {
+                if t >= nc - 1e-9 * scene.dt {
+                    let len = csv.bytes().map_err(|e| RunError::io(&path, e))?;
+                    save_checkpoint(&ckpt, &state, &window, len)?;
+                    next_ckpt = Some(t + every);
+                }
+            }
         }
         if stop_requested() {
             stop = StopReason::Interrupted;

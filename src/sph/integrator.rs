@@ -515,3 +515,53 @@ mod tests {
         assert!(l.with_requested(Some(-1.0), true).is_err());
     }
 }
+
+impl SphSystem {
+    /// Append the full dynamic state (every particle array, time, step count) to a
+    /// checkpoint. Neighbour lists and rates are derived data and are rebuilt on load.
+    pub fn save(&self, w: &mut crate::output::checkpoint::Writer) {
+        let p = &self.particles;
+        for a in [
+            &p.x, &p.y, &p.vx, &p.vy, &p.rho, &p.p, &p.mass, &p.tau_xx, &p.tau_xy, &p.tau_yy, &p.kxx, &p.kxy,
+            &p.kyx, &p.kyy, &p.kxx_prev, &p.kxy_prev, &p.kyx_prev, &p.kyy_prev,
+        ] {
+            w.f64s(a);
+        }
+        w.f64(self.time);
+        w.u64(self.steps);
+    }
+
+    /// Restore a state written by [`SphSystem::save`] for the same configuration; the
+    /// neighbour lists are rebuilt from the restored positions (deterministic), so the run
+    /// continues bit for bit as if uninterrupted.
+    pub fn load(&mut self, r: &mut crate::output::checkpoint::Reader) -> Result<(), SphError> {
+        let n = self.particles.len();
+        let bad = |e: crate::output::checkpoint::CheckpointError| SphError::InconsistentParticles(e.to_string());
+        let p = &mut self.particles;
+        for a in [
+            &mut p.x,
+            &mut p.y,
+            &mut p.vx,
+            &mut p.vy,
+            &mut p.rho,
+            &mut p.p,
+            &mut p.mass,
+            &mut p.tau_xx,
+            &mut p.tau_xy,
+            &mut p.tau_yy,
+            &mut p.kxx,
+            &mut p.kxy,
+            &mut p.kyx,
+            &mut p.kyy,
+            &mut p.kxx_prev,
+            &mut p.kxy_prev,
+            &mut p.kyx_prev,
+            &mut p.kyy_prev,
+        ] {
+            *a = r.f64s(Some(n), "particle array").map_err(bad)?;
+        }
+        self.time = r.f64().map_err(bad)?;
+        self.steps = r.u64().map_err(bad)?;
+        self.rebuild_neighbors()
+    }
+}
