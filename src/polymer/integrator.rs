@@ -346,7 +346,22 @@ impl ChainIntegrator {
         scratch.ensure(ns);
         let mut stats = SweepStats::default();
         let nchains = qx.len() / ns;
-        for ch in 0..nchains {
+        let mut first = 0;
+        if let (1, true, Spring::Fene { b }) = (ns, self.implicit_flow && self.scheme != Scheme::Euler, self.spring) {
+            // FENE dumbbells: batched, one sweep each (exact, see the fast path in step_chain).
+            let full = nchains / LANES * LANES;
+            for ch in (0..full).step_by(LANES) {
+                let r = ch..ch + LANES;
+                if let Some(l) = self.fene_dumbbells(ctx, b, &mut qx[r.clone()], &mut qy[r.clone()], &mut qz[r], &noise[3 * ch..3 * (ch + LANES)]) {
+                    return Err(PolymerError::NonFinite { step, point, field: first_field + ch + l, spring: 0, magnitude: f64::NAN });
+                }
+            }
+            stats.chains += full as u64;
+            stats.sweeps += full as u64;
+            stats.max_sweeps = stats.max_sweeps.max(u32::from(full > 0));
+            first = full;
+        }
+        for ch in first..nchains {
             let r = ch * ns..(ch + 1) * ns;
             let db = &noise[ch * 3 * ns..(ch + 1) * 3 * ns];
             let res = self.step_chain(ctx, &mut qx[r.clone()], &mut qy[r.clone()], &mut qz[r], db, scratch);
@@ -400,7 +415,13 @@ impl ChainIntegrator {
                 ex * q[1] + 0.5 * dt * kq[1] + db[1],
                 ex * q[2] + 0.5 * dt * kq[2] + db[2],
             ];
-            let qn = self.solve_spring(ctx, g, 2.0 * a * theta, q2.sqrt());
+            let c = 2.0 * a * theta;
+            // FENE: the same s-Newton as the batched path (bitwise-identical results whether
+            // a dumbbell is stepped alone or in a batch).
+            let qn = match sp {
+                Spring::Fene { b } => fene_flow_solve(ctx, g, c, b, 1.0 + c * f),
+                Spring::Hookean => self.solve_spring(ctx, g, c, q2.sqrt()),
+            };
             let n2 = dot(qn, qn);
             if !n2.is_finite() || n2 > 1e200 {
                 return Err(ChainFail::NonFinite { spring: 0, magnitude: n2.sqrt() });
@@ -550,6 +571,108 @@ impl ChainIntegrator {
     }
 }
 
+/// Inputs of one FENE per-spring solve: **Γ** and its images under adj1, adj2.
+#[derive(Clone, Copy)]
+struct FeneSolve {
+    g: [f64; 3],
+    u: [f64; 3],
+    w: [f64; 3],
+}
+
+impl FeneSolve {
+    #[inline(always)]
+    fn new(ctx: &StepContext, g: [f64; 3]) -> Self {
+        FeneSolve { g, u: mv(&ctx.adj1, g), w: mv(&ctx.adj2, g) }
+    }
+
+    /// **v**(s) and D(s).
+    #[inline(always)]
+    fn vd(&self, ctx: &StepContext, sv: f64) -> ([f64; 3], f64) {
+        let (g, u, w) = (self.g, self.u, self.w);
+        let s2 = sv * sv;
+        let v = [s2 * g[0] + sv * u[0] + w[0], s2 * g[1] + sv * u[1] + w[1], s2 * g[2] + sv * u[2] + w[2]];
+        (v, ((sv - ctx.t1) * sv + ctx.t2) * sv - ctx.t3)
+    }
+
+    /// P(s) and P'(s).
+    #[inline(always)]
+    fn p(&self, ctx: &StepContext, sv: f64, b: f64, c: f64) -> (f64, f64) {
+        let (g, u) = (self.g, self.u);
+        let (v, d) = self.vd(ctx, sv);
+        let vp = [2.0 * sv * g[0] + u[0], 2.0 * sv * g[1] + u[1], 2.0 * sv * g[2] + u[2]];
+        let dp = (3.0 * sv - 2.0 * ctx.t1) * sv + ctx.t2;
+        let e = sv - 1.0 - c;
+        let vv = dot(v, v);
+        let pv = b * e * d * d - (sv - 1.0) * vv;
+        let pp = b * d * d + 2.0 * b * e * d * dp - vv - 2.0 * (sv - 1.0) * dot(v, vp);
+        (pv, pp)
+    }
+
+    /// **Q** = **v**(s)/D(s), guarded so that |**Q**| < √b against round-off (a guard, not a
+    /// clamp of a legitimate state: the exact root has |Q|² = b(1 − c/(s − 1)) < b).
+    #[inline(always)]
+    fn q(&self, ctx: &StepContext, sv: f64, b: f64, c: f64) -> [f64; 3] {
+        let (v, d) = self.vd(ctx, sv);
+        let id = 1.0 / d;
+        let mut r = [v[0] * id, v[1] * id, v[2] * id];
+        let rn2 = dot(r, r);
+        if rn2 >= b {
+            let x = b * (1.0 - c / (sv - 1.0));
+            let sc = (x.min(b * (1.0 - 2e-15)) / rn2).sqrt();
+            r = [r[0] * sc, r[1] * sc, r[2] * sc];
+        }
+        r
+    }
+}
+
+/// State of one safeguarded Newton iteration on P(s) over the bracket [lo, hi).
+#[derive(Clone, Copy)]
+struct Newton {
+    s: f64,
+    lo: f64,
+    hi: f64,
+    done: bool,
+}
+
+impl Newton {
+    #[inline(always)]
+    fn start(s_guess: f64, c: f64) -> Self {
+        let lo = 1.0 + c;
+        let s = if s_guess > lo && s_guess.is_finite() { s_guess } else { lo * (1.0 + 1e-3) };
+        Newton { s, lo, hi: f64::INFINITY, done: false }
+    }
+
+    /// One update from P(s), P'(s) at the current s.
+    #[inline(always)]
+    fn update(&mut self, pv: f64, pp: f64) {
+        let sv = self.s;
+        if pv == 0.0 {
+            self.done = true;
+            return;
+        }
+        if pv > 0.0 {
+            self.hi = sv;
+        } else {
+            self.lo = sv;
+        }
+        let step = if pp > 0.0 { pv / pp } else { f64::NAN };
+        // A Newton step below round-off at the current iterate: converged here (without this
+        // a step that lands exactly on the bracket end would trigger a needless bisection).
+        if step.abs() <= 4.0 * f64::EPSILON * sv {
+            self.done = true;
+            return;
+        }
+        let mut sn = sv - step;
+        let newton = sn > self.lo && sn < self.hi;
+        if !newton {
+            sn = if self.hi.is_finite() { 0.5 * (self.lo + self.hi) } else { 2.0 * self.lo };
+        }
+        // quadratic convergence: a Newton step below 1e-9 (s − 1) leaves ~1e-18 relative error
+        self.done = (newton && (sn - sv).abs() <= 1e-9 * (sn - 1.0)) || (self.hi - self.lo) <= 4.0 * f64::EPSILON * self.hi;
+        self.s = sn;
+    }
+}
+
 /// FENE per-spring solve with the implicit flow term, in the unknown s = 1 + c f(Q) ≥ 1 + c:
 /// with **v**(s) = adj(sI − K)**Γ** = s²**Γ** + s·adj1·**Γ** + adj2·**Γ** and D(s) = det(sI − K),
 /// **Q** = **v**/D, and Q² = b(1 − c/(s − 1)) turns q = |(sI − K)⁻¹**Γ**| into the polynomial
@@ -562,72 +685,79 @@ impl ChainIntegrator {
 /// METHOD.md §3.1 multiplied by s⁴.
 #[inline]
 fn fene_flow_solve(ctx: &StepContext, g: [f64; 3], c: f64, b: f64, s_guess: f64) -> [f64; 3] {
-    let u = mv(&ctx.adj1, g);
-    let w = mv(&ctx.adj2, g);
-    let (t1, t2, t3) = (ctx.t1, ctx.t2, ctx.t3);
-    let eval = |sv: f64| {
-        let s2 = sv * sv;
-        let v = [s2 * g[0] + sv * u[0] + w[0], s2 * g[1] + sv * u[1] + w[1], s2 * g[2] + sv * u[2] + w[2]];
-        let vp = [2.0 * sv * g[0] + u[0], 2.0 * sv * g[1] + u[1], 2.0 * sv * g[2] + u[2]];
-        let d = ((sv - t1) * sv + t2) * sv - t3;
-        let dp = (3.0 * sv - 2.0 * t1) * sv + t2;
-        let e = sv - 1.0 - c;
-        let vv = dot(v, v);
-        let pv = b * e * d * d - (sv - 1.0) * vv;
-        let pp = b * d * d + 2.0 * b * e * d * dp - vv - 2.0 * (sv - 1.0) * dot(v, vp);
-        (pv, pp, v, d)
-    };
-    let lo0 = 1.0 + c;
-    let mut lo = lo0;
-    let mut hi = f64::INFINITY;
-    let mut sv = if s_guess > lo0 && s_guess.is_finite() { s_guess } else { lo0 * (1.0 + 1e-3) };
-    let mut out = eval(sv);
+    let fs = FeneSolve::new(ctx, g);
+    let mut nt = Newton::start(s_guess, c);
     for _ in 0..300 {
-        let (pv, pp, _, _) = out;
-        if pv == 0.0 {
-            break;
-        }
-        if pv > 0.0 {
-            hi = sv;
-        } else {
-            lo = sv;
-        }
-        let step = if pp > 0.0 { pv / pp } else { f64::NAN };
-        // Newton step below round-off at the current iterate: converged here (without this,
-        // a step that lands exactly on the bracket end would trigger a needless bisection).
-        if step.abs() <= 4.0 * f64::EPSILON * sv {
-            break;
-        }
-        let mut sn = sv - step;
-        let newton = sn > lo && sn < hi;
-        if !newton {
-            sn = if hi.is_finite() { 0.5 * (lo + hi) } else { 2.0 * lo };
-        }
-        let done = newton && (sn - sv).abs() <= 1e-9 * (sn - 1.0);
-        sv = sn;
-        out = eval(sv);
-        if done || (hi - lo) <= 4.0 * f64::EPSILON * hi {
+        let (pv, pp) = fs.p(ctx, nt.s, b, c);
+        nt.update(pv, pp);
+        if nt.done {
             break;
         }
     }
-    let (_, _, v, d) = out;
-    let id = 1.0 / d;
-    let mut r = [v[0] * id, v[1] * id, v[2] * id];
-    // Guarantee |Q| < √b against round-off in v/D (a guard, not a clamp of a legitimate
-    // state: the exact root has |Q|² = b(1 − c/(s − 1)) < b).
-    let rn2 = dot(r, r);
-    if rn2 >= b {
-        let x = b * (1.0 - c / (sv - 1.0));
-        let sc = (x.min(b * (1.0 - 2e-15)) / rn2).sqrt();
-        r = [r[0] * sc, r[1] * sc, r[2] * sc];
+    fs.q(ctx, nt.s, b, c)
+}
+
+/// Dumbbells per batch in the FENE fast path: independent Newton iterations interleaved so
+/// that their division/dependency latencies overlap.
+const LANES: usize = 4;
+
+impl ChainIntegrator {
+    /// FENE dumbbells (M = 2) with the implicit flow term, `LANES` at a time (the same
+    /// arithmetic as the one-chain path, so results are identical). Returns the lane of a
+    /// non-finite result, if any.
+    #[inline]
+    fn fene_dumbbells(&self, ctx: &StepContext, b: f64, qx: &mut [f64], qy: &mut [f64], qz: &mut [f64], db: &[f64]) -> Option<usize> {
+        let dt = ctx.dt;
+        let a = 0.25 * dt;
+        let theta = self.scheme.theta();
+        let c = 2.0 * a * theta;
+        let mut fs = [FeneSolve { g: [0.0; 3], u: [0.0; 3], w: [0.0; 3] }; LANES];
+        let mut nt = [Newton { s: 0.0, lo: 0.0, hi: 0.0, done: false }; LANES];
+        for l in 0..LANES {
+            let q = [qx[l], qy[l], qz[l]];
+            let f = 1.0 / (1.0 - dot(q, q) / b);
+            let kq = mv(&ctx.kn, q);
+            let ex = 1.0 - 2.0 * (1.0 - theta) * a * f;
+            let g = [
+                ex * q[0] + 0.5 * dt * kq[0] + db[3 * l],
+                ex * q[1] + 0.5 * dt * kq[1] + db[3 * l + 1],
+                ex * q[2] + 0.5 * dt * kq[2] + db[3 * l + 2],
+            ];
+            fs[l] = FeneSolve::new(ctx, g);
+            nt[l] = Newton::start(1.0 + c * f, c);
+        }
+        for _ in 0..300 {
+            let mut active = false;
+            for l in 0..LANES {
+                if !nt[l].done {
+                    let (pv, pp) = fs[l].p(ctx, nt[l].s, b, c);
+                    nt[l].update(pv, pp);
+                    active |= !nt[l].done;
+                }
+            }
+            if !active {
+                break;
+            }
+        }
+        let mut bad = None;
+        for l in 0..LANES {
+            let q = fs[l].q(ctx, nt[l].s, b, c);
+            if !dot(q, q).is_finite() && bad.is_none() {
+                bad = Some(l);
+            }
+            qx[l] = q[0];
+            qy[l] = q[1];
+            qz[l] = q[2];
+        }
+        bad
     }
-    r
 }
 
 /// Split `points × fields` chains into work items that never cross a point boundary:
 /// whole points when there are many, chunks of at most `max_fields` fields otherwise.
 fn work_ranges(points: usize, fields: usize, max_fields: usize) -> Vec<(usize, usize, usize)> {
-    let per = if points >= 2 * rayon::current_num_threads().max(2) { fields } else { max_fields.min(fields).max(1) };
+    // Independent of the thread count (the partition must not change results).
+    let per = if points >= 4 { fields } else { max_fields.min(fields).max(1) };
     let mut out = Vec::new();
     for p in 0..points {
         let mut k = 0;
