@@ -668,7 +668,7 @@ impl Newton {
             sn = if self.hi.is_finite() { 0.5 * (self.lo + self.hi) } else { 2.0 * self.lo };
         }
         // quadratic convergence: a Newton step below 1e-9 (s − 1) leaves ~1e-18 relative error
-        self.done = (newton && (sn - sv).abs() <= 1e-9 * (sn - 1.0)) || (self.hi - self.lo) <= 4.0 * f64::EPSILON * self.hi;
+        self.done = (newton && (sn - sv).abs() <= 1e-9 * (sn - 1.0)) || (self.hi.is_finite() && (self.hi - self.lo) <= 4.0 * f64::EPSILON * self.hi);
         self.s = sn;
     }
 }

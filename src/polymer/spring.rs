@@ -130,8 +130,9 @@ pub fn fene_root(gn: f64, c: f64, b: f64, q_guess: f64) -> f64 {
         if !newton {
             qn = 0.5 * (lo + hi);
         }
-        // Quadratic convergence: a Newton step below 1e-8·q leaves an error ~1e-16·q in qn.
-        let done = (newton && (qn - q).abs() <= 1e-8 * qn) || hi - lo <= 2.0 * f64::EPSILON * hi;
+        // Stop on a Newton step below 1e-14·q: near the pole at √b convergence is not yet
+        // quadratic when steps are ~1e-8·q (b = 2, |Γ| = 316 left q wrong by 3e-9).
+        let done = (newton && (qn - q).abs() <= 1e-14 * qn) || hi - lo <= 2.0 * f64::EPSILON * hi;
         q = qn;
         if done {
             break;

@@ -5,7 +5,11 @@
 //! uses more fields, longer times and more step sizes for the report.
 
 mod common;
+mod convergence;
+mod ensemble;
 mod equilibrium;
+mod extremes;
+mod reproducibility;
 mod startup;
 
 use super::Case;
@@ -40,6 +44,62 @@ pub fn cases() -> Vec<Case> {
             reference: "reference_data/fene_dumbbell_startup_b50_wi{1,10}.csv: spectral Fokker-Planck solution, accurate to ~1e-7 (reference_data/README.md).",
             tolerance: "4 SE plus a Richardson bound on the semi-implicit O(dt) bias, 2(|D| + 2 SE_D) with D = E[X_dt - X_dt/2] from a coupled (antithetic) run on 2000 fields; peak time within one output interval plus the reference's peak-location uncertainty (0.081).",
             run: startup::fene,
+        },
+        Case {
+            name: "polymer_weak_order",
+            requirement: "The weak order in dt of the error of <QQ> (and tau_p) at t = 1 in start-up shear (Wi = 1) shall be 1 for Euler-Maruyama and the Somasi semi-implicit scheme and 2 for the trapezoidal scheme, for Hookean and FENE (b = 10) chains with M = 2 and 5.",
+            reference: "Theory (METHOD.md §3.3, §7.7). Hookean: error against the exact Rouse solution (analytic::rouse), measured as coupled differences to the finest level plus that level's exact discrete error; the exact discrete recursion is itself checked against METHOD.md §7.7's EM constants. FENE: Richardson-type successive differences D(dt) = E[X_dt - X_dt/2] = c(1 - 2^-p) dt^p, which need no reference.",
+            tolerance: "Fitted log-log slope over 4 step sizes (dt0/1..dt0/8; full tier 5; dt0 = 0.2, Euler-FENE 0.02, trapezoidal-FENE 0.25): <QxQx> within theory +- 0.3 (resolved at > 2 SE) (its leading error constant is non-zero here, METHOD.md §7.7); other components at least theory - 0.3 when resolved (|e| > 2 SE at every dt; tested as: the slope's upper 95% CI bound >= theory - 0.3), otherwise inside the order-(theory - 0.3) envelope plus 4 SE; Hookean errors equal the exact discrete error within 4 SE; components that the scheme reproduces exactly (trapezoidal Hookean <QyQy>) within 4 SE of 0.",
+            run: convergence::weak_order,
+        },
+        Case {
+            name: "polymer_fene_equilibrium_bias",
+            requirement: "At rest, the semi-implicit scheme's <Q^2> bias for a FENE chain (M = 4, b = 10) shall be negative and of the size of METHOD.md §3.3's table (1.919/1.956/1.974/1.983 at dt = 0.2/0.1/0.05/0.025), and the trapezoidal scheme shall give 2.000.",
+            reference: "METHOD.md §3.3 table (independent BD, 2e4 chains, time-averaged; scatter +-0.005); exact value 3b/(b+5) = 2.",
+            tolerance: "The table's +-0.005 scatter plus 3 SE (batch means over 8 batches of 2 lambda_H after 8 lambda_H burn-in); the negative SI bias must exceed 3 SE.",
+            run: convergence::equilibrium_bias,
+        },
+        Case {
+            name: "polymer_ensemble_size",
+            requirement: "The statistical error of the BCF estimates shall fall as N_f^(-1/2) and the reported standard error shall be calibrated: over independent replicas (different seeds) the RMS error has log-log slope -1/2 in N_f and |error| < 2 SE in 90-99 % of the replicas.",
+            reference: "Exact mean of the semi-implicit scheme for a Hookean dumbbell in start-up shear (Wi = 1, dt = 0.05, t = 1) from the Rouse-mode recursion (common::hookean_discrete_moments), so the dt bias is not counted as statistical error; quantities tau_xy and <Q^2>.",
+            tolerance: "Slope in [-0.6, -0.4] over 4 sizes (100..6400; full 5 sizes to 25600); coverage fraction in [0.90, 0.99] per size with 400 replicas (binomial SD 0.011 around 0.954); RMS/mean SE = 1 within 4/sqrt(2R) + 5 %.",
+            run: ensemble::scaling_and_coverage,
+        },
+        Case {
+            name: "polymer_extreme_strong_flow",
+            requirement: "For FENE b = 2 at Wi = 1000 and dt = 0.1, the semi-implicit scheme shall keep every |Q| < sqrt(b) with finite stress at every step (dumbbells for 300 steps; 4-bead chains up to completion or a clean corrector non-convergence stop, a known limitation of the Gauss-Seidel sweep at this stiffness), and explicit Euler shall either stay valid or stop with the over-extension diagnosis naming step, field, spring and |Q|/sqrt(b), never writing NaN.",
+            reference: "The FENE bound |Q| < sqrt(b) (METHOD.md §3.1, §7.6); PolymerError::OverExtended.",
+            tolerance: "Exact: max |Q|/sqrt(b) < 1, all stresses finite, Display text contains the four items, history.csv free of NaN/inf.",
+            run: extremes::strong_flow,
+        },
+        Case {
+            name: "polymer_long_chains",
+            requirement: "Hookean chains with M = 20 and 30 shall run and give tau_xy and N1 of the exact Rouse solution in start-up shear (Wi = 1).",
+            reference: "analytic::rouse::startup_shear; semi-implicit bias from the exact Rouse-mode recursion.",
+            tolerance: "4 SE plus the exact discrete-scheme bias at every output time.",
+            run: extremes::long_chains,
+        },
+        Case {
+            name: "polymer_hookean_and_linear_limits",
+            requirement: "FENE chains with b = 1000 shall agree with the Hookean solution (M = 2, 4, Wi = 1), and at Wi = 0.01 tau_xy/Wi shall follow the linear-viscoelastic limit (Hookean M = 4 over time; FENE b = 10 dumbbell steady value b/(b+5)).",
+            reference: "analytic::rouse (Hookean, exact at any Wi); zero-shear viscosity b/(b+5) of the FENE dumbbell (METHOD.md §1.3).",
+            tolerance: "b = 1000: 4 SE + exact Hookean dt bias + 10/b = 1 % for finite extensibility (b/(b+5) and O(Wi^2/b) thinning). Wi = 0.01 (kappa = 0 twin control variate, exact zero mean): 4 SE + the exact trapezoidal bias (Hookean) or 1 % (FENE, covering the O(dt^2) bias and the O(Wi^2) nonlinearity).",
+            run: extremes::limits,
+        },
+        Case {
+            name: "polymer_dt_range",
+            requirement: "The semi-implicit scheme shall run without error for dt from 1e-5 to 0.5 lambda_H (Hookean M = 4, FENE b = 10 M = 4 at Wi = 1, FENE b = 50 dumbbell at Wi = 10), with finite stress and |Q| < sqrt(b).",
+            reference: "Robustness requirement (no reference value).",
+            tolerance: "Exact: no error, finite stress, max |Q|/sqrt(b) < 1.",
+            run: extremes::dt_range,
+        },
+        Case {
+            name: "polymer_thread_independence",
+            requirement: "The same seed and scene shall give a byte-identical history.csv with 1, 2 and 3 threads.",
+            reference: "Counter-based noise streams keyed by (seed, purpose, step, field) (polymer::noise), deterministic reductions.",
+            tolerance: "Exact: zero differing bytes.",
+            run: reproducibility::thread_independence,
         },
     ]
 }

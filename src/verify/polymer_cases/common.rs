@@ -11,7 +11,9 @@ use rayon::prelude::*;
 
 use crate::analytic::rouse;
 use crate::polymer::noise::{chain_increments, stream, Purpose};
-use crate::polymer::{observables, ChainIntegrator, ConfigFields, Mat3, Scheme, Scratch, Spring, ZERO3};
+use crate::polymer::{
+    observables, ChainIntegrator, ConfigFields, Mat3, Scheme, Scratch, Spring, ZERO3,
+};
 use crate::run::{RunError, Silent};
 use crate::scene::{self, HomogeneousScene, Scene};
 use crate::stats::MeanSe;
@@ -159,18 +161,33 @@ pub struct CsvData {
 impl CsvData {
     /// Read a numeric CSV with a header (non-numbers become NaN).
     pub fn read(path: &Path) -> Self {
-        let mut r = csv::Reader::from_path(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
-        let header: Vec<String> = r.headers().expect("csv header").iter().map(|s| s.to_string()).collect();
+        let mut r = csv::Reader::from_path(path)
+            .unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
+        let header: Vec<String> = r
+            .headers()
+            .expect("csv header")
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         let rows = r
             .records()
-            .map(|rec| rec.expect("csv record").iter().map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN)).collect())
+            .map(|rec| {
+                rec.expect("csv record")
+                    .iter()
+                    .map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN))
+                    .collect()
+            })
             .collect();
         CsvData { header, rows }
     }
 
     /// Column by name (panics if absent).
     pub fn col(&self, name: &str) -> Vec<f64> {
-        let i = self.header.iter().position(|h| h == name).unwrap_or_else(|| panic!("no column {name} in {:?}", self.header));
+        let i = self
+            .header
+            .iter()
+            .position(|h| h == name)
+            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.header));
         self.rows.iter().map(|r| r[i]).collect()
     }
 }
@@ -188,7 +205,9 @@ pub fn run_scene(spec: &SceneSpec) -> (Result<crate::run::RunSummary, RunError>,
 
 /// Reference data file of this crate.
 pub fn reference_path(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("reference_data").join(name)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("reference_data")
+        .join(name)
 }
 
 // ---------------------------------------------------------------------------------------
@@ -210,7 +229,14 @@ pub fn reference_path(name: &str) -> PathBuf {
 /// with ⟨ΔB̃ₖΔB̃ₖᵀ⟩ = aₖΔt/2 · I (B Bᵀ = A). Hence Cₖ′ = P Cₖ Pᵀ + (aₖΔt/2) R Rᵀ with
 /// R = L⁻¹, P = R·(right-hand matrix), Cₖ(0) = I, and Σᵢ⟨QᵢQᵢ⟩ = Σₖ Cₖ (S orthonormal).
 /// For M = 2 and Euler this is METHOD.md §7.7's recursion.
-pub fn hookean_discrete_moments(beads: usize, scheme: Scheme, kappa: &Mat3, dt: f64, steps: usize, every: usize) -> Vec<Matrix3<f64>> {
+pub fn hookean_discrete_moments(
+    beads: usize,
+    scheme: Scheme,
+    kappa: &Mat3,
+    dt: f64,
+    steps: usize,
+    every: usize,
+) -> Vec<Matrix3<f64>> {
     let k = to_na(kappa);
     let id = Matrix3::<f64>::identity();
     let a = 0.25 * dt;
@@ -220,11 +246,15 @@ pub fn hookean_discrete_moments(beads: usize, scheme: Scheme, kappa: &Mat3, dt: 
         let (p, r) = match scheme {
             Scheme::Euler => (id * (1.0 - a * ak) + k * dt, id),
             Scheme::SemiImplicit => {
-                let r = (id * (1.0 + a * ak) - k * (0.5 * dt)).try_inverse().expect("invertible");
+                let r = (id * (1.0 + a * ak) - k * (0.5 * dt))
+                    .try_inverse()
+                    .expect("invertible");
                 (r * (id + k * (0.5 * dt)), r)
             }
             Scheme::Trapezoidal => {
-                let r = (id * (1.0 + 0.5 * a * ak) - k * (0.5 * dt)).try_inverse().expect("invertible");
+                let r = (id * (1.0 + 0.5 * a * ak) - k * (0.5 * dt))
+                    .try_inverse()
+                    .expect("invertible");
                 (r * (id * (1.0 - 0.5 * a * ak) + k * (0.5 * dt)), r)
             }
         };
@@ -307,12 +337,13 @@ pub struct CoupledRun {
     pub times: Vec<f64>,
     /// `obs[field][record][path][observable]`; paths: 0..levels standard, then antithetic
     /// paths of levels 1..levels−1.
-    pub obs: Vec<Vec<Vec<[f64; NOBS]>>>,
+    pub obs: Vec<FieldRecord>,
     /// Fields whose integration failed at some level (excluded from all estimates).
     pub failed: Vec<usize>,
-    /// Largest |Q|/√b seen (FENE), over all paths, steps and fields that did not fail.
-    pub max_ratio: f64,
 }
+
+/// Records of one field: `[record][path][observable]`.
+type FieldRecord = Vec<Vec<[f64; NOBS]>>;
 
 impl Coupled {
     fn npaths(&self) -> usize {
@@ -324,6 +355,7 @@ impl Coupled {
     }
 
     /// Run the study (parallel over fields; deterministic for any thread count).
+    #[allow(clippy::needless_range_loop)]
     pub fn run(&self) -> CoupledRun {
         let ns = self.integ.chain.springs();
         let l = self.levels;
@@ -333,30 +365,52 @@ impl Coupled {
         let ctxs: Vec<_> = (0..l)
             .map(|lv| {
                 let dt = self.dt0 / (1u64 << lv) as f64;
-                self.integ.context(&self.kappa, &self.kappa, dt, 0, 0).expect("step context")
+                self.integ
+                    .context(&self.kappa, &self.kappa, dt, 0, 0)
+                    .expect("step context")
             })
             .collect();
-        let init = ConfigFields::equilibrium(1, self.fields, &self.integ.chain, &self.integ.spring, self.seed);
+        let init = ConfigFields::equilibrium(
+            1,
+            self.fields,
+            &self.integ.chain,
+            &self.integ.spring,
+            self.seed,
+        );
         let nrec = self.steps0 / self.record_every + 1;
-        let sb = self.integ.spring.max_extension();
-        let results: Vec<(Vec<Vec<[f64; NOBS]>>, bool, f64)> = (0..self.fields)
+        let results: Vec<(FieldRecord, bool)> = (0..self.fields)
             .into_par_iter()
             .map_init(Scratch::default, |scratch, k| {
                 let r0 = k * ns..(k + 1) * ns;
-                let mut q: Vec<[Vec<f64>; 3]> =
-                    (0..np).map(|_| [init.qx[r0.clone()].to_vec(), init.qy[r0.clone()].to_vec(), init.qz[r0.clone()].to_vec()]).collect();
+                let mut q: Vec<[Vec<f64>; 3]> = (0..np)
+                    .map(|_| {
+                        [
+                            init.qx[r0.clone()].to_vec(),
+                            init.qy[r0.clone()].to_vec(),
+                            init.qz[r0.clone()].to_vec(),
+                        ]
+                    })
+                    .collect();
                 let mut rec = Vec::with_capacity(nrec);
-                let snap = |q: &Vec<[Vec<f64>; 3]>| -> Vec<[f64; NOBS]> { q.iter().map(|p| chain_obs(&self.integ.spring, &p[0], &p[1], &p[2])).collect() };
+                let snap = |q: &Vec<[Vec<f64>; 3]>| -> Vec<[f64; NOBS]> {
+                    q.iter()
+                        .map(|p| chain_obs(&self.integ.spring, &p[0], &p[1], &p[2]))
+                        .collect()
+                };
                 rec.push(snap(&q));
                 let mut fine = vec![0.0; nfine * 3 * ns];
                 let mut lvl_inc = vec![0.0; nfine * 3 * ns];
                 let mut ok = true;
-                let mut max_ratio = 0.0f64;
                 'steps: for c in 0..self.steps0 {
                     for j in 0..nfine {
                         let n = (c * nfine + j) as u64;
                         let mut rng = stream(self.seed, Purpose::Wiener, n, k as u64);
-                        chain_increments(&mut rng, &self.integ.chain, dtf, &mut fine[j * 3 * ns..(j + 1) * 3 * ns]);
+                        chain_increments(
+                            &mut rng,
+                            &self.integ.chain,
+                            dtf,
+                            &mut fine[j * 3 * ns..(j + 1) * 3 * ns],
+                        );
                     }
                     for lv in 0..l {
                         let m = 1usize << lv; // substeps of this level per coarse step
@@ -365,7 +419,9 @@ impl Coupled {
                             let dst = &mut lvl_inc[s * 3 * ns..(s + 1) * 3 * ns];
                             dst.iter_mut().for_each(|v| *v = 0.0);
                             for j in s * g..(s + 1) * g {
-                                for (d, f) in dst.iter_mut().zip(&fine[j * 3 * ns..(j + 1) * 3 * ns]) {
+                                for (d, f) in
+                                    dst.iter_mut().zip(&fine[j * 3 * ns..(j + 1) * 3 * ns])
+                                {
                                     *d += f;
                                 }
                             }
@@ -380,15 +436,13 @@ impl Coupled {
                                 let inc = &lvl_inc[src * 3 * ns..(src + 1) * 3 * ns];
                                 let [qx, qy, qz] = &mut q[pi];
                                 let step = (c * m + s) as u64;
-                                if self.integ.step_chains(&ctxs[lv], qx, qy, qz, inc, k, step, 0, scratch).is_err() {
+                                if self
+                                    .integ
+                                    .step_chains(&ctxs[lv], qx, qy, qz, inc, k, step, 0, scratch)
+                                    .is_err()
+                                {
                                     ok = false;
                                     break 'steps;
-                                }
-                                if let Some(sb) = sb {
-                                    for i in 0..ns {
-                                        let r = (qx[i] * qx[i] + qy[i] * qy[i] + qz[i] * qz[i]).sqrt() / sb;
-                                        max_ratio = max_ratio.max(r);
-                                    }
                                 }
                             }
                         }
@@ -397,39 +451,46 @@ impl Coupled {
                         rec.push(snap(&q));
                     }
                 }
-                (rec, ok, max_ratio)
+                (rec, ok)
             })
             .collect();
         let mut obs = Vec::with_capacity(self.fields);
         let mut failed = Vec::new();
-        let mut max_ratio = 0.0f64;
-        for (k, (rec, ok, mr)) in results.into_iter().enumerate() {
-            if ok {
-                max_ratio = max_ratio.max(mr);
-            } else {
+        for (k, (rec, ok)) in results.into_iter().enumerate() {
+            if !ok {
                 failed.push(k);
             }
             obs.push(rec);
         }
-        let times = (0..nrec).map(|r| (r * self.record_every) as f64 * self.dt0).collect();
-        CoupledRun { levels: l, antithetic: self.antithetic, times, obs, failed, max_ratio }
+        let times = (0..nrec)
+            .map(|r| (r * self.record_every) as f64 * self.dt0)
+            .collect();
+        CoupledRun {
+            levels: l,
+            antithetic: self.antithetic,
+            times,
+            obs,
+            failed,
+        }
     }
 }
 
 impl CoupledRun {
-    fn valid(&self) -> impl Iterator<Item = &Vec<Vec<[f64; NOBS]>>> {
-        self.obs.iter().enumerate().filter(|(k, _)| self.failed.binary_search(k).is_err()).map(|(_, o)| o)
-    }
-
-    /// Mean and SE of observable `o` on level `lv` (standard path) at record `r`.
-    pub fn level_mean(&self, r: usize, lv: usize, o: usize) -> MeanSe {
-        let v: Vec<f64> = self.valid().map(|f| f[r][lv][o]).collect();
-        MeanSe::from_samples(&v)
+    fn valid(&self) -> impl Iterator<Item = &FieldRecord> {
+        self.obs
+            .iter()
+            .enumerate()
+            .filter(|(k, _)| self.failed.binary_search(k).is_err())
+            .map(|(_, o)| o)
     }
 
     /// Per-field coarse–fine difference X_lv − X_{lv+1} (antithetic: X_lv − ½(X_{lv+1} + X̃_{lv+1})).
     fn diff_field(&self, f: &[Vec<[f64; NOBS]>], r: usize, lv: usize, o: usize) -> f64 {
-        let fine = if self.antithetic { 0.5 * (f[r][lv + 1][o] + f[r][self.levels + lv][o]) } else { f[r][lv + 1][o] };
+        let fine = if self.antithetic {
+            0.5 * (f[r][lv + 1][o] + f[r][self.levels + lv][o])
+        } else {
+            f[r][lv + 1][o]
+        };
         f[r][lv][o] - fine
     }
 
@@ -441,8 +502,14 @@ impl CoupledRun {
 
     /// E[X_lv − X_finest] as the per-field sum of the differences D_lv … D_{L−2}, with SE.
     pub fn diff_to_finest(&self, r: usize, lv: usize, o: usize) -> MeanSe {
-        let v: Vec<f64> =
-            self.valid().map(|f| (lv..self.levels - 1).map(|j| self.diff_field(f, r, j, o)).sum::<f64>()).collect();
+        let v: Vec<f64> = self
+            .valid()
+            .map(|f| {
+                (lv..self.levels - 1)
+                    .map(|j| self.diff_field(f, r, j, o))
+                    .sum::<f64>()
+            })
+            .collect();
         MeanSe::from_samples(&v)
     }
 }
@@ -459,21 +526,46 @@ pub fn stress_of(spring: &Spring, fields: &ConfigFields) -> observables::StressE
 
 /// A points-with-error-bars series.
 pub fn points(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, se: Vec<f64>) -> Series {
-    Series { label: label.into(), x, y, yerr: Some(se), style: Style::Points }
+    Series {
+        label: label.into(),
+        x,
+        y,
+        yerr: Some(se),
+        style: Style::Points,
+    }
 }
 
 /// A reference line.
 pub fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Series {
-    Series { label: label.into(), x, y, yerr: None, style: Style::Line }
+    Series {
+        label: label.into(),
+        x,
+        y,
+        yerr: None,
+        style: Style::Line,
+    }
 }
 
 /// A dashed line.
 pub fn dashed(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Series {
-    Series { label: label.into(), x, y, yerr: None, style: Style::Dashed }
+    Series {
+        label: label.into(),
+        x,
+        y,
+        yerr: None,
+        style: Style::Dashed,
+    }
 }
 
 /// A figure.
-pub fn figure(name: impl Into<String>, title: impl Into<String>, x_label: &str, y_label: &str, log: bool, series: Vec<Series>) -> Figure {
+pub fn figure(
+    name: impl Into<String>,
+    title: impl Into<String>,
+    x_label: &str,
+    y_label: &str,
+    log: bool,
+    series: Vec<Series>,
+) -> Figure {
     Figure {
         name: name.into(),
         title: title.into(),
@@ -488,13 +580,18 @@ pub fn figure(name: impl Into<String>, title: impl Into<String>, x_label: &str, 
 /// A table from named columns (all the same length).
 pub fn table(name: impl Into<String>, cols: Vec<(&str, Vec<f64>)>) -> Table {
     let n = cols.first().map(|c| c.1.len()).unwrap_or(0);
-    let rows = (0..n).map(|i| cols.iter().map(|c| c.1.get(i).copied().unwrap_or(f64::NAN)).collect()).collect();
-    Table { name: name.into(), header: cols.iter().map(|c| c.0.to_string()).collect(), rows }
-}
-
-/// Largest |measured − reference|/(tolerance) style ratio helper: max |z| = max |e|/se.
-pub fn max_abs_z(errors: &[f64], se: &[f64]) -> f64 {
-    errors.iter().zip(se).map(|(e, s)| (e / s).abs()).fold(0.0, f64::max)
+    let rows = (0..n)
+        .map(|i| {
+            cols.iter()
+                .map(|c| c.1.get(i).copied().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    Table {
+        name: name.into(),
+        header: cols.iter().map(|c| c.0.to_string()).collect(),
+        rows,
+    }
 }
 
 /// Check that a run's result is Ok, as a check (1 = ok).
@@ -502,5 +599,10 @@ pub fn ran_ok<T, E: std::fmt::Display>(label: &str, r: &Result<T, E>) -> Check {
     if let Err(e) = r {
         eprintln!("{label}: {e}");
     }
-    Check::abs(format!("{label} ran without error (1 = yes)"), if r.is_ok() { 1.0 } else { 0.0 }, 1.0, 0.0)
+    Check::abs(
+        format!("{label} ran without error (1 = yes)"),
+        if r.is_ok() { 1.0 } else { 0.0 },
+        1.0,
+        0.0,
+    )
 }

@@ -16,7 +16,11 @@ pub const KS_P_MIN: f64 = 1e-3;
 /// The spring laws and bead counts of the equilibrium cases.
 fn configs() -> Vec<(Spring, usize)> {
     let mut v = Vec::new();
-    for s in [Spring::Hookean, Spring::Fene { b: 10.0 }, Spring::Fene { b: 50.0 }] {
+    for s in [
+        Spring::Hookean,
+        Spring::Fene { b: 10.0 },
+        Spring::Fene { b: 50.0 },
+    ] {
         for m in [2usize, 4] {
             v.push((s, m));
         }
@@ -59,7 +63,7 @@ fn trapezoidal_q2_allowance(s: &Spring, dt: f64) -> f64 {
 /// the length distribution.
 fn run_equilibrium(tier: Tier, evolve: bool) -> CaseOutcome {
     let (nf, t_end, dt) = match tier {
-        Tier::Quick => (if evolve { 8_000 } else { 20_000 }, 3.0, 0.01),
+        Tier::Quick => (if evolve { 8_000 } else { 100_000 }, 3.0, 0.01),
         Tier::Full => (if evolve { 50_000 } else { 200_000 }, 10.0, 0.01),
     };
     let mut out = CaseOutcome::default();
@@ -85,26 +89,57 @@ fn run_equilibrium(tier: Tier, evolve: bool) -> CaseOutcome {
         let label = format!("{} M={beads}", spring_label(&spring));
         let s = stress_of(&spring, &st.fields);
         let q2_ref = spring.equilibrium_q2();
-        let allow = if evolve { trapezoidal_q2_allowance(&spring, dt) } else { 0.0 };
-        out.checks.push(Check::abs(format!("{label}: <Q.Q> per spring"), s.q2, q2_ref, 4.0 * s.q2_se + allow));
+        let allow = if evolve {
+            trapezoidal_q2_allowance(&spring, dt)
+        } else {
+            0.0
+        };
+        out.checks.push(Check::abs(
+            format!("{label}: <Q.Q> per spring"),
+            s.q2,
+            q2_ref,
+            4.0 * s.q2_se + allow,
+        ));
         max_z = max_z.max((s.q2 - q2_ref).abs() / s.q2_se);
         // Equipartition ⟨f QαQβ⟩ = δαβ per spring ⇒ τ_p = 0 exactly (METHOD.md §1.2).
-        for (c, name) in [(0usize, "tau_xx"), (1, "tau_yy"), (2, "tau_zz"), (3, "tau_xy")] {
-            out.checks.push(Check::abs(format!("{label}: {name} [nkT]"), s.tau[c], 0.0, 4.0 * s.tau_se[c]));
+        for (c, name) in [
+            (0usize, "tau_xx"),
+            (1, "tau_yy"),
+            (2, "tau_zz"),
+            (3, "tau_xy"),
+        ] {
+            out.checks.push(Check::abs(
+                format!("{label}: {name} [nkT]"),
+                s.tau[c],
+                0.0,
+                4.0 * s.tau_se[c],
+            ));
             max_z = max_z.max(s.tau[c].abs() / s.tau_se[c]);
         }
         // Spring lengths pooled over springs (independent at equilibrium, free draining).
         let (qx, qy, qz) = st.fields.point(0);
-        let lengths: Vec<f64> = (0..qx.len()).map(|i| (qx[i] * qx[i] + qy[i] * qy[i] + qz[i] * qz[i]).sqrt()).collect();
+        let lengths: Vec<f64> = (0..qx.len())
+            .map(|i| (qx[i] * qx[i] + qy[i] * qy[i] + qz[i] * qz[i]).sqrt())
+            .collect();
         if let Spring::Fene { b } = spring {
             let mx = lengths.iter().cloned().fold(0.0, f64::max);
-            out.checks.push(Check::at_most(format!("{label}: max |Q|/sqrt(b)"), mx / b.sqrt(), 1.0, 0.0));
+            out.checks.push(Check::at_most(
+                format!("{label}: max |Q|/sqrt(b)"),
+                mx / b.sqrt(),
+                1.0,
+                0.0,
+            ));
         }
         let cdf = length_cdf(&spring);
         let d = ks_statistic(&lengths, &cdf);
         let p = ks_p_value(d, lengths.len());
         min_p = min_p.min(p);
-        out.checks.push(Check::at_least(format!("{label}: KS p-value of |Q| (n = {})", lengths.len()), p, KS_P_MIN, 0.0));
+        out.checks.push(Check::at_least(
+            format!("{label}: KS p-value of |Q| (n = {})", lengths.len()),
+            p,
+            KS_P_MIN,
+            0.0,
+        ));
         // Histogram for the figure: 40 bins on [0, qmax).
         let qmax = spring.max_extension().unwrap_or(5.0);
         let nb = 40;
@@ -117,11 +152,19 @@ fn run_equilibrium(tier: Tier, evolve: bool) -> CaseOutcome {
         let n = lengths.len() as f64;
         let mid: Vec<f64> = (0..nb).map(|i| (i as f64 + 0.5) * w).collect();
         let dens: Vec<f64> = counts.iter().map(|c| c / (n * w)).collect();
-        let dse: Vec<f64> = counts.iter().map(|c| (c * (1.0 - c / n)).max(1.0).sqrt() / (n * w)).collect();
-        let exact: Vec<f64> = (0..nb).map(|i| (cdf((i + 1) as f64 * w) - cdf(i as f64 * w)) / w).collect();
+        let dse: Vec<f64> = counts
+            .iter()
+            .map(|c| (c * (1.0 - c / n)).max(1.0).sqrt() / (n * w))
+            .collect();
+        let exact: Vec<f64> = (0..nb)
+            .map(|i| (cdf((i + 1) as f64 * w) - cdf(i as f64 * w)) / w)
+            .collect();
         let fine: Vec<f64> = (0..=200).map(|i| i as f64 * qmax / 200.0).collect();
         let pdf: Vec<f64> = fine.iter().map(|&q| length_pdf(&spring, q)).collect();
-        let key = format!("{}_m{beads}", spring_label(&spring).replace([' ', '='], "").to_lowercase());
+        let key = format!(
+            "{}_m{beads}",
+            spring_label(&spring).replace([' ', '='], "").to_lowercase()
+        );
         tab_cols.push((format!("{key}_q [sqrt(kT/H)]"), mid.clone()));
         tab_cols.push((format!("{key}_density_bd [1/sqrt(kT/H)]"), dens.clone()));
         tab_cols.push((format!("{key}_density_se [1/sqrt(kT/H)]"), dse.clone()));
@@ -132,12 +175,22 @@ fn run_equilibrium(tier: Tier, evolve: bool) -> CaseOutcome {
             "|Q| [sqrt(kT/H)]",
             "density [1/sqrt(kT/H)]",
             false,
-            vec![points(format!("BCF, N_f = {nf} (±2 SE)"), mid, dens, dse), line("exact equilibrium density", fine, pdf)],
+            vec![
+                points(format!("BCF, N_f = {nf} (±2 SE)"), mid, dens, dse),
+                line("exact equilibrium density", fine, pdf),
+            ],
         ));
     }
     out.tables.push(table(
-        if evolve { "length_density_after_evolution" } else { "length_density_initial" },
-        tab_cols.iter().map(|(h, v)| (h.as_str(), v.clone())).collect(),
+        if evolve {
+            "length_density_after_evolution"
+        } else {
+            "length_density_initial"
+        },
+        tab_cols
+            .iter()
+            .map(|(h, v)| (h.as_str(), v.clone()))
+            .collect(),
     ));
     out.figures = figs;
     out.headline = format!(

@@ -20,7 +20,13 @@ fn run_bd(spec: &SceneSpec) -> Bd {
     if let Err(e) = res {
         panic!("start-up run failed: {e}\n{}", spec.text());
     }
-    Bd { t: h.col("t"), txy: h.col("tau_xy"), txy_se: h.col("tau_xy_se"), n1: h.col("n1"), n1_se: h.col("n1_se") }
+    Bd {
+        t: h.col("t"),
+        txy: h.col("tau_xy"),
+        txy_se: h.col("tau_xy_se"),
+        n1: h.col("n1"),
+        n1_se: h.col("n1_se"),
+    }
 }
 
 /// Hookean chains, M = 2, 3, 5, 10, Wi = 1 and 10, semi-implicit scheme.
@@ -54,7 +60,8 @@ pub fn hookean(tier: Tier) -> CaseOutcome {
             let bd = run_bd(&spec);
             let every = (out_dt / dt).round() as usize;
             let steps = (t_end / dt).round() as usize;
-            let disc = hookean_discrete_moments(beads, Scheme::SemiImplicit, &shear(wi), dt, steps, every);
+            let disc =
+                hookean_discrete_moments(beads, Scheme::SemiImplicit, &shear(wi), dt, steps, every);
             let mut ex_txy = Vec::new();
             let mut ex_n1 = Vec::new();
             let mut bias_txy = Vec::new();
@@ -68,11 +75,25 @@ pub fn hookean(tier: Tier) -> CaseOutcome {
                 bias_txy.push(dtxy - txy);
                 bias_n1.push(dn1 - n1);
                 let lab = format!("M={beads} Wi={wi} t={t:.2}");
-                out.checks.push(Check::abs(format!("{lab}: tau_xy"), bd.txy[r], txy, 4.0 * bd.txy_se[r] + (dtxy - txy).abs()));
-                out.checks.push(Check::abs(format!("{lab}: N1"), bd.n1[r], n1, 4.0 * bd.n1_se[r] + (dn1 - n1).abs()));
+                out.checks.push(Check::abs(
+                    format!("{lab}: tau_xy"),
+                    bd.txy[r],
+                    txy,
+                    4.0 * bd.txy_se[r] + (dtxy - txy).abs(),
+                ));
+                out.checks.push(Check::abs(
+                    format!("{lab}: N1"),
+                    bd.n1[r],
+                    n1,
+                    4.0 * bd.n1_se[r] + (dn1 - n1).abs(),
+                ));
                 if r > 0 {
-                    max_z_exact = max_z_exact.max(((bd.txy[r] - txy) / bd.txy_se[r]).abs()).max(((bd.n1[r] - n1) / bd.n1_se[r]).abs());
-                    max_z_disc = max_z_disc.max(((bd.txy[r] - dtxy) / bd.txy_se[r]).abs()).max(((bd.n1[r] - dn1) / bd.n1_se[r]).abs());
+                    max_z_exact = max_z_exact
+                        .max(((bd.txy[r] - txy) / bd.txy_se[r]).abs())
+                        .max(((bd.n1[r] - n1) / bd.n1_se[r]).abs());
+                    max_z_disc = max_z_disc
+                        .max(((bd.txy[r] - dtxy) / bd.txy_se[r]).abs())
+                        .max(((bd.n1[r] - dn1) / bd.n1_se[r]).abs());
                     max_bias_over_4se = max_bias_over_4se
                         .max((dtxy - txy).abs() / (4.0 * bd.txy_se[r]))
                         .max((dn1 - n1).abs() / (4.0 * bd.n1_se[r]));
@@ -92,9 +113,19 @@ pub fn hookean(tier: Tier) -> CaseOutcome {
                     ("n1_dt_bias [nkT]", bias_n1),
                 ],
             ));
-            s_txy.push(points(format!("BCF M={beads}"), bd.t.clone(), bd.txy.clone(), bd.txy_se.clone()));
+            s_txy.push(points(
+                format!("BCF M={beads}"),
+                bd.t.clone(),
+                bd.txy.clone(),
+                bd.txy_se.clone(),
+            ));
             s_txy.push(line(format!("Rouse exact M={beads}"), bd.t.clone(), ex_txy));
-            s_n1.push(points(format!("BCF M={beads}"), bd.t.clone(), bd.n1.clone(), bd.n1_se.clone()));
+            s_n1.push(points(
+                format!("BCF M={beads}"),
+                bd.t.clone(),
+                bd.n1.clone(),
+                bd.n1_se.clone(),
+            ));
             s_n1.push(line(format!("Rouse exact M={beads}"), bd.t.clone(), ex_n1));
         }
         figs.push(figure(
@@ -131,10 +162,30 @@ impl FeneRef {
     }
     /// (τ_xy, N1) at time t (exact row match to 1e-9).
     fn at(&self, t: f64) -> (f64, f64) {
-        let ti = self.0.header.iter().position(|h| h == "t").expect("t column");
-        let a = self.0.header.iter().position(|h| h == "tau_xy").expect("tau_xy column");
-        let b = self.0.header.iter().position(|h| h == "n1").expect("n1 column");
-        let row = self.0.rows.iter().find(|r| (r[ti] - t).abs() < 1e-9).unwrap_or_else(|| panic!("no reference row at t = {t}"));
+        let ti = self
+            .0
+            .header
+            .iter()
+            .position(|h| h == "t")
+            .expect("t column");
+        let a = self
+            .0
+            .header
+            .iter()
+            .position(|h| h == "tau_xy")
+            .expect("tau_xy column");
+        let b = self
+            .0
+            .header
+            .iter()
+            .position(|h| h == "n1")
+            .expect("n1 column");
+        let row = self
+            .0
+            .rows
+            .iter()
+            .find(|r| (r[ti] - t).abs() < 1e-9)
+            .unwrap_or_else(|| panic!("no reference row at t = {t}"));
         (row[a], row[b])
     }
 }
@@ -192,24 +243,72 @@ pub fn fene(tier: Tier) -> CaseOutcome {
             let bt = 2.0 * (dtx.mean.abs() + 2.0 * dtx.se);
             let bn = 2.0 * (dn.mean.abs() + 2.0 * dn.se);
             let lab = format!("Wi={wi} t={t:.2}");
-            out.checks.push(Check::abs(format!("{lab}: tau_xy"), bd.txy[r], rt, 4.0 * bd.txy_se[r] + bt));
-            out.checks.push(Check::abs(format!("{lab}: N1"), bd.n1[r], rn, 4.0 * bd.n1_se[r] + bn));
+            out.checks.push(Check::abs(
+                format!("{lab}: tau_xy"),
+                bd.txy[r],
+                rt,
+                4.0 * bd.txy_se[r] + bt,
+            ));
+            out.checks.push(Check::abs(
+                format!("{lab}: N1"),
+                bd.n1[r],
+                rn,
+                4.0 * bd.n1_se[r] + bn,
+            ));
             if r > 0 {
-                max_z = max_z.max(((bd.txy[r] - rt) / bd.txy_se[r]).abs()).max(((bd.n1[r] - rn) / bd.n1_se[r]).abs());
-                max_bias_ratio = max_bias_ratio.max(bt / (4.0 * bd.txy_se[r])).max(bn / (4.0 * bd.n1_se[r]));
+                max_z = max_z
+                    .max(((bd.txy[r] - rt) / bd.txy_se[r]).abs())
+                    .max(((bd.n1[r] - rn) / bd.n1_se[r]).abs());
+                max_bias_ratio = max_bias_ratio
+                    .max(bt / (4.0 * bd.txy_se[r]))
+                    .max(bn / (4.0 * bd.n1_se[r]));
             }
-            for (c, v) in [t, bd.txy[r], bd.txy_se[r], rt, 2.0 * dtx.mean, bt, bd.n1[r], bd.n1_se[r], rn, bn].into_iter().enumerate() {
+            for (c, v) in [
+                t,
+                bd.txy[r],
+                bd.txy_se[r],
+                rt,
+                2.0 * dtx.mean,
+                bt,
+                bd.n1[r],
+                bd.n1_se[r],
+                rn,
+                bn,
+            ]
+            .into_iter()
+            .enumerate()
+            {
                 cols[c].push(v);
             }
         }
         if wi > 1.0 {
             // The overshoot must be resolved: the BD peak of τ_xy matches the reference peak.
-            let (ip, &peak) = bd.txy.iter().enumerate().max_by(|a, b| a.1.total_cmp(b.1)).expect("rows");
-            out.checks.push(Check::abs("Wi=10: peak tau_xy", peak, 6.8467, 4.0 * bd.txy_se[ip] + cols[5][ip]));
-            out.checks.push(Check::abs("Wi=10: time of peak tau_xy [lambda_H]", bd.t[ip], 0.60, 0.081));
-            heads.push(format!("Wi=10 peak tau_xy {peak:.3} at t = {:.2} (reference 6.847 at 0.60)", bd.t[ip]));
+            let (ip, &peak) = bd
+                .txy
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.total_cmp(b.1))
+                .expect("rows");
+            out.checks.push(Check::abs(
+                "Wi=10: peak tau_xy",
+                peak,
+                6.8467,
+                4.0 * bd.txy_se[ip] + cols[5][ip],
+            ));
+            out.checks.push(Check::abs(
+                "Wi=10: time of peak tau_xy [lambda_H]",
+                bd.t[ip],
+                0.60,
+                0.081,
+            ));
+            heads.push(format!(
+                "Wi=10 peak tau_xy {peak:.3} at t = {:.2} (reference 6.847 at 0.60)",
+                bd.t[ip]
+            ));
         }
-        heads.push(format!("Wi={wi}: max |z| {max_z:.2}, max bias bound/(4 SE) {max_bias_ratio:.2}"));
+        heads.push(format!(
+            "Wi={wi}: max |z| {max_z:.2}, max bias bound/(4 SE) {max_bias_ratio:.2}"
+        ));
         out.tables.push(table(
             format!("fene_b50_startup_wi{wi}"),
             vec![
@@ -227,11 +326,19 @@ pub fn fene(tier: Tier) -> CaseOutcome {
         ));
         // Reference line at its own (finer) resolution.
         let ti = reference.0.header.iter().position(|h| h == "t").expect("t");
-        let rows: Vec<&Vec<f64>> = reference.0.rows.iter().filter(|r| r[ti].is_finite() && r[ti] <= t_end + 1e-9).collect();
+        let rows: Vec<&Vec<f64>> = reference
+            .0
+            .rows
+            .iter()
+            .filter(|r| r[ti].is_finite() && r[ti] <= t_end + 1e-9)
+            .collect();
         let rt: Vec<f64> = rows.iter().map(|r| r[ti]).collect();
         let rtx: Vec<f64> = rows.iter().map(|r| r[1]).collect();
         let rn1: Vec<f64> = rows.iter().map(|r| r[2]).collect();
-        for (q, ys, se, rv, unit) in [("tau_xy", &cols[1], &cols[2], rtx, "tau_xy [nkT]"), ("n1", &cols[6], &cols[7], rn1, "N1 [nkT]")] {
+        for (q, ys, se, rv, unit) in [
+            ("tau_xy", &cols[1], &cols[2], rtx, "tau_xy [nkT]"),
+            ("n1", &cols[6], &cols[7], rn1, "N1 [nkT]"),
+        ] {
             out.figures.push(figure(
                 format!("fene_b50_startup_{q}_wi{wi}"),
                 format!("FENE dumbbell b = 50, start-up shear Wi = {wi}: {q} (semi-implicit dt = {dt}, N_f = {nf})"),
