@@ -118,8 +118,11 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
     let mut outcomes = Vec::with_capacity(selected.len());
     for c in selected {
         pb.set_message(c.name);
+        if pb.is_hidden() {
+            eprintln!("running {} ({:?} tier) ...", c.name, tier);
+        }
         let o = chainsph::report::run_case(&c, tier);
-        pb.println(format!(
+        let line = format!(
             "{} {} ({}/{} checks, {:.1} s): {}",
             if o.passed() { "PASS" } else { "FAIL" },
             c.name,
@@ -127,7 +130,13 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
             o.checks.len(),
             o.wall_seconds,
             o.headline
-        ));
+        );
+        // a hidden bar (stderr not a terminal, e.g. CI logs) would swallow println
+        if pb.is_hidden() {
+            eprintln!("{line}");
+        } else {
+            pb.println(line);
+        }
         pb.inc(1);
         outcomes.push((c, o));
     }
@@ -164,6 +173,10 @@ fn main() -> Result<()> {
                 if !(t.is_finite() && t > 0.0) {
                     anyhow::bail!("invalid value for `--checkpoint-every`: {t} (allowed: a positive simulated time)");
                 }
+            }
+            if let Scene::Channel(c) = &sc {
+                // checks that need the SPH set-up (stability limit of sph.dt), before anything is written
+                chainsph::scene::channel::preflight(c).with_context(|| format!("scene {}", path.display()))?;
             }
             if check {
                 eprintln!("{}: valid\n{sc:#?}", path.display());

@@ -1,12 +1,24 @@
 //! Checkpoint files: a small self-describing binary format (little-endian u64/f64 with a
-//! magic header), written atomically (write `*.tmp`, fsync, rename) so that a crash during
-//! the write never leaves a half-written checkpoint in place.
+//! magic header and a trailing FNV-1a 64-bit checksum of everything before it), written
+//! atomically (write `*.tmp`, fsync, rename) so that a crash during the write never leaves a
+//! half-written checkpoint in place, and a damaged file is refused instead of being resumed
+//! from silently.
 
 use std::io::Write;
 use std::path::Path;
 
-/// File magic and format version.
-pub const MAGIC: &[u8; 8] = b"CHSPCK01";
+/// File magic and format version (02: with the trailing checksum).
+pub const MAGIC: &[u8; 8] = b"CHSPCK02";
+
+/// FNV-1a 64-bit hash (the checkpoint checksum).
+pub fn checksum(data: &[u8]) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for &b in data {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
 
 /// Accumulates a checkpoint in memory.
 #[derive(Default)]
@@ -33,12 +45,13 @@ impl Writer {
             self.f64(*x);
         }
     }
-    /// Write atomically to `path`.
+    /// Write atomically to `path` (with the trailing checksum).
     pub fn save(&self, path: &Path) -> std::io::Result<()> {
         let tmp = path.with_extension("tmp");
         {
             let mut f = std::fs::File::create(&tmp)?;
             f.write_all(&self.buf)?;
+            f.write_all(&checksum(&self.buf).to_le_bytes())?;
             f.sync_all()?;
         }
         std::fs::rename(&tmp, path)
@@ -52,6 +65,11 @@ pub enum CheckpointError {
     Io { path: String, source: std::io::Error },
     #[error("{path} is not a chainsph checkpoint of this version or kind")]
     BadHeader { path: String },
+    #[error(
+        "checkpoint {path} is damaged (checksum mismatch: truncated or modified after it was \
+         written); it cannot be resumed from"
+    )]
+    Damaged { path: String },
     #[error("checkpoint {path} is truncated or does not match the scene ({what})")]
     Mismatch { path: String, what: String },
 }
@@ -68,9 +86,18 @@ impl Reader {
     pub fn open(path: &Path, kind: u64) -> Result<Self, CheckpointError> {
         let p = path.display().to_string();
         let data = std::fs::read(path).map_err(|e| CheckpointError::Io { path: p.clone(), source: e })?;
-        if data.len() < 16 || &data[..8] != MAGIC {
+        if data.len() < 8 || &data[..8] != MAGIC {
             return Err(CheckpointError::BadHeader { path: p });
         }
+        if data.len() < 24 {
+            return Err(CheckpointError::Damaged { path: p });
+        }
+        let (body, sum) = data.split_at(data.len() - 8);
+        if checksum(body).to_le_bytes() != sum {
+            return Err(CheckpointError::Damaged { path: p });
+        }
+        let mut data = data;
+        data.truncate(data.len() - 8);
         let mut r = Reader { data, pos: 8, path: p };
         if r.u64()? != kind {
             return Err(CheckpointError::BadHeader { path: r.path });

@@ -8,9 +8,9 @@
 //!   when `yerr` is given; the legend label then ends in "(±2 SE)" unless it already says SE.
 //! * Every series gets its own colour and (for points) its own marker shape, so series can be
 //!   told apart in greyscale too.
-//! * Log axes: non-positive (and non-finite) values are skipped; the axis range is widened to
-//!   whole decades so there is always a labelled tick. An error bar whose lower end is ≤ 0 on
-//!   a log axis is drawn down to the axis.
+//! * Log axes: non-positive (and non-finite) values are skipped. An error bar whose lower end is ≤ 0 on
+//!   a log axis is drawn down to the axis. Log ranges are padded 5 % (in log space) and
+//!   widened to contain a power of ten, so that there is always a labelled tick.
 //! * The legend goes into the corner of the plot that covers the fewest data points.
 
 use std::path::Path;
@@ -38,9 +38,18 @@ pub enum FigureError {
     #[error("figure {name}: no finite data points to plot{detail}")]
     NoData { name: String, detail: &'static str },
     #[error("figure {name}: series {series:?} has {x} x values but {y} y values")]
-    Length { name: String, series: String, x: usize, y: usize },
+    Length {
+        name: String,
+        series: String,
+        x: usize,
+        y: usize,
+    },
     #[error("figure {name}: drawing into {path} failed: {reason}")]
-    Draw { name: String, path: String, reason: String },
+    Draw {
+        name: String,
+        path: String,
+        reason: String,
+    },
 }
 
 /// Distinct colours (Tableau 10), cycled.
@@ -79,7 +88,11 @@ pub fn tick_label(v: f64) -> String {
         let s = format!("{v:.2e}");
         // 1.00e-4 → 1e-4, 2.50e3 → 2.5e3
         if let Some((m, e)) = s.split_once('e') {
-            let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+            let m = if m.contains('.') {
+                m.trim_end_matches('0').trim_end_matches('.')
+            } else {
+                m
+            };
             return format!("{m}e{e}");
         }
         return s;
@@ -111,7 +124,12 @@ fn prepare<'a>(fig: &'a Figure) -> Result<Vec<Prepared<'a>>, FigureError> {
     let mut out = Vec::new();
     for (i, s) in fig.series.iter().enumerate() {
         if s.x.len() != s.y.len() {
-            return Err(FigureError::Length { name: fig.name.clone(), series: s.label.clone(), x: s.x.len(), y: s.y.len() });
+            return Err(FigureError::Length {
+                name: fig.name.clone(),
+                series: s.label.clone(),
+                x: s.x.len(),
+                y: s.y.len(),
+            });
         }
         let mut pts = Vec::new();
         let mut bars = Vec::new();
@@ -156,10 +174,13 @@ fn axis_range(vals: &[f64], log: bool) -> Option<(f64, f64)> {
         return None;
     }
     if log {
-        let a = lo.log10().floor();
-        let mut b = hi.log10().ceil();
-        if b <= a {
-            b = a + 1.0;
+        // 5 % padding in log space; if no power of ten falls inside, widen down to one so
+        // that the axis has a labelled tick.
+        let (la, lb) = (lo.log10(), hi.log10());
+        let pad = 0.05 * (lb - la).max(0.5);
+        let (mut a, b) = (la - pad, lb + pad);
+        if a.ceil() > b {
+            a = a.floor();
         }
         Some((10f64.powf(a), 10f64.powf(b)))
     } else {
@@ -183,13 +204,19 @@ fn legend_label(s: &Series) -> String {
 fn draw_err<E: std::fmt::Debug>(fig: &Figure, path: &Path) -> impl Fn(E) -> FigureError {
     let name = fig.name.clone();
     let p = path.display().to_string();
-    move |e| FigureError::Draw { name: name.clone(), path: p.clone(), reason: format!("{e:?}") }
+    move |e| FigureError::Draw {
+        name: name.clone(),
+        path: p.clone(),
+        reason: format!("{e:?}"),
+    }
 }
 
 /// Render `fig` to a 900×600 PNG at `path`.
 pub fn render_png(fig: &Figure, path: &Path) -> Result<(), FigureError> {
     if !register_font() {
-        return Err(FigureError::Font { name: fig.name.clone() });
+        return Err(FigureError::Font {
+            name: fig.name.clone(),
+        });
     }
     let prepared = prepare(fig)?;
     let mut xs = Vec::new();
@@ -206,29 +233,43 @@ pub fn render_png(fig: &Figure, path: &Path) -> Result<(), FigureError> {
             }
         }
     }
-    let detail = if fig.log_x || fig.log_y { " (log axes skip values ≤ 0)" } else { "" };
+    let detail = if fig.log_x || fig.log_y {
+        " (log axes skip values ≤ 0)"
+    } else {
+        ""
+    };
     let (Some(xr), Some(yr)) = (axis_range(&xs, fig.log_x), axis_range(&ys, fig.log_y)) else {
-        return Err(FigureError::NoData { name: fig.name.clone(), detail });
+        return Err(FigureError::NoData {
+            name: fig.name.clone(),
+            detail,
+        });
     };
     let err = draw_err(fig, path);
     let root = BitMapBackend::new(path, SIZE).into_drawing_area();
     root.fill(&WHITE).map_err(&err)?;
     match (fig.log_x, fig.log_y) {
         (false, false) => {
-            let chart = builder(&root, fig).build_cartesian_2d(xr.0..xr.1, yr.0..yr.1).map_err(&err)?;
+            let chart = builder(&root, fig)
+                .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
+                .map_err(&err)?;
             draw_chart(chart, fig, &prepared, (xr, yr), path)?;
         }
         (true, false) => {
-            let chart = builder(&root, fig).build_cartesian_2d((xr.0..xr.1).log_scale(), yr.0..yr.1).map_err(&err)?;
+            let chart = builder(&root, fig)
+                .build_cartesian_2d((xr.0..xr.1).log_scale(), yr.0..yr.1)
+                .map_err(&err)?;
             draw_chart(chart, fig, &prepared, (xr, yr), path)?;
         }
         (false, true) => {
-            let chart = builder(&root, fig).build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale()).map_err(&err)?;
+            let chart = builder(&root, fig)
+                .build_cartesian_2d(xr.0..xr.1, (yr.0..yr.1).log_scale())
+                .map_err(&err)?;
             draw_chart(chart, fig, &prepared, (xr, yr), path)?;
         }
         (true, true) => {
-            let chart =
-                builder(&root, fig).build_cartesian_2d((xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale()).map_err(&err)?;
+            let chart = builder(&root, fig)
+                .build_cartesian_2d((xr.0..xr.1).log_scale(), (yr.0..yr.1).log_scale())
+                .map_err(&err)?;
             draw_chart(chart, fig, &prepared, (xr, yr), path)?;
         }
     }
@@ -236,7 +277,10 @@ pub fn render_png(fig: &Figure, path: &Path) -> Result<(), FigureError> {
     Ok(())
 }
 
-fn builder<'a, 'b>(root: &'a DrawingArea<BitMapBackend<'b>, Shift>, fig: &Figure) -> ChartBuilder<'a, 'b, BitMapBackend<'b>> {
+fn builder<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, Shift>,
+    fig: &Figure,
+) -> ChartBuilder<'a, 'b, BitMapBackend<'b>> {
     let mut b = ChartBuilder::on(root);
     // Long titles get a smaller font so they fit the 900 px width.
     let n = fig.title.chars().count();
@@ -247,7 +291,11 @@ fn builder<'a, 'b>(root: &'a DrawingArea<BitMapBackend<'b>, Shift>, fig: &Figure
     } else {
         14
     };
-    b.caption(&fig.title, (FONT, size)).margin(14).margin_right(24).x_label_area_size(52).y_label_area_size(78);
+    b.caption(&fig.title, (FONT, size))
+        .margin(14)
+        .margin_right(24)
+        .x_label_area_size(52)
+        .y_label_area_size(78);
     b
 }
 
@@ -261,7 +309,12 @@ fn frac(v: f64, r: (f64, f64), log: bool) -> f64 {
 }
 
 /// The legend position covering the fewest points (ties: upper right first).
-fn legend_position(fig: &Figure, prepared: &[Prepared], ranges: ((f64, f64), (f64, f64)), area: (u32, u32)) -> SeriesLabelPosition {
+fn legend_position(
+    fig: &Figure,
+    prepared: &[Prepared],
+    ranges: ((f64, f64), (f64, f64)),
+    area: (u32, u32),
+) -> SeriesLabelPosition {
     let labels: Vec<String> = prepared.iter().map(|p| legend_label(p.s)).collect();
     let longest = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0) as f64;
     let (w, h) = (area.0.max(1) as f64, area.1.max(1) as f64);
@@ -286,7 +339,11 @@ fn legend_position(fig: &Figure, prepared: &[Prepared], ranges: ((f64, f64), (f6
             let mut check = |x: f64, y: f64| {
                 let fx = frac(x, ranges.0, fig.log_x);
                 let fy = frac(y, ranges.1, fig.log_y);
-                if fx >= *x0 - 0.02 && fx <= x0 + bw + 0.02 && fy >= *y0 - 0.02 && fy <= y0 + bh + 0.02 {
+                if fx >= *x0 - 0.02
+                    && fx <= x0 + bw + 0.02
+                    && fy >= *y0 - 0.02
+                    && fy <= y0 + bh + 0.02
+                {
                     count += 1;
                 }
             };
@@ -296,8 +353,16 @@ fn legend_position(fig: &Figure, prepared: &[Prepared], ranges: ((f64, f64), (f6
                     let (x1, y1) = p.pts[k + 1];
                     for j in 1..8 {
                         let a = j as f64 / 8.0;
-                        let xm = if fig.log_x { (x.ln() * (1.0 - a) + x1.ln() * a).exp() } else { x * (1.0 - a) + x1 * a };
-                        let ym = if fig.log_y { (y.ln() * (1.0 - a) + y1.ln() * a).exp() } else { y * (1.0 - a) + y1 * a };
+                        let xm = if fig.log_x {
+                            (x.ln() * (1.0 - a) + x1.ln() * a).exp()
+                        } else {
+                            x * (1.0 - a) + x1 * a
+                        };
+                        let ym = if fig.log_y {
+                            (y.ln() * (1.0 - a) + y1.ln() * a).exp()
+                        } else {
+                            y * (1.0 - a) + y1 * a
+                        };
                         check(xm, ym);
                     }
                 }
@@ -321,16 +386,45 @@ fn legend_position(fig: &Figure, prepared: &[Prepared], ranges: ((f64, f64), (f6
 }
 
 /// Marker `m` (circle, triangle, square, diamond, cross cycle) at pixel `c`.
-fn marker<DB: DrawingBackend>(m: usize, c: (i32, i32), colour: RGBColor) -> DynElement<'static, DB, (i32, i32)> {
+fn marker<DB: DrawingBackend>(
+    m: usize,
+    c: (i32, i32),
+    colour: RGBColor,
+) -> DynElement<'static, DB, (i32, i32)> {
     let st = colour.filled();
     let r = 5;
     match m % 5 {
         0 => Circle::new(c, r, st).into_dyn(),
-        1 => Polygon::new(vec![(c.0, c.1 - r - 1), (c.0 - r - 1, c.1 + r), (c.0 + r + 1, c.1 + r)], st).into_dyn(),
-        2 => Rectangle::new([(c.0 - r + 1, c.1 - r + 1), (c.0 + r - 1, c.1 + r - 1)], st).into_dyn(),
-        3 => Polygon::new(vec![(c.0, c.1 - r - 1), (c.0 - r - 1, c.1), (c.0, c.1 + r + 1), (c.0 + r + 1, c.1)], st).into_dyn(),
+        1 => Polygon::new(
+            vec![
+                (c.0, c.1 - r - 1),
+                (c.0 - r - 1, c.1 + r),
+                (c.0 + r + 1, c.1 + r),
+            ],
+            st,
+        )
+        .into_dyn(),
+        2 => {
+            Rectangle::new([(c.0 - r + 1, c.1 - r + 1), (c.0 + r - 1, c.1 + r - 1)], st).into_dyn()
+        }
+        3 => Polygon::new(
+            vec![
+                (c.0, c.1 - r - 1),
+                (c.0 - r - 1, c.1),
+                (c.0, c.1 + r + 1),
+                (c.0 + r + 1, c.1),
+            ],
+            st,
+        )
+        .into_dyn(),
         _ => PathElement::new(
-            vec![(c.0 - r, c.1 - r), (c.0 + r, c.1 + r), (c.0, c.1), (c.0 - r, c.1 + r), (c.0 + r, c.1 - r)],
+            vec![
+                (c.0 - r, c.1 - r),
+                (c.0 + r, c.1 + r),
+                (c.0, c.1),
+                (c.0 - r, c.1 + r),
+                (c.0 + r, c.1 - r),
+            ],
             colour.stroke_width(3),
         )
         .into_dyn(),
@@ -376,14 +470,24 @@ where
         match p.s.style {
             Style::Line => {
                 chart
-                    .draw_series(LineSeries::new(p.pts.iter().copied(), colour.stroke_width(2)))
+                    .draw_series(LineSeries::new(
+                        p.pts.iter().copied(),
+                        colour.stroke_width(2),
+                    ))
                     .map_err(&err)?
                     .label(label)
-                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2)));
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 24, y)], colour.stroke_width(2))
+                    });
             }
             Style::Dashed => {
                 chart
-                    .draw_series(DashedLineSeries::new(p.pts.iter().copied(), 9, 6, colour.stroke_width(2)))
+                    .draw_series(DashedLineSeries::new(
+                        p.pts.iter().copied(),
+                        9,
+                        6,
+                        colour.stroke_width(2),
+                    ))
                     .map_err(&err)?
                     .label(label)
                     .legend(move |(x, y)| {
@@ -400,20 +504,32 @@ where
                         .iter()
                         .zip(bars)
                         .filter(|(_, b)| b.1 > b.0)
-                        .map(|(&(x, _), &(lo, hi))| (x, if fig.log_y && lo <= 0.0 { y_floor } else { lo }, hi))
+                        .map(|(&(x, _), &(lo, hi))| {
+                            (x, if fig.log_y && lo <= 0.0 { y_floor } else { lo }, hi)
+                        })
                         .collect();
                     chart
-                        .draw_series(segs.iter().map(|&(x, lo, hi)| PathElement::new(vec![(x, lo), (x, hi)], st)))
+                        .draw_series(
+                            segs.iter()
+                                .map(|&(x, lo, hi)| PathElement::new(vec![(x, lo), (x, hi)], st)),
+                        )
                         .map_err(&err)?;
                     chart
                         .draw_series(segs.iter().flat_map(|&(x, lo, hi)| {
-                            [lo, hi].map(|v| EmptyElement::at((x, v)) + PathElement::new(vec![(-4, 0), (4, 0)], st))
+                            [lo, hi].map(|v| {
+                                EmptyElement::at((x, v))
+                                    + PathElement::new(vec![(-4, 0), (4, 0)], st)
+                            })
                         }))
                         .map_err(&err)?;
                 }
                 let m = p.marker;
                 chart
-                    .draw_series(p.pts.iter().map(|&c| EmptyElement::at(c) + marker(m, (0, 0), colour)))
+                    .draw_series(
+                        p.pts
+                            .iter()
+                            .map(|&c| EmptyElement::at(c) + marker(m, (0, 0), colour)),
+                    )
                     .map_err(&err)?
                     .label(label)
                     .legend(move |(x, y)| {
@@ -455,8 +571,11 @@ mod tests {
     }
 
     #[test]
-    fn log_ranges_span_whole_decades() {
-        assert_eq!(axis_range(&[0.002, 0.008, -1.0], true), Some((1e-3, 1e-2)));
+    fn log_ranges_contain_a_decade() {
+        let (a, b) = axis_range(&[0.002, 0.008, -1.0], true).unwrap();
+        assert!(a <= 1e-3 && b > 0.008 && b < 0.01, "{a} {b}");
+        let (a, b) = axis_range(&[0.05, 20.0], true).unwrap();
+        assert!(a < 0.05 && a > 0.01 && b > 20.0 && b < 100.0, "{a} {b}");
         let (a, b) = axis_range(&[0.0, 1.0], false).unwrap();
         assert!(a < 0.0 && b > 1.0);
     }

@@ -190,13 +190,44 @@ fn sph_kappa(sim: &ChannelSim) -> Vec<Mat3> {
     (0..k.xx.len()).map(|i| kappa2(k.xx[i], k.xy[i], k.yx[i], k.yy[i])).collect()
 }
 
+/// An SPH set-up error as a scene error when a scene key caused it (a `dt` above the stability
+/// limit, too few columns), so the message names the key, the value and what is allowed.
+fn sph_setup_error(e: crate::sph::SphError) -> RunError {
+    use crate::scene::SceneError;
+    use crate::sph::SphError;
+    match e {
+        SphError::TimeStepTooLarge { requested, limit, limiting } => SceneError::range(
+            "sph.dt",
+            requested,
+            &format!(
+                "dt ≤ the SPH stability limit {limit:.6e} L/U (the {limiting} limit), or set [sph] allow_unstable_dt = true to run anyway"
+            ),
+        )
+        .into(),
+        SphError::InvalidParameter { name: "columns", value, reason } => {
+            SceneError::range("sph.columns", value, reason.trim_start_matches("must be ")).into()
+        }
+        e => RunError::Other(format!("SPH set-up: {e}")),
+    }
+}
+
+/// The checks of a channel scene that need the SPH set-up (sound speed, smoothing length):
+/// the stability limit on an explicit `sph.dt` and the minimum number of columns. Builds the
+/// particle lattice only (no polymer fields); the CLI calls it before writing anything.
+pub fn preflight(scene: &ChannelScene) -> Result<(), RunError> {
+    if scene.solver == ChannelSolver::Sph {
+        ChannelSim::new(&sph_config(scene)).map_err(sph_setup_error)?;
+    }
+    Ok(())
+}
+
 impl ChannelRun {
     /// Build the solver a scene asks for.
     pub fn new(scene: &ChannelScene) -> Result<Self, RunError> {
         match scene.solver {
             ChannelSolver::Channel1d => Ok(ChannelRun::OneD(Box::new(Channel1d::new(scene)))),
             ChannelSolver::Sph => {
-                let sim = ChannelSim::new(&sph_config(scene)).map_err(|e| RunError::Other(format!("SPH set-up: {e}")))?;
+                let sim = ChannelSim::new(&sph_config(scene)).map_err(sph_setup_error)?;
                 let polymer = match (&scene.polymer, scene.wi) {
                     (Some(p), Some(wi)) => Some(PolymerCoupling::new(p, sim.fluid_count(), wi, scene.beta, &sph_kappa(&sim))),
                     _ => None,
@@ -370,6 +401,78 @@ impl ChannelRun {
     }
 }
 
+/// Refuse to write a frame with a non-finite value: an unstable SPH run whose particles have
+/// left their layers leaves profile bins empty (their averages are 0/0), and no NaN row may
+/// reach the output. The run stops with a diagnosis (step, bin or cell, its height, the
+/// quantity and, for SPH, the fluid particle farthest outside the channel) instead, keeping
+/// every row written before.
+fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
+    const TAU: [&str; 6] = ["tau_p_xx", "tau_p_yy", "tau_p_xy", "tau_p_xy_se", "n1", "n1_se"];
+    const MOL: [&str; 3] = ["stretch", "orientation_angle", "thickness"];
+    let mut bad: Option<(usize, &'static str, f64)> = None;
+    'bins: for k in 0..f.y.len() {
+        let mut vals: Vec<(&'static str, f64)> = vec![("u", f.u[k]), ("v", f.v[k]), ("rho", f.rho[k]), ("p", f.p[k])];
+        if let Some(t) = f.tau.get(k) {
+            vals.extend(TAU.iter().copied().zip(t.iter().copied()));
+        }
+        if let Some(m) = f.mol.get(k) {
+            vals.extend(MOL.iter().copied().zip(m.iter().copied()));
+        }
+        for (q, v) in vals {
+            if !v.is_finite() {
+                bad = Some((k, q, v));
+                break 'bins;
+            }
+        }
+    }
+    let step = run.steps();
+    let t = f.t;
+    let Some((k, q, v)) = bad else {
+        for (q, v) in [("wall_shear_stress_bottom", f.wall.0), ("wall_shear_stress_top", f.wall.1)] {
+            if !v.is_finite() {
+                return Err(RunError::Other(format!(
+                    "unstable run stopped at step {step}, t = {t:.6} (L/U): non-finite {q} = {v}; the output up to the previous output time is complete"
+                )));
+            }
+        }
+        return Ok(());
+    };
+    let y = f.y[k];
+    let mut msg = match run {
+        ChannelRun::OneD(_) => format!("unstable run stopped at step {step}, t = {t:.6} (L/U): cell {k} at y = {y:.5} has non-finite {q} = {v}"),
+        ChannelRun::Sph { sim, .. } => {
+            let p = sim.particles();
+            let (xs, ys) = (p.x(), p.y());
+            let nf = sim.fluid_count();
+            let nb = f.y.len();
+            let bin_of = |yy: f64| {
+                let b = yy * nb as f64;
+                if b <= 0.0 {
+                    0
+                } else {
+                    (b as usize).min(nb - 1)
+                }
+            };
+            let count = (0..nf).filter(|&i| bin_of(ys[i]) == k).count();
+            let mut m = format!(
+                "unstable run stopped at step {step}, t = {t:.6} (L/U): profile bin {k} at y = {y:.5} has non-finite {q} = {v} ({count} fluid particles in the bin)"
+            );
+            let worst = (0..nf).map(|i| (i, (-ys[i]).max(ys[i] - 1.0))).max_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((i, d)) = worst {
+                if d > 0.0 || d.is_nan() {
+                    m.push_str(&format!(
+                        "; fluid particle {i} at (x, y) = ({:.5}, {:.5}) is {d:.4} L outside the channel (through a wall)",
+                        xs[i], ys[i]
+                    ));
+                }
+            }
+            m
+        }
+    };
+    msg.push_str("; the output up to the previous output time is complete");
+    Err(RunError::Other(msg))
+}
+
 const CHECKPOINT_KIND: u64 = 2;
 
 impl ChannelRun {
@@ -450,7 +553,7 @@ pub fn run_with(scene: &ChannelScene, out_dir: &Path, monitor: &mut dyn Monitor,
             l.limiting()
         ));
         if let Some(w) = sim.dt_warning() {
-            monitor.message(&format!("warning: {w}"));
+            monitor.message(&format!("warning: {}", w.strip_prefix("warning: ").unwrap_or(w)));
         }
     }
     if let (Some(p), Some(wi)) = (&scene.polymer, scene.wi) {
@@ -502,6 +605,7 @@ pub fn run_with(scene: &ChannelScene, out_dir: &Path, monitor: &mut dyn Monitor,
     let mut files = vec![ppath.clone(), hpath.clone()];
     let write = |run: &ChannelRun, k: usize, prof: &mut CsvOut, hist: &mut CsvOut| -> Result<(), RunError> {
         let f = run.frame(scene, bins);
+        check_frame(run, &f)?;
         for r in f.profile_rows() {
             prof.row(&r).map_err(|e| RunError::io(&ppath, e))?;
         }

@@ -5,7 +5,7 @@ use serde::Deserialize;
 
 /// Whole scene file.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a scene file of TOML tables ([scene], [polymer], …)")]
 pub struct RawScene {
     pub scene: Option<RawSceneTable>,
     pub polymer: Option<RawPolymer>,
@@ -17,7 +17,7 @@ pub struct RawScene {
 
 /// `[scene]`.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a [scene] table (kind = \"homogeneous\" | \"couette\" | \"poiseuille\", t_end, …)")]
 pub struct RawSceneTable {
     pub kind: Option<String>,
     pub flow: Option<String>,
@@ -33,7 +33,7 @@ pub struct RawSceneTable {
 
 /// `[polymer]`.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a [polymer] table (spring, beads, fields, …)")]
 pub struct RawPolymer {
     pub spring: Option<String>,
     pub b: Option<f64>,
@@ -49,14 +49,14 @@ pub struct RawPolymer {
 
 /// `[observables]`.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an [observables] table (molecular = true | false)")]
 pub struct RawObservables {
     pub molecular: Option<bool>,
 }
 
 /// `[flow]` (channel scenes).
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "a [flow] table (re, wi, beta)")]
 pub struct RawFlow {
     pub re: Option<f64>,
     pub wi: Option<f64>,
@@ -65,7 +65,7 @@ pub struct RawFlow {
 
 /// `[sph]` (channel scenes).
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an [sph] table (particles_across, kernel, …)")]
 pub struct RawSph {
     pub particles_across: Option<i64>,
     pub kernel: Option<String>,
@@ -77,7 +77,7 @@ pub struct RawSph {
 
 /// `[output]`.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, expecting = "an [output] table (significant_figures, bins, probes, vtk)")]
 pub struct RawOutput {
     /// Significant figures of CSV values (default 10).
     pub significant_figures: Option<i64>,

@@ -184,6 +184,14 @@ fn reject<T: std::fmt::Debug>(v: &Option<T>, key: &str, why: &str) -> Result<(),
     }
 }
 
+/// Like [`reject`] for a whole table: the value is shown as the table, not as its Rust form.
+fn reject_table<T>(v: &Option<T>, table: &str, why: &str) -> Result<(), SceneError> {
+    match v {
+        Some(_) => Err(SceneError::conflict(table, format!("a [{table}] table"), why)),
+        None => Ok(()),
+    }
+}
+
 /// Steps per interval, requiring the interval to be a whole number of steps.
 fn whole_steps(interval: f64, dt: f64, key: &str) -> Result<u64, SceneError> {
     let n = (interval / dt).round();
@@ -266,8 +274,8 @@ fn polymer(p: &RawPolymer, channel: bool) -> Result<PolymerParams, SceneError> {
 }
 
 fn homogeneous(raw: &RawScene, st: &RawSceneTable) -> Result<HomogeneousScene, SceneError> {
-    reject(&raw.flow, "flow", "the [flow] table applies to channel scenes; homogeneous scenes use scene.rate")?;
-    reject(&raw.sph, "sph", "a homogeneous scene has no SPH")?;
+    reject_table(&raw.flow, "flow", "the [flow] table applies to channel scenes; homogeneous scenes use scene.rate")?;
+    reject_table(&raw.sph, "sph", "a homogeneous scene has no SPH")?;
     reject(&st.solver, "scene.solver", "applies to channel scenes")?;
     if let Some(o) = &raw.output {
         reject(&o.bins, "output.bins", "applies to channel scenes")?;
