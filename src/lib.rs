@@ -18,6 +18,7 @@
 //! * [`output`]: CSV at fixed significant figures.
 
 pub mod output;
+pub mod report;
 pub mod polymer;
 pub mod run;
 pub mod scene;

@@ -106,6 +106,23 @@ pub fn tick_label(v: f64) -> String {
     }
 }
 
+/// Log-axis tick label: only 1, 2 and 5 × 10^k are labelled (the other light ticks keep
+/// their grid line), so labels do not crowd the top of a decade.
+pub fn log_tick_label(v: f64) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return String::new();
+    }
+    let m = v / 10f64.powf(v.log10().floor());
+    if [1.0, 2.0, 5.0, 10.0]
+        .iter()
+        .any(|k| (m - k).abs() < 1e-6 * k)
+    {
+        tick_label(v)
+    } else {
+        String::new()
+    }
+}
+
 /// A series reduced to the points that can be drawn on the figure's axes.
 struct Prepared<'a> {
     s: &'a Series,
@@ -349,6 +366,13 @@ fn legend_position(
             };
             for (k, &(x, y)) in p.pts.iter().enumerate() {
                 check(x, y);
+                if let Some(b) = p.bars.as_ref().and_then(|b| b.get(k)) {
+                    for v in [b.0, b.1, 0.5 * (b.0 + y), 0.5 * (b.1 + y)] {
+                        if usable(v, fig.log_y) {
+                            check(x, v);
+                        }
+                    }
+                }
                 if p.s.style != Style::Points && k + 1 < p.pts.len() {
                     let (x1, y1) = p.pts[k + 1];
                     for j in 1..8 {
@@ -444,12 +468,15 @@ where
 {
     let err = draw_err(fig, path);
     let fmt = |v: &f64| tick_label(*v);
+    let fmt_log = |v: &f64| log_tick_label(*v);
+    let fx: &dyn Fn(&f64) -> String = if fig.log_x { &fmt_log } else { &fmt };
+    let fy: &dyn Fn(&f64) -> String = if fig.log_y { &fmt_log } else { &fmt };
     chart
         .configure_mesh()
         .x_desc(&fig.x_label)
         .y_desc(&fig.y_label)
-        .x_label_formatter(&fmt)
-        .y_label_formatter(&fmt)
+        .x_label_formatter(fx)
+        .y_label_formatter(fy)
         .label_style((FONT, 15))
         .axis_desc_style((FONT, 18))
         .light_line_style(RGBColor(235, 235, 235))
@@ -568,6 +595,9 @@ mod tests {
         assert_eq!(tick_label(250.0), "250");
         assert_eq!(tick_label(2.5e6), "2.5e6");
         assert_eq!(tick_label(0.0), "0");
+        assert_eq!(log_tick_label(0.05), "0.05");
+        assert_eq!(log_tick_label(0.07), "");
+        assert_eq!(log_tick_label(2000.0), "2000");
     }
 
     #[test]

@@ -9,6 +9,8 @@
 use std::time::Instant;
 
 pub mod polymer_cases;
+pub mod coupled_cases;
+pub mod tradeoff;
 
 /// Which tier to run: `Quick` is what `cargo test --release` runs; `Full` uses higher
 /// resolution, more fields and more step sizes.
@@ -182,6 +184,8 @@ impl Case {
 pub fn registry() -> Vec<Case> {
     let mut v = Vec::new();
     v.extend(polymer_cases::cases());
+    v.extend(coupled_cases::cases());
+    v.extend(tradeoff::cases());
     v
 }
 

@@ -1,0 +1,1263 @@
+//! Speed–accuracy trade-off cases (issue "verification harness"): for a grid of numerical
+//! settings, the error against an independent reference, the error's own standard error and
+//! the wall time, with the Pareto front (no other setting is both cheaper and more accurate)
+//! and the cheapest setting that reaches 1 % and 0.1 % of the reference scale.
+//!
+//! * `tradeoff_homogeneous_fene`: FENE dumbbells (b = 50) in start-up shear at Wi = 1 against
+//!   the Fokker–Planck reference `reference_data/fene_dumbbell_startup_b50_wi1.csv`, over
+//!   Δt × N_f × integrator. The scenes are written as TOML, validated by
+//!   [`crate::scene::parse_scene`] and advanced with
+//!   [`crate::scene::homogeneous::HomogeneousState`] (the driver's own state and step), so the
+//!   fields can also be split into batches for a jackknife SE of the error.
+//! * `tradeoff_couette_hookean`: start-up Couette of Hookean dumbbells at
+//!   (Re, Wi, β) = (0.1, 1, 0.1) against the exact Oldroyd-B series
+//!   ([`crate::analytic::oldroyd_couette::OldroydCouette`]), over solver × resolution × N_f ×
+//!   polymer substeps, through the real channel driver [`crate::scene::channel::run`] and its
+//!   `history.csv`; the SE comes from independent replicas (different seeds).
+//!
+//! Wall times are measured with [`std::time::Instant`] and reported, never asserted. The
+//! checks only use errors and their SEs: (i) the a-priori most accurate setting's error is
+//! within a bound derived from its own statistical error, (ii) the error falls with N_f at
+//! fixed other settings by more than 2 SE (pooled over the grid), (iii) for the homogeneous
+//! case, the noise floor (RMS of the per-time SEs) falls as N_f^(−1/2).
+//!
+//! "Cheapest to reach a target" is the lowest measured wall time among the settings whose
+//! error + 2 SE is at most the target (the point-estimate answer is added when it differs).
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+use super::{Case, CaseOutcome, Check, Figure, Series, Style, Table, Tier};
+use crate::analytic::oldroyd_couette::OldroydCouette;
+use crate::polymer::observables;
+use crate::run::Silent;
+use crate::scene::{self, ChannelSolver, Scene};
+
+/// The trade-off cases.
+pub fn cases() -> Vec<Case> {
+    vec![
+        Case {
+            name: "tradeoff_homogeneous_fene",
+            requirement: "For FENE dumbbells (b = 50) in start-up shear at Wi = 1, the report shall give the RMS error of tau_xy(t) over t = 0.1..5 (relative to the steady value) and the wall time for every setting of a grid dt x N_f x integrator (full: dt in {0.1, 0.05, 0.02, 0.01, 0.005}, N_f in {1e3, 4e3, 1.6e4, 6.4e4}, euler/semi_implicit/trapezoidal; quick: dt in {0.1, 0.02, 0.005} x N_f in {1e3, 6.4e4} x {euler, trapezoidal}), with its Pareto front and the cheapest settings reaching 1 % and 0.1 %; the error shall fall with N_f beyond 2 SE, its noise floor as N_f^(-1/2), and the finest trapezoidal setting shall be at its statistical floor.",
+            reference: "reference_data/fene_dumbbell_startup_b50_wi1.csv: deterministic spectral Fokker-Planck solution of the FENE dumbbell, accurate to ~1e-7 (reference_data/README.md); steady tau_xy = 0.86747 nkT (row t = inf) sets the error scale.",
+            tolerance: "Error SE by delete-one jackknife over 20 equal batches of the N_f fields (independent chains). (i) Finest trapezoidal setting: error <= 3 x its noise floor RMS_t(SE of tau_xy)/tau_ss (a bias-free estimator exceeds this with probability < 0.3 % even if all output times were fully correlated; the trapezoidal O(dt^2) bias at dt = 0.005 is far below it). (ii) Sum over (dt, integrator) of E(N_f min) - E(N_f max) >= 2 x its SE (pooled because one RMS error has few effective samples). (iii) Mean ratio of the noise floors at N_f min and max = sqrt(N_f max / N_f min) within 10 % (SE calibration). Cheapest to reach a target = lowest measured wall time among the settings with error + 2 SE <= target (the point-estimate answer is given too when it differs); timing enters only the report, never a check.",
+            run: homogeneous_fene,
+        },
+        Case {
+            name: "tradeoff_couette_hookean",
+            requirement: "For start-up Couette flow of Hookean dumbbells at (Re, Wi, beta) = (0.1, 1, 0.1), the report shall give the error (RMS of u at y = 0.25, 0.5, 0.75 over the output times plus RMS of tau_p,xy(0.5)) and the wall time for a grid solver x particles_across x N_f x substeps (full: {sph, channel_1d} x {10, 20, 40} x {250, 1000, 4000} x {1, 10, 50} to t = 5, settings with a predicted run time above a budget listed as skipped; quick: channel_1d at 10 and 20 across plus one small SPH point, to t = 1), with its Pareto front and the cheapest settings reaching 1 % and 0.1 %; the error shall fall with N_f beyond 2 SE.",
+            reference: "Exact start-up Couette series of the Oldroyd-B fluid (the Hookean-dumbbell limit), analytic::oldroyd_couette::OldroydCouette::single_mode(0.1, 1, 0.1) with 600 Fourier terms (METHOD.md §7.4), itself checked against reference_data/oldroyd_couette_series_tables.md in verification/analytic_series.rs. Scales: U = 1 for u, eta0 U/L = 1 for tau_p (steady tau_p,xy = 1 - beta = 0.9).",
+            tolerance: "Error and SE are the mean and standard error over independent replicas (different seeds; 4 quick, 3 full). (i) Best a-priori setting (channel_1d, finest resolution and most fields run, fewest substeps): error <= 3 x (its tau_p noise floor + the RMS tau_p SE of the replicas) + 4 x the resolution difference |E(N/2) - E(N)| (a Richardson-type allowance for the O(h^2) spatial error). (ii) Sum over (solver, resolution, substeps) of E(N_f min) - E(N_f max) >= 2 x its SE. Cheapest to reach a target = lowest measured wall time among the settings with error + 2 SE <= target.",
+            run: couette_hookean,
+        },
+    ]
+}
+
+// ---------------------------------------------------------------------------------------
+// Shared: grid points, Pareto front, cheapest settings, tables and figures.
+// ---------------------------------------------------------------------------------------
+
+/// One setting of a trade-off grid and what it gave.
+#[derive(Debug, Clone)]
+pub struct GridPoint {
+    /// Readable setting, e.g. `dt=0.02 N_f=16000 trapezoidal`.
+    pub label: String,
+    /// Series (colour) the point belongs to in the figures (integrator or solver).
+    pub group: String,
+    /// Numeric setting columns (same order as the case's setting names).
+    pub settings: Vec<f64>,
+    /// Error (relative to the reference scale); NaN if the setting failed or was skipped.
+    pub error: f64,
+    /// Standard error of `error`.
+    pub error_se: f64,
+    /// The error a bias-free run would show from sampling noise alone (RMS of the SEs).
+    pub noise: f64,
+    /// Extra columns (case specific).
+    pub extra: Vec<f64>,
+    /// Wall time of one run [s] (mean over replicas), or the predicted time if skipped.
+    pub wall: f64,
+    /// Whether it ran (false: skipped by the tier's budget, or failed).
+    pub ran: bool,
+    /// Number of runs behind the numbers (replicas).
+    pub runs: usize,
+    /// Why it did not run / failed.
+    pub note: String,
+}
+
+impl GridPoint {
+    fn usable(&self) -> bool {
+        self.ran && self.error.is_finite() && self.wall.is_finite()
+    }
+}
+
+/// Pareto front: a usable point is on it if no other usable point has wall ≤ and error ≤
+/// with at least one strictly smaller.
+pub fn pareto_front(points: &[GridPoint]) -> Vec<bool> {
+    points
+        .iter()
+        .map(|p| {
+            p.usable()
+                && !points.iter().any(|q| {
+                    q.usable()
+                        && q.wall <= p.wall
+                        && q.error <= p.error
+                        && (q.wall < p.wall || q.error < p.error)
+                })
+        })
+        .collect()
+}
+
+/// The cheapest usable point whose error is at most `target`.
+pub fn cheapest_reaching(points: &[GridPoint], target: f64) -> Option<usize> {
+    points
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.usable() && p.error <= target)
+        .min_by(|a, b| {
+            a.1.wall
+                .partial_cmp(&b.1.wall)
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })
+        .map(|(i, _)| i)
+}
+
+fn pct(v: f64) -> String {
+    if v.is_finite() {
+        format!("{:.3} %", 100.0 * v)
+    } else {
+        "n/a".into()
+    }
+}
+
+/// The cheapest usable point whose error is at most `target` with 2 SE to spare.
+pub fn cheapest_reaching_2se(points: &[GridPoint], target: f64) -> Option<usize> {
+    points
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.usable() && p.error + 2.0 * p.error_se.max(0.0) <= target)
+        .min_by(|a, b| {
+            a.1.wall
+                .partial_cmp(&b.1.wall)
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })
+        .map(|(i, _)| i)
+}
+
+fn describe(p: &GridPoint) -> String {
+    format!(
+        "{} (error {} ± {} SE, {:.3} s per run)",
+        p.label,
+        pct(p.error),
+        pct(p.error_se),
+        p.wall
+    )
+}
+
+/// Headline: cheapest settings for 1 % and 0.1 % (with 2 SE to spare, and by the point
+/// estimate alone when that differs), the front size and the grid size.
+fn headline(points: &[GridPoint], front: &[bool], nf_col: usize) -> String {
+    let mut parts = Vec::new();
+    for target in [0.01, 0.001] {
+        let sure = cheapest_reaching_2se(points, target);
+        let point = cheapest_reaching(points, target);
+        let mut s = match sure {
+            Some(i) => format!(
+                "cheapest to reach {} (error + 2 SE ≤ target): {}",
+                pct(target),
+                describe(&points[i])
+            ),
+            None => format!(
+                "cheapest to reach {} (error + 2 SE ≤ target): none in the grid",
+                pct(target)
+            ),
+        };
+        match point {
+            Some(j) if Some(j) != sure => s.push_str(&format!(
+                " [by the point estimate alone: {}]",
+                describe(&points[j])
+            )),
+            None => {
+                let best = points.iter().filter(|p| p.usable()).min_by(|a, b| {
+                    a.error
+                        .partial_cmp(&b.error)
+                        .unwrap_or(std::cmp::Ordering::Equal)
+                });
+                if let Some(b) = best {
+                    s.push_str(&format!(" [smallest error in the grid: {}]", describe(b)));
+                }
+            }
+            _ => {}
+        }
+        parts.push(s);
+    }
+    let ran = points.iter().filter(|p| p.usable()).count();
+    let skipped = points
+        .iter()
+        .filter(|p| !p.ran && p.note.starts_with("skipped"))
+        .count();
+    let failed = points.len() - ran - skipped;
+    // statistical floor: noise ∝ N_f^(-1/2), extrapolated from the largest-N_f setting run
+    if let Some(p) = points
+        .iter()
+        .filter(|p| p.usable() && p.noise > 0.0)
+        .max_by(|a, b| {
+            (a.settings[nf_col], -a.noise)
+                .partial_cmp(&(b.settings[nf_col], -b.noise))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        })
+    {
+        let nf = p.settings[nf_col];
+        let need = |target: f64| nf * (p.noise / target).powi(2);
+        parts.push(format!(
+            "noise floor alone (∝ N_f^-1/2, {} at N_f = {nf}): 1 % needs N_f ≈ {:.2e}, 0.1 % needs N_f ≈ {:.2e}",
+            pct(p.noise),
+            need(0.01),
+            need(0.001)
+        ));
+    }
+    parts.push(format!(
+        "Pareto front: {} of {ran} settings run ({} skipped by the tier's budget, {failed} failed, grid of {}), total run time {:.1} s",
+        front.iter().filter(|&&f| f).count(),
+        skipped,
+        points.len(),
+        points.iter().filter(|p| p.ran).map(|p| p.wall * p.runs as f64).sum::<f64>()
+    ));
+    parts.join("; ")
+}
+
+fn grid_table(
+    name: &str,
+    setting_names: &[&str],
+    extra_names: &[&str],
+    points: &[GridPoint],
+    front: &[bool],
+) -> Table {
+    let mut header: Vec<String> = setting_names.iter().map(|s| s.to_string()).collect();
+    header.extend(
+        ["error [-]", "error_se [-]", "noise_floor [-]"]
+            .iter()
+            .map(|s| s.to_string()),
+    );
+    header.extend(extra_names.iter().map(|s| s.to_string()));
+    header.extend(
+        ["wall_seconds [s]", "on_pareto_front [0/1]", "ran [0/1]"]
+            .iter()
+            .map(|s| s.to_string()),
+    );
+    let rows = points
+        .iter()
+        .zip(front)
+        .map(|(p, &f)| {
+            let mut r = p.settings.clone();
+            r.extend([p.error, p.error_se, p.noise]);
+            r.extend(&p.extra);
+            r.extend([
+                p.wall,
+                if f { 1.0 } else { 0.0 },
+                if p.ran { 1.0 } else { 0.0 },
+            ]);
+            r
+        })
+        .collect();
+    Table {
+        name: name.to_string(),
+        header,
+        rows,
+    }
+}
+
+/// Error vs wall time (log–log), one marker series per group, the Pareto front as a line and
+/// the 1 % / 0.1 % targets dashed.
+fn pareto_figure(
+    name: &str,
+    title: &str,
+    y_label: &str,
+    points: &[GridPoint],
+    front: &[bool],
+) -> Figure {
+    let mut groups: Vec<String> = Vec::new();
+    for p in points.iter().filter(|p| p.usable()) {
+        if !groups.contains(&p.group) {
+            groups.push(p.group.clone());
+        }
+    }
+    let mut series = Vec::new();
+    for g in &groups {
+        let sel: Vec<&GridPoint> = points
+            .iter()
+            .filter(|p| p.usable() && &p.group == g)
+            .collect();
+        series.push(Series {
+            label: g.clone(),
+            x: sel.iter().map(|p| p.wall).collect(),
+            y: sel.iter().map(|p| p.error).collect(),
+            yerr: Some(sel.iter().map(|p| p.error_se).collect()),
+            style: Style::Points,
+        });
+    }
+    let mut fr: Vec<&GridPoint> = points
+        .iter()
+        .zip(front)
+        .filter(|(_, &f)| f)
+        .map(|(p, _)| p)
+        .collect();
+    fr.sort_by(|a, b| {
+        a.wall
+            .partial_cmp(&b.wall)
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    series.push(Series {
+        label: "Pareto front".into(),
+        x: fr.iter().map(|p| p.wall).collect(),
+        y: fr.iter().map(|p| p.error).collect(),
+        yerr: None,
+        style: Style::Line,
+    });
+    let walls: Vec<f64> = points
+        .iter()
+        .filter(|p| p.usable())
+        .map(|p| p.wall)
+        .collect();
+    let (w0, w1) = walls
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &w| (a.min(w), b.max(w)));
+    if w0.is_finite() && w1 > 0.0 {
+        for target in [0.01, 0.001] {
+            series.push(Series {
+                label: format!("target {}", pct(target)),
+                x: vec![w0, w1],
+                y: vec![target, target],
+                yerr: None,
+                style: Style::Dashed,
+            });
+        }
+    }
+    Figure {
+        name: name.to_string(),
+        title: title.to_string(),
+        x_label: "wall time of one run [s]".into(),
+        y_label: y_label.to_string(),
+        log_x: true,
+        log_y: true,
+        series,
+    }
+}
+
+static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
+
+/// A fresh temporary directory, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> std::io::Result<Self> {
+        let n = TMP_COUNTER.fetch_add(1, Ordering::SeqCst);
+        let p = std::env::temp_dir().join(format!(
+            "chainsph_tradeoff_{tag}_{}_{n}",
+            std::process::id()
+        ));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p)?;
+        Ok(TempDir(p))
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Numeric CSV (header + rows; non-numbers become NaN) read with the `csv` crate.
+struct Csv {
+    header: Vec<String>,
+    rows: Vec<Vec<f64>>,
+}
+
+impl Csv {
+    fn read(path: &Path) -> Result<Self, String> {
+        let mut r =
+            csv::Reader::from_path(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
+        let header = r
+            .headers()
+            .map_err(|e| format!("{}: {e}", path.display()))?
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let mut rows = Vec::new();
+        for rec in r.records() {
+            let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+            rows.push(
+                rec.iter()
+                    .map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN))
+                    .collect(),
+            );
+        }
+        Ok(Csv { header, rows })
+    }
+    fn col(&self, name: &str) -> Result<Vec<f64>, String> {
+        let i = self
+            .header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| format!("no column {name} in {:?}", self.header))?;
+        Ok(self.rows.iter().map(|r| r[i]).collect())
+    }
+}
+
+fn rms(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt()
+}
+
+/// Sum over matched pairs of E(a) − E(b) and its SE (independent runs).
+fn pooled_difference(pairs: &[(&GridPoint, &GridPoint)]) -> (f64, f64, usize) {
+    let mut d = 0.0;
+    let mut v = 0.0;
+    let mut n = 0;
+    for (a, b) in pairs {
+        if a.usable() && b.usable() && a.error_se.is_finite() && b.error_se.is_finite() {
+            d += a.error - b.error;
+            v += a.error_se * a.error_se + b.error_se * b.error_se;
+            n += 1;
+        }
+    }
+    (d, v.sqrt(), n)
+}
+
+/// A check "z = difference / SE ≥ 2" (NaN, hence failing, when nothing could be compared).
+fn z_check(quantity: String, d: f64, se: f64, n: usize) -> Check {
+    let z = if n > 0 && se > 0.0 { d / se } else { f64::NAN };
+    Check::at_least(quantity, z, 2.0, 0.0)
+}
+
+// ---------------------------------------------------------------------------------------
+// (a) Homogeneous FENE start-up.
+// ---------------------------------------------------------------------------------------
+
+const FENE_B: f64 = 50.0;
+const FENE_WI: f64 = 1.0;
+const HOMOG_T_END: f64 = 5.0;
+const HOMOG_OUT: f64 = 0.1;
+const JACKKNIFE_BATCHES: usize = 20;
+
+fn scheme_code(s: &str) -> f64 {
+    match s {
+        "euler" => 0.0,
+        "semi_implicit" => 1.0,
+        _ => 2.0,
+    }
+}
+
+/// The homogeneous start-up scene text.
+pub fn homogeneous_scene_text(dt: f64, fields: usize, integrator: &str, seed: u64) -> String {
+    format!(
+        "[scene]\nkind = \"homogeneous\"\nflow = \"shear\"\nrate = {FENE_WI:?}\nt_end = {HOMOG_T_END:?}\ndt = {dt:?}\noutput_interval = {HOMOG_OUT:?}\n\n\
+         [polymer]\nspring = \"fene\"\nb = {FENE_B:?}\nbeads = 2\nfields = {fields}\nintegrator = \"{integrator}\"\nseed = {seed}\n"
+    )
+}
+
+/// τ_xy reference (t → value) and its steady value.
+struct FeneReference {
+    t: Vec<f64>,
+    tau: Vec<f64>,
+    steady: f64,
+}
+
+impl FeneReference {
+    fn load() -> Result<Self, String> {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("reference_data")
+            .join("fene_dumbbell_startup_b50_wi1.csv");
+        let c = Csv::read(&path)?;
+        let t = c.col("t")?;
+        let tau = c.col("tau_xy")?;
+        let steady = t
+            .iter()
+            .zip(&tau)
+            .find(|(t, _)| t.is_infinite())
+            .map(|(_, v)| *v)
+            .ok_or_else(|| format!("{}: no steady-state row (t = inf)", path.display()))?;
+        Ok(FeneReference { t, tau, steady })
+    }
+    fn at(&self, t: f64) -> Result<f64, String> {
+        self.t
+            .iter()
+            .position(|&r| (r - t).abs() < 1e-9)
+            .map(|i| self.tau[i])
+            .ok_or_else(|| format!("no reference row at t = {t}"))
+    }
+}
+
+/// One homogeneous run: τ_xy(t) with SE, per-batch means, wall time.
+struct HomogRun {
+    t: Vec<f64>,
+    tau: Vec<f64>,
+    se: Vec<f64>,
+    /// `[output][batch]` batch means of τ_xy.
+    batches: Vec<Vec<f64>>,
+    wall: f64,
+}
+
+fn run_homogeneous(
+    dt: f64,
+    fields: usize,
+    integrator: &str,
+    seed: u64,
+) -> Result<HomogRun, String> {
+    let text = homogeneous_scene_text(dt, fields, integrator, seed);
+    let sc = match scene::parse_scene(&text).map_err(|e| format!("scene rejected: {e}"))? {
+        Scene::Homogeneous(h) => h,
+        Scene::Channel(_) => return Err("not a homogeneous scene".into()),
+    };
+    let p = &sc.polymer;
+    let springs = p.beads - 1;
+    let mut wall = Duration::ZERO;
+    let mut clock = Instant::now();
+    let integ = p.integrator();
+    let mut st = scene::homogeneous::HomogeneousState::new(&sc);
+    let mut out = HomogRun {
+        t: vec![],
+        tau: vec![],
+        se: vec![],
+        batches: vec![],
+        wall: 0.0,
+    };
+    let per_batch = fields / JACKKNIFE_BATCHES * springs;
+    while st.step < sc.steps {
+        st.advance(&sc, &integ).map_err(|e| e.to_string())?;
+        if st.step.is_multiple_of(sc.output_every) || st.step == sc.steps {
+            let (qx, qy, qz) = st.fields.point(0);
+            let s = observables::stress(&p.spring, springs, qx, qy, qz);
+            wall += clock.elapsed();
+            // batch means for the jackknife (not part of the timed cost)
+            let b: Vec<f64> = (0..JACKKNIFE_BATCHES)
+                .map(|k| {
+                    let r = k * per_batch..(k + 1) * per_batch;
+                    observables::stress(&p.spring, springs, &qx[r.clone()], &qy[r.clone()], &qz[r])
+                        .tau[3]
+                })
+                .collect();
+            out.t.push(st.step as f64 * sc.dt);
+            out.tau.push(s.tau[3]);
+            out.se.push(s.tau_se[3]);
+            out.batches.push(b);
+            clock = Instant::now();
+        }
+    }
+    wall += clock.elapsed();
+    out.wall = wall.as_secs_f64();
+    Ok(out)
+}
+
+/// RMS relative error, its jackknife SE and the noise floor of one run.
+fn homogeneous_error(run: &HomogRun, reference: &FeneReference) -> Result<(f64, f64, f64), String> {
+    let scale = reference.steady.abs();
+    let refs: Vec<f64> = run
+        .t
+        .iter()
+        .map(|&t| reference.at(t))
+        .collect::<Result<_, _>>()?;
+    let err_of = |means: &dyn Fn(usize) -> f64| -> f64 {
+        let e: Vec<f64> = (0..run.t.len())
+            .map(|i| (means(i) - refs[i]) / scale)
+            .collect();
+        rms(&e)
+    };
+    let e = err_of(&|i| run.tau[i]);
+    let k = JACKKNIFE_BATCHES as f64;
+    let loo: Vec<f64> = (0..JACKKNIFE_BATCHES)
+        .map(|j| {
+            err_of(&|i| {
+                let b = &run.batches[i];
+                (b.iter().sum::<f64>() - b[j]) / (k - 1.0)
+            })
+        })
+        .collect();
+    let mean = loo.iter().sum::<f64>() / k;
+    let se = ((k - 1.0) / k * loo.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>()).sqrt();
+    let noise = rms(&run.se) / scale;
+    Ok((e, se, noise))
+}
+
+fn homogeneous_fene(tier: Tier) -> CaseOutcome {
+    let mut out = CaseOutcome::default();
+    let reference = match FeneReference::load() {
+        Ok(r) => r,
+        Err(e) => {
+            out.checks.push(Check::abs(
+                format!("reference data readable: {e}"),
+                0.0,
+                1.0,
+                0.0,
+            ));
+            out.headline = format!("reference not available: {e}");
+            return out;
+        }
+    };
+    let (dts, nfs, integrators): (Vec<f64>, Vec<usize>, Vec<&str>) = match tier {
+        Tier::Quick => (
+            vec![0.1, 0.02, 0.005],
+            vec![1_000, 64_000],
+            vec!["euler", "trapezoidal"],
+        ),
+        Tier::Full => (
+            vec![0.1, 0.05, 0.02, 0.01, 0.005],
+            vec![1_000, 4_000, 16_000, 64_000],
+            vec!["euler", "semi_implicit", "trapezoidal"],
+        ),
+    };
+    let mut points = Vec::new();
+    let mut seed = 7_000u64;
+    for integ in &integrators {
+        for &dt in &dts {
+            for &nf in &nfs {
+                seed += 1;
+                let label = format!("dt={dt} N_f={nf} {integ}");
+                let settings = vec![dt, nf as f64, scheme_code(integ)];
+                let mut gp = GridPoint {
+                    label,
+                    group: integ.to_string(),
+                    settings,
+                    error: f64::NAN,
+                    error_se: f64::NAN,
+                    noise: f64::NAN,
+                    extra: vec![],
+                    wall: f64::NAN,
+                    ran: false,
+                    runs: 0,
+                    note: String::new(),
+                };
+                match run_homogeneous(dt, nf, integ, seed)
+                    .and_then(|r| homogeneous_error(&r, &reference).map(|e| (r.wall, e)))
+                {
+                    Ok((wall, (e, se, noise))) => {
+                        gp.error = e;
+                        gp.error_se = se;
+                        gp.noise = noise;
+                        gp.wall = wall;
+                        gp.ran = true;
+                        gp.runs = 1;
+                    }
+                    Err(e) => gp.note = format!("failed: {e}"),
+                }
+                points.push(gp);
+            }
+        }
+    }
+    let front = pareto_front(&points);
+    let find = |integ: &str, dt: f64, nf: usize| {
+        points
+            .iter()
+            .find(|p| p.group == integ && p.settings[0] == dt && p.settings[1] == nf as f64)
+    };
+    let dt_min = dts[dts.len() - 1];
+    let (nf_min, nf_max) = (nfs[0], nfs[nfs.len() - 1]);
+
+    // (i) finest trapezoidal setting at its statistical floor
+    if let Some(p) = find("trapezoidal", dt_min, nf_max) {
+        out.checks.push(Check::at_most(
+            format!("finest trapezoidal ({}): error <= 3 x noise floor", p.label),
+            p.error,
+            0.0,
+            3.0 * p.noise,
+        ));
+    }
+    // (ii) pooled decrease with N_f
+    let mut pairs = Vec::new();
+    for integ in &integrators {
+        for &dt in &dts {
+            if let (Some(a), Some(b)) = (find(integ, dt, nf_min), find(integ, dt, nf_max)) {
+                pairs.push((a, b));
+            }
+        }
+    }
+    let (d, se, n) = pooled_difference(&pairs);
+    out.checks.push(z_check(
+        format!("sum over {n} (dt, integrator) pairs of E(N_f={nf_min}) - E(N_f={nf_max}) = {d:.4}, in units of its SE {se:.4}"),
+        d,
+        se,
+        n,
+    ));
+    // (iii) the noise floor falls as N_f^(-1/2) (the fields are independent chains)
+    let ratios: Vec<f64> = pairs
+        .iter()
+        .filter(|(a, b)| a.usable() && b.usable() && b.noise > 0.0)
+        .map(|(a, b)| a.noise / b.noise)
+        .collect();
+    if !ratios.is_empty() {
+        let mean_ratio = ratios.iter().sum::<f64>() / ratios.len() as f64;
+        let expected = (nf_max as f64 / nf_min as f64).sqrt();
+        out.checks.push(Check::abs(
+            format!("noise floor ratio N_f={nf_min} / N_f={nf_max}, mean over {} pairs (sqrt of the N_f ratio)", ratios.len()),
+            mean_ratio,
+            expected,
+            0.1 * expected,
+        ));
+    }
+
+    out.tables.push(grid_table(
+        "tradeoff_grid",
+        &[
+            "dt [lambda_H]",
+            "N_f [-]",
+            "integrator [0=euler 1=semi_implicit 2=trapezoidal]",
+        ],
+        &[],
+        &points,
+        &front,
+    ));
+    out.figures.push(pareto_figure(
+        "error_vs_cost",
+        &format!(
+            "FENE b=50 start-up shear Wi=1: RMS error of tau_xy vs wall time ({} settings)",
+            points.len()
+        ),
+        "RMS error of tau_xy / tau_xy,steady [-]",
+        &points,
+        &front,
+    ));
+    // error vs N_f at the finest dt, with the noise floor
+    let mut s_nf = Vec::new();
+    let ni = integrators.len() as f64;
+    for (ii, integ) in integrators.iter().enumerate() {
+        let sel: Vec<&GridPoint> = nfs
+            .iter()
+            .filter_map(|&nf| find(integ, dt_min, nf))
+            .filter(|p| p.usable())
+            .collect();
+        let shift = 1.04f64.powf(ii as f64 - 0.5 * (ni - 1.0));
+        s_nf.push(Series {
+            label: format!("{integ}, dt={dt_min}"),
+            x: sel.iter().map(|p| p.settings[1] * shift).collect(),
+            y: sel.iter().map(|p| p.error).collect(),
+            yerr: Some(sel.iter().map(|p| p.error_se).collect()),
+            style: Style::Points,
+        });
+    }
+    if let Some(integ) = integrators.last() {
+        let sel: Vec<&GridPoint> = nfs
+            .iter()
+            .filter_map(|&nf| find(integ, dt_min, nf))
+            .filter(|p| p.usable())
+            .collect();
+        s_nf.push(Series {
+            label: format!("noise floor RMS(SE)/tau_ss ({integ})"),
+            x: sel.iter().map(|p| p.settings[1]).collect(),
+            y: sel.iter().map(|p| p.noise).collect(),
+            yerr: None,
+            style: Style::Dashed,
+        });
+    }
+    out.figures.push(Figure {
+        name: "error_vs_fields".into(),
+        title: format!(
+            "FENE b=50, Wi=1: error vs number of fields at dt = {dt_min} (series offset sideways)"
+        ),
+        x_label: "N_f [-]".into(),
+        y_label: "RMS error of tau_xy / tau_xy,steady [-]".into(),
+        log_x: true,
+        log_y: true,
+        series: s_nf,
+    });
+    // error vs dt at the largest N_f
+    let mut s_dt = Vec::new();
+    for (ii, integ) in integrators.iter().enumerate() {
+        let sel: Vec<&GridPoint> = dts
+            .iter()
+            .filter_map(|&dt| find(integ, dt, nf_max))
+            .filter(|p| p.usable())
+            .collect();
+        let shift = 1.04f64.powf(ii as f64 - 0.5 * (ni - 1.0));
+        s_dt.push(Series {
+            label: format!("{integ}, N_f={nf_max}"),
+            x: sel.iter().map(|p| p.settings[0] * shift).collect(),
+            y: sel.iter().map(|p| p.error).collect(),
+            yerr: Some(sel.iter().map(|p| p.error_se).collect()),
+            style: Style::Points,
+        });
+    }
+    out.figures.push(Figure {
+        name: "error_vs_dt".into(),
+        title: format!(
+            "FENE b=50, Wi=1: error vs time step at N_f = {nf_max} (series offset sideways)"
+        ),
+        x_label: "dt [lambda_H]".into(),
+        y_label: "RMS error of tau_xy / tau_xy,steady [-]".into(),
+        log_x: true,
+        log_y: true,
+        series: s_dt,
+    });
+    out.headline = headline(&points, &front, 1);
+    out
+}
+
+// ---------------------------------------------------------------------------------------
+// (b) Hookean start-up Couette.
+// ---------------------------------------------------------------------------------------
+
+const COUETTE_RE: f64 = 0.1;
+const COUETTE_WI: f64 = 1.0;
+const COUETTE_BETA: f64 = 0.1;
+const COUETTE_OUT: f64 = 0.05;
+const PROBES: [f64; 3] = [0.25, 0.5, 0.75];
+
+/// The Couette scene text (like scenes/couette_hookean.toml).
+pub fn couette_scene_text(
+    solver: &str,
+    t_end: f64,
+    across: usize,
+    fields: usize,
+    substeps: usize,
+    seed: u64,
+) -> String {
+    format!(
+        "[scene]\nkind = \"couette\"\nsolver = \"{solver}\"\nt_end = {t_end:?}\noutput_interval = {COUETTE_OUT:?}\n\n\
+         [flow]\nre = {COUETTE_RE:?}\nwi = {COUETTE_WI:?}\nbeta = {COUETTE_BETA:?}\n\n\
+         [sph]\nparticles_across = {across}\nkernel = \"quintic\"\n\n\
+         [polymer]\nspring = \"hookean\"\nbeads = 2\nfields = {fields}\nintegrator = \"semi_implicit\"\nseed = {seed}\n\
+         stress_scale = \"dumbbell\"\nsubsteps = {substeps}\n"
+    )
+}
+
+/// Predicted wall time [s] of one run, from the flow step count and polymer work the scene
+/// implies (constants measured once on a 2-core development machine; used only to decide
+/// which settings a tier runs, never asserted).
+fn couette_predicted_seconds(sc: &scene::ChannelScene) -> Result<f64, String> {
+    let run = scene::channel::ChannelRun::new(sc).map_err(|e| e.to_string())?;
+    let steps = (sc.t_end / run.dt()).ceil();
+    let points = run.polymer().map(|p| p.points()).unwrap_or(0) as f64;
+    let p = sc.polymer.as_ref().ok_or("no polymer")?;
+    let updates = steps / p.substeps as f64;
+    let flow_per_step = match sc.solver {
+        ChannelSolver::Sph => 1.1e-6 * points + 20e-6,
+        ChannelSolver::Channel1d => 0.1e-6 * points + 1e-6,
+    };
+    Ok(steps * flow_per_step + updates * (40e-6 + 25e-9 * points * p.fields as f64))
+}
+
+fn couette_error(hist: &Csv, model: &OldroydCouette) -> Result<(f64, f64, f64, f64), String> {
+    let t = hist.col("t")?;
+    let us: Vec<Vec<f64>> = PROBES
+        .iter()
+        .map(|y| hist.col(&format!("u_y{y}")))
+        .collect::<Result<_, _>>()?;
+    let tau = hist.col("tau_p_xy_y0.5")?;
+    let tau_se = hist.col("tau_p_xy_se_y0.5")?;
+    let mut eu = Vec::new();
+    let mut et = Vec::new();
+    let mut se = Vec::new();
+    for (i, &ti) in t.iter().enumerate() {
+        if ti <= 1e-12 {
+            continue;
+        }
+        let snap = model.snapshot(ti);
+        for (k, &y) in PROBES.iter().enumerate() {
+            eu.push(us[k][i] - snap.velocity(y));
+        }
+        et.push(tau[i] - snap.tau_p_xy(0.5));
+        se.push(tau_se[i]);
+    }
+    if et.is_empty() {
+        return Err("no output rows after t = 0".into());
+    }
+    Ok((rms(&eu), rms(&et), rms(&se), *t.last().unwrap_or(&0.0)))
+}
+
+/// What a tier of the Couette trade-off runs.
+pub struct CouettePlan {
+    /// End time (L/U).
+    pub t_end: f64,
+    /// Independent replicas (seeds) per setting.
+    pub replicas: usize,
+    /// Settings whose predicted time per run exceeds this [s] are skipped (listed as such).
+    pub budget: f64,
+    /// (solver, particles_across, N_f, substeps).
+    pub grid: Vec<(&'static str, usize, usize, usize)>,
+}
+
+/// The Couette grid of a tier.
+pub fn couette_plan(tier: Tier) -> CouettePlan {
+    let mut grid = Vec::new();
+    match tier {
+        Tier::Quick => {
+            for across in [10, 20] {
+                for nf in [250, 1000, 4000] {
+                    for ss in [1, 10, 50] {
+                        grid.push(("channel_1d", across, nf, ss));
+                    }
+                }
+            }
+            grid.push(("sph", 10, 250, 10));
+            CouettePlan {
+                t_end: 1.0,
+                replicas: 4,
+                budget: 1.6,
+                grid,
+            }
+        }
+        Tier::Full => {
+            for solver in ["sph", "channel_1d"] {
+                for across in [10, 20, 40] {
+                    for nf in [250, 1000, 4000] {
+                        for ss in [1, 10, 50] {
+                            grid.push((solver, across, nf, ss));
+                        }
+                    }
+                }
+            }
+            CouettePlan {
+                t_end: 5.0,
+                replicas: 3,
+                budget: 60.0,
+                grid,
+            }
+        }
+    }
+}
+
+/// Predicted seconds per run of every setting of a tier's Couette grid (skipped or not).
+pub fn couette_predictions(tier: Tier) -> Vec<(String, f64)> {
+    let plan = couette_plan(tier);
+    plan.grid
+        .iter()
+        .map(|&(solver, across, nf, ss)| {
+            let label = format!("{solver} N={across} N_f={nf} substeps={ss}");
+            let p = match scene::parse_scene(&couette_scene_text(
+                solver, plan.t_end, across, nf, ss, 1,
+            )) {
+                Ok(Scene::Channel(c)) => couette_predicted_seconds(&c).unwrap_or(f64::NAN),
+                _ => f64::NAN,
+            };
+            (label, p)
+        })
+        .collect()
+}
+
+fn couette_hookean(tier: Tier) -> CaseOutcome {
+    let mut out = CaseOutcome::default();
+    let model = OldroydCouette::single_mode(COUETTE_RE, COUETTE_WI, COUETTE_BETA);
+    let CouettePlan {
+        t_end,
+        replicas,
+        budget,
+        grid,
+    } = couette_plan(tier);
+    let mut points = Vec::new();
+    let mut seed = 9_000u64;
+    for &(solver, across, nf, ss) in &grid {
+        let label = format!("{solver} N={across} N_f={nf} substeps={ss}");
+        let solver_code = if solver == "sph" { 0.0 } else { 1.0 };
+        let mut gp = GridPoint {
+            label,
+            group: solver.to_string(),
+            settings: vec![solver_code, across as f64, nf as f64, ss as f64],
+            error: f64::NAN,
+            error_se: f64::NAN,
+            noise: f64::NAN,
+            extra: vec![0.0, f64::NAN, f64::NAN, f64::NAN],
+            wall: f64::NAN,
+            ran: false,
+            runs: 0,
+            note: String::new(),
+        };
+        let text0 = couette_scene_text(solver, t_end, across, nf, ss, 1);
+        let sc0 = match scene::parse_scene(&text0) {
+            Ok(Scene::Channel(c)) => c,
+            Ok(_) => {
+                gp.note = "failed: not a channel scene".into();
+                points.push(gp);
+                continue;
+            }
+            Err(e) => {
+                gp.note = format!("failed: scene rejected: {e}");
+                points.push(gp);
+                continue;
+            }
+        };
+        let predicted = match couette_predicted_seconds(&sc0) {
+            Ok(p) => p,
+            Err(e) => {
+                gp.note = format!("failed: {e}");
+                points.push(gp);
+                continue;
+            }
+        };
+        if predicted > budget {
+            gp.wall = predicted;
+            gp.note =
+                format!("skipped: predicted {predicted:.1} s per run > tier budget {budget} s");
+            points.push(gp);
+            continue;
+        }
+        let mut errs = Vec::new();
+        let mut eus = Vec::new();
+        let mut ets = Vec::new();
+        let mut noises = Vec::new();
+        let mut walls = Vec::new();
+        let mut failure = None;
+        for _ in 0..replicas {
+            seed += 1;
+            let text = couette_scene_text(solver, t_end, across, nf, ss, seed);
+            let res = (|| -> Result<(f64, f64, f64, f64), String> {
+                let sc = match scene::parse_scene(&text).map_err(|e| e.to_string())? {
+                    Scene::Channel(c) => c,
+                    Scene::Homogeneous(_) => return Err("not a channel scene".into()),
+                };
+                let dir = TempDir::new("couette").map_err(|e| e.to_string())?;
+                let start = Instant::now();
+                scene::channel::run(&sc, &dir.0, &mut Silent).map_err(|e| e.to_string())?;
+                let wall = start.elapsed().as_secs_f64();
+                let hist = Csv::read(&dir.0.join("history.csv"))?;
+                let (eu, et, noise, t_last) = couette_error(&hist, &model)?;
+                if t_last < t_end - 1e-6 {
+                    return Err(format!("history ends at t = {t_last} < t_end = {t_end}"));
+                }
+                Ok((eu, et, noise, wall))
+            })();
+            match res {
+                Ok((eu, et, noise, wall)) => {
+                    errs.push(eu + et);
+                    eus.push(eu);
+                    ets.push(et);
+                    noises.push(noise);
+                    walls.push(wall);
+                }
+                Err(e) => {
+                    failure = Some(e);
+                    break;
+                }
+            }
+        }
+        if let Some(e) = failure {
+            gp.note = format!("failed: {e}");
+            points.push(gp);
+            continue;
+        }
+        let r = errs.len() as f64;
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        let m = mean(&errs);
+        let sd = (errs.iter().map(|e| (e - m) * (e - m)).sum::<f64>() / (r - 1.0).max(1.0)).sqrt();
+        gp.error = m;
+        gp.error_se = sd / r.sqrt();
+        gp.noise = mean(&noises);
+        gp.extra = vec![r, mean(&eus), mean(&ets), predicted];
+        gp.wall = mean(&walls);
+        gp.ran = true;
+        gp.runs = errs.len();
+        points.push(gp);
+    }
+    let front = pareto_front(&points);
+    let find = |solver: f64, across: usize, nf: usize, ss: usize| {
+        points
+            .iter()
+            .find(|p| p.settings == [solver, across as f64, nf as f64, ss as f64])
+    };
+
+    // (i) the a-priori best channel_1d setting that ran
+    let best = points
+        .iter()
+        .filter(|p| p.usable() && p.settings[0] == 1.0)
+        .max_by(|a, b| {
+            (a.settings[1], a.settings[2], -a.settings[3])
+                .partial_cmp(&(b.settings[1], b.settings[2], -b.settings[3]))
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+    if let Some(b) = best {
+        let (across, nf, ss) = (
+            b.settings[1] as usize,
+            b.settings[2] as usize,
+            b.settings[3] as usize,
+        );
+        let coarse = find(1.0, across / 2, nf, ss).filter(|p| p.usable());
+        let res_allow = coarse
+            .map(|c| 4.0 * (c.error - b.error).abs())
+            .unwrap_or(f64::NAN);
+        let tau_se = b.error_se;
+        out.checks.push(Check::at_most(
+            format!(
+                "best a-priori setting ({}): error <= 3 x (noise floor {:.4} + SE {:.4}) + 4 x |E(N={}) - E(N={across})| = {:.4}",
+                b.label,
+                b.noise,
+                tau_se,
+                across / 2,
+                res_allow
+            ),
+            b.error,
+            0.0,
+            3.0 * (b.noise + tau_se) + res_allow,
+        ));
+    }
+    // (ii) pooled decrease with N_f
+    let nf_levels: Vec<usize> = {
+        let mut v: Vec<usize> = grid.iter().map(|g| g.2).collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    };
+    let (nf_min, nf_max) = (nf_levels[0], nf_levels[nf_levels.len() - 1]);
+    let mut pairs = Vec::new();
+    for p in points.iter().filter(|p| p.settings[2] == nf_min as f64) {
+        let (s, a, ss) = (
+            p.settings[0],
+            p.settings[1] as usize,
+            p.settings[3] as usize,
+        );
+        // compare with the largest N_f that ran at the same other settings
+        let other = nf_levels
+            .iter()
+            .rev()
+            .filter(|&&n| n > nf_min)
+            .find_map(|&n| find(s, a, n, ss).filter(|q| q.usable()));
+        if let Some(q) = other {
+            pairs.push((p, q));
+        }
+    }
+    let (d, se, n) = pooled_difference(&pairs);
+    out.checks.push(z_check(
+        format!("sum over {n} (solver, N, substeps) groups of E(N_f={nf_min}) - E(largest N_f run, <= {nf_max}) = {d:.4}, in units of its SE {se:.4}"),
+        d,
+        se,
+        n,
+    ));
+
+    out.tables.push(grid_table(
+        "tradeoff_grid",
+        &[
+            "solver [0=sph 1=channel_1d]",
+            "particles_across [-]",
+            "N_f [-]",
+            "substeps [-]",
+        ],
+        &[
+            "replicas [-]",
+            "error_u [U]",
+            "error_tau_p_xy [eta0 U/L]",
+            "predicted_seconds [s]",
+        ],
+        &points,
+        &front,
+    ));
+    out.figures.push(pareto_figure(
+        "error_vs_cost",
+        &format!("Hookean start-up Couette (Re, Wi, beta) = (0.1, 1, 0.1), t_end = {t_end}: error vs wall time"),
+        "RMS error u(0.25, 0.5, 0.75) + RMS error tau_p,xy(0.5) [-]",
+        &points,
+        &front,
+    ));
+    // error vs N_f per (solver, N) at the substeps that ran most often
+    let mut s_nf = Vec::new();
+    let mut keys: Vec<(f64, usize, usize)> = Vec::new();
+    for p in points.iter().filter(|p| p.usable()) {
+        let k = (
+            p.settings[0],
+            p.settings[1] as usize,
+            p.settings[3] as usize,
+        );
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    let nkeys = keys.len();
+    for (ki, (s, a, ss)) in keys.into_iter().enumerate() {
+        let sel: Vec<&GridPoint> = nf_levels
+            .iter()
+            .filter_map(|&n| find(s, a, n, ss))
+            .filter(|p| p.usable())
+            .collect();
+        // offset series sideways (a few % in N_f) so that error bars at the same N_f stay apart
+        let shift = 1.04f64.powf(ki as f64 - 0.5 * (nkeys as f64 - 1.0));
+        s_nf.push(Series {
+            label: format!(
+                "{} N={a} substeps={ss}",
+                if s == 0.0 { "sph" } else { "channel_1d" }
+            ),
+            x: sel.iter().map(|p| p.settings[2] * shift).collect(),
+            y: sel.iter().map(|p| p.error).collect(),
+            yerr: Some(sel.iter().map(|p| p.error_se).collect()),
+            style: Style::Points,
+        });
+    }
+    out.figures.push(Figure {
+        name: "error_vs_fields".into(),
+        title: "Hookean start-up Couette: error vs number of fields (series offset sideways)"
+            .into(),
+        x_label: "N_f [-]".into(),
+        y_label: "RMS error u + RMS error tau_p,xy(0.5) [-]".into(),
+        log_x: true,
+        log_y: true,
+        series: s_nf,
+    });
+    out.headline = headline(&points, &front, 2);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn gp(wall: f64, error: f64) -> GridPoint {
+        GridPoint {
+            label: format!("{wall}/{error}"),
+            group: "g".into(),
+            settings: vec![],
+            error,
+            error_se: 0.0,
+            noise: 0.0,
+            extra: vec![],
+            wall,
+            ran: true,
+            runs: 1,
+            note: String::new(),
+        }
+    }
+
+    #[test]
+    fn pareto_and_cheapest() {
+        let pts = vec![
+            gp(1.0, 0.1),
+            gp(2.0, 0.05),
+            gp(3.0, 0.07),
+            gp(4.0, 0.005),
+            gp(0.5, f64::NAN),
+        ];
+        assert_eq!(pareto_front(&pts), vec![true, true, false, true, false]);
+        assert_eq!(cheapest_reaching(&pts, 0.06), Some(1));
+        assert_eq!(cheapest_reaching(&pts, 0.001), None);
+    }
+
+    /// `cargo test --release --lib tradeoff::tests::print_couette_plan -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn print_couette_plan() {
+        for tier in [Tier::Quick, Tier::Full] {
+            let plan = couette_plan(tier);
+            let mut total = 0.0;
+            for (l, p) in couette_predictions(tier) {
+                let run = p <= plan.budget;
+                if run {
+                    total += p * plan.replicas as f64;
+                }
+                println!(
+                    "{tier:?} {l:<45} predicted {p:>10.2} s {}",
+                    if run { "run" } else { "skip" }
+                );
+            }
+            println!("{tier:?}: predicted total {total:.0} s");
+        }
+    }
+
+    #[test]
+    fn scenes_validate() {
+        assert!(matches!(
+            scene::parse_scene(&homogeneous_scene_text(0.1, 1000, "euler", 1)),
+            Ok(Scene::Homogeneous(_))
+        ));
+        assert!(matches!(
+            scene::parse_scene(&couette_scene_text("sph", 1.0, 10, 250, 10, 1)),
+            Ok(Scene::Channel(_))
+        ));
+    }
+}

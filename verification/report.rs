@@ -1,0 +1,274 @@
+//! The report writer (`chainsph verify`'s back end): a tiny synthetic case outcome written into
+//! a temporary folder must give an `index.md` naming the case and all its checks, CSV tables
+//! with the table's header and every value at exactly 7 significant figures, and PNG figures
+//! that are well-formed 900×600 images.
+
+use std::path::{Path, PathBuf};
+
+use chainsph::report::{write_report_with, RunInfo};
+use chainsph::verify::{Case, CaseOutcome, Check, Figure, Series, Style, Table, Tier};
+
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(tag: &str) -> Self {
+        let p =
+            std::env::temp_dir().join(format!("chainsph_report_test_{tag}_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        TempDir(p)
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn synthetic_run(_: Tier) -> CaseOutcome {
+    unreachable!("the synthetic case is never executed")
+}
+
+fn synthetic() -> (Case, CaseOutcome) {
+    let case = Case {
+        name: "synthetic_decay",
+        requirement: "The synthetic decay shall match exp(-t) within 1e-3.",
+        reference: "Exact: exp(-t).",
+        tolerance: "1e-3 absolute | chosen for the test.",
+        run: synthetic_run,
+    };
+    let t: Vec<f64> = (0..20).map(|i| 0.25 * i as f64).collect();
+    let exact: Vec<f64> = t.iter().map(|&t| (-t).exp()).collect();
+    let measured: Vec<f64> = exact
+        .iter()
+        .enumerate()
+        .map(|(i, e)| e * (1.0 + 1e-4 * (i as f64).sin()))
+        .collect();
+    let se: Vec<f64> = exact.iter().map(|e| 0.02 * e + 1e-3).collect();
+    let out = CaseOutcome {
+        checks: vec![
+            Check::abs("y(t=1)", measured[4], exact[4], 1e-3),
+            Check::at_most("max |error|", 2e-4, 0.0, 1e-3),
+            Check::at_least("slope", -0.9, -1.0, 0.3),
+        ],
+        tables: vec![Table {
+            name: "decay vs t".into(),
+            header: vec!["t [s]".into(), "y".into(), "y_se".into(), "exact".into()],
+            rows: (0..t.len())
+                .map(|i| vec![t[i], measured[i], se[i], exact[i]])
+                .collect(),
+        }],
+        figures: vec![
+            Figure {
+                name: "decay".into(),
+                title: "Synthetic decay: measured vs exact".into(),
+                x_label: "t [s]".into(),
+                y_label: "y [-]".into(),
+                log_x: false,
+                log_y: true,
+                series: vec![
+                    Series {
+                        label: "measured".into(),
+                        x: t.clone(),
+                        y: measured.clone(),
+                        yerr: Some(se.clone()),
+                        style: Style::Points,
+                    },
+                    Series {
+                        label: "exact".into(),
+                        x: t.clone(),
+                        y: exact.clone(),
+                        yerr: None,
+                        style: Style::Line,
+                    },
+                    Series {
+                        label: "guide slope -1".into(),
+                        x: vec![0.0, 4.0],
+                        y: vec![0.5, 0.5 * (-4.0f64).exp()],
+                        yerr: None,
+                        style: Style::Dashed,
+                    },
+                ],
+            },
+            Figure {
+                name: "loglog".into(),
+                title: "Log-log with a non-positive value that must be skipped".into(),
+                x_label: "N [-]".into(),
+                y_label: "error [-]".into(),
+                log_x: true,
+                log_y: true,
+                series: vec![Series {
+                    label: "error".into(),
+                    x: vec![0.0, 10.0, 100.0, 1000.0],
+                    y: vec![1.0, 0.3, -0.1, 0.01],
+                    yerr: Some(vec![0.1, 0.05, 0.01, 0.02]),
+                    style: Style::Points,
+                }],
+            },
+        ],
+        headline: "max |error| 2.0e-4".into(),
+        wall_seconds: 0.5,
+    };
+    (case, out)
+}
+
+/// Number of significant digits of a CSV value written in scientific notation (`d.ddddddde±x`).
+fn significant_digits(v: &str) -> usize {
+    let mantissa = v.split(['e', 'E']).next().unwrap_or("");
+    mantissa.chars().filter(|c| c.is_ascii_digit()).count()
+}
+
+fn check_png(path: &Path) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
+    assert!(
+        bytes.len() > 5_000,
+        "{} is only {} bytes",
+        path.display(),
+        bytes.len()
+    );
+    assert_eq!(
+        &bytes[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "PNG signature of {}",
+        path.display()
+    );
+    assert_eq!(&bytes[12..16], b"IHDR", "first chunk of {}", path.display());
+    let w = u32::from_be_bytes(bytes[16..20].try_into().unwrap());
+    let h = u32::from_be_bytes(bytes[20..24].try_into().unwrap());
+    assert_eq!((w, h), (900, 600), "size of {}", path.display());
+    // walk the chunks to IEND: lengths must be consistent
+    let mut pos = 8usize;
+    let mut idat = 0usize;
+    let mut ended = false;
+    while pos + 12 <= bytes.len() {
+        let len = u32::from_be_bytes(bytes[pos..pos + 4].try_into().unwrap()) as usize;
+        let kind = &bytes[pos + 4..pos + 8];
+        if kind == b"IDAT" {
+            idat += len;
+        }
+        if kind == b"IEND" {
+            ended = true;
+            break;
+        }
+        pos += 12 + len;
+    }
+    assert!(ended, "{}: no IEND chunk (truncated PNG)", path.display());
+    assert!(
+        idat > 2_000,
+        "{}: only {idat} bytes of image data",
+        path.display()
+    );
+}
+
+#[test]
+fn report_writes_index_csv_and_png() {
+    let dir = TempDir::new("synthetic");
+    let (case, out) = synthetic();
+    let info = RunInfo {
+        unix_seconds: 1_700_000_000,
+        git: Some("0123abcd".into()),
+        cpus: 2,
+        cpu_model: None,
+    };
+    let summary =
+        write_report_with(&[(case, out)], Tier::Quick, &dir.0, &info).expect("report written");
+    assert_eq!((summary.passed, summary.failed), (1, 0));
+    assert!(
+        summary.warnings.is_empty(),
+        "warnings: {:?}",
+        summary.warnings
+    );
+
+    let index = std::fs::read_to_string(dir.0.join("index.md")).expect("index.md");
+    for needle in [
+        "synthetic_decay",
+        "The synthetic decay shall match exp(-t) within 1e-3.",
+        "2023-11-14 22:13:20 UTC",
+        "0123abcd",
+        "tier",
+        "y(t=1)",
+        "max \\|error\\|",
+        "slope",
+        "](synthetic_decay/decay_vs_t.csv)",
+        "![Synthetic decay: measured vs exact](synthetic_decay/decay.png)",
+        "synthetic_decay/loglog.png",
+        "PASS",
+    ] {
+        assert!(
+            index.contains(needle),
+            "index.md lacks {needle:?}:\n{index}"
+        );
+    }
+    // the summary table row of the case, with the escaped pipe of the tolerance text kept out
+    assert!(
+        index.lines().any(|l| l.starts_with("| [synthetic_decay]")),
+        "no summary row:\n{index}"
+    );
+
+    let csv_path = dir.0.join("synthetic_decay").join("decay_vs_t.csv");
+    let text = std::fs::read_to_string(&csv_path).expect("table csv");
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some("t [s],y,y_se,exact"));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 20);
+    for r in &rows {
+        for v in r.split(',') {
+            assert_eq!(
+                significant_digits(v),
+                7,
+                "value {v:?} in row {r:?} is not at 7 significant figures"
+            );
+            v.parse::<f64>()
+                .unwrap_or_else(|_| panic!("{v:?} is not a number"));
+        }
+    }
+    // the exact column round-trips to 7 significant figures
+    let e1: f64 = rows[4].split(',').nth(3).unwrap().parse().unwrap();
+    assert!((e1 - (-1.0f64).exp()).abs() < 5e-7 * (-1.0f64).exp());
+
+    let checks = std::fs::read_to_string(dir.0.join("synthetic_decay").join("checks.csv"))
+        .expect("checks.csv");
+    assert!(checks.starts_with("quantity,measured,reference,error,tolerance,kind,pass"));
+    assert_eq!(checks.lines().count(), 4);
+
+    check_png(&dir.0.join("synthetic_decay").join("decay.png"));
+    check_png(&dir.0.join("synthetic_decay").join("loglog.png"));
+}
+
+#[test]
+fn failing_and_unrenderable_cases_are_reported_not_fatal() {
+    let dir = TempDir::new("failing");
+    let (case, mut out) = synthetic();
+    out.checks
+        .push(Check::abs("deliberately wrong", 2.0, 1.0, 0.1));
+    out.figures.push(Figure {
+        name: "empty".into(),
+        title: "nothing positive on a log axis".into(),
+        x_label: "x".into(),
+        y_label: "y".into(),
+        log_x: false,
+        log_y: true,
+        series: vec![Series {
+            label: "neg".into(),
+            x: vec![1.0, 2.0],
+            y: vec![-1.0, 0.0],
+            yerr: None,
+            style: Style::Line,
+        }],
+    });
+    let info = RunInfo {
+        unix_seconds: 0,
+        git: None,
+        cpus: 1,
+        cpu_model: None,
+    };
+    let summary =
+        write_report_with(&[(case, out)], Tier::Full, &dir.0, &info).expect("report written");
+    assert_eq!((summary.passed, summary.failed), (0, 1));
+    assert_eq!(summary.warnings.len(), 1, "{:?}", summary.warnings);
+    let index = std::fs::read_to_string(dir.0.join("index.md")).unwrap();
+    assert!(index.contains("FAIL"));
+    assert!(index.contains("deliberately wrong"));
+    assert!(index.contains("could not be rendered"));
+    check_png(&dir.0.join("synthetic_decay").join("decay.png"));
+}
