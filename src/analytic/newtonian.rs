@@ -118,9 +118,15 @@ mod tests {
                 let t = t_over_re * re;
                 for y in [0.1, 0.25, 0.5, 0.7, 0.9] {
                     let (r, s) = residual(|y, t| couette_velocity(y, t, re), y, t, re, 0.0);
-                    assert!(r.abs() <= 1e-5 * s.max(1e-3), "Couette re={re} t={t} y={y}: {r} / {s}");
+                    assert!(
+                        r.abs() <= 1e-5 * s.max(1e-3),
+                        "Couette re={re} t={t} y={y}: {r} / {s}"
+                    );
                     let (r, s) = residual(|y, t| poiseuille_velocity(y, t, re), y, t, re, 8.0);
-                    assert!(r.abs() <= 1e-5 * s.max(1e-3), "Poiseuille re={re} t={t} y={y}: {r} / {s}");
+                    assert!(
+                        r.abs() <= 1e-5 * s.max(1e-3),
+                        "Poiseuille re={re} t={t} y={y}: {r} / {s}"
+                    );
                 }
             }
         }
@@ -151,14 +157,19 @@ mod tests {
                 let want = 8.0 / re * t;
                 assert!((poiseuille_velocity(y, t, re) - want).abs() < 1e-9, "y={y}");
             }
-            assert!((couette_velocity(0.999, t, re) - libm_erfc(0.001 / (2.0 * (t / re).sqrt()))).abs() < 1e-6);
+            assert!(
+                (couette_velocity(0.999, t, re) - libm_erfc(0.001 / (2.0 * (t / re).sqrt()))).abs()
+                    < 1e-6
+            );
         }
     }
 
     /// `erfc` via the Abramowitz–Stegun 7.1.26 rational approximation (|error| < 1.5e-7).
     fn libm_erfc(x: f64) -> f64 {
         let t = 1.0 / (1.0 + 0.3275911 * x);
-        let poly = t * (0.254829592 + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027 + t * 1.061405429))));
+        let poly = t
+            * (0.254829592
+                + t * (-0.284496736 + t * (1.421413741 + t * (-1.453152027 + t * 1.061405429))));
         poly * (-x * x).exp()
     }
 
@@ -171,7 +182,9 @@ mod tests {
             for i in 0..=20 {
                 let y = i as f64 / 20.0;
                 assert!((couette_velocity(y, t, re) - couette_steady_velocity(y)).abs() < 1e-15);
-                assert!((poiseuille_velocity(y, t, re) - poiseuille_steady_velocity(y)).abs() < 1e-15);
+                assert!(
+                    (poiseuille_velocity(y, t, re) - poiseuille_steady_velocity(y)).abs() < 1e-15
+                );
             }
         }
         assert!((poiseuille_steady_velocity(0.5) - 1.0).abs() < 1e-15);

@@ -20,7 +20,9 @@ use super::equations::{sound_speed, EquationOfState, FluidParams, SoundSpeedInpu
 use super::integrator::{SphSystem, StabilityGuard, TimeStepLimits};
 use super::kernel::Kernel;
 use super::particles::{ParticleInit, ParticleKind, Particles};
-use super::walls::{layers_for_support, push_wall_particles, WallLattice, WallSet, DEFAULT_BETA_MAX};
+use super::walls::{
+    layers_for_support, push_wall_particles, WallLattice, WallSet, DEFAULT_BETA_MAX,
+};
 use super::{invalid, SphError};
 use serde::{Deserialize, Serialize};
 
@@ -145,10 +147,18 @@ impl ChannelConfig {
             return Err(invalid("re", self.re, "must be positive and finite"));
         }
         if !(self.eta_s.is_finite() && (0.0..=1.0).contains(&self.eta_s)) {
-            return Err(invalid("eta_s", self.eta_s, "the viscosity ratio beta must lie in [0, 1]"));
+            return Err(invalid(
+                "eta_s",
+                self.eta_s,
+                "the viscosity ratio beta must lie in [0, 1]",
+            ));
         }
         if self.particles_across < 4 {
-            return Err(invalid("particles_across", self.particles_across, "must be at least 4"));
+            return Err(invalid(
+                "particles_across",
+                self.particles_across,
+                "must be at least 4",
+            ));
         }
         if self.columns < self.min_columns() {
             return Err(invalid(
@@ -175,11 +185,15 @@ impl ChannelConfig {
                 return Err(invalid("dt", dt, "must be positive and finite"));
             }
         }
-        if !(self.beta_max >= 1.0) {
+        if self.beta_max.is_nan() || self.beta_max < 1.0 {
             return Err(invalid("beta_max", self.beta_max, "must be at least 1"));
         }
         if !(self.viscous_epsilon.is_finite() && self.viscous_epsilon >= 0.0) {
-            return Err(invalid("viscous_epsilon", self.viscous_epsilon, "must be finite and non-negative"));
+            return Err(invalid(
+                "viscous_epsilon",
+                self.viscous_epsilon,
+                "must be finite and non-negative",
+            ));
         }
         if let Some(l) = self.wall_layers {
             let need = self.needed_layers();
@@ -346,18 +360,26 @@ impl ChannelSim {
         self.system.step(self.limits.dt)
     }
 
-    /// Step until `time() ≥ t_end` (to within `10⁻⁹ dt`), shortening the last step so that
-    /// the run ends exactly at `t_end`. Returns the number of steps taken.
+    /// Step from `time()` to `t_end`: `n − 1` steps of [`ChannelSim::dt`] and a final step of
+    /// at most `dt` that lands on `t_end` (to within `10⁻⁶ dt`), where `n` is the smallest
+    /// step count that reaches `t_end`. Returns the number of steps taken (0 if `t_end` is not
+    /// ahead of `time()`).
     pub fn advance_to(&mut self, t_end: f64) -> Result<u64, SphError> {
         if !t_end.is_finite() {
             return Err(invalid("t_end", t_end, "must be finite"));
         }
         let dt = self.limits.dt;
-        let mut n = 0;
-        while self.time() < t_end - 1e-9 * dt {
-            let step = (t_end - self.time()).min(dt);
-            self.system.step(step)?;
-            n += 1;
+        let remaining = t_end - self.time();
+        if remaining <= 1e-6 * dt {
+            return Ok(0);
+        }
+        let n = ((remaining / dt) - 1e-6).ceil().max(1.0) as u64;
+        for _ in 1..n {
+            self.system.step(dt)?;
+        }
+        let last = (t_end - self.time()).min(dt);
+        if last > 0.0 {
+            self.system.step(last)?;
         }
         Ok(n)
     }
@@ -498,7 +520,11 @@ impl ChannelSim {
         let p = self.system.particles();
         for i in 0..p.fluid_count() {
             let f = p.y()[i] * n_bins as f64;
-            let k = if f <= 0.0 { 0 } else { (f as usize).min(n_bins - 1) };
+            let k = if f <= 0.0 {
+                0
+            } else {
+                (f as usize).min(n_bins - 1)
+            };
             let r = &mut rows[k];
             r.u += p.vx()[i];
             r.v += p.vy()[i];
@@ -515,5 +541,351 @@ impl ChannelSim {
             r.p /= c;
         }
         rows
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sph::equations::FluidParams;
+    use crate::sph::SphError;
+
+    fn all_arrays(p: &Particles) -> Vec<Vec<u64>> {
+        [
+            p.x(),
+            p.y(),
+            p.vx(),
+            p.vy(),
+            p.rho(),
+            p.p(),
+            p.kxx(),
+            p.kxy(),
+            p.kyx(),
+            p.kyy(),
+            p.kxx_prev(),
+        ]
+        .iter()
+        .map(|a| a.iter().map(|v| v.to_bits()).collect())
+        .collect()
+    }
+
+    /// The solver shall give bit-identical results for any number of threads (per-particle
+    /// gathers, fixed summation order). 30 across gives 360 particles, above the threshold for
+    /// the parallel path, with several Verlet rebuilds in 300 CFL-limited steps (`Re = 10`).
+    #[test]
+    fn bit_identical_for_any_thread_count() {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("pool");
+            pool.install(|| {
+                let mut sim = ChannelSim::new(&ChannelConfig::couette(10.0, 30)).expect("sim");
+                for _ in 0..300 {
+                    sim.step().expect("step");
+                }
+                assert!(sim.system().neighbors().rebuilds() > 3);
+                all_arrays(sim.particles())
+            })
+        };
+        let one = run(1);
+        assert_eq!(one, run(2));
+        assert_eq!(one, run(4));
+    }
+
+    /// Results shall not depend on when the Verlet candidates were last rebuilt (a restart from
+    /// a checkpoint rebuilds them): a copy forced to rebuild mid-run continues bit for bit.
+    #[test]
+    fn rebuild_history_does_not_change_results() {
+        let mut a = ChannelSim::new(&ChannelConfig::couette(10.0, 20)).expect("sim");
+        for _ in 0..53 {
+            a.step().expect("step");
+        }
+        let mut b = a.clone();
+        b.refresh().expect("forced rebuild");
+        // b now has an extra rebuild at step 53, so its later rebuilds come at other steps.
+        assert_eq!(
+            b.system().neighbors().rebuilds(),
+            a.system().neighbors().rebuilds() + 1
+        );
+        assert_eq!(all_arrays(a.particles()), all_arrays(b.particles()));
+        for _ in 0..100 {
+            a.step().expect("step");
+            b.step().expect("step");
+        }
+        assert_eq!(all_arrays(a.particles()), all_arrays(b.particles()));
+    }
+
+    /// After `step()`, `κ_prev` holds the `κ` from before the step (the coupling contract of
+    /// METHOD.md §4.7), and `κ` is the gradient at the new state.
+    #[test]
+    fn previous_kappa_is_kept() {
+        let mut sim = ChannelSim::new(&ChannelConfig::couette(1.0, 20)).expect("sim");
+        for _ in 0..50 {
+            sim.step().expect("step");
+        }
+        let before: Vec<f64> = sim.kappa().xy.to_vec();
+        sim.step().expect("step");
+        assert_eq!(sim.kappa().xy_prev, &before[..]);
+        assert_ne!(sim.kappa().xy, &before[..]);
+        assert_eq!(sim.kappa().xy.len(), sim.fluid_count());
+    }
+
+    /// The mirror rule: every wall particle receives the τ of the fluid particle nearest to its
+    /// mirror image (checked by brute force on a sheared lattice, after Couette steps moved the
+    /// top wall by a fraction of a spacing).
+    #[test]
+    fn mirror_rule_copies_nearest_fluid_tau() {
+        let mut sim = ChannelSim::new(&ChannelConfig::couette(10.0, 20)).expect("sim");
+        for _ in 0..37 {
+            sim.step().expect("step");
+        }
+        {
+            let n = sim.fluid_count();
+            let (x, y) = (
+                sim.particles().x()[..n].to_vec(),
+                sim.particles().y()[..n].to_vec(),
+            );
+            let tau = sim.tau_mut();
+            for i in 0..n {
+                tau.xx[i] = 1.0 + x[i];
+                tau.xy[i] = 2.0 * y[i] + 10.0 * x[i];
+                tau.yy[i] = i as f64;
+            }
+        }
+        sim.sync_wall_tau().expect("mirror");
+        let p = sim.particles();
+        let lx = sim.system().lx();
+        let walls = *sim.system().walls();
+        for w in p.fluid_count()..p.len() {
+            let (mx, my) = (p.x()[w], walls.mirror_y(p.kind()[w], p.y()[w]));
+            let mut best = (f64::INFINITY, usize::MAX);
+            for b in 0..p.fluid_count() {
+                let mut dx = p.x()[b] - mx;
+                if dx > 0.5 * lx {
+                    dx -= lx;
+                } else if dx < -0.5 * lx {
+                    dx += lx;
+                }
+                let r2 = dx * dx + (p.y()[b] - my).powi(2);
+                if r2 < best.0 {
+                    best = (r2, b);
+                }
+            }
+            let b = best.1;
+            assert_eq!(p.tau_yy()[w], p.tau_yy()[b], "wall particle {w}");
+            assert_eq!(p.tau_xy()[w], p.tau_xy()[b]);
+            assert_eq!(p.tau_xx()[w], p.tau_xx()[b]);
+        }
+    }
+
+    /// A requested step above the limit is an error unless overridden (then a warning is
+    /// returned); a smaller one is used as given.
+    #[test]
+    fn requested_time_step() {
+        let base = ChannelConfig::couette(1.0, 20);
+        let stable = ChannelSim::new(&base).expect("sim").dt();
+        let too_big = ChannelConfig {
+            dt: Some(3.0 * stable),
+            ..base.clone()
+        };
+        assert!(matches!(
+            ChannelSim::new(&too_big),
+            Err(SphError::TimeStepTooLarge { .. })
+        ));
+        let forced = ChannelConfig {
+            allow_unstable_dt: true,
+            ..too_big
+        };
+        let sim = ChannelSim::new(&forced).expect("sim");
+        assert_eq!(sim.dt(), 3.0 * stable);
+        assert!(sim.dt_warning().is_some());
+        let small = ChannelConfig {
+            dt: Some(0.5 * stable),
+            ..base
+        };
+        let sim = ChannelSim::new(&small).expect("sim");
+        assert_eq!(sim.dt(), 0.5 * stable);
+        assert!(sim.dt_warning().is_none());
+        assert_eq!(sim.limits().dt, sim.dt());
+    }
+
+    /// The stability guard shall stop a run that blows up with an error naming the step, the
+    /// particle and the quantity, not a panic or silent NaN: an explicit step 30× above the
+    /// viscous limit diverges within a few hundred steps.
+    #[test]
+    fn guard_reports_blow_up() {
+        let cfg = ChannelConfig {
+            dt: Some(30.0 * 0.125 * 0.05f64.powi(2)),
+            allow_unstable_dt: true,
+            ..ChannelConfig::couette(1.0, 20)
+        };
+        let mut sim = ChannelSim::new(&cfg).expect("sim");
+        let mut err = None;
+        for _ in 0..2000 {
+            if let Err(e) = sim.step() {
+                err = Some(e);
+                break;
+            }
+        }
+        let e = err.expect("an unstable run must be stopped");
+        let msg = e.to_string();
+        assert!(msg.starts_with("step "), "{msg}");
+        match e {
+            SphError::DensityDeviation { step, .. } | SphError::NonFinite { step, .. } => {
+                assert!(step >= 1)
+            }
+            other => panic!("unexpected error {other}"),
+        }
+    }
+
+    /// Degenerate states are errors: a particle without neighbours has a singular correction
+    /// matrix; invalid configurations are rejected with the field name.
+    #[test]
+    fn degenerate_inputs_are_errors() {
+        let mut p = Particles::new();
+        for (x, y) in [(0.1, 0.5), (0.6, 0.5)] {
+            p.push(ParticleInit {
+                kind: ParticleKind::Fluid,
+                x,
+                y,
+                vx: 0.0,
+                vy: 0.0,
+                rho: 1.0,
+                mass: 1e-3,
+            })
+            .expect("push");
+        }
+        let params = FluidParams {
+            rho0: 1.0,
+            eta_s: 1.0,
+            sound_speed: 10.0,
+            eos: EquationOfState::Linear,
+            body_force: [0.0, 0.0],
+            kernel: Kernel::Quintic,
+            h: 0.03,
+            kappa_correction: true,
+            viscous_epsilon: 0.0,
+        };
+        let walls = WallSet {
+            y_bottom: 0.0,
+            y_top: 1.0,
+            bottom_speed: 0.0,
+            top_speed: 0.0,
+            beta_max: DEFAULT_BETA_MAX,
+        };
+        let r = SphSystem::new(p, walls, params, 1.0, StabilityGuard::default());
+        assert!(
+            matches!(r, Err(SphError::SingularCorrection { index: 0, .. })),
+            "{r:?}"
+        );
+
+        for (cfg, name) in [
+            (
+                ChannelConfig {
+                    re: 0.0,
+                    ..Default::default()
+                },
+                "re",
+            ),
+            (
+                ChannelConfig {
+                    eta_s: 1.5,
+                    ..Default::default()
+                },
+                "eta_s",
+            ),
+            (
+                ChannelConfig {
+                    columns: 5,
+                    ..Default::default()
+                },
+                "columns",
+            ),
+            (
+                ChannelConfig {
+                    particles_across: 2,
+                    ..Default::default()
+                },
+                "particles_across",
+            ),
+            (
+                ChannelConfig {
+                    wall_layers: Some(2),
+                    ..Default::default()
+                },
+                "wall_layers",
+            ),
+            (
+                ChannelConfig {
+                    beta_max: 0.5,
+                    ..Default::default()
+                },
+                "beta_max",
+            ),
+            (
+                ChannelConfig {
+                    dt: Some(f64::NAN),
+                    ..Default::default()
+                },
+                "dt",
+            ),
+        ] {
+            match ChannelSim::new(&cfg) {
+                Err(SphError::InvalidParameter { name: n, .. }) => assert_eq!(n, name),
+                other => panic!("{name}: expected InvalidParameter, got {other:?}"),
+            }
+        }
+    }
+
+    /// The narrowest admissible strip (`min_columns`, 6 for both kernels: `lx = 2 r_c`) runs;
+    /// the Verlet skin is then zero (candidates rebuilt every step) and the result equals that
+    /// of a wider strip, since the flow is `x`-invariant.
+    #[test]
+    fn narrowest_strip_runs() {
+        for kernel in [Kernel::Quintic, Kernel::WendlandC2] {
+            let narrow = ChannelConfig {
+                kernel,
+                columns: 6,
+                ..ChannelConfig::couette(1.0, 12)
+            };
+            assert_eq!(narrow.min_columns(), 6);
+            let wide = ChannelConfig {
+                columns: 10,
+                ..narrow.clone()
+            };
+            let mut a = ChannelSim::new(&narrow).expect("narrow");
+            let mut b = ChannelSim::new(&wide).expect("wide");
+            a.advance_to(0.02).expect("narrow run");
+            b.advance_to(0.02).expect("wide run");
+            let (pa, pb) = (a.profile(12), b.profile(12));
+            for (ra, rb) in pa.iter().zip(&pb) {
+                assert!(
+                    (ra.u - rb.u).abs() < 1e-6,
+                    "{kernel:?} y={}: {} vs {}",
+                    ra.y,
+                    ra.u,
+                    rb.u
+                );
+            }
+            assert_eq!(a.system().neighbors().rebuilds(), a.step_count() + 1);
+        }
+    }
+
+    /// Profile bins: `n` equal bins over `[0, 1]`, centres at `(k + ½)/n`, all fluid particles
+    /// counted once; one bin per row by default.
+    #[test]
+    fn profile_bins() {
+        let sim = ChannelSim::new(&ChannelConfig::poiseuille(1.0, 16)).expect("sim");
+        let rows = sim.profile(sim.default_bins());
+        assert_eq!(rows.len(), 16);
+        assert!(rows.iter().all(|r| r.count == 10));
+        assert!((rows[3].y - 3.5 / 16.0).abs() < 1e-15);
+        let coarse = sim.profile(5);
+        assert_eq!(
+            coarse.iter().map(|r| r.count).sum::<usize>(),
+            sim.fluid_count()
+        );
+        assert!(sim.profile(0).is_empty());
     }
 }

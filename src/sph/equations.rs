@@ -7,9 +7,11 @@
 //! **Continuity, not density summation.** The density is evolved with
 //! `dρ_a/dt = Σ_b m_b v_ab · ∇_a W_ab` (METHOD.md eq. 1 in §4.2). Reasons: (i) on the initial
 //! lattice a unidirectional flow `v = u(y) e_x` gives `dρ/dt = 0` exactly (the pairs `±x_ab`
-//! in a row cancel), so the start-up is free of the spurious pressure that summation's
-//! lattice-sum error (`Σ_b m_b W_ab ≠ ρ₀` at the `10⁻³` level, different next to walls)
-//! would create; (ii) it needs no kernel value, only the gradient factor already stored in the
+//! in a row cancel; once the rows have slid past each other the sums fluctuate, measured
+//! `|ρ/ρ₀ − 1| ≤ 1.5·10⁻⁴` in the channel tests), so the start-up is free of the spurious
+//! pressure that summation's lattice-sum error would create (`Σ_b m_b W_ab/ρ₀ − 1 = 6·10⁻⁵`
+//! for the quintic, `5·10⁻³` for Wendland C2 with `h = 1.5Δx`, and different next to walls);
+//! (ii) it needs no kernel value, only the gradient factor already stored in the
 //! pair list; (iii) wall particles enter through their true velocity, which is what enforces
 //! no-penetration. Its known drawback, slow drift of mass conservation in long free-surface
 //! runs, does not arise in the periodic channel; the stability guard bounds `|ρ/ρ₀ − 1|`.
@@ -45,7 +47,7 @@
 //! `M_a` is symmetric here (`∇W ∥ x_ab`).
 
 use super::kernel::Kernel;
-use super::neighbors::{NeighborList, PAR_MIN_LEN};
+use super::neighbors::{gather_loop, NeighborList};
 use super::particles::Particles;
 use super::walls::WallSet;
 use super::SphError;
@@ -70,7 +72,9 @@ impl EquationOfState {
     pub fn pressure(self, rho: f64, rho0: f64, c: f64) -> f64 {
         match self {
             EquationOfState::Linear => c * c * (rho - rho0),
-            EquationOfState::Tait { gamma } => rho0 * c * c / gamma * ((rho / rho0).powf(gamma) - 1.0),
+            EquationOfState::Tait { gamma } => {
+                rho0 * c * c / gamma * ((rho / rho0).powf(gamma) - 1.0)
+            }
         }
     }
 }
@@ -112,7 +116,11 @@ pub fn sound_speed(inp: &SoundSpeedInputs) -> Result<f64, SphError> {
             return Err(super::invalid(
                 name,
                 v,
-                if zero_ok { "must be finite and non-negative" } else { "must be positive and finite" },
+                if zero_ok {
+                    "must be finite and non-negative"
+                } else {
+                    "must be positive and finite"
+                },
             ));
         }
     }
@@ -121,8 +129,12 @@ pub fn sound_speed(inp: &SoundSpeedInputs) -> Result<f64, SphError> {
         .max(inp.kinematic_viscosity * inp.velocity / (inp.length * d))
         .max(inp.body_force * inp.length / d)
         .max(inp.elastic_modulus / (inp.rho0 * d));
-    if !(c2 > 0.0) {
-        return Err(super::invalid("sound_speed", c2, "all velocity, viscosity, force and modulus scales are zero"));
+    if c2.is_nan() || c2 <= 0.0 {
+        return Err(super::invalid(
+            "sound_speed",
+            c2,
+            "all velocity, viscosity, force and modulus scales are zero",
+        ));
     }
     Ok(c2.sqrt())
 }
@@ -164,17 +176,33 @@ impl FluidParams {
         pos("sound_speed", self.sound_speed)?;
         pos("h", self.h)?;
         if !(self.eta_s.is_finite() && self.eta_s >= 0.0) {
-            return Err(super::invalid("eta_s", self.eta_s, "must be finite and non-negative"));
+            return Err(super::invalid(
+                "eta_s",
+                self.eta_s,
+                "must be finite and non-negative",
+            ));
         }
         if !(self.viscous_epsilon.is_finite() && self.viscous_epsilon >= 0.0) {
-            return Err(super::invalid("viscous_epsilon", self.viscous_epsilon, "must be finite and non-negative"));
+            return Err(super::invalid(
+                "viscous_epsilon",
+                self.viscous_epsilon,
+                "must be finite and non-negative",
+            ));
         }
         if !(self.body_force[0].is_finite() && self.body_force[1].is_finite()) {
-            return Err(super::invalid("body_force", format!("{:?}", self.body_force), "must be finite"));
+            return Err(super::invalid(
+                "body_force",
+                format!("{:?}", self.body_force),
+                "must be finite",
+            ));
         }
         if let EquationOfState::Tait { gamma } = self.eos {
             if !(gamma.is_finite() && gamma >= 1.0) {
-                return Err(super::invalid("tait_gamma", gamma, "must be finite and at least 1"));
+                return Err(super::invalid(
+                    "tait_gamma",
+                    gamma,
+                    "must be finite and at least 1",
+                ));
             }
         }
         Ok(())
@@ -187,33 +215,75 @@ impl FluidParams {
     }
 }
 
-/// Time derivatives of all particles: `dρ/dt` (fluid and wall) and `dv/dt` (fluid; zero at
-/// wall particles, which move rigidly).
+/// Time derivatives of one particle.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Rate {
+    /// `dρ/dt`.
+    pub drho: f64,
+    /// `dv_x/dt` (zero at wall particles, which move rigidly).
+    pub ax: f64,
+    /// `dv_y/dt`.
+    pub ay: f64,
+}
+
+/// Rates of all particles plus the per-particle scratch of [`compute_rates`].
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Rates {
-    /// `dρ/dt`.
-    pub drho: Vec<f64>,
-    /// `dv_x/dt`.
-    pub ax: Vec<f64>,
-    /// `dv_y/dt`.
-    pub ay: Vec<f64>,
+    /// One row per particle.
+    pub rows: Vec<Rate>,
+    /// Scratch: the neighbour data.
+    nbr: Vec<NbrData>,
+}
+
+/// What the pair loops read about a neighbour `b`, packed into one cache line (one gather per
+/// pair instead of one per array).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[repr(C, align(64))]
+struct NbrData {
+    vx: f64,
+    vy: f64,
+    mass: f64,
+    /// `V_b = m_b/ρ_b`.
+    vol: f64,
+    /// `p_b/ρ_b²`.
+    p_rho2: f64,
+    /// Wall side `s` ([`WallSet::side`]); 0 for fluid.
+    wall_sign: f64,
+    /// Wall line `y_w`.
+    wall_y: f64,
+    /// Depth `d_B = s (y_w − y_B)` of a wall particle.
+    wall_depth: f64,
+}
+
+fn pack_neighbor_data(p: &Particles, walls: &WallSet, out: &mut Vec<NbrData>) {
+    out.clear();
+    out.extend((0..p.len()).map(|i| {
+        let (s, yw) = walls.side(p.kind[i]);
+        let rho = p.rho[i];
+        NbrData {
+            vx: p.vx[i],
+            vy: p.vy[i],
+            mass: p.mass[i],
+            vol: p.mass[i] / rho,
+            p_rho2: p.p[i] / (rho * rho),
+            wall_sign: s,
+            wall_y: yw,
+            wall_depth: s * (yw - p.y[i]),
+        }
+    }));
 }
 
 impl Rates {
-    /// Zeroed rates for `n` particles.
-    pub fn new(n: usize) -> Self {
-        Rates {
-            drho: vec![0.0; n],
-            ax: vec![0.0; n],
-            ay: vec![0.0; n],
-        }
+    /// Empty rates (resized by [`compute_rates`]).
+    pub fn new() -> Self {
+        Self::default()
     }
 }
 
-/// Compute [`Rates`] for every particle (formulas in the module documentation). Wall particles
-/// get `dρ/dt` from their fluid neighbours only (wall–wall pairs of one rigid wall contribute
-/// nothing). `nl` must be built on the current positions; `out` is resized if needed.
-/// Parallel gather over particles: bit-identical for any number of threads.
+/// Compute the [`Rates`] of every particle (formulas in the module documentation). Wall
+/// particles get `dρ/dt` from their fluid neighbours only (wall–wall pairs of one rigid wall
+/// contribute nothing). `nl` must be up to date with the current positions. Gather over
+/// particles (parallel when worthwhile): bit-identical for any number of threads.
 pub fn compute_rates(
     particles: &Particles,
     nl: &NeighborList,
@@ -222,9 +292,8 @@ pub fn compute_rates(
     out: &mut Rates,
 ) {
     let n = particles.len();
-    out.drho.resize(n, 0.0);
-    out.ax.resize(n, 0.0);
-    out.ay.resize(n, 0.0);
+    out.rows.resize(n, Rate::default());
+    pack_neighbor_data(particles, walls, &mut out.nbr);
     let polymer = particles.has_polymer_stress();
     let eps2 = params.viscous_epsilon * params.viscous_epsilon * params.h * params.h;
     let ctx = RateCtx {
@@ -232,30 +301,27 @@ pub fn compute_rates(
         nl,
         walls,
         params,
+        nbr: &out.nbr,
         n_fluid: particles.fluid_count(),
         eps2,
     };
-    let iter = (
-        out.drho.par_iter_mut(),
-        out.ax.par_iter_mut(),
-        out.ay.par_iter_mut(),
-    )
-        .into_par_iter()
-        .enumerate()
-        .with_min_len(PAR_MIN_LEN);
-    match (polymer, eps2 > 0.0) {
-        (false, false) => iter.for_each(|(a, o)| write3(o, ctx.rates::<false, false>(a))),
-        (true, false) => iter.for_each(|(a, o)| write3(o, ctx.rates::<true, false>(a))),
-        (false, true) => iter.for_each(|(a, o)| write3(o, ctx.rates::<false, true>(a))),
-        (true, true) => iter.for_each(|(a, o)| write3(o, ctx.rates::<true, true>(a))),
+    let rows = &mut out.rows;
+    macro_rules! run {
+        ($poly:literal, $eps:literal) => {
+            gather_loop!(
+                n,
+                rows.par_iter_mut().enumerate(),
+                rows.iter_mut().enumerate(),
+                move |(a, o): (usize, &mut Rate)| *o = ctx.rates::<$poly, $eps>(a)
+            )
+        };
     }
-}
-
-#[inline(always)]
-fn write3(o: (&mut f64, &mut f64, &mut f64), v: (f64, f64, f64)) {
-    *o.0 = v.0;
-    *o.1 = v.1;
-    *o.2 = v.2;
+    match (polymer, eps2 > 0.0) {
+        (false, false) => run!(false, false),
+        (true, false) => run!(true, false),
+        (false, true) => run!(false, true),
+        (true, true) => run!(true, true),
+    }
 }
 
 struct RateCtx<'a> {
@@ -263,16 +329,18 @@ struct RateCtx<'a> {
     nl: &'a NeighborList,
     walls: &'a WallSet,
     params: &'a FluidParams,
+    nbr: &'a [NbrData],
     n_fluid: usize,
     eps2: f64,
 }
 
 impl RateCtx<'_> {
     #[inline(always)]
-    fn rates<const POLYMER: bool, const EPS: bool>(&self, a: usize) -> (f64, f64, f64) {
+    fn rates<const POLYMER: bool, const EPS: bool>(&self, a: usize) -> Rate {
         let p = self.p;
         let pairs = self.nl.of(a);
-        let (vxa, vya) = (p.vx[a], p.vy[a]);
+        let me = self.nbr[a];
+        let (vxa, vya) = (me.vx, me.vy);
         if a >= self.n_fluid {
             // Wall particle: continuity only, from fluid neighbours.
             let mut drho = 0.0;
@@ -281,13 +349,17 @@ impl RateCtx<'_> {
                 if b >= self.n_fluid {
                     continue;
                 }
-                drho += p.mass[b] * pr.f * ((vxa - p.vx[b]) * pr.dx + (vya - p.vy[b]) * pr.dy);
+                let nb = &self.nbr[b];
+                drho += nb.mass * pr.f * ((vxa - nb.vx) * pr.dx + (vya - nb.vy) * pr.dy);
             }
-            return (drho, 0.0, 0.0);
+            return Rate {
+                drho,
+                ax: 0.0,
+                ay: 0.0,
+            };
         }
-        let rho_a = p.rho[a];
-        let inv_rho_a = 1.0 / rho_a;
-        let pa = p.p[a] * inv_rho_a * inv_rho_a;
+        let inv_rho_a = 1.0 / p.rho[a];
+        let pa = me.p_rho2;
         let two_eta_over_rho_a = 2.0 * self.params.eta_s * inv_rho_a;
         let (txa, tya, tyya) = if POLYMER {
             let s = inv_rho_a * inv_rho_a;
@@ -299,41 +371,45 @@ impl RateCtx<'_> {
         let (mut drho, mut ax, mut ay) = (0.0, 0.0, 0.0);
         for pr in pairs {
             let b = pr.j as usize;
-            let mb = p.mass[b];
-            let inv_rho_b = 1.0 / p.rho[b];
+            let nb = &self.nbr[b];
             let gx = pr.f * pr.dx;
             let gy = pr.f * pr.dy;
-            let dvx = vxa - p.vx[b];
-            let dvy = vya - p.vy[b];
-            drho += mb * (dvx * gx + dvy * gy);
-            // Pressure.
-            let pt = mb * (pa + p.p[b] * inv_rho_b * inv_rho_b);
+            let dvx = vxa - nb.vx;
+            let dvy = vya - nb.vy;
+            drho += nb.mass * (dvx * gx + dvy * gy);
+            // Pressure: −m_b (p_a/ρ_a² + p_b/ρ_b²) ∇W.
+            let pt = nb.mass * (pa + nb.p_rho2);
             ax -= pt * gx;
             ay -= pt * gy;
-            // Morris viscous term; wall neighbours carry the artificial velocity.
-            let mut visc = mb * two_eta_over_rho_a * inv_rho_b * pr.f;
+            // Morris: m_b 2η_s F/(ρ_a ρ_b) v_ab = (2η_s/ρ_a) V_b F v_ab.
+            let mut visc = two_eta_over_rho_a * nb.vol * pr.f;
             if EPS {
                 let r2 = pr.dx * pr.dx + pr.dy * pr.dy;
                 visc *= r2 / (r2 + self.eps2);
             }
             if b >= self.n_fluid {
-                let beta = self.walls.beta(p.kind[b], ya, p.y[b]);
-                // v_a − v_B = β (v_a − v_w) with v_w = (vx_b, vy_b) the wall's velocity.
-                visc *= beta;
+                // Wall neighbour: v_a − v_B = β (v_a − v_w), v_w = (vx_b, vy_b).
+                let da = nb.wall_sign * (ya - nb.wall_y);
+                visc *= self.walls.beta_from_distances(da, nb.wall_depth);
             }
             ax += visc * dvx;
             ay += visc * dvy;
             if POLYMER {
-                let s = inv_rho_b * inv_rho_b;
+                let ir = 1.0 / p.rho[b];
+                let s = ir * ir;
                 let txx = txa + p.tau_xx[b] * s;
                 let txy = tya + p.tau_xy[b] * s;
                 let tyy = tyya + p.tau_yy[b] * s;
-                ax += mb * (txx * gx + txy * gy);
-                ay += mb * (txy * gx + tyy * gy);
+                ax += nb.mass * (txx * gx + txy * gy);
+                ay += nb.mass * (txy * gx + tyy * gy);
             }
         }
         let f = self.params.body_force;
-        (drho, ax + f[0], ay + f[1])
+        Rate {
+            drho,
+            ax: ax + f[0],
+            ay: ay + f[1],
+        }
     }
 }
 
@@ -341,10 +417,33 @@ impl RateCtx<'_> {
 /// is treated as singular (its condition number is then above ~ 4·10⁸).
 pub const SINGULAR_NORMALISED_DET: f64 = 1e-8;
 
+/// `κ` and the normalised correction determinant of one fluid particle.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GradientRow {
+    /// `κ_xx`.
+    pub kxx: f64,
+    /// `κ_xy`.
+    pub kxy: f64,
+    /// `κ_yx`.
+    pub kyx: f64,
+    /// `κ_yy`.
+    pub kyy: f64,
+    /// `4 det M/(tr M)²` (1 when the correction is off).
+    pub det: f64,
+}
+
+/// Scratch of [`velocity_gradient`].
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct GradientScratch {
+    /// One row per fluid particle (the last result).
+    pub rows: Vec<GradientRow>,
+    nbr: Vec<NbrData>,
+}
+
 /// Compute `κ` at every fluid particle (formulas in the module documentation) into the
-/// particles' `k??` arrays; wall particles get `κ = 0`. `det` receives the normalised
-/// determinant `4 det M_a/(tr M_a)²` per fluid particle (resized to the fluid count; 1 for
-/// `M_a ∝ I`, 0 for a singular matrix; 1 when the correction is off).
+/// particles' `k??` arrays; wall particles get `κ = 0`. `scratch.rows` receives, per fluid
+/// particle, `κ` and the normalised determinant `4 det M_a/(tr M_a)²` (1 for `M_a ∝ I`, 0 for a
+/// singular matrix; 1 when the correction is off).
 ///
 /// Fails with [`SphError::SingularCorrection`] (naming the lowest offending index and `step`)
 /// if the correction is on and the normalised determinant is `≤ 10⁻⁸` somewhere (`κ` is then
@@ -354,103 +453,256 @@ pub fn velocity_gradient(
     nl: &NeighborList,
     walls: &WallSet,
     params: &FluidParams,
-    det: &mut Vec<f64>,
+    scratch: &mut GradientScratch,
     step: u64,
 ) -> Result<(), SphError> {
     let n_fluid = particles.fluid_count();
-    det.resize(n_fluid, 0.0);
-    let Particles {
-        x,
-        y,
-        vx,
-        vy,
-        rho,
-        mass,
-        kind,
-        kxx,
-        kxy,
-        kyx,
-        kyy,
-        ..
-    } = particles;
-    let (y, vx, vy, rho, mass, kind): (&[f64], &[f64], &[f64], &[f64], &[f64], &[_]) =
-        (y, vx, vy, rho, mass, kind);
+    let GradientScratch { rows, nbr } = scratch;
+    rows.resize(n_fluid, GradientRow::default());
+    pack_neighbor_data(particles, walls, nbr);
+    let nbr: &[NbrData] = nbr;
+    let p: &Particles = particles;
     let correct = params.kappa_correction;
-    for k in [&mut *kxx, &mut *kxy, &mut *kyx, &mut *kyy] {
-        k[n_fluid..].iter_mut().for_each(|v| *v = 0.0);
-    }
-    (
-        kxx[..n_fluid].par_iter_mut(),
-        kxy[..n_fluid].par_iter_mut(),
-        kyx[..n_fluid].par_iter_mut(),
-        kyy[..n_fluid].par_iter_mut(),
-        det.par_iter_mut(),
-    )
-        .into_par_iter()
-        .enumerate()
-        .with_min_len(PAR_MIN_LEN)
-        .for_each(|(a, (oxx, oxy, oyx, oyy, odet))| {
-            let (vxa, vya, ya) = (vx[a], vy[a], y[a]);
-            let (mut kxx_, mut kxy_, mut kyx_, mut kyy_) = (0.0, 0.0, 0.0, 0.0);
+    gather_loop!(
+        n_fluid,
+        rows.par_iter_mut().enumerate(),
+        rows.iter_mut().enumerate(),
+        move |(a, o): (usize, &mut GradientRow)| {
+            let (vxa, vya, ya) = (nbr[a].vx, nbr[a].vy, p.y[a]);
+            let (mut kxx, mut kxy, mut kyx, mut kyy) = (0.0, 0.0, 0.0, 0.0);
             let (mut mxx, mut mxy, mut myy) = (0.0, 0.0, 0.0);
             for pr in nl.of(a) {
                 let b = pr.j as usize;
-                let vb = mass[b] / rho[b];
-                let (dvx, dvy) = if b < n_fluid {
-                    (vx[b] - vxa, vy[b] - vya)
-                } else {
-                    let beta = walls.beta(kind[b], ya, y[b]);
-                    (-beta * (vxa - vx[b]), -beta * (vya - vy[b]))
-                };
-                let gx = vb * pr.f * pr.dx;
-                let gy = vb * pr.f * pr.dy;
-                kxx_ += dvx * gx;
-                kxy_ += dvx * gy;
-                kyx_ += dvy * gx;
-                kyy_ += dvy * gy;
+                let nb = &nbr[b];
+                let (mut dvx, mut dvy) = (nb.vx - vxa, nb.vy - vya);
+                if b >= n_fluid {
+                    // Wall: v_B − v_a = −β (v_a − v_w) = β (v_w − v_a).
+                    let da = nb.wall_sign * (ya - nb.wall_y);
+                    let beta = walls.beta_from_distances(da, nb.wall_depth);
+                    dvx *= beta;
+                    dvy *= beta;
+                }
+                let w = nb.vol * pr.f;
+                let gx = w * pr.dx;
+                let gy = w * pr.dy;
+                kxx += dvx * gx;
+                kxy += dvx * gy;
+                kyx += dvy * gx;
+                kyy += dvy * gy;
                 // (x_b − x_a) = −(dx, dy).
                 mxx -= pr.dx * gx;
                 mxy -= pr.dx * gy;
                 myy -= pr.dy * gy;
             }
-            if correct {
+            *o = if correct {
                 let d = mxx * myy - mxy * mxy;
                 let tr = mxx + myy;
                 let nd = 4.0 * d / (tr * tr);
-                *odet = nd;
                 if nd > SINGULAR_NORMALISED_DET {
                     let inv = 1.0 / d;
                     let (ixx, ixy, iyy) = (myy * inv, -mxy * inv, mxx * inv);
-                    *oxx = kxx_ * ixx + kxy_ * ixy;
-                    *oxy = kxx_ * ixy + kxy_ * iyy;
-                    *oyx = kyx_ * ixx + kyy_ * ixy;
-                    *oyy = kyx_ * ixy + kyy_ * iyy;
+                    GradientRow {
+                        kxx: kxx * ixx + kxy * ixy,
+                        kxy: kxx * ixy + kxy * iyy,
+                        kyx: kyx * ixx + kyy * ixy,
+                        kyy: kyx * ixy + kyy * iyy,
+                        det: nd,
+                    }
                 } else {
-                    *oxx = f64::NAN;
-                    *oxy = f64::NAN;
-                    *oyx = f64::NAN;
-                    *oyy = f64::NAN;
+                    GradientRow {
+                        kxx: f64::NAN,
+                        kxy: f64::NAN,
+                        kyx: f64::NAN,
+                        kyy: f64::NAN,
+                        det: nd,
+                    }
                 }
             } else {
-                *odet = 1.0;
-                *oxx = kxx_;
-                *oxy = kxy_;
-                *oyx = kyx_;
-                *oyy = kyy_;
-            }
-        });
+                GradientRow {
+                    kxx,
+                    kxy,
+                    kyx,
+                    kyy,
+                    det: 1.0,
+                }
+            };
+        }
+    );
+    for (a, r) in rows.iter().enumerate() {
+        particles.kxx[a] = r.kxx;
+        particles.kxy[a] = r.kxy;
+        particles.kyx[a] = r.kyx;
+        particles.kyy[a] = r.kyy;
+    }
+    for k in [
+        &mut particles.kxx,
+        &mut particles.kxy,
+        &mut particles.kyx,
+        &mut particles.kyy,
+    ] {
+        k[n_fluid..].iter_mut().for_each(|v| *v = 0.0);
+    }
     if correct {
-        for (a, &d) in det.iter().enumerate() {
-            if !(d > SINGULAR_NORMALISED_DET) {
-                return Err(SphError::SingularCorrection {
-                    step,
-                    index: a,
-                    x: x[a],
-                    y: y[a],
-                    det: d,
-                });
-            }
+        if let Some(a) = rows
+            .iter()
+            .position(|r| r.det.is_nan() || r.det <= SINGULAR_NORMALISED_DET)
+        {
+            return Err(SphError::SingularCorrection {
+                step,
+                index: a,
+                x: particles.x[a],
+                y: particles.y[a],
+                det: rows[a].det,
+            });
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sph::{ChannelConfig, ChannelSim};
+
+    /// A 20-across Couette channel at rest (`Re = 1`, so `ρ₀ = 1`).
+    fn channel() -> ChannelSim {
+        ChannelSim::new(&ChannelConfig::couette(1.0, 20)).expect("channel")
+    }
+
+    fn rates_of(sim: &ChannelSim) -> Rates {
+        let sys = sim.system();
+        let mut r = Rates::new();
+        compute_rates(
+            sys.particles(),
+            sys.neighbors(),
+            sys.walls(),
+            sys.params(),
+            &mut r,
+        );
+        r
+    }
+
+    /// Fluid particles at least one kernel support (3 rows) away from both walls.
+    fn interior(sim: &ChannelSim) -> Vec<usize> {
+        let y = sim.particles().y();
+        (0..sim.fluid_count())
+            .filter(|&i| y[i] > 0.2 && y[i] < 0.8)
+            .collect()
+    }
+
+    /// Morris term, interior: for `v_x = y²`, `dv_x/dt = (η_s/ρ) ∇²v_x = 2`. The lattice sum of
+    /// the quintic gives the Laplacian to its lattice-sum error (`1.0008`, see the module docs),
+    /// so the tolerance is `2e-3` relative; a wrong factor 2 in `η_a + η_b` would be 100 %.
+    #[test]
+    fn viscous_term_gives_laplacian() {
+        let mut sim = channel();
+        let p = sim.particles_mut();
+        for i in 0..p.fluid_count() {
+            let y = p.y()[i];
+            p.vx_mut()[i] = y * y;
+        }
+        sim.refresh().expect("refresh");
+        let r = rates_of(&sim);
+        for a in interior(&sim) {
+            let Rate { ax, ay, .. } = r.rows[a];
+            assert!((ax - 2.0).abs() < 2e-3 * 2.0, "particle {a}: ax = {ax}");
+            assert!(ay.abs() < 1e-10, "particle {a}: ay = {ay}");
+        }
+    }
+
+    /// Pressure term, interior: for `ρ = ρ₀(1 + ε(y − ½))`, `p = c²(ρ − ρ₀)`, the acceleration is
+    /// `−∂_y p/ρ = −c²ρ₀ε/ρ`. Tolerance `1e-2` relative: lattice-sum error `1e-3` plus the
+    /// `O(ε) = 1e-3` mismatch between `V = m/ρ` and the lattice cell. A sign error is 200 %.
+    #[test]
+    fn pressure_term_gives_minus_gradient() {
+        let mut sim = channel();
+        let eps = 1e-3;
+        let (rho0, c) = (
+            sim.system().params().rho0,
+            sim.system().params().sound_speed,
+        );
+        let p = sim.particles_mut();
+        for i in 0..p.len() {
+            let rho = rho0 * (1.0 + eps * (p.y()[i] - 0.5));
+            p.rho_mut()[i] = rho;
+            p.p_mut()[i] = c * c * (rho - rho0);
+        }
+        sim.refresh().expect("refresh");
+        let r = rates_of(&sim);
+        for a in interior(&sim) {
+            let rho = sim.particles().rho()[a];
+            let want = -c * c * rho0 * eps / rho;
+            let Rate { ax, ay, .. } = r.rows[a];
+            assert!(
+                (ay - want).abs() < 1e-2 * want.abs(),
+                "particle {a}: ay = {ay}, want {want}"
+            );
+            assert!(ax.abs() < 1e-9 * want.abs(), "particle {a}: ax = {ax}");
+        }
+    }
+
+    /// Polymer divergence, interior: for `τ_xx = 5`, `τ_xy = 0.7 y`, `τ_yy = −0.4 y` at rest,
+    /// `dv/dt = ∇·τ/ρ = (0.7, −0.4)`; tolerance `2e-3` relative (lattice-sum error). Checks that
+    /// the term is active when τ is non-zero, its sign, and the tensor index order.
+    #[test]
+    fn polymer_term_gives_stress_divergence() {
+        let mut sim = channel();
+        {
+            let p = sim.particles_mut();
+            let y = p.y().to_vec();
+            let (xx, xy, yy) = p.tau_mut();
+            for i in 0..y.len() {
+                xx[i] = 5.0;
+                xy[i] = 0.7 * y[i];
+                yy[i] = -0.4 * y[i];
+            }
+        }
+        sim.refresh().expect("refresh");
+        let r = rates_of(&sim);
+        for a in interior(&sim) {
+            let Rate { ax, ay, drho } = r.rows[a];
+            assert!((ax - 0.7).abs() < 2e-3 * 0.7, "particle {a}: ax = {ax}");
+            assert!((ay + 0.4).abs() < 2e-3 * 0.4, "particle {a}: ay = {ay}");
+            assert!(drho.abs() < 1e-12);
+        }
+    }
+
+    /// The sound-speed rule takes the largest of its four entries (METHOD.md §4.4).
+    #[test]
+    fn sound_speed_rule() {
+        let base = SoundSpeedInputs {
+            velocity: 1.0,
+            length: 1.0,
+            kinematic_viscosity: 1.0 / 0.1,
+            body_force: 0.0,
+            elastic_modulus: 0.0,
+            rho0: 0.1,
+            delta: 0.01,
+        };
+        // ν₀U/(Lδ) = 1000 dominates at Re = 0.1.
+        assert!((sound_speed(&base).unwrap() - 1000f64.sqrt()).abs() < 1e-12);
+        let f = SoundSpeedInputs {
+            body_force: 80.0,
+            ..base
+        };
+        assert!((sound_speed(&f).unwrap() - 8000f64.sqrt()).abs() < 1e-12);
+        let g = SoundSpeedInputs {
+            elastic_modulus: 9.0,
+            ..base
+        };
+        assert!((sound_speed(&g).unwrap() - 9000f64.sqrt()).abs() < 1e-12);
+        let bad = SoundSpeedInputs { delta: 0.0, ..base };
+        assert!(sound_speed(&bad).is_err());
+    }
+
+    /// Tait reduces to the linear law to first order in `ρ − ρ₀`.
+    #[test]
+    fn tait_linearises_to_linear() {
+        let (rho0, c) = (2.0, 5.0);
+        let t = EquationOfState::Tait { gamma: 7.0 };
+        let d = 1e-6;
+        let pt = t.pressure(rho0 + d, rho0, c);
+        let pl = EquationOfState::Linear.pressure(rho0 + d, rho0, c);
+        assert!((pt - pl).abs() < 1e-5 * pl.abs());
+    }
 }

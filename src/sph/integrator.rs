@@ -18,22 +18,30 @@
 //! 1. rates from the current state and the current `τ_p` arrays;
 //! 2. kick, drift, density and pressure update; `t ← t + Δt`;
 //! 3. stability guard on `x, y, v, ρ, p` (non-finite values; `|ρ/ρ₀ − 1|` bound);
-//! 4. rebuild the cell and neighbour lists at `xⁿ⁺¹`;
+//! 4. update the neighbour lists at `xⁿ⁺¹` (Verlet candidates reused while every particle has
+//!    moved less than half the skin, [`VERLET_SKIN`]; pairs and kernel gradients recomputed);
 //! 5. `κ_prev ← κⁿ`, then `κⁿ⁺¹` from `vⁿ⁺¹` at `xⁿ⁺¹`; guard on `κ`.
 //!
 //! The coupling then advances the configuration fields with `(κ_prev, κ)`, writes `τ_pⁿ⁺¹` at
 //! the fluid particles and calls [`SphSystem::mirror_wall_tau`]; the next `step` uses them.
 //!
 //! **Time-step limits** (METHOD.md §4.5): `Δt_CFL = 0.25 h/c`, `Δt_visc = 0.125 h² ρ₀/η₀` with
-//! the *total* viscosity `η₀` (the polymer stress is explicit too), `Δt_f = 0.25 √(h/|f|)`.
+//! the *total* viscosity `η₀` (the polymer stress is explicit too), `Δt_f = 0.25 √(h/|f|)`, with
+//! `h` the kernel's smoothing length (`Δx` quintic, `1.5Δx` Wendland C2; the Wendland runs of
+//! the verification suite are stable at its 2.25× larger viscous step).
+//!
+//! **Parallelism.** The per-particle loops (neighbour update, rates, `κ`) are gathers over
+//! particles, run on the rayon pool when there are at least 256 particles and more than one
+//! thread; each particle's sums run sequentially over its pairs in ascending neighbour index,
+//! so results are bit-identical for any thread count. The `O(N)` kick–drift and the guard are
+//! serial.
 
-use super::equations::{compute_rates, velocity_gradient, FluidParams, Rates};
+use super::equations::{compute_rates, velocity_gradient, FluidParams, GradientScratch, Rates};
 use super::kernel::KernelEval;
-use super::neighbors::{CellList, NeighborList, PAR_MIN_LEN};
+use super::neighbors::{CellList, NeighborList};
 use super::particles::{ParticleKind, Particles};
 use super::walls::{mirror_wall_tau, WallSet};
 use super::SphError;
-use rayon::prelude::*;
 
 /// The stability limits on `Δt` and the chosen step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -62,9 +70,17 @@ impl TimeStepLimits {
             }
         }
         if !(f.is_finite() && f >= 0.0) {
-            return Err(super::invalid("body_force", f, "magnitude must be finite and non-negative"));
+            return Err(super::invalid(
+                "body_force",
+                f,
+                "magnitude must be finite and non-negative",
+            ));
         }
-        let body_force = if f > 0.0 { 0.25 * (h / f).sqrt() } else { f64::INFINITY };
+        let body_force = if f > 0.0 {
+            0.25 * (h / f).sqrt()
+        } else {
+            f64::INFINITY
+        };
         let mut l = TimeStepLimits {
             h,
             sound_speed: c,
@@ -232,6 +248,12 @@ fn wrap(x: f64, lx: f64) -> f64 {
     x
 }
 
+/// Verlet skin as a fraction of the kernel support: candidates are kept within `1.1 r_c` and
+/// rebuilt once a particle has moved `0.05 r_c` (every ~6 steps at the CFL limit with `U = 1`,
+/// `c = 10`; every ~50 at the viscous limit of `Re = 1`, 40 across). Reduced where the strip
+/// is too narrow for it (see [`SphSystem::new`]).
+pub const VERLET_SKIN: f64 = 0.1;
+
 /// A complete SPH state with its neighbour data: particles, walls, parameters, cell and pair
 /// lists, scratch arrays, time and step counter. See the module documentation for
 /// [`SphSystem::step`].
@@ -243,9 +265,10 @@ pub struct SphSystem {
     kernel: KernelEval,
     guard: StabilityGuard,
     cells: CellList,
+    mirror_cells: CellList,
     neighbors: NeighborList,
     rates: Rates,
-    det: Vec<f64>,
+    gradient: GradientScratch,
     lx: f64,
     time: f64,
     steps: u64,
@@ -274,7 +297,14 @@ impl SphSystem {
             ));
         }
         let kernel = KernelEval::new(params.kernel, params.h);
-        let cells = CellList::new(lx, kernel.radius)?;
+        // The skin is limited so that the search radius still obeys the minimum image
+        // (`lx ≥ 2 (r_c + skin)`); in the narrowest admissible strip it is zero.
+        let skin = (VERLET_SKIN * kernel.radius)
+            .min(0.5 * lx - kernel.radius)
+            .max(0.0);
+        let neighbors = NeighborList::new(kernel.radius, skin)?;
+        let cells = CellList::new(lx, neighbors.search_radius())?;
+        let mirror_cells = CellList::new(lx, kernel.radius)?;
         let n = particles.len();
         let mut sys = SphSystem {
             particles,
@@ -283,9 +313,10 @@ impl SphSystem {
             kernel,
             guard,
             cells,
-            neighbors: NeighborList::new(),
-            rates: Rates::new(n),
-            det: Vec::new(),
+            mirror_cells,
+            neighbors,
+            rates: Rates::new(),
+            gradient: GradientScratch::default(),
             lx,
             time: 0.0,
             steps: 0,
@@ -310,25 +341,32 @@ impl SphSystem {
             &self.neighbors,
             &self.walls,
             &self.params,
-            &mut self.det,
+            &mut self.gradient,
             self.steps,
         )?;
         self.guard.check_kappa(&self.particles, self.steps)
     }
 
+    /// Rebuild the cell and candidate lists from scratch and refresh the pairs (used after a
+    /// checkpoint restore; `κ` is not recomputed).
     fn rebuild_neighbors(&mut self) -> Result<(), SphError> {
+        self.neighbors.invalidate();
+        self.update_neighbors()
+    }
+
+    fn update_neighbors(&mut self) -> Result<(), SphError> {
         let p = &self.particles;
-        self.cells.build(&p.x, &p.y)?;
         let n_fluid = p.fluid_count();
         let kernel = self.kernel;
-        self.neighbors.build(
-            &self.cells,
+        self.neighbors.update(
+            &mut self.cells,
             &p.x,
             &p.y,
             // Wall particles need only fluid neighbours (continuity of a rigid wall).
             |a, b| a < n_fluid || b < n_fluid,
-            |r2| kernel.gradient_factor_r2(r2),
-        )
+            |r2| kernel.gradient_factor_inside(r2),
+        )?;
+        Ok(())
     }
 
     /// Advance by `dt` (see the module documentation for the order of operations). On error
@@ -354,62 +392,44 @@ impl SphSystem {
         self.steps += 1;
         self.guard
             .check_state(&self.particles, self.params.rho0, self.steps)?;
-        self.rebuild_neighbors()?;
+        self.update_neighbors()?;
         self.particles.store_kappa_as_previous();
         velocity_gradient(
             &mut self.particles,
             &self.neighbors,
             &self.walls,
             &self.params,
-            &mut self.det,
+            &mut self.gradient,
             self.steps,
         )?;
         self.guard.check_kappa(&self.particles, self.steps)
     }
 
+    /// Kick, drift, density and pressure update. Serial: `O(N)` with a few flops per particle,
+    /// cheaper than a dispatch to the thread pool at the particle counts of the channel.
     fn kick_drift(&mut self, dt: f64) {
         let lx = self.lx;
         let params = self.params;
-        let Particles {
-            x,
-            y,
-            vx,
-            vy,
-            rho,
-            p,
-            kind,
-            ..
-        } = &mut self.particles;
-        let kind: &[ParticleKind] = kind;
-        let r = &self.rates;
-        (
-            x.par_iter_mut(),
-            y.par_iter_mut(),
-            vx.par_iter_mut(),
-            vy.par_iter_mut(),
-            rho.par_iter_mut(),
-            p.par_iter_mut(),
-        )
-            .into_par_iter()
-            .enumerate()
-            .with_min_len(PAR_MIN_LEN)
-            .for_each(|(i, (x, y, vx, vy, rho, p))| {
-                if kind[i] == ParticleKind::Fluid {
-                    *vx += dt * r.ax[i];
-                    *vy += dt * r.ay[i];
-                    *y += dt * *vy;
-                }
-                // Wall particles translate rigidly with their (constant) wall speed.
-                *x = wrap(*x + dt * *vx, lx);
-                *rho += dt * r.drho[i];
-                *p = params.pressure(*rho);
-            });
+        let p = &mut self.particles;
+        for (i, r) in self.rates.rows.iter().enumerate() {
+            if p.kind[i] == ParticleKind::Fluid {
+                p.vx[i] += dt * r.ax;
+                p.vy[i] += dt * r.ay;
+                p.y[i] += dt * p.vy[i];
+            }
+            // Wall particles translate rigidly with their (constant) wall speed.
+            p.x[i] = wrap(p.x[i] + dt * p.vx[i], lx);
+            p.rho[i] += dt * r.drho;
+            p.p[i] = params.pressure(p.rho[i]);
+        }
     }
 
     /// Set the wall particles' `τ_p` by the mirror rule ([`crate::sph::walls::mirror_wall_tau`]).
     /// Call after writing `τ_p` at the fluid particles and before the next [`SphSystem::step`].
     pub fn mirror_wall_tau(&mut self) -> Result<(), SphError> {
-        mirror_wall_tau(&mut self.particles, &self.cells, &self.walls)
+        self.mirror_cells
+            .build(&self.particles.x, &self.particles.y)?;
+        mirror_wall_tau(&mut self.particles, &self.mirror_cells, &self.walls)
     }
 
     /// The particles.
@@ -448,19 +468,15 @@ impl SphSystem {
         &self.neighbors
     }
 
-    /// The cell list at the current positions.
-    pub fn cells(&self) -> &CellList {
-        &self.cells
-    }
-
     /// The rates computed in the last step (at the state before it).
     pub fn rates(&self) -> &Rates {
         &self.rates
     }
 
-    /// Normalised determinants `4 det M/(tr M)²` of the gradient correction, per fluid particle.
-    pub fn correction_determinants(&self) -> &[f64] {
-        &self.det
+    /// Normalised determinants `4 det M/(tr M)²` of the gradient correction, per fluid particle
+    /// (Together with the last `κ`, in [`GradientScratch::rows`].)
+    pub fn gradient_rows(&self) -> &GradientScratch {
+        &self.gradient
     }
 
     /// Strip width.
@@ -479,51 +495,30 @@ impl SphSystem {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn wrap_maps_into_strip() {
-        let lx = 0.25;
-        for (x, want) in [(0.3, 0.05), (-0.01, 0.24), (0.1, 0.1), (0.0, 0.0), (1.1, 0.1)] {
-            let w = wrap(x, lx);
-            assert!((w - want).abs() < 1e-12 && (0.0..lx).contains(&w), "{x} -> {w}");
-        }
-        assert!(wrap(-1e-18, lx) < lx);
-        assert!(wrap(f64::NAN, lx).is_nan());
-    }
-
-    #[test]
-    fn limits_and_requests() {
-        let l = TimeStepLimits::new(0.025, 10.0, 1.0, 1.0, 8.0).unwrap();
-        assert!((l.cfl - 0.25 * 0.025 / 10.0).abs() < 1e-15);
-        assert!((l.viscous - 0.125 * 0.025 * 0.025).abs() < 1e-15);
-        assert!((l.body_force - 0.25 * (0.025f64 / 8.0).sqrt()).abs() < 1e-15);
-        assert_eq!(l.limiting(), "viscous");
-        assert_eq!(l.dt, l.viscous);
-        let (s, w) = l.with_requested(Some(1e-5), false).unwrap();
-        assert_eq!(s.dt, 1e-5);
-        assert!(w.is_none());
-        assert!(matches!(
-            l.with_requested(Some(1e-3), false),
-            Err(SphError::TimeStepTooLarge { .. })
-        ));
-        let (s, w) = l.with_requested(Some(1e-3), true).unwrap();
-        assert_eq!(s.dt, 1e-3);
-        assert!(w.is_some_and(|m| m.contains("exceeds")));
-        assert!(l.with_requested(Some(-1.0), true).is_err());
-    }
-}
-
 impl SphSystem {
     /// Append the full dynamic state (every particle array, time, step count) to a
     /// checkpoint. Neighbour lists and rates are derived data and are rebuilt on load.
     pub fn save(&self, w: &mut crate::output::checkpoint::Writer) {
         let p = &self.particles;
         for a in [
-            &p.x, &p.y, &p.vx, &p.vy, &p.rho, &p.p, &p.mass, &p.tau_xx, &p.tau_xy, &p.tau_yy, &p.kxx, &p.kxy,
-            &p.kyx, &p.kyy, &p.kxx_prev, &p.kxy_prev, &p.kyx_prev, &p.kyy_prev,
+            &p.x,
+            &p.y,
+            &p.vx,
+            &p.vy,
+            &p.rho,
+            &p.p,
+            &p.mass,
+            &p.tau_xx,
+            &p.tau_xy,
+            &p.tau_yy,
+            &p.kxx,
+            &p.kxy,
+            &p.kyx,
+            &p.kyy,
+            &p.kxx_prev,
+            &p.kxy_prev,
+            &p.kyx_prev,
+            &p.kyy_prev,
         ] {
             w.f64s(a);
         }
@@ -536,7 +531,9 @@ impl SphSystem {
     /// continues bit for bit as if uninterrupted.
     pub fn load(&mut self, r: &mut crate::output::checkpoint::Reader) -> Result<(), SphError> {
         let n = self.particles.len();
-        let bad = |e: crate::output::checkpoint::CheckpointError| SphError::InconsistentParticles(e.to_string());
+        let bad = |e: crate::output::checkpoint::CheckpointError| {
+            SphError::InconsistentParticles(e.to_string())
+        };
         let p = &mut self.particles;
         for a in [
             &mut p.x,
@@ -563,5 +560,51 @@ impl SphSystem {
         self.time = r.f64().map_err(bad)?;
         self.steps = r.u64().map_err(bad)?;
         self.rebuild_neighbors()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wrap_maps_into_strip() {
+        let lx = 0.25;
+        for (x, want) in [
+            (0.3, 0.05),
+            (-0.01, 0.24),
+            (0.1, 0.1),
+            (0.0, 0.0),
+            (1.1, 0.1),
+        ] {
+            let w = wrap(x, lx);
+            assert!(
+                (w - want).abs() < 1e-12 && (0.0..lx).contains(&w),
+                "{x} -> {w}"
+            );
+        }
+        assert!(wrap(-1e-18, lx) < lx);
+        assert!(wrap(f64::NAN, lx).is_nan());
+    }
+
+    #[test]
+    fn limits_and_requests() {
+        let l = TimeStepLimits::new(0.025, 10.0, 1.0, 1.0, 8.0).unwrap();
+        assert!((l.cfl - 0.25 * 0.025 / 10.0).abs() < 1e-15);
+        assert!((l.viscous - 0.125 * 0.025 * 0.025).abs() < 1e-15);
+        assert!((l.body_force - 0.25 * (0.025f64 / 8.0).sqrt()).abs() < 1e-15);
+        assert_eq!(l.limiting(), "viscous");
+        assert_eq!(l.dt, l.viscous);
+        let (s, w) = l.with_requested(Some(1e-5), false).unwrap();
+        assert_eq!(s.dt, 1e-5);
+        assert!(w.is_none());
+        assert!(matches!(
+            l.with_requested(Some(1e-3), false),
+            Err(SphError::TimeStepTooLarge { .. })
+        ));
+        let (s, w) = l.with_requested(Some(1e-3), true).unwrap();
+        assert_eq!(s.dt, 1e-3);
+        assert!(w.is_some_and(|m| m.contains("exceeds")));
+        assert!(l.with_requested(Some(-1.0), true).is_err());
     }
 }

@@ -185,6 +185,30 @@ impl KernelEval {
         }
     }
 
+    /// Gradient factor for `r² < r_c²` (the caller guarantees it), without branches so that
+    /// loops over pairs can be vectorised: the quintic's two forms are both evaluated and one
+    /// is selected (`(t₃⁴ − 6t₂⁴)/q` is finite for the `q ≥ 1` it is used at).
+    #[inline(always)]
+    pub fn gradient_factor_inside(&self, r2: f64) -> f64 {
+        let q = r2.sqrt() * self.inv_h;
+        match self.kernel {
+            Kernel::Quintic => {
+                let inner = 24.0 + q * q * (10.0 * q - 24.0);
+                let t3 = 3.0 - q;
+                let t2 = (2.0 - q).max(0.0);
+                let outer = (pow4(t3) - 6.0 * pow4(t2)) / q.max(1.0);
+                // Arithmetic blend (both terms finite), so that no branch is generated.
+                let m = (q < 1.0) as u8 as f64;
+                let bracket_over_q = m * inner + (1.0 - m) * outer;
+                -5.0 * self.grad_prefactor * bracket_over_q
+            }
+            Kernel::WendlandC2 => {
+                let t = 1.0 - 0.5 * q;
+                -5.0 * self.grad_prefactor * t * t * t
+            }
+        }
+    }
+
     /// Kernel value `W(r)`.
     pub fn value(&self, r: f64) -> f64 {
         self.kernel.value(r, self.h)
@@ -199,6 +223,22 @@ impl KernelEval {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The branch-free inside-support form equals the checked form everywhere inside.
+    #[test]
+    fn inside_form_matches() {
+        for kernel in [Kernel::Quintic, Kernel::WendlandC2] {
+            let k = KernelEval::new(kernel, 0.7);
+            for i in 0..1000 {
+                let r = i as f64 * 0.999 * k.radius / 1000.0;
+                let (a, b) = (k.gradient_factor_r2(r * r), k.gradient_factor_inside(r * r));
+                assert!(
+                    (a - b).abs() <= 1e-14 * a.abs(),
+                    "{kernel:?} r={r}: {a} vs {b}"
+                );
+            }
+        }
+    }
 
     /// The closed-form gradient factor must equal `(dW/dr)/r` (a different code path) for
     /// `r > 0`, including across the piecewise boundaries `q = 1, 2`. Tolerance: `(dW/dr)/r`

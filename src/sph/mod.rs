@@ -18,7 +18,7 @@
 //!
 //! The time step is split as METHOD.md §4.7 recommends so that the Brownian-configuration-
 //! field integrator can sit inside it: [`integrator::SphSystem::step`] uses the current
-//! `τ_p` arrays, advances `v, x, ρ, p`, rebuilds the neighbour lists and recomputes `κ` at the
+//! `τ_p` arrays, advances `v, x, ρ, p`, updates the neighbour lists and recomputes `κ` at the
 //! new state while keeping the previous one in the `k??_prev` arrays. The coupling then calls
 //! the polymer integrator with `(κⁿ, κⁿ⁺¹)`, writes `τ_p` at the fluid particles, and calls
 //! [`integrator::SphSystem::mirror_wall_tau`] before the next step.
@@ -83,7 +83,9 @@ pub enum SphError {
     InconsistentParticles(String),
     /// A particle lies outside the periodic strip `[0, lx)` or has a non-finite coordinate
     /// when the cell list is built.
-    #[error("particle {index} at ({x}, {y}) is outside the periodic strip [0, {lx}) or not finite")]
+    #[error(
+        "particle {index} at ({x}, {y}) is outside the periodic strip [0, {lx}) or not finite"
+    )]
     OutOfDomain {
         /// Particle index.
         index: usize,

@@ -1,24 +1,27 @@
 //! Neighbour search: a cell list periodic in `x` (minimum image), open in `y`, and
-//! per-particle pair lists built from it (METHOD.md §4.6, "minimum-image neighbour search").
+//! per-particle Verlet/pair lists built from it (METHOD.md §4.6, "minimum-image neighbour
+//! search").
 //!
-//! * [`CellList`] bins particles into cells at least one interaction radius `r_c` wide
-//!   (counting sort, `O(N)`); a particle's neighbours are then among the 3 × 3 cells around
-//!   its own, with the `x` columns wrapped periodically (and de-duplicated when there are
-//!   fewer than three columns). The minimum-image convention needs `lx ≥ 2 r_c`; then at
-//!   most one periodic image of any particle lies within `r_c` (pairs are `r < r_c`).
-//! * [`NeighborList`] stores, for every particle `a`, the pairs `(b, x_ab, y_ab, F(r_ab))`
-//!   with `x_ab = x_a − x_b` under the minimum image and `F = (dW/dr)/r` the kernel gradient
-//!   factor, so that `∇_a W_ab = F x_ab`. It is built once per step (at the new positions)
-//!   and reused by the velocity gradient and the next step's rates. Each particle owns a
-//!   fixed-stride slot (the stride grows when needed), so the build is a parallel *gather*:
-//!   every particle writes only its own slot and the order of its pairs is the cell order,
-//!   independent of the number of threads.
+//! * [`CellList`] bins particles into cells at least one search radius wide (counting sort,
+//!   `O(N)`); a particle's neighbours are then among the 3 × 3 cells around its own, with the
+//!   `x` columns wrapped periodically (and de-duplicated when there are fewer than three
+//!   columns). The minimum-image convention needs `lx ≥ 2 r` for the search radius `r`; then
+//!   at most one periodic image of any particle lies within `r` (pairs are `r_ab < r`).
+//! * [`NeighborList`] keeps Verlet candidate lists (radius `r_c + skin`, rebuilt only when some
+//!   particle has moved more than `skin/2`) and, refreshed at every update, the pairs
+//!   `(b, x_ab, y_ab, F(r_ab))` with `r_ab < r_c`, `x_ab = x_a − x_b` under the minimum image
+//!   and `F = (dW/dr)/r` the kernel gradient factor, so that `∇_a W_ab = F x_ab`. One update
+//!   per step (at the new positions) serves the velocity gradient and the next step's rates.
+//!   Each particle owns a fixed-stride slot, so both passes are parallel *gathers*: every
+//!   particle writes only its own slot, and its pairs are in ascending neighbour index, which
+//!   depends neither on the number of threads nor on the rebuild history. The cost is linear
+//!   in the particle count.
 
 use super::SphError;
 use rayon::prelude::*;
 
-/// Particles handled per rayon task; keeps scheduling overhead small for cheap loops.
-pub(crate) const PAR_MIN_LEN: usize = 64;
+/// Particles handled per rayon task; keeps scheduling overhead small.
+pub(crate) const PAR_MIN_LEN: usize = 32;
 
 /// Largest number of cell rows accepted; a larger `y` extent means particles have escaped.
 const MAX_CELL_ROWS: usize = 1 << 22;
@@ -44,6 +47,8 @@ pub struct CellList {
     column_count: Vec<u8>,
     /// Scratch fill cursor per cell (kept to avoid an allocation per build).
     cursor: Vec<u32>,
+    /// Positions in `items` order, for contiguous reads during the search.
+    sorted_pos: Vec<[f64; 2]>,
 }
 
 impl CellList {
@@ -53,7 +58,11 @@ impl CellList {
     /// [`SphError::InvalidParameter`] for non-positive or non-finite inputs.
     pub fn new(lx: f64, radius: f64) -> Result<Self, SphError> {
         if !(radius.is_finite() && radius > 0.0) {
-            return Err(super::invalid("radius", radius, "must be positive and finite"));
+            return Err(super::invalid(
+                "radius",
+                radius,
+                "must be positive and finite",
+            ));
         }
         if !(lx.is_finite() && lx > 0.0) {
             return Err(super::invalid("lx", lx, "must be positive and finite"));
@@ -91,6 +100,7 @@ impl CellList {
             columns,
             column_count,
             cursor: Vec::new(),
+            sorted_pos: Vec::new(),
         })
     }
 
@@ -146,7 +156,7 @@ impl CellList {
             ymax = 0.0;
         }
         let rows = ((ymax - ymin) * self.inv_wy).floor() + 1.0;
-        if !(rows <= MAX_CELL_ROWS as f64) {
+        if rows.is_nan() || rows > MAX_CELL_ROWS as f64 {
             return Err(SphError::InconsistentParticles(format!(
                 "particles span y in [{ymin}, {ymax}], more than {MAX_CELL_ROWS} cell rows: \
                  particles have escaped the domain"
@@ -174,6 +184,9 @@ impl CellList {
             self.items[self.cursor[c] as usize] = i as u32;
             self.cursor[c] += 1;
         }
+        self.sorted_pos.clear();
+        self.sorted_pos
+            .extend(self.items.iter().map(|&i| [x[i as usize], y[i as usize]]));
         Ok(())
     }
 
@@ -201,6 +214,22 @@ impl CellList {
         let xw = if xw >= self.lx { 0.0 } else { xw };
         let c = self.cell_of(xw, y);
         self.visit_stencil(c, &mut f);
+    }
+
+    /// Call `f(s, e)` for the ranges `items[s..e]` of the 3 × 3 cells around cell `c`.
+    #[inline(always)]
+    fn stencil_ranges(&self, c: usize, mut f: impl FnMut(usize, usize)) {
+        let cx = c % self.ncx;
+        let cy = c / self.ncx;
+        let cols = &self.columns[cx][..self.column_count[cx] as usize];
+        let lo = cy.saturating_sub(1);
+        let hi = (cy + 1).min(self.ncy - 1);
+        for row in lo..=hi {
+            for &col in cols {
+                let cell = row * self.ncx + col as usize;
+                f(self.start[cell] as usize, self.start[cell + 1] as usize);
+            }
+        }
     }
 
     #[inline(always)]
@@ -235,98 +264,337 @@ pub struct Pair {
     pub f: f64,
 }
 
-/// Per-particle neighbour lists (fixed stride per particle; see the module documentation).
-#[derive(Clone, Debug, Default)]
+/// True if a per-particle loop over `n` particles should run on the rayon pool: with one
+/// thread, or few particles, the pool's dispatch latency (a futex wake per call) costs more
+/// than the loop. Every per-particle result is computed by the same sequential code either
+/// way, so the choice never changes a result.
+#[inline]
+pub(crate) fn use_parallel(n: usize) -> bool {
+    n >= PAR_MIN_PARTICLES && rayon::current_num_threads() > 1
+}
+
+/// Smallest particle count for which the per-particle gather loops go parallel.
+pub(crate) const PAR_MIN_PARTICLES: usize = 256;
+
+/// Run `body` over the items of a rayon indexed iterator `$par` or of its serial twin `$ser`
+/// (same item type), choosing with [`use_parallel`].
+macro_rules! gather_loop {
+    ($n:expr, $par:expr, $ser:expr, $body:expr) => {{
+        let body = $body;
+        if $crate::sph::neighbors::use_parallel($n) {
+            $par.with_min_len($crate::sph::neighbors::PAR_MIN_LEN)
+                .for_each(&body)
+        } else {
+            $ser.for_each(&body)
+        }
+    }};
+}
+pub(crate) use gather_loop;
+
+/// Pairs per particle handled by the vectorised kernel evaluation of the refresh (more fall
+/// back to a scalar loop; a lattice at `h = Δx` has about 24).
+const REFRESH_BUF: usize = 64;
+
+/// Minimum image of `dx ∈ (−lx, lx)` with the constants hoisted by the caller.
+#[inline(always)]
+fn min_image(dx: f64, lx: f64, half: f64) -> f64 {
+    if dx > half {
+        dx - lx
+    } else if dx < -half {
+        dx + lx
+    } else {
+        dx
+    }
+}
+
+/// Sort a short, nearly sorted slice (candidate lists: a few dozen entries in a few ascending
+/// runs), cheaper here than the general-purpose sort.
+fn insertion_sort(v: &mut [u32]) {
+    for i in 1..v.len() {
+        let x = v[i];
+        let mut j = i;
+        while j > 0 && v[j - 1] > x {
+            v[j] = v[j - 1];
+            j -= 1;
+        }
+        v[j] = x;
+    }
+}
+
+/// Per-particle neighbour lists: Verlet candidate lists plus the per-step pair lists.
+///
+/// * **Candidates** (rebuilt rarely): for every `a`, all `b ≠ a` with
+///   `r_ab < r_c + skin` and `keep(a, b)`, found with the cell list. They stay valid while no
+///   particle has moved more than `skin/2` since the rebuild (then no pair can have come
+///   closer than `r_c` without being a candidate); [`NeighborList::update`] tracks the largest
+///   displacement (minimum image) and rebuilds when it is exceeded.
+/// * **Pairs** (every update): the candidates with `r_ab < r_c` at the current positions,
+///   with `x_ab` and the gradient factor, in ascending neighbour index. The order does not
+///   depend on the cell layout or on when the candidates were last rebuilt, so a run restarted
+///   from a checkpoint (fresh rebuild) continues bit for bit.
+///
+/// Storage is one fixed-stride slot per particle (the stride grows when a particle has more
+/// candidates), so both passes are gathers.
+#[derive(Clone, Debug)]
 pub struct NeighborList {
+    radius: f64,
+    skin: f64,
     stride: usize,
+    cand_counts: Vec<u32>,
+    cand: Vec<u32>,
     counts: Vec<u32>,
     pairs: Vec<Pair>,
+    x_ref: Vec<f64>,
+    y_ref: Vec<f64>,
+    /// Scratch: packed positions for the refresh.
+    pos: Vec<[f64; 2]>,
+    valid: bool,
+    rebuilds: u64,
 }
 
 impl NeighborList {
-    /// An empty list.
-    pub fn new() -> Self {
-        NeighborList {
-            stride: 32,
+    /// Lists for interaction radius `radius` with Verlet skin `skin ≥ 0` (`skin = 0` rebuilds
+    /// the candidates at every update).
+    pub fn new(radius: f64, skin: f64) -> Result<Self, SphError> {
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(super::invalid(
+                "radius",
+                radius,
+                "must be positive and finite",
+            ));
+        }
+        if !(skin.is_finite() && skin >= 0.0) {
+            return Err(super::invalid(
+                "skin",
+                skin,
+                "must be finite and non-negative",
+            ));
+        }
+        Ok(NeighborList {
+            radius,
+            skin,
+            stride: 40,
+            cand_counts: Vec::new(),
+            cand: Vec::new(),
             counts: Vec::new(),
             pairs: Vec::new(),
-        }
+            x_ref: Vec::new(),
+            y_ref: Vec::new(),
+            pos: Vec::new(),
+            valid: false,
+            rebuilds: 0,
+        })
     }
 
-    /// Build the lists for all particles from a cell list built on the same positions.
+    /// Interaction radius `r_c`.
+    pub fn radius(&self) -> f64 {
+        self.radius
+    }
+
+    /// Candidate search radius `r_c + skin`; the cell list passed to
+    /// [`NeighborList::update`] must be sized for at least this radius.
+    pub fn search_radius(&self) -> f64 {
+        self.radius + self.skin
+    }
+
+    /// Force a candidate rebuild at the next update (e.g. after particles were moved
+    /// externally).
+    pub fn invalidate(&mut self) {
+        self.valid = false;
+    }
+
+    /// Number of candidate rebuilds so far.
+    pub fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
+
+    /// Bring the lists up to date with the positions `(x, y)` (every `x` in `[0, lx)`).
     ///
-    /// For each particle `a`, the pairs are all `b ≠ a` with `r_ab < cells.radius()` for
-    /// which `keep(a, b)` holds; `grad(r²)` gives the stored gradient factor. Parallel over
-    /// `a` (gather); the result does not depend on the number of threads.
+    /// Rebuilds the cell list and the candidates if needed (first call, changed particle
+    /// count, [`NeighborList::invalidate`], or a displacement above `skin/2`), then recomputes
+    /// the pairs with `r_ab < r_c`; `grad(r²)` (called only for `r² < r_c²`) gives the stored
+    /// gradient factor. `keep(a, b)` selects which pairs are stored at all. Returns whether the
+    /// candidates were rebuilt.
     ///
-    /// Fails with [`SphError::InconsistentParticles`] if `cells` was built for a different
-    /// number of particles or `x` and `y` differ in length.
-    pub fn build<K, G>(
+    /// Fails with [`SphError::InconsistentParticles`] if `x` and `y` differ in length or the
+    /// cell list is sized for less than [`NeighborList::search_radius`], and with the cell
+    /// list's errors for positions outside the strip.
+    pub fn update<K, G>(
         &mut self,
-        cells: &CellList,
+        cells: &mut CellList,
         x: &[f64],
         y: &[f64],
         keep: K,
         grad: G,
-    ) -> Result<(), SphError>
+    ) -> Result<bool, SphError>
     where
         K: Fn(usize, usize) -> bool + Sync,
         G: Fn(f64) -> f64 + Sync,
     {
         let n = x.len();
-        if y.len() != n || cells.cell.len() != n {
+        if y.len() != n {
             return Err(SphError::InconsistentParticles(format!(
-                "neighbour build for {} x, {} y, but the cell list holds {} particles",
+                "neighbour update for {} x but {} y",
                 n,
-                y.len(),
-                cells.cell.len()
+                y.len()
             )));
         }
-        let r2max = cells.radius * cells.radius;
+        if cells.radius() < self.search_radius() * (1.0 - 1e-12) {
+            return Err(SphError::InconsistentParticles(format!(
+                "cell list radius {} is below the neighbour search radius {}",
+                cells.radius(),
+                self.search_radius()
+            )));
+        }
+        let rebuild = !self.valid || self.x_ref.len() != n || {
+            let half_skin2 = 0.25 * self.skin * self.skin;
+            let mut exceeded = false;
+            for i in 0..n {
+                let dx = cells.min_image(x[i] - self.x_ref[i]);
+                let dy = y[i] - self.y_ref[i];
+                let d2 = dx * dx + dy * dy;
+                if d2.is_nan() || d2 > half_skin2 {
+                    exceeded = true;
+                    break;
+                }
+            }
+            exceeded
+        };
+        if rebuild {
+            cells.build(x, y)?;
+            self.build_candidates(cells, x, y, &keep);
+            self.x_ref.clear();
+            self.x_ref.extend_from_slice(x);
+            self.y_ref.clear();
+            self.y_ref.extend_from_slice(y);
+            self.valid = true;
+            self.rebuilds += 1;
+        }
+        self.refresh_pairs(cells, x, y, &grad);
+        Ok(rebuild)
+    }
+
+    fn build_candidates<K>(&mut self, cells: &CellList, x: &[f64], y: &[f64], keep: &K)
+    where
+        K: Fn(usize, usize) -> bool + Sync,
+    {
+        let n = x.len();
+        let r2max = self.search_radius() * self.search_radius();
+        self.cand_counts.resize(n, 0);
         self.counts.resize(n, 0);
         loop {
             let stride = self.stride;
-            self.pairs.resize(n * stride, Pair::default());
+            self.cand.resize(n * stride, 0);
+            gather_loop!(
+                n,
+                self.cand
+                    .par_chunks_mut(stride)
+                    .zip(self.cand_counts.par_iter_mut())
+                    .enumerate(),
+                self.cand
+                    .chunks_mut(stride)
+                    .zip(self.cand_counts.iter_mut())
+                    .enumerate(),
+                move |(a, (slot, count)): (usize, (&mut [u32], &mut u32))| {
+                    let (xa, ya) = (x[a], y[a]);
+                    let last = stride - 1;
+                    let (lx, half) = (cells.lx, 0.5 * cells.lx);
+                    let mut k = 0usize;
+                    cells.stencil_ranges(cells.cell[a] as usize, |s, e| {
+                        for (&b, &[xb, yb]) in cells.items[s..e].iter().zip(&cells.sorted_pos[s..e])
+                        {
+                            let dx = min_image(xa - xb, lx, half);
+                            let dy = ya - yb;
+                            let hit = dx * dx + dy * dy < r2max;
+                            let bi = b as usize;
+                            // Branch-free append: always write, advance only on a hit.
+                            slot[k.min(last)] = b;
+                            k += (hit & (bi != a) & keep(a, bi)) as usize;
+                        }
+                    });
+                    // Ascending index order makes the pair order (and so every floating-point
+                    // sum) independent of when the candidates were last rebuilt.
+                    if k < stride {
+                        insertion_sort(&mut slot[..k]);
+                    }
+                    *count = k as u32;
+                }
+            );
+            let max = self.cand_counts.iter().copied().max().unwrap_or(0) as usize;
+            if max < stride {
+                break;
+            }
+            // Rare: grow the stride with headroom and rebuild (one spare slot is needed by the
+            // branch-free append).
+            self.stride = max + max / 4 + 4;
+        }
+        self.pairs.resize(n * self.stride, Pair::default());
+    }
+
+    fn refresh_pairs<G>(&mut self, cells: &CellList, x: &[f64], y: &[f64], grad: &G)
+    where
+        G: Fn(f64) -> f64 + Sync,
+    {
+        let n = x.len();
+        let stride = self.stride;
+        let r2max = self.radius * self.radius;
+        self.pos.clear();
+        self.pos.extend(x.iter().zip(y).map(|(&x, &y)| [x, y]));
+        let pos = &self.pos;
+        let (lx, half) = (cells.lx, 0.5 * cells.lx);
+        let cand = &self.cand;
+        let cand_counts = &self.cand_counts;
+        gather_loop!(
+            n,
             self.pairs
                 .par_chunks_mut(stride)
                 .zip(self.counts.par_iter_mut())
-                .enumerate()
-                .with_min_len(PAR_MIN_LEN)
-                .for_each(|(a, (slot, count))| {
-                    let (xa, ya) = (x[a], y[a]);
-                    let mut k = 0usize;
-                    cells.visit_stencil(cells.cell[a] as usize, &mut |b| {
-                        if b == a {
-                            return;
-                        }
-                        let dx = cells.min_image(xa - x[b]);
-                        let dy = ya - y[b];
-                        let r2 = dx * dx + dy * dy;
-                        if r2 < r2max && keep(a, b) {
-                            if k < stride {
-                                slot[k] = Pair {
-                                    j: b as u32,
-                                    dx,
-                                    dy,
-                                    f: grad(r2),
-                                };
-                            }
-                            k += 1;
-                        }
-                    });
-                    *count = k as u32;
-                });
-            let max = self.counts.iter().copied().max().unwrap_or(0) as usize;
-            if max <= stride {
-                break;
+                .enumerate(),
+            self.pairs
+                .chunks_mut(stride)
+                .zip(self.counts.iter_mut())
+                .enumerate(),
+            move |(a, (slot, count)): (usize, (&mut [Pair], &mut u32))| {
+                let [xa, ya] = pos[a];
+                let c = &cand[a * stride..a * stride + cand_counts[a] as usize];
+                let slot = &mut slot[..c.len()];
+                // Contiguous copy of the pairs' r², so that the kernel evaluation below (square
+                // root and division bound) runs as a vectorisable loop.
+                let mut buf = [0.0f64; REFRESH_BUF];
+                let mut k = 0usize;
+                for &b in c {
+                    let [xb, yb] = pos[b as usize];
+                    let dx = min_image(xa - xb, lx, half);
+                    let dy = ya - yb;
+                    let r2 = dx * dx + dy * dy;
+                    // Branch-free compaction (k ≤ index of b < slot length).
+                    slot[k] = Pair {
+                        j: b,
+                        dx,
+                        dy,
+                        f: r2,
+                    };
+                    buf[k.min(REFRESH_BUF - 1)] = r2;
+                    k += (r2 < r2max) as usize;
+                }
+                if k <= REFRESH_BUF {
+                    for v in &mut buf[..k] {
+                        *v = grad(*v);
+                    }
+                    for (p, &f) in slot[..k].iter_mut().zip(&buf[..k]) {
+                        p.f = f;
+                    }
+                } else {
+                    for p in &mut slot[..k] {
+                        p.f = grad(p.f);
+                    }
+                }
+                *count = k as u32;
             }
-            // Rare: grow the stride with some headroom and rebuild.
-            self.stride = max + max / 4 + 4;
-        }
-        Ok(())
+        );
     }
 
-    /// Number of particles the list was built for.
+    /// Number of particles the lists were built for.
     pub fn len(&self) -> usize {
         self.counts.len()
     }
@@ -336,11 +604,17 @@ impl NeighborList {
         self.counts.is_empty()
     }
 
-    /// The neighbours of particle `a`.
+    /// The neighbours of particle `a` (`r_ab < r_c`) at the last update.
     #[inline(always)]
     pub fn of(&self, a: usize) -> &[Pair] {
         let s = a * self.stride;
         &self.pairs[s..s + self.counts[a] as usize]
+    }
+
+    /// The Verlet candidates of particle `a`.
+    pub fn candidates_of(&self, a: usize) -> &[u32] {
+        let s = a * self.stride;
+        &self.cand[s..s + self.cand_counts[a] as usize]
     }
 
     /// Total number of stored (directed) pairs.

@@ -137,10 +137,18 @@ impl Particles {
             ));
         }
         if !(init.mass.is_finite() && init.mass > 0.0) {
-            return Err(super::invalid("mass", init.mass, "must be positive and finite"));
+            return Err(super::invalid(
+                "mass",
+                init.mass,
+                "must be positive and finite",
+            ));
         }
         if !(init.rho.is_finite() && init.rho > 0.0) {
-            return Err(super::invalid("rho", init.rho, "must be positive and finite"));
+            return Err(super::invalid(
+                "rho",
+                init.rho,
+                "must be positive and finite",
+            ));
         }
         let i = self.len();
         self.x.push(init.x);

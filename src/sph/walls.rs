@@ -21,12 +21,16 @@
 //! **Choice of `β_max`.** Morris et al. (1997) clip at `β_max = 1.5` to bound the artificial
 //! velocity of a particle that approaches the wall. On the lattice every near-wall pair is
 //! then clipped (the first fluid row, `d_a = Δx/2`, needs `β = 2, 4`), the wall drag is
-//! under-estimated and the solution slips: measured steady Poiseuille error ≈ 2 % of `U` at 40
-//! particles across, converging only at first order (see the report of issue 3). The default
-//! here is [`DEFAULT_BETA_MAX`] `= 10`: since a wall particle within the support satisfies
-//! `d_B < r_c − d_a`, `1 + d_B/d_a < r_c/d_a`, so the clip is inactive for every particle
-//! farther than `r_c/10 = 0.3Δx` from the wall line (the lattice rows sit at `Δx/2`), and
-//! still bounds the extension as `d_a → 0`. Morris's value is [`MORRIS_BETA_MAX`].
+//! under-estimated and the flow slips: measured with this code at 40 particles across,
+//! `Re = 1`, the steady Poiseuille error is 1.96 % of `U` (4.6·10⁻³ for Couette), against
+//! 8·10⁻⁴ (2·10⁻⁵) unclipped, and a 1-D row model of the discrete operator gives 8.8, 4.1,
+//! 2.0, 0.96 % at 10, 20, 40, 80 across, i.e. first-order convergence. The default here is
+//! [`DEFAULT_BETA_MAX`] `= 10`: a wall particle within the support has `d_B < r_c − d_a`, so
+//! `1 + d_B/d_a < r_c/d_a` and the clip is inactive for every particle farther than
+//! `r_c/10 = 0.3Δx` from the wall line (the lattice rows sit at `Δx/2`), while it still bounds
+//! the extension as `d_a → 0`. Morris's value is [`MORRIS_BETA_MAX`]. The explicit viscous
+//! step stays stable with the unclipped extension: the largest eigenvalue of the discrete
+//! wall-bounded operator grows by about 1 % only.
 //!
 //! **Wall density and pressure.** Wall particles take part in the continuity equation with
 //! their true (rigid) velocity, and their pressure follows from the equation of state, as in
@@ -89,10 +93,28 @@ impl WallSet {
     #[inline(always)]
     pub fn beta(&self, wall: ParticleKind, y_a: f64, y_b: f64) -> f64 {
         let (da, db) = self.distances(wall, y_a, y_b);
+        self.beta_from_distances(da, db)
+    }
+
+    /// `β = min(β_max, 1 + d_B/d_a)` from the normal distances (`β_max` if `d_a ≤ 0`).
+    #[inline(always)]
+    pub fn beta_from_distances(&self, da: f64, db: f64) -> f64 {
         if da > 0.0 {
             (1.0 + db / da).min(self.beta_max)
         } else {
             self.beta_max
+        }
+    }
+
+    /// `(s, y_w)` such that a fluid particle's distance from the wall of `kind` is
+    /// `d_a = s (y_a − y_w)` and a wall particle's depth is `d_B = s (y_w − y_B)`; `s = 0` for
+    /// fluid.
+    #[inline(always)]
+    pub fn side(&self, kind: ParticleKind) -> (f64, f64) {
+        match kind {
+            ParticleKind::Fluid => (0.0, 0.0),
+            ParticleKind::BottomWall => (1.0, self.y_bottom),
+            ParticleKind::TopWall => (-1.0, self.y_top),
         }
     }
 
@@ -114,10 +136,18 @@ impl WallSet {
             ));
         }
         if !(self.bottom_speed.is_finite() && self.top_speed.is_finite()) {
-            return Err(super::invalid("top_speed", self.top_speed, "wall speeds must be finite"));
+            return Err(super::invalid(
+                "top_speed",
+                self.top_speed,
+                "wall speeds must be finite",
+            ));
         }
-        if !(self.beta_max >= 1.0) {
-            return Err(super::invalid("beta_max", self.beta_max, "must be at least 1"));
+        if self.beta_max.is_nan() || self.beta_max < 1.0 {
+            return Err(super::invalid(
+                "beta_max",
+                self.beta_max,
+                "must be at least 1",
+            ));
         }
         Ok(())
     }
@@ -153,7 +183,12 @@ pub fn push_wall_particles(
     lattice: &WallLattice,
 ) -> Result<(), SphError> {
     for (kind, y0, sign, speed) in [
-        (ParticleKind::BottomWall, walls.y_bottom, -1.0, walls.bottom_speed),
+        (
+            ParticleKind::BottomWall,
+            walls.y_bottom,
+            -1.0,
+            walls.bottom_speed,
+        ),
         (ParticleKind::TopWall, walls.y_top, 1.0, walls.top_speed),
     ] {
         for k in 0..lattice.layers {
