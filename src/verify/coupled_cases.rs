@@ -1,0 +1,86 @@
+//! Verification cases of the multiscale (coupled SPH/1-D + configuration fields) method
+//! (issue: coupled verification).
+//!
+//! Each case states one requirement, its reference and why its tolerance is what it is. The
+//! quick tier is what `cargo test --release` runs (`verification/coupled_*.rs`): mostly the
+//! 1-D channel solver, SPH at 12 particles across with small ensembles and t ≤ 1. The full
+//! tier uses 20 across, N_f = 1000 and the whole time range, for the report.
+
+mod bcf;
+mod common;
+mod fene;
+mod molecular;
+mod startup;
+mod steady;
+mod substeps;
+
+use super::Case;
+
+/// The coupled-flow cases.
+pub fn cases() -> Vec<Case> {
+    vec![
+        Case {
+            name: "coupled_hookean_couette",
+            requirement: "Start-up plane Couette flow of Hookean dumbbells shall reproduce the Oldroyd-B series: u at y = 0.25, 0.5, 0.75 and tau_p,xy at y = 0.5 over 0 < t <= 5 at (Re, Wi, beta) = (0.1, 1, 0.1) and (0.1, 1, 0.5), with the velocity overshoot max_t u(0.5, t) - 0.5 positive and equal to the series' overshoot, for both the 1-D channel solver and SPH.",
+            reference: "OldroydCouette::single_mode(re, wi, beta) (METHOD.md §7.4; exact per-mode matrix exponentials, 600 terms, checked against an independent FD solution to 1e-6).",
+            tolerance: "2 x (the solver's Newtonian start-up error at the same resolution and Re, measured against analytic::newtonian from t = beta*0.05 on: eps_u for u, (1-beta)*eps_kappa for tau_p) + 4 SE, SE over independent replicas (16 seeds 1-D; SPH: 4 seeds with the 1-D runs of the same seeds as a control variate). Quick tier: 12 across, N_f = 250, substeps 20; SPH t <= 1. A wrong G_p (x2) moves tau_p(0.5, t = 5) by ~0.9 and the overshoot by ~0.05, a wrong sign of div tau_p removes the overshoot, a halved noise amplitude lowers steady tau_p to ~0.25: all >> the tolerance (<= ~0.17 for tau_p at t = 5, dominated by 4 SE; <= ~0.03 for u).",
+            run: startup::hookean_couette,
+        },
+        Case {
+            name: "coupled_hookean_poiseuille",
+            requirement: "Start-up plane Poiseuille flow of Hookean dumbbells shall reproduce the Waters-King centreline velocity u(0.5, t) (and tau_p,xy at y = 0.25) at (Re, Wi, beta) = (0.1, 1, 0.5) (E = 40), for the 1-D solver and SPH, including the centreline overshoot.",
+            reference: "analytic::waters_king::WatersKing::new(re, wi, beta) (METHOD.md §7.5, S5; checked against an FD solution to 1e-5), itself checked here against METHOD.md's E = 1 table.",
+            tolerance: "As coupled_hookean_couette, with the Newtonian Poiseuille error as the discretisation bound. The centreline velocity of a single BCF run has a large statistical error in Poiseuille (the sampled <Qy Qy> acts as a random polymer viscosity; sd ~ (1-beta) sqrt(2/N_f)), hence 24 replicas; the tolerance stays < 0.1 while a wrong G_p (x2) changes steady u_c by ~0.3-0.5 and a halved noise amplitude by > 0.3.",
+            run: startup::hookean_poiseuille,
+        },
+        Case {
+            name: "coupled_rouse_couette",
+            requirement: "Start-up plane Couette flow of Hookean Rouse chains (M = 3) shall reproduce the multi-mode Oldroyd-B series of the matching weight convention, for stress_scale = \"dumbbell\" (weights lambda_m/lambda_H) and \"zero_shear\" (weights lambda_m/sum lambda), at (Re, Wi, beta) = (0.1, 1, 0.1) (1-D solver; the full tier adds SPH for the dumbbell scale).",
+            reference: "OldroydCouette::rouse_chain(re, wi_h, beta, 3, WeightConvention::Dumbbell | ZeroShear) (METHOD.md §1.3, §7.4).",
+            tolerance: "As coupled_hookean_couette (the tau_p bound scaled by C_true/C_used = 8/3 for the dumbbell scale). The two conventions differ by a factor 8/3 in G_p: steady tau_p(0.5) = 2.4 vs 0.9, far outside the tolerance, so each run can only pass against its own convention.",
+            run: startup::rouse_couette,
+        },
+        Case {
+            name: "coupled_fene_sph_vs_1d",
+            requirement: "For FENE dumbbells (b = 10, 50) and FENE chains (M = 3, 5; b = 10 per spring), start-up Couette (Re, Wi, beta) = (0.1, 1, 0.1) and Poiseuille (0.1, 1, 0.5) computed by SPH shall agree with the 1-D channel solver run with the same N_f, seeds, dt and substeps: u at the probes and tau_p,xy at y = 0.5 (Couette) / 0.25 (Poiseuille), at t = 0.05 ... 0.5 (full tier 2).",
+            reference: "The 1-D channel solver (channel1d.rs): an independent finite-difference discretisation of the same equations with the same polymer core (no analytic solution exists for FENE).",
+            tolerance: "2 x (eps_SPH + eps_1D) (the two solvers' Newtonian start-up errors at the same resolution and Re, window from beta*0.05; for tau_p scaled by (1-beta) C_true/C_used and using the kappa errors) + 4 SE of the difference. The runs share initial fields and Wiener tables, so the SE of the difference is estimated directly: per-field paired differences for tau_p (max with the seed-to-seed spread), per-seed differences over 3 seeds for u. Quick: 10 across, N_f = 100, substeps 40, t <= 0.5 (full: 16 across, N_f = 250, t <= 2). A sign error of the SPH polymer divergence or a G_p missing from the SPH sound speed/stress moves u by O(0.1) and tau_p by O(G_p), far outside (tolerances ~0.01-0.05).",
+            run: fene::sph_vs_1d,
+        },
+        Case {
+            name: "coupled_fene_core_vs_homogeneous",
+            requirement: "In steady start-up Couette flow (Re, Wi, beta) = (0.1, 1, 0.1), the 1-D solver's polymer stress in the core cells shall equal the homogeneous-shear driver's at the local rate Wi*du/dy = Wi (lambda_H units): tau_p,xy/G_p and N1/G_p against the homogeneous tau_xy and N1 in n k T, for the four FENE models.",
+            reference: "scene::homogeneous (HomogeneousState of a parsed homogeneous scene: shear at rate Wi, dt = substeps*dt_flow/Wi, same model, N_f and seed), verified separately against Fokker-Planck data (polymer_fene_startup).",
+            tolerance: "4 SE of the per-field paired difference (same seed and polymer step: identical initial fields and Wiener tables, so only the start-up kappa history differs) + a derived bound on the remaining start-up memory, |d(T/2)| exp(-(T/2)/lambda_1) with lambda_1 the Hookean longest relaxation time (FENE chains relax faster). The local rate must be Wi to 1e-3 (shared-noise stress fluctuations leave it off by ~1e-4 at N_f = 250; its linear-response effect, x2, is added to the tolerance). A wrong kappa scaling (Wi factor), dt_hat or G_p gives an O(1) relative difference.",
+            run: fene::core_vs_homogeneous,
+        },
+        Case {
+            name: "coupled_steady_couette_convention",
+            requirement: "In steady Couette flow at small Wi (0.02) the polymer stress shall be uniform across the channel and the total wall shear stress shall equal beta + (1 - beta) C_true/C_used (C_true = (M^2-1)/3 b/(b+5), C_used = 1 for stress_scale \"dumbbell\", C_true for \"zero_shear\"), for Hookean M = 2, 3, 5 and FENE b = 10 M = 2, 3 under both scales (1-D), and for Hookean M = 3 (dumbbell scale, Wi = 0.05) in SPH.",
+            reference: "METHOD.md §1.3, §7.6: eta_p0 = G_p lambda_H C_true, so the wall stress is beta + (1-beta) C_true for the dumbbell scale and exactly 1 for the zero_shear scale. (METHOD §1.3 writes the ratio as C_used/C_true; with C_used the factor inside G_p the correct ratio is C_true/C_used, which is what its two explicit values say.)",
+            tolerance: "4 SE of the variance-reduced wall stress (each run carries rest-state twin fields with the same noise, subtracted per field: the O(1) equilibrium fluctuation cancels, SE drops from O(1) to O(Wi)) + semi-implicit stationary bias (dt_hat/2 relative) + FENE shear thinning (Wi lambda_1)^2 relative (< 0.5%). SPH: + 2 x its Newtonian steady wall-stress error scaled by the viscosity. Uniformity: 4 paired SE + 1e-3 relative (1-D), + 2 x the kappa bound (SPH); |u - y| <= (tau spread)/beta. The dumbbell and zero_shear values differ by factors 8/3 ... 8 (Hookean M = 3, 5) and 0.7 vs 1 (FENE M = 2): all far outside the few-% tolerance, as is a doubled G_p.",
+            run: steady::convention,
+        },
+        Case {
+            name: "coupled_bcf_rule",
+            requirement: "The BCF rule shall hold in the coupled solvers: at rest all points' configuration fields stay bitwise identical (1-D cells, and SPH particles to round-off) and tau_p fluctuates about zero with std G_p sqrt((M-1) Var1/N_f) (Var1 = 1 Hookean, b/(b-2) FENE), identically at every point; in SPH Couette the particles of one row carry fields equal to round-off.",
+            reference: "METHOD.md §2.2 (shared Wiener table, identical initial fields) and §3.3 (equilibrium std); Var1 from analytic::fene_equilibrium::var_fqxqy (= b/(b-2)).",
+            tolerance: "Bitwise equality (0 differing cells; u, kappa exactly 0) for the 1-D rest state; 1e-12 relative for SPH at rest and 1e-8 within SPH Couette rows (round-off amplified by the step count). Std over 64 samples 3 lambda_1 apart: 4/sqrt(2(K-1)) = 36% relative + the exact semi-implicit stationary bias; means within 4 SE. A halved noise amplitude quarters the std and drives tau_xx to -0.75 G_p: caught.",
+            run: bcf::rule,
+        },
+        Case {
+            name: "coupled_molecular_information",
+            requirement: "Channel runs with [observables] molecular = true shall produce stretch, orientation angle and thickness for M = 2, 3, 5, 10 (Hookean and FENE b = 10 chains, start-up Couette (0.1, 1, 0.1)) satisfying the known limits: Hookean thickness stays at sqrt(<Q^2>/3 (M^2-1)/(6M)), steady Hookean dumbbell tan 2 chi = 1/Wi_local, FENE stretch < 1 and |Q_i| < sqrt(b) always, FENE equilibrium stretch and thickness at t = 0, FENE thickness below equilibrium and stretch above it in shear, and the angle decreasing with M.",
+            reference: "METHOD.md §5 (Hookean <G_yy> has no flow term; steady dumbbell <QQ> = [[1+2Wi^2, Wi],[Wi, 1]]; equilibrium stretch sqrt(3/((M-1)(b+5)))).",
+            tolerance: "4 SE of each estimate (SEs of the observables module, delta method), + 2e-3 relative SI bias on the Hookean thickness, + 2x the remaining homogeneous start-up transient of the angle; stretch and |Q|/sqrt(b) strictly below 1.",
+            run: molecular::molecular,
+        },
+        Case {
+            name: "coupled_substeps_trade",
+            requirement: "Multi-rate stepping ([polymer] substeps = n) shall converge to the n = 1 solution as O(n dt): in Hookean start-up Couette (0.1, 1, 0.1) on the 1-D solver the error against n = 1 (same seeds) for n = 5, 10, 20, 50, 100 shall have a fitted order 1, and one SPH point (n = 20) shall follow the same law; the error and wall-time trade is reported.",
+            reference: "First-order coupling error of the lagged stress (coupling.rs: tau_p refreshed every n steps, kappa averaged over the interval; METHOD.md §4.7).",
+            tolerance: "Fitted log-log slope 1 +- 0.25 and its 95% CI containing 1; each error resolved at >= 3 SE (8 seeds); SPH within a factor 3 of the 1-D law at the same dt_Q. A zeroth-order error (e.g. kappa not averaged, or a stale kappa_begin) gives slope ~0; a missing interval factor in dt_hat gives O(1) errors at every n.",
+            run: substeps::trade,
+        },
+    ]
+}

@@ -1,0 +1,366 @@
+//! FENE dumbbells and chains in channel flows, where no analytic solution exists:
+//! SPH against the 1-D channel solver (same N_f, seeds, Δt and substeps), and the 1-D
+//! solver's steady Couette core against the homogeneous-shear driver at the local rate.
+//!
+//! Combining the statistical errors. Runs with the same seed, N_f and Δt_Q use identical
+//! initial fields and identical Wiener tables at every polymer step, so their statistical
+//! errors are strongly correlated and neither √(SE₁² + SE₂²) (independent) nor SE₁ + SE₂
+//! (worst case) describes the difference. We estimate the error of the difference itself:
+//! for τ_p from the per-field paired differences X_k(SPH) − X_k(1-D) (SE = sd_k/√N_f, the
+//! fields being independent chains), for u (no per-field form) from the spread over seeds
+//! of the per-seed differences. What remains is the discretisation difference, bounded by
+//! 2 × (ε_SPH + ε_1D), the two solvers' measured Newtonian start-up errors.
+
+use super::common::*;
+use super::startup::SAFETY;
+use crate::polymer::Mat3;
+use crate::scene::homogeneous::HomogeneousState;
+use crate::scene::HomogeneousScene;
+use crate::stats::MeanSe;
+use crate::verify::{CaseOutcome, Check, Tier};
+
+/// The FENE models of the issue: dumbbells b = 10, 50 and chains M = 3, 5 (b = 10 per spring).
+pub fn models() -> Vec<Model> {
+    vec![Model::fene(10.0, 2), Model::fene(50.0, 2), Model::fene(10.0, 3), Model::fene(10.0, 5)]
+}
+
+/// One channel flow of the comparison.
+struct Flow {
+    kind: &'static str,
+    re: f64,
+    wi: f64,
+    beta: f64,
+    u_probes: Vec<f64>,
+    tau_probe: f64,
+}
+
+fn flows() -> Vec<Flow> {
+    vec![
+        Flow { kind: "couette", re: 0.1, wi: 1.0, beta: 0.1, u_probes: vec![0.25, 0.5, 0.75], tau_probe: 0.5 },
+        // β = 0.5: at β = 0.1 the SPH Poiseuille run is tensile-unstable (see the report).
+        Flow { kind: "poiseuille", re: 0.1, wi: 1.0, beta: 0.5, u_probes: vec![0.5, 0.25], tau_probe: 0.25 },
+    ]
+}
+
+/// Per-seed, per-time record of one solver: actual t, u at probes, per-field values at the τ
+/// probe, N1 from the frame.
+struct Rec {
+    t: f64,
+    u: Vec<f64>,
+    fields: Vec<[f64; 3]>,
+}
+
+fn record(spec: &Spec, times: &[f64], flow: &Flow) -> Vec<Rec> {
+    let mut out = Vec::new();
+    run_sampled(spec, times, |run, sc, _| {
+        let f = run.frame(sc, spec.n);
+        out.push(Rec { t: f.t, u: flow.u_probes.iter().map(|&y| probe_u(run, &f, y)).collect(), fields: per_field_at(run, spec.n, flow.tau_probe) });
+    });
+    out
+}
+
+/// SPH against the 1-D solver for every FENE model in Couette and Poiseuille.
+pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
+    let mut out = CaseOutcome::default();
+    let (n, nf, seeds, sub, t_end): (usize, usize, u64, usize, f64) = match tier {
+        Tier::Quick => (10, 100, 3, 40, 0.5),
+        Tier::Full => (16, 250, 3, 20, 2.0),
+    };
+    let times: Vec<f64> = sample_times(0.025, 0.5, 0.25, t_end);
+    let marks = [0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 1.0, 1.5, 2.0];
+    let mut heads = Vec::new();
+    for flow in flows() {
+        let probes: Vec<f64> = flow.u_probes.iter().cloned().chain([flow.tau_probe]).collect();
+        let t_from = flow.beta * marks[0];
+        let e_s = newtonian_error(flow.kind, "sph", n, flow.re, t_from, t_end, &probes);
+        let e_d = newtonian_error(flow.kind, "channel_1d", n, flow.re, t_from, t_end, &probes);
+        let mut worst = (0.0f64, String::new());
+        for m in models() {
+            let mut base = Spec::polymer(flow.kind, "sph", n, flow.re, flow.wi, flow.beta, m, nf);
+            base.substeps = sub;
+            base.t_end = t_end;
+            let dt = new_run(&base.scene(), &base).dt();
+            base.dt = Some(dt);
+            let g_p = base.g_p();
+            let ratio = m.c_true() / base.scale.c_used(&m);
+            let seed_list: Vec<u64> = (1..=seeds).collect();
+            let recs: Vec<(Vec<Rec>, Vec<Rec>)> = replicas(&seed_list, |s| {
+                let ss = base.clone().with_seed(s);
+                let mut sd = ss.clone();
+                sd.solver = "channel_1d";
+                (record(&ss, &times, &flow), record(&sd, &times, &flow))
+            });
+            let tag = format!("{}_{}", flow.kind, m.tag());
+            let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 1 + 4 * (flow.u_probes.len() + 1)];
+            for (i, &nominal) in times.iter().enumerate() {
+                let t = recs[0].0[i].t;
+                assert!(recs.iter().all(|r| (r.0[i].t - t).abs() < 1e-12 && (r.1[i].t - t).abs() < 1e-12), "SPH and 1-D sample the same times");
+                cols[0].push(t);
+                let mut c = 1;
+                for (q, &yp) in flow.u_probes.iter().enumerate() {
+                    let d: Vec<f64> = recs.iter().map(|r| r.0[i].u[q] - r.1[i].u[q]).collect();
+                    let md = MeanSe::from_samples(&d);
+                    let us = recs.iter().map(|r| r.0[i].u[q]).sum::<f64>() / seeds as f64;
+                    let tol = SAFETY * (e_s.u + e_d.u) + 4.0 * md.se;
+                    for v in [us, us - md.mean, md.mean, tol] {
+                        cols[c].push(v);
+                        c += 1;
+                    }
+                    if is_mark(nominal, &marks) {
+                        out.checks.push(Check::abs(format!("{tag} t={t:.3}: u_SPH - u_1D at y={yp}"), md.mean, 0.0, tol));
+                        if md.mean.abs() / tol > worst.0 {
+                            worst = (md.mean.abs() / tol, format!("{tag} u(y={yp}) t={t:.2}"));
+                        }
+                    }
+                }
+                // τ_p,xy: per-field paired differences within each seed, then over seeds.
+                let per_seed: Vec<MeanSe> = recs.iter().map(|r| paired(&r.0[i].fields, &r.1[i].fields, 2)).collect();
+                let mean = per_seed.iter().map(|m| m.mean).sum::<f64>() / seeds as f64;
+                let se_fields = (per_seed.iter().map(|m| m.se * m.se).sum::<f64>()).sqrt() / seeds as f64;
+                let se_seeds = MeanSe::from_samples(&per_seed.iter().map(|m| m.mean).collect::<Vec<_>>()).se;
+                let se = g_p * se_fields.max(se_seeds);
+                let d = g_p * mean;
+                let ts = g_p * recs.iter().map(|r| field_mean(&r.0[i].fields, 2).mean).sum::<f64>() / seeds as f64;
+                let tol = SAFETY * (1.0 - flow.beta) * ratio * (e_s.kappa_probe + e_d.kappa_probe) + 4.0 * se;
+                for v in [ts, ts - d, d, tol] {
+                    cols[c].push(v);
+                    c += 1;
+                }
+                if is_mark(nominal, &marks) {
+                    out.checks.push(Check::abs(format!("{tag} t={t:.3}: tau_p_xy SPH - 1D at y={}", flow.tau_probe), d, 0.0, tol));
+                    if d.abs() / tol > worst.0 {
+                        worst = (d.abs() / tol, format!("{tag} tau t={t:.2}"));
+                    }
+                }
+            }
+            let mut named = vec![col("t [L/U]", cols[0].clone())];
+            let mut c = 1;
+            let qn: Vec<String> = flow.u_probes.iter().map(|y| format!("u(y={y}) [U]")).chain([format!("tau_p_xy(y={}) [eta0 U/L]", flow.tau_probe)]).collect();
+            for q in &qn {
+                for what in ["SPH", "1D", "SPH-1D", "tol"] {
+                    named.push(col(format!("{q} {what}"), cols[c].clone()));
+                    c += 1;
+                }
+            }
+            out.tables.push(table(format!("fene_sph_vs_1d_{tag}"), named));
+            // Figure: SPH and 1-D τ_p,xy(t) at the probe, and u at the first probe.
+            let tcol = cols[0].clone();
+            let nu = flow.u_probes.len();
+            let se_of = |k: usize| -> Vec<f64> { cols[k].iter().map(|tol| tol / 4.0).collect() };
+            out.figures.push(figure(
+                format!("fene_sph_vs_1d_{tag}"),
+                format!("{} {}: SPH vs 1-D (same N_f = {nf}, seeds, dt); bars: ±2 SE of the paired difference", flow.kind, m.label()),
+                "t [L/U]",
+                "tau_p,xy [eta0 U/L] / u [U]",
+                false,
+                vec![
+                    points(format!("SPH tau_p,xy(y={})", flow.tau_probe), tcol.clone(), cols[1 + 4 * nu].clone(), se_of(4 + 4 * nu)),
+                    line(format!("1-D tau_p,xy(y={})", flow.tau_probe), tcol.clone(), cols[2 + 4 * nu].clone()),
+                    points(format!("SPH u(y={})", flow.u_probes[0]), tcol.clone(), cols[1].clone(), se_of(4)),
+                    line(format!("1-D u(y={})", flow.u_probes[0]), tcol.clone(), cols[2].clone()),
+                ],
+            ));
+        }
+        heads.push(format!(
+            "{}: worst |SPH-1D|/tol {:.2} ({}); eps_u SPH {:.1e} 1D {:.1e}, eps_kappa(probe) SPH {:.1e} 1D {:.1e}",
+            flow.kind, worst.0, worst.1, e_s.u, e_d.u, e_s.kappa_probe, e_d.kappa_probe
+        ));
+    }
+    out.headline = heads.join("; ");
+    out
+}
+
+/// The homogeneous scene text matching a 1-D Couette run: shear at rate Wi (λ_H units), step
+/// Δt_Q/Wi, same model, N_f and seed.
+fn homogeneous_scene(m: &Model, rate: f64, dt: f64, t_end: f64, nf: usize, seed: u64) -> HomogeneousScene {
+    let mut s = format!("[scene]\nkind = \"homogeneous\"\nflow = \"shear\"\nrate = {rate:?}\nt_end = {t_end:?}\ndt = {dt:?}\noutput_interval = {t_end:?}\n\n[polymer]\n");
+    match m.spring {
+        crate::polymer::Spring::Hookean => s.push_str("spring = \"hookean\"\n"),
+        crate::polymer::Spring::Fene { b } => s.push_str(&format!("spring = \"fene\"\nb = {b:?}\n")),
+    }
+    s.push_str(&format!("beads = {}\nfields = {nf}\nintegrator = \"semi_implicit\"\nseed = {seed}\n", m.beads));
+    match crate::scene::parse_scene(&s) {
+        Ok(crate::scene::Scene::Homogeneous(h)) => h,
+        other => panic!("homogeneous scene rejected: {:?}\n{s}", other.err()),
+    }
+}
+
+/// Per-field values of a homogeneous state (point 0), same layout as [`per_field`].
+fn homogeneous_fields(state: &HomogeneousState, sc: &HomogeneousScene) -> Vec<[f64; 3]> {
+    let p = &sc.polymer;
+    let ns = state.fields.springs;
+    let (qx, qy, qz) = state.fields.point(0);
+    (0..state.fields.fields)
+        .map(|k| {
+            let mut t = [-(ns as f64), -(ns as f64), 0.0];
+            for i in k * ns..(k + 1) * ns {
+                let (x, y, z) = (qx[i], qy[i], qz[i]);
+                let f = p.spring.factor(x * x + y * y + z * z);
+                t[0] += f * x * x;
+                t[1] += f * y * y;
+                t[2] += f * x * y;
+            }
+            t
+        })
+        .collect()
+}
+
+/// The 1-D solver's stress in the core of steady Couette flow against the homogeneous-shear
+/// driver at the local rate Wi·γ̇ (γ̇ = 1).
+pub fn core_vs_homogeneous(tier: Tier) -> CaseOutcome {
+    let mut out = CaseOutcome::default();
+    let (re, wi, beta) = (0.1, 1.0, 0.1);
+    let (n, nf, sub): (usize, usize, usize) = match tier {
+        Tier::Quick => (4, 250, 4),
+        Tier::Full => (8, 2000, 4),
+    };
+    let mut heads = Vec::new();
+    let mut rows: Vec<Vec<f64>> = vec![Vec::new(); 12];
+    let results: Vec<(Model, Vec<[f64; 11]>, f64)> = models()
+        .into_iter()
+        .map(|m| {
+            let lam1 = {
+                let s = (std::f64::consts::PI / (2.0 * m.beads as f64)).sin();
+                wi / (2.0 * s * s)
+            };
+            let mut spec = Spec::polymer("couette", "channel_1d", n, re, wi, beta, m, nf);
+            spec.substeps = sub;
+            let sc = spec.scene();
+            let mut run = new_run(&sc, &spec);
+            let dt_q = run.dt() * sub as f64;
+            // T: 4 longest (Hookean-bound) relaxation times after a start-up of ~2 L/U, a whole
+            // number of polymer steps.
+            let t_end = ((4.0 * lam1 + 2.0) / dt_q).ceil() * dt_q;
+            let hs = homogeneous_scene(&m, wi, dt_q / wi, t_end / wi, nf, spec.seed);
+            let integ = hs.polymer.integrator();
+            let mut hstate = HomogeneousState::new(&hs);
+            let g_p = spec.g_p();
+            let mut rec = Vec::new();
+            for frac in [0.5, 1.0] {
+                let target_steps = (frac * t_end / dt_q).round() as u64;
+                while run.polymer().expect("polymer").poly_steps < target_steps {
+                    if let Err(e) = run.step() {
+                        panic!("1-D run failed: {e}");
+                    }
+                }
+                while hstate.step < target_steps {
+                    hstate.advance(&hs, &integ).expect("homogeneous step");
+                }
+                let hf = homogeneous_fields(&hstate, &hs);
+                let pc = run.polymer().expect("polymer");
+                let f = run.frame(&sc, n);
+                for cell in [n / 2 - 1, n / 2] {
+                    let cf = per_field(pc, cell);
+                    let dxy = paired(&cf, &hf, 2);
+                    let dn1: Vec<f64> = cf.iter().zip(&hf).map(|(a, b)| (a[0] - a[1]) - (b[0] - b[1])).collect();
+                    let dn1 = MeanSe::from_samples(&dn1);
+                    let c1 = field_mean(&cf, 2);
+                    let h1 = field_mean(&hf, 2);
+                    let n1c: Vec<f64> = cf.iter().map(|a| a[0] - a[1]).collect();
+                    let n1h: Vec<f64> = hf.iter().map(|a| a[0] - a[1]).collect();
+                    let n1c = MeanSe::from_samples(&n1c);
+                    let n1h = MeanSe::from_samples(&n1h);
+                    // κ at the cell (flow units) → local rate.
+                    let k: Mat3 = match &run {
+                        crate::scene::channel::ChannelRun::OneD(c) => c.kappa()[cell],
+                        _ => unreachable!(),
+                    };
+                    rec.push([
+                        run.time(),
+                        f.y[cell],
+                        c1.mean,
+                        h1.mean,
+                        dxy.mean,
+                        dxy.se,
+                        (c1.se * c1.se + h1.se * h1.se).sqrt(),
+                        n1c.mean - n1h.mean,
+                        dn1.se,
+                        wi * k[0][1],
+                        g_p * c1.mean,
+                    ]);
+                    let _ = (n1c.se, n1h.se);
+                }
+            }
+            (m, rec, t_end)
+        })
+        .collect();
+    for (m, rec, t_end) in &results {
+        let lam1 = {
+            let s = (std::f64::consts::PI / (2.0 * m.beads as f64)).sin();
+            wi / (2.0 * s * s)
+        };
+        // rec: [half-time cell a, half-time cell b, end cell a, end cell b]
+        // Rate allowance: the shared-noise stress fluctuations leave the local rate Wi·κ_xy off
+        // Wi by |δ| ~ 1e-6; linear response bounds the stress change by |δ|·Σλₖ/λ_H (τ_xy)
+        // and |δ|·4 Wi Σ(λₖ/λ_H)² (N1) (Hookean bounds; FENE shear-thins), ×2.
+        let lams = crate::analytic::rouse::relaxation_times(m.beads);
+        let s1: f64 = lams.iter().sum();
+        let s2: f64 = lams.iter().map(|l| l * l).sum();
+        for c in 0..2 {
+            let half = &rec[c];
+            let end = &rec[2 + c];
+            let delta = (end[9] - wi).abs().max((half[9] - wi).abs());
+            let allowance = half[4].abs() * (-(end[0] - half[0]) / lam1).exp() + 2.0 * delta * s1;
+            let tol = 4.0 * end[5] + allowance;
+            out.checks.push(Check::abs(
+                format!("{} cell y={:.3} t={:.1}: tau_xy/G_p (1-D) - tau_xy (homogeneous) [nkT]", m.label(), end[1], end[0]),
+                end[4],
+                0.0,
+                tol,
+            ));
+            let allowance_n1 = half[7].abs() * (-(end[0] - half[0]) / lam1).exp() + 2.0 * delta * 4.0 * wi * s2;
+            out.checks.push(Check::abs(
+                format!("{} cell y={:.3}: N1/G_p (1-D) - N1 (homogeneous) [nkT]", m.label(), end[1]),
+                end[7],
+                0.0,
+                4.0 * end[8] + allowance_n1,
+            ));
+            out.checks.push(Check::abs(format!("{} cell y={:.3}: local Wi = Wi kappa_xy", m.label(), end[1]), end[9], wi, 1e-3));
+            heads.push(format!(
+                "{} y={:.3}: tau/G_p {:.4} vs homogeneous {:.4} (paired diff {:+.1e} ± {:.1e}; unpaired SE {:.1e})",
+                m.label(),
+                end[1],
+                end[2],
+                end[3],
+                end[4],
+                end[5],
+                end[6]
+            ));
+            for (k, v) in [end[0], end[1], end[2], end[3], end[4], end[5], end[6], end[7], end[8], end[9], end[10], tol].into_iter().enumerate() {
+                rows[k].push(v);
+            }
+        }
+        let _ = t_end;
+    }
+    out.tables.push(table(
+        "core_vs_homogeneous",
+        vec![
+            col("t [L/U]", rows[0].clone()),
+            col("y [L]", rows[1].clone()),
+            col("tau_xy/G_p 1-D [nkT]", rows[2].clone()),
+            col("tau_xy homogeneous [nkT]", rows[3].clone()),
+            col("paired diff [nkT]", rows[4].clone()),
+            col("paired SE [nkT]", rows[5].clone()),
+            col("unpaired SE [nkT]", rows[6].clone()),
+            col("N1 diff [nkT]", rows[7].clone()),
+            col("N1 paired SE [nkT]", rows[8].clone()),
+            col("local Wi [-]", rows[9].clone()),
+            col("tau_xy 1-D [eta0 U/L]", rows[10].clone()),
+            col("tolerance [nkT]", rows[11].clone()),
+        ],
+    ));
+    let x: Vec<f64> = (0..rows[2].len()).map(|i| i as f64).collect();
+    out.figures.push(figure(
+        "core_vs_homogeneous",
+        "Steady Couette core (1-D, cells y = 0.375, 0.625) vs homogeneous shear at rate Wi: tau_xy/nkT per model (FENE b=10 M=2, b=50 M=2, b=10 M=3, b=10 M=5)",
+        "case index (model, cell)",
+        "tau_xy [nkT]",
+        false,
+        vec![
+            points("1-D tau_p,xy/G_p (±2 unpaired SE)", x.clone(), rows[2].clone(), rows[6].clone()),
+            line("homogeneous tau_xy", x, rows[3].clone()),
+        ],
+    ));
+    out.headline = heads.join("; ");
+    out
+}

@@ -1,0 +1,279 @@
+//! Molecular information in channel flows (METHOD.md §5; `[observables] molecular = true`):
+//! stretch, orientation angle and thickness vs t for M = 2, 3, 5, 10, with their known limits.
+//!
+//! * Hookean chains: ⟨G_yy⟩ stays at equilibrium in any v_x(y) flow (dQ_y has no flow term),
+//!   thickness √(⟨Q²⟩/3 · (M² − 1)/(6M)) with ⟨Q²⟩ = 3.
+//! * Steady Hookean dumbbell shear: tan 2χ = 1/Wi_local, Wi_local = Wi·du/dy.
+//! * FENE: stretch √⟨R²⟩/L < 1 always (and every |Qᵢ| < √b); at t = 0 the equilibrium values
+//!   √(3/((M−1)(b+5))) (stretch) and √(b/(b+5) · (M²−1)/(6M)) (thickness).
+
+use super::common::*;
+use crate::polymer::Spring;
+use crate::scene::channel::ChannelRun;
+use crate::verify::{CaseOutcome, Check, Tier};
+
+/// Molecular estimate at height `y`, quadratic interpolation of the per-point values and SEs
+/// (1-D cells; SPH: mean over the particles of each bin).
+fn mol_at(run: &ChannelRun, n: usize, y: f64) -> [f64; 6] {
+    let pc = run.polymer().expect("polymer");
+    let yc: Vec<f64> = (0..n).map(|j| (j as f64 + 0.5) / n as f64).collect();
+    let w = interp_weights(&yc, y);
+    let mut out = [0.0; 6];
+    let mut add = |p: usize, wt: f64| {
+        let m = pc.molecular(p);
+        for (o, v) in out.iter_mut().zip([m.stretch, m.stretch_se, m.orientation_angle, m.orientation_angle_se, m.thickness, m.thickness_se]) {
+            *o += wt * v;
+        }
+    };
+    match run {
+        ChannelRun::OneD(_) => {
+            for &(j, wj) in &w {
+                add(j, wj);
+            }
+        }
+        ChannelRun::Sph { sim, .. } => {
+            let ys = sim.particles().y();
+            for &(b, wb) in &w {
+                let members: Vec<usize> = (0..sim.fluid_count()).filter(|&i| ((ys[i] * n as f64).floor().max(0.0) as usize).min(n - 1) == b).collect();
+                let inv = 1.0 / members.len().max(1) as f64;
+                for &i in &members {
+                    add(i, wb * inv);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Largest |Qᵢ|/√b over all points, fields and springs (FENE).
+fn max_ratio(run: &ChannelRun, b: f64) -> f64 {
+    let pc = run.polymer().expect("polymer");
+    let (x, y, z) = (&pc.fields.qx, &pc.fields.qy, &pc.fields.qz);
+    x.iter().zip(y).zip(z).map(|((a, c), d)| ((a * a + c * c + d * d) / b).sqrt()).fold(0.0, f64::max)
+}
+
+/// Per-run time series at y = 0.5: t, stretch, SE, angle, SE, thickness, SE; plus the max
+/// stretch over all points and times and the max |Q|/√b.
+struct MolSeries {
+    t: Vec<f64>,
+    v: Vec<[f64; 6]>,
+    max_stretch: f64,
+    max_q_ratio: f64,
+    /// All points' thickness deviations from equilibrium at the last time, |δ − δ_eq|/SE max.
+    last_all_z: f64,
+    frame_mol_ok: bool,
+}
+
+fn mol_run(spec: &Spec, times: &[f64], eq_thickness: f64) -> MolSeries {
+    let mut s = MolSeries { t: Vec::new(), v: Vec::new(), max_stretch: 0.0, max_q_ratio: 0.0, last_all_z: 0.0, frame_mol_ok: true };
+    let sc = spec.scene();
+    let mut run = new_run(&sc, spec);
+    let mut all_times = vec![0.0];
+    all_times.extend_from_slice(times);
+    for (i, &t) in all_times.iter().enumerate() {
+        advance(&mut run, t, spec);
+        let f = run.frame(&sc, spec.n);
+        s.frame_mol_ok &= f.mol.len() == spec.n && f.mol.iter().all(|m| m.iter().all(|v| v.is_finite()));
+        s.max_stretch = f.mol.iter().map(|m| m[0]).fold(s.max_stretch, f64::max);
+        if let Spring::Fene { b } = spec.model.expect("polymer").spring {
+            s.max_q_ratio = s.max_q_ratio.max(max_ratio(&run, b));
+        }
+        s.t.push(f.t);
+        s.v.push(mol_at(&run, spec.n, 0.5));
+        if i + 1 == all_times.len() {
+            let pc = run.polymer().expect("polymer");
+            for p in 0..pc.points() {
+                let m = pc.molecular(p);
+                s.last_all_z = s.last_all_z.max((m.thickness - eq_thickness).abs() / m.thickness_se);
+            }
+        }
+    }
+    s
+}
+
+/// Steady Hookean-dumbbell orientation angle in homogeneous start-up shear at time t (flow
+/// units, λ = Wi, rate γ̇): χ = ½ atan2(2C_xy, C_xx − C_yy), C_xy = Wiγ̇(1 − e^{−t/Wi}),
+/// C_xx − C_yy = 2(Wiγ̇)²(1 − e^{−s} − s e^{−s}), s = t/Wi (degrees).
+fn dumbbell_angle(wi_local: f64, s: f64) -> f64 {
+    let cxy = wi_local * (1.0 - (-s).exp());
+    let n = 2.0 * wi_local * wi_local * (1.0 - (-s).exp() - s * (-s).exp());
+    (0.5 * (2.0 * cxy).atan2(n)).to_degrees()
+}
+
+/// Molecular information for M = 2, 3, 5, 10 in start-up Couette flow, with sanity checks.
+pub fn molecular(tier: Tier) -> CaseOutcome {
+    let mut out = CaseOutcome::default();
+    let (re, wi, beta) = (0.1, 1.0, 0.1);
+    let (n, nf, sub, t_end, t_steady) = match tier {
+        Tier::Quick => (12, 200, 20, 5.0, 10.0),
+        Tier::Full => (20, 1000, 10, 10.0, 15.0),
+    };
+    let times = sample_times(0.05, 1.0, 0.25, t_end);
+    let marks = [0.1, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 7.5, 10.0];
+    let beads = [2usize, 3, 5, 10];
+    let b = 10.0;
+    let mut heads = Vec::new();
+    // (kind, model) runs in parallel: Hookean and FENE b = 10 chains.
+    let mut models: Vec<Model> = beads.iter().map(|&m| Model::hookean(m)).collect();
+    models.extend(beads.iter().map(|&m| Model::fene(b, m)));
+    let eq_thick = |m: &Model| -> f64 {
+        let q2 = match m.spring {
+            Spring::Hookean => 3.0,
+            Spring::Fene { b } => 3.0 * b / (b + 5.0),
+        };
+        let mm = m.beads as f64;
+        (q2 / 3.0 * (mm * mm - 1.0) / (6.0 * mm)).sqrt()
+    };
+    let idx: Vec<u64> = (0..models.len() as u64).collect();
+    let series: Vec<MolSeries> = replicas(&idx, |i| {
+        let m = models[i as usize];
+        let mut spec = Spec::polymer("couette", "channel_1d", n, re, wi, beta, m, nf);
+        spec.substeps = sub;
+        spec.molecular = true;
+        spec.t_end = t_end;
+        mol_run(&spec, &times, eq_thick(&m))
+    });
+    for (m, s) in models.iter().zip(&series) {
+        let lab = m.label();
+        let eq = eq_thick(m);
+        out.checks.push(Check::abs(format!("{lab}: frame molecular columns present and finite (1 = yes)"), if s.frame_mol_ok { 1.0 } else { 0.0 }, 1.0, 0.0));
+        match m.spring {
+            Spring::Hookean => {
+                // Thickness stays at equilibrium (semi-implicit bias on ⟨Q_y²⟩ at rest is
+                // −Δt̂ aₖ/8 ≤ 2e-3 relative here, well below 4 SE).
+                for (i, &t) in s.t.iter().enumerate() {
+                    if i == 0 || is_mark(times[i - 1], &marks) {
+                        out.checks.push(Check::abs(format!("{lab} t={t:.2}: thickness at y=0.5 (equilibrium in shear)"), s.v[i][4], eq, 4.0 * s.v[i][5] + 2e-3 * eq));
+                    }
+                }
+                out.checks.push(Check::at_most(format!("{lab} t={t_end}: max over cells |thickness - eq|/SE"), s.last_all_z, 4.0, 0.0));
+            }
+            Spring::Fene { b } => {
+                let l = (m.beads as f64 - 1.0) * b.sqrt();
+                let s_eq = (3.0 / ((m.beads as f64 - 1.0) * (b + 5.0))).sqrt();
+                let _ = l;
+                out.checks.push(Check::abs(format!("{lab} t=0: stretch (equilibrium sqrt(3/((M-1)(b+5))))"), s.v[0][0], s_eq, 4.0 * s.v[0][1]));
+                out.checks.push(Check::abs(format!("{lab} t=0: thickness (equilibrium)"), s.v[0][4], eq, 4.0 * s.v[0][5]));
+                out.checks.push(Check::at_most(format!("{lab}: max stretch over cells and times (< 1)"), s.max_stretch, 1.0 - 1e-12, 0.0));
+                out.checks.push(Check::at_most(format!("{lab}: max |Q_i|/sqrt(b) over all fields and times (< 1)"), s.max_q_ratio, 1.0 - 1e-12, 0.0));
+                let last = s.v.last().expect("samples");
+                out.checks.push(Check::at_most(format!("{lab} t={t_end}: thickness does not exceed equilibrium (FENE thins in shear)"), last[4], eq, 4.0 * last[5]));
+                out.checks.push(Check::at_least(format!("{lab} t={t_end}: stretch grows in shear"), last[0], s_eq, 4.0 * last[1]));
+                heads.push(format!("{lab}: stretch {:.3} → {:.3}, angle {:.1}°, thickness {:.3} → {:.3}", s.v[0][0], last[0], last[2], s.v[0][4], last[4]));
+            }
+        }
+    }
+    // FENE: the orientation angle at the end decreases with M (λ₁ grows like M², dumbbell scale).
+    let fene_last: Vec<f64> = series[beads.len()..].iter().map(|s| s.v.last().expect("samples")[2]).collect();
+    let fene_se: Vec<f64> = series[beads.len()..].iter().map(|s| s.v.last().expect("samples")[3]).collect();
+    out.checks.push(Check::at_least(
+        format!("FENE b={b}: angle(M=2) - angle(M=10) at t={t_end} [deg] (more elastic, more aligned)"),
+        fene_last[0] - fene_last[3],
+        0.0,
+        4.0 * (fene_se[0] + fene_se[3]),
+    ));
+    // Steady Hookean dumbbell orientation: tan 2χ = 1/Wi_local.
+    {
+        let m = Model::hookean(2);
+        let mut spec = Spec::polymer("couette", "channel_1d", n, re, wi, beta, m, 4 * nf);
+        spec.substeps = sub;
+        spec.molecular = true;
+        spec.t_end = t_steady;
+        let mut chi = [0.0; 6];
+        let mut rate = 0.0;
+        run_sampled(&spec, &[t_steady], |run, _, _| {
+            chi = mol_at(run, n, 0.5);
+            if let ChannelRun::OneD(c) = run {
+                rate = 0.5 * (c.kappa()[n / 2 - 1][0][1] + c.kappa()[n / 2][0][1]);
+            }
+        });
+        let wl = wi * rate;
+        let expected = (0.5 * (1.0 / wl).atan()).to_degrees();
+        // Remaining start-up transient: the homogeneous start-up angle one time unit late
+        // (the channel flow is established by t ≈ 1), ×2.
+        let transient = 2.0 * (dumbbell_angle(wl, (t_steady - 1.0) / wi) - expected).abs();
+        out.checks.push(Check::abs(
+            format!("Hookean M=2 steady Couette t={t_steady}: orientation angle = 0.5 atan(1/Wi_local) [deg]"),
+            chi[2],
+            expected,
+            4.0 * chi[3] + transient,
+        ));
+        heads.push(format!("Hookean dumbbell steady: chi {:.2}° ± {:.2}° vs {:.2}° (Wi_local {wl:.5})", chi[2], chi[3], expected));
+    }
+    // Figures and tables: stretch, angle, thickness vs t at y = 0.5 for M = 2, 3, 5, 10.
+    for (kind_i, kind) in ["hookean", "fene10"].iter().enumerate() {
+        for (q, (qname, unit)) in [("stretch", "[-]"), ("orientation_angle", "[deg]"), ("thickness", "[sqrt(kT/H)]")].iter().enumerate() {
+            let mut ser = Vec::new();
+            for (bi, &mm) in beads.iter().enumerate() {
+                let s = &series[kind_i * beads.len() + bi];
+                let (t, v, e): (Vec<f64>, Vec<f64>, Vec<f64>) = if q == 1 {
+                    // the angle is undefined at t = 0 (rest)
+                    (s.t[1..].to_vec(), s.v[1..].iter().map(|r| r[2]).collect(), s.v[1..].iter().map(|r| r[3]).collect())
+                } else {
+                    (s.t.clone(), s.v.iter().map(|r| r[2 * q]).collect(), s.v.iter().map(|r| r[2 * q + 1]).collect())
+                };
+                ser.push(points(format!("M={mm}"), t, v, e));
+                if q == 2 {
+                    let eq = eq_thick(&models[kind_i * beads.len() + bi]);
+                    ser.push(line(format!("equilibrium M={mm}"), vec![0.0, t_end], vec![eq, eq]));
+                }
+            }
+            out.figures.push(figure(
+                format!("molecular_{kind}_{qname}"),
+                format!(
+                    "{} chains, start-up Couette (Re, Wi, beta) = ({re}, {wi}, {beta}), y = 0.5: {qname} vs t (1-D, N_f = {nf}, ±2 SE)",
+                    if kind_i == 0 { "Hookean".to_string() } else { format!("FENE b={b}") }
+                ),
+                "t [L/U]",
+                &format!("{qname} {unit}"),
+                false,
+                ser,
+            ));
+        }
+        for (bi, &mm) in beads.iter().enumerate() {
+            let s = &series[kind_i * beads.len() + bi];
+            out.tables.push(table(
+                format!("molecular_{kind}_m{mm}_y0.5"),
+                vec![
+                    col("t [L/U]", s.t.clone()),
+                    col("stretch [-]", s.v.iter().map(|r| r[0]).collect()),
+                    col("stretch_se [-]", s.v.iter().map(|r| r[1]).collect()),
+                    col("orientation_angle [deg]", s.v.iter().map(|r| r[2]).collect()),
+                    col("orientation_angle_se [deg]", s.v.iter().map(|r| r[3]).collect()),
+                    col("thickness [sqrt(kT/H)]", s.v.iter().map(|r| r[4]).collect()),
+                    col("thickness_se [sqrt(kT/H)]", s.v.iter().map(|r| r[5]).collect()),
+                ],
+            ));
+        }
+    }
+    // The SPH solver produces the same molecular output (one short FENE chain run).
+    {
+        let m = Model::fene(b, 3);
+        let mut spec = Spec::polymer("couette", "sph", 10, re, wi, beta, m, 64);
+        spec.substeps = 20;
+        spec.molecular = true;
+        spec.t_end = 0.2;
+        let s = mol_run(&spec, &[0.1, 0.2], eq_thick(&m));
+        out.checks.push(Check::abs("SPH FENE b=10 M=3: frame molecular columns present and finite (1 = yes)", if s.frame_mol_ok { 1.0 } else { 0.0 }, 1.0, 0.0));
+        out.checks.push(Check::at_most("SPH FENE b=10 M=3: max stretch (< 1)", s.max_stretch, 1.0 - 1e-12, 0.0));
+        out.checks.push(Check::at_most("SPH FENE b=10 M=3: max |Q_i|/sqrt(b) (< 1)", s.max_q_ratio, 1.0 - 1e-12, 0.0));
+    }
+    // history.csv of the real driver carries the molecular columns at the probes.
+    {
+        let m = Model::fene(b, 2);
+        let mut spec = Spec::polymer("couette", "channel_1d", 4, re, wi, beta, m, 16);
+        spec.molecular = true;
+        spec.t_end = 0.01;
+        let sc = spec.scene();
+        let dir = std::env::temp_dir().join(format!("chainsph_coupled_mol_{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let res = crate::scene::channel::run(&sc, &dir, &mut crate::run::Silent);
+        let header = std::fs::read_to_string(dir.join("history.csv")).unwrap_or_default();
+        let first = header.lines().next().unwrap_or("").to_string();
+        let ok = res.is_ok() && ["stretch_y0.5", "orientation_angle_y0.5", "thickness_y0.5"].iter().all(|c| first.split(',').any(|h| h.trim() == *c));
+        let _ = std::fs::remove_dir_all(&dir);
+        out.checks.push(Check::abs("history.csv has stretch/orientation_angle/thickness probe columns (1 = yes)", if ok { 1.0 } else { 0.0 }, 1.0, 0.0));
+    }
+    out.headline = heads.join("; ");
+    out
+}

@@ -1,0 +1,184 @@
+//! Multi-rate stepping (`[polymer] substeps = n`): the fields advance once per n flow steps
+//! with Δt_Q = nΔt and the interval-averaged κ, and the flow sees τ_p refreshed only then.
+//! Measured here: the error against n = 1 (same seed) in the Hookean start-up Couette case,
+//! its order in Δt_Q, and the wall-time trade.
+//!
+//! Error metric. Runs with different n use the same initial fields but different Wiener
+//! paths (the increments of polymer step k are drawn for step k with Δt_Q), so a single
+//! difference u_n − u_1 mixes the O(Δt_Q) coupling error with an O(N_f^{-1/2}) statistical
+//! part. Both are small early on, where the lag error is largest (the stress is building
+//! up fastest): we take D_n = mean over seeds of the signed time average over 0 < t ≤ T_w
+//! (T_w = 0.1, samples every 0.002) of the velocity difference averaged over the probes
+//! y = 0.25, 0.5, 0.75, with its SE over seeds. The lag makes every sample of u_n − u_1
+//! negative in this window, so the signed mean does not cancel.
+
+use std::time::Instant;
+
+use super::common::*;
+use crate::stats::{weighted_linear_fit, MeanSe};
+use crate::verify::{CaseOutcome, Check, Tier};
+
+const WINDOW: f64 = 0.1;
+const DT_SAMPLE: f64 = 0.002;
+const PROBES: [f64; 3] = [0.25, 0.5, 0.75];
+
+/// Probe-averaged velocity at the window's sample times for one run, and its wall time.
+fn window_run(spec: &Spec, times: &[f64]) -> (Vec<f64>, f64) {
+    let mut v = Vec::with_capacity(times.len());
+    let secs = run_sampled(spec, times, |run, sc, _| {
+        let f = run.frame(sc, spec.n);
+        v.push(PROBES.iter().map(|&y| probe_u(run, &f, y)).sum::<f64>() / PROBES.len() as f64);
+    });
+    (v, secs)
+}
+
+/// Signed window mean of (u_n − u_1) per seed → D_n with SE.
+fn window_error(runs_n: &[Vec<f64>], runs_1: &[Vec<f64>]) -> MeanSe {
+    let per_seed: Vec<f64> = runs_n.iter().zip(runs_1).map(|(a, b)| a.iter().zip(b).map(|(x, y)| x - y).sum::<f64>() / a.len() as f64).collect();
+    MeanSe::from_samples(&per_seed)
+}
+
+/// The substeps study.
+pub fn trade(tier: Tier) -> CaseOutcome {
+    let mut out = CaseOutcome::default();
+    let (re, wi, beta) = (0.1, 1.0, 0.1);
+    let m = Model::hookean(2);
+    let (n, nf, seeds, t_wall): (usize, usize, u64, f64) = match tier {
+        Tier::Quick => (12, 500, 8, 0.5),
+        Tier::Full => (20, 2000, 16, 1.0),
+    };
+    let subs = [1usize, 5, 10, 20, 50, 100];
+    let times: Vec<f64> = (1..=((WINDOW / DT_SAMPLE).round() as usize)).map(|i| i as f64 * DT_SAMPLE).collect();
+    let seed_list: Vec<u64> = (1..=seeds).collect();
+    let base = {
+        let mut s = Spec::polymer("couette", "channel_1d", n, re, wi, beta, m, nf);
+        s.t_end = WINDOW;
+        s
+    };
+    let dt = new_run(&base.scene(), &base).dt();
+    // runs[k][seed] = window series for subs[k]
+    let runs: Vec<Vec<Vec<f64>>> = subs
+        .iter()
+        .map(|&sb| {
+            let mut s = base.clone();
+            s.substeps = sb;
+            replicas(&seed_list, |seed| window_run(&s.clone().with_seed(seed), &times).0)
+        })
+        .collect();
+    // Wall time per unit simulated time (single seed, 1-D, t ≤ t_wall).
+    let wall: Vec<f64> = subs
+        .iter()
+        .map(|&sb| {
+            let mut s = base.clone();
+            s.substeps = sb;
+            s.t_end = t_wall;
+            let start = Instant::now();
+            run_sampled(&s, &[t_wall], |_, _, _| {});
+            start.elapsed().as_secs_f64() / t_wall
+        })
+        .collect();
+    let errs: Vec<MeanSe> = (0..subs.len()).map(|k| window_error(&runs[k], &runs[0])).collect();
+    // Fit log|D_n| = p log(nΔt) + c over n ≥ 5 (n = 1 is the reference).
+    let (xs, ys, sig): (Vec<f64>, Vec<f64>, Vec<f64>) = {
+        let mut x = Vec::new();
+        let mut y = Vec::new();
+        let mut s = Vec::new();
+        for k in 1..subs.len() {
+            x.push((subs[k] as f64 * dt).ln());
+            y.push(errs[k].mean.abs().ln());
+            s.push((errs[k].se / errs[k].mean.abs()).max(1e-3));
+        }
+        (x, y, s)
+    };
+    let fit = weighted_linear_fit(&xs, &ys, &sig);
+    let (lo, hi) = fit.slope_ci(0.95);
+    out.checks.push(Check::abs("fitted order p of |D_n| vs n dt (n = 5..100)", fit.slope, 1.0, 0.25));
+    out.checks.push(Check::abs("95% CI of p contains 1 (1 = yes)", if lo <= 1.0 && hi >= 1.0 { 1.0 } else { 0.0 }, 1.0, 0.0));
+    for k in 1..subs.len() {
+        // Every D_n must be resolved (|D|/SE ≥ 3) for the fit to mean anything.
+        out.checks.push(Check::at_least(format!("n={}: |D_n| resolved (|D|/SE)", subs[k]), errs[k].mean.abs() / errs[k].se, 3.0, 0.0));
+    }
+    // One SPH point: n = 20 against n = 1 at 10 across, against the 1-D law at the same Δt_Q.
+    let sph = {
+        let (ns, nfs, sseeds) = match tier {
+            Tier::Quick => (10, 100, 2u64),
+            Tier::Full => (12, 500, 4u64),
+        };
+        let mut s = Spec::polymer("couette", "sph", ns, re, wi, beta, m, nfs);
+        s.t_end = WINDOW;
+        let dts = new_run(&s.scene(), &s).dt();
+        let sl: Vec<u64> = (1..=sseeds).collect();
+        let mut s1 = s.clone();
+        s1.substeps = 1;
+        let mut s20 = s.clone();
+        s20.substeps = 20;
+        let start = Instant::now();
+        let r1 = replicas(&sl, |seed| window_run(&s1.clone().with_seed(seed), &times).0);
+        let w1 = start.elapsed().as_secs_f64();
+        let start = Instant::now();
+        let r20 = replicas(&sl, |seed| window_run(&s20.clone().with_seed(seed), &times).0);
+        let w20 = start.elapsed().as_secs_f64();
+        let e = window_error(&r20, &r1);
+        let dtq = 20.0 * dts;
+        let predicted = (fit.intercept + fit.slope * dtq.ln()).exp();
+        (e, dtq, predicted, w1 / (sseeds as f64 * WINDOW), w20 / (sseeds as f64 * WINDOW))
+    };
+    let (e_s, dtq_s, pred_s, w1_s, w20_s) = sph;
+    let pred_abs = pred_s;
+    out.checks.push(Check::abs(
+        format!("SPH n=20 (dt_Q = {dtq_s:.2e}): |D| vs 1-D fit at the same dt_Q (ratio within 1/3..3)"),
+        (e_s.mean.abs() / pred_abs).ln(),
+        0.0,
+        3f64.ln() + 4.0 * e_s.se / e_s.mean.abs(),
+    ));
+    // Tables and figure.
+    let dtq: Vec<f64> = subs.iter().map(|&s| s as f64 * dt).collect();
+    out.tables.push(table(
+        "substeps_trade",
+        vec![
+            col("substeps n", subs.iter().map(|&s| s as f64).collect()),
+            col("dt_Q [L/U]", dtq.clone()),
+            col("D_n = window mean of u_n - u_1 [U]", errs.iter().map(|e| e.mean).collect()),
+            col("SE of D_n [U]", errs.iter().map(|e| e.se).collect()),
+            col("wall time per unit time, 1-D [s/(L/U)]", wall.clone()),
+            col("speed-up vs n=1", wall.iter().map(|w| wall[0] / w).collect()),
+        ],
+    ));
+    out.tables.push(table(
+        "substeps_sph_point",
+        vec![
+            col("dt_Q [L/U]", vec![dtq_s]),
+            col("D_20 SPH [U]", vec![e_s.mean]),
+            col("SE [U]", vec![e_s.se]),
+            col("1-D fit at dt_Q [U]", vec![pred_s]),
+            col("SPH wall per unit time n=1 [s/(L/U)]", vec![w1_s]),
+            col("SPH wall per unit time n=20 [s/(L/U)]", vec![w20_s]),
+        ],
+    ));
+    let fit_x: Vec<f64> = dtq[1..].to_vec();
+    let fit_y: Vec<f64> = fit_x.iter().map(|x| (fit.intercept + fit.slope * x.ln()).exp()).collect();
+    out.figures.push(figure(
+        "substeps_error",
+        format!("Multi-rate stepping, Hookean Couette (0.1, 1, 0.1), 1-D {n} cells, N_f = {nf}, {seeds} seeds: |D_n| vs dt_Q (±2 SE)"),
+        "dt_Q = n dt [L/U]",
+        "|window-mean u_n - u_1| [U]",
+        true,
+        vec![
+            points("1-D", fit_x.clone(), errs[1..].iter().map(|e| e.mean.abs()).collect(), errs[1..].iter().map(|e| e.se).collect()),
+            dashed(format!("fit, order {:.2}", fit.slope), fit_x.clone(), fit_y),
+            points("SPH (n = 20)", vec![dtq_s], vec![e_s.mean.abs()], vec![e_s.se]),
+        ],
+    ));
+    out.headline = format!(
+        "order {:.2} (95% CI {:.2}..{:.2}); D_n [U] / speed-up: {}; SPH n=20: D {:.1e} ± {:.0e} (1-D fit {:.1e}), speed-up {:.1}x",
+        fit.slope,
+        lo,
+        hi,
+        (1..subs.len()).map(|k| format!("n={} {:.1e}/{:.0}x", subs[k], errs[k].mean, wall[0] / wall[k])).collect::<Vec<_>>().join(", "),
+        e_s.mean,
+        e_s.se,
+        pred_s,
+        w1_s / w20_s
+    );
+    out
+}

@@ -1,0 +1,12 @@
+//! Coupled method: steady Couette flow and the stress-scale convention. Runs one
+//! `chainsph::verify` case at the quick tier (see `src/verify/coupled_cases`).
+
+/// Requirement: in steady Couette at small Wi, τ_p is uniform and the wall shear stress is
+/// β + (1 − β) C_true/C_used ("dumbbell": β + (1 − β) C_true; "zero_shear": 1), 1-D for
+/// Hookean M = 2, 3, 5 and FENE b = 10 M = 2, 3, SPH for Hookean M = 3. Reference: METHOD.md
+/// §1.3, §7.6. Tolerance: 4 SE of the variance-reduced (rest-twin control variate) wall
+/// stress + the semi-implicit bias and FENE thinning bounds; the conventions differ by far more.
+#[test]
+fn coupled_steady_couette_convention() {
+    chainsph::verify::assert_case("coupled_steady_couette_convention");
+}
