@@ -159,41 +159,19 @@ fn fitted_order(label: &str, ny: &[usize], errors: &[f64]) -> f64 {
     let dx: Vec<f64> = ny.iter().map(|&n| 1.0 / n as f64).collect();
     let fit = loglog_fit(&dx, errors);
     let (lo, hi) = fit.slope_ci(0.95);
-    println!(
-        "{label}: N_y = {ny:?}, errors = {:?}, order = {:.2} ± {:.2} (95 % CI [{lo:.2}, {hi:.2}])",
-        errors
-            .iter()
-            .map(|e| format!("{e:.3e}"))
-            .collect::<Vec<_>>(),
-        fit.slope,
-        fit.slope_se
-    );
+    println!("{label}: N_y = {ny:?}, errors = {errors:?}, order = {:.2} ± {:.2} (95 % CI [{lo:.2}, {hi:.2}])", fit.slope, fit.slope_se);
     assert!(fit.slope.is_finite(), "{label}: fit failed");
     fit.slope
 }
 
 /// The solver shall converge in space at order `≥ 1.5`: the maximum bin error at a fixed
 /// early time (Couette `t = 0.05`, Poiseuille `t = 0.1`, `Re = 1`, where the error is well above
-/// the `≈ 1e-4` floor set by the lattice-sum error of the kernel, see the report) is fitted
-/// over `N_y = 10, 20, 40` by least squares in log–log; `Δt` follows the viscous limit
-/// (`∝ Δx²`), so the time error refines with it.
+/// the `≈ 1e-4` floor set by the lattice-sum error of the kernel) fitted over `N_y = 10, 20, 40`
+/// by least squares in log–log. One definition with the report: the verification case
+/// `sph_newtonian_convergence` (src/verify/sph_cases.rs).
 #[test]
 fn spatial_convergence() {
-    let ny = [10, 20, 40];
-    for (kind, t) in [(FlowKind::Couette, 0.05), (FlowKind::Poiseuille, 0.1)] {
-        let errors: Vec<f64> = ny
-            .iter()
-            .map(|&n| {
-                let cfg = ChannelConfig {
-                    kind,
-                    ..ChannelConfig::couette(1.0, n)
-                };
-                startup(&cfg, &[t], None).0[0]
-            })
-            .collect();
-        let order = fitted_order(&format!("{kind:?} t={t}"), &ny, &errors);
-        assert!(order >= MIN_ORDER, "{kind:?}: order {order} < {MIN_ORDER}");
-    }
+    chainsph::verify::assert_case("sph_newtonian_convergence");
 }
 
 /// Full tier: 80 particles across for both flows to steady state (same thresholds), the

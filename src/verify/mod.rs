@@ -9,6 +9,7 @@
 use std::time::Instant;
 
 pub mod polymer_cases;
+pub mod sph_cases;
 pub mod coupled_cases;
 pub mod tradeoff;
 
@@ -184,6 +185,7 @@ impl Case {
 pub fn registry() -> Vec<Case> {
     let mut v = Vec::new();
     v.extend(polymer_cases::cases());
+    v.extend(sph_cases::cases());
     v.extend(coupled_cases::cases());
     v.extend(tradeoff::cases());
     v
