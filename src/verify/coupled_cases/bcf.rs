@@ -36,7 +36,12 @@ fn fields_identical(pc: &PolymerCoupling) -> (usize, f64) {
         let same = x == x0 && y == y0 && z == z0;
         if !same {
             differing += 1;
-            for (a, b) in x.iter().chain(y).chain(z).zip(x0.iter().chain(y0).chain(z0)) {
+            for (a, b) in x
+                .iter()
+                .chain(y)
+                .chain(z)
+                .zip(x0.iter().chain(y0).chain(z0))
+            {
                 maxd = maxd.max((a - b).abs());
             }
         }
@@ -52,7 +57,12 @@ fn rest_1d(out: &mut CaseOutcome, heads: &mut Vec<String>, tier: Tier) {
         Tier::Quick => (500, 64, 2),
         Tier::Full => (2000, 200, 1),
     };
-    let models = [Model::hookean(2), Model::hookean(3), Model::fene(10.0, 2), Model::fene(10.0, 3)];
+    let models = [
+        Model::hookean(2),
+        Model::hookean(3),
+        Model::fene(10.0, 2),
+        Model::fene(10.0, 3),
+    ];
     let idx: Vec<u64> = (0..models.len() as u64).collect();
     let res: Vec<_> = replicas(&idx, |i| {
         let m = models[i as usize];
@@ -68,7 +78,13 @@ fn rest_1d(out: &mut CaseOutcome, heads: &mut Vec<String>, tier: Tier) {
             let n = c.n;
             c.u[n] = 0.0;
             let k0 = c.kappa();
-            c.polymer = Some(PolymerCoupling::new(sc.polymer.as_ref().expect("polymer"), n, wi, beta, &k0));
+            c.polymer = Some(PolymerCoupling::new(
+                sc.polymer.as_ref().expect("polymer"),
+                n,
+                wi,
+                beta,
+                &k0,
+            ));
         }
         let g_p = spec.g_p();
         let mut xy = Vec::new();
@@ -91,15 +107,29 @@ fn rest_1d(out: &mut CaseOutcome, heads: &mut Vec<String>, tier: Tier) {
                 kmax = c.u.iter().map(|u| u.abs()).fold(kmax, f64::max);
             }
             let txy = tau_col(&f, 2);
-            cell_spread = cell_spread.max(txy.iter().map(|v| (v - txy[0]).abs()).fold(0.0, f64::max));
+            cell_spread =
+                cell_spread.max(txy.iter().map(|v| (v - txy[0]).abs()).fold(0.0, f64::max));
             xy.push(txy[0] / g_p);
             xx.push(f.tau[0][0] / g_p);
             se.push(f.tau[0][3] / g_p);
         }
-        (m, xy, xx, se, differing, maxd, kmax, cell_spread, dt_hat, g_p)
+        (
+            m,
+            xy,
+            xx,
+            se,
+            differing,
+            maxd,
+            kmax,
+            cell_spread,
+            dt_hat,
+            g_p,
+        )
     });
     let mut rows: Vec<Vec<f64>> = vec![Vec::new(); 9];
-    for (k, (m, xy, xx, se, differing, maxd, kmax, spread, dt_hat, g_p)) in res.into_iter().enumerate() {
+    for (k, (m, xy, xx, se, differing, maxd, kmax, spread, dt_hat, g_p)) in
+        res.into_iter().enumerate()
+    {
         let lab = format!("1-D at rest, {}", m.label());
         let ns = (m.beads - 1) as f64;
         let (v1, vxx) = variances(&m.spring);
@@ -118,17 +148,42 @@ fn rest_1d(out: &mut CaseOutcome, heads: &mut Vec<String>, tier: Tier) {
         let std_xy = sd.se * kk.sqrt();
         let mean_xx = MeanSe::from_samples(&xx);
         let mean_se = MeanSe::from_samples(&se);
-        out.checks.push(Check::abs(format!("{lab}: (cell, sample) pairs whose fields differ from cell 0 (bitwise)"), differing as f64, 0.0, 0.0));
-        out.checks.push(Check::abs(format!("{lab}: max |u|, |kappa| at rest"), kmax, 0.0, 0.0));
-        out.checks.push(Check::abs(format!("{lab}: max over samples of tau_p,xy spread across cells"), spread, 0.0, 0.0));
+        out.checks.push(Check::abs(
+            format!("{lab}: (cell, sample) pairs whose fields differ from cell 0 (bitwise)"),
+            differing as f64,
+            0.0,
+            0.0,
+        ));
+        out.checks.push(Check::abs(
+            format!("{lab}: max |u|, |kappa| at rest"),
+            kmax,
+            0.0,
+            0.0,
+        ));
+        out.checks.push(Check::abs(
+            format!("{lab}: max over samples of tau_p,xy spread across cells"),
+            spread,
+            0.0,
+            0.0,
+        ));
         out.checks.push(Check::abs(
             format!("{lab}: std over time of tau_p,xy/G_p vs sqrt((M-1)Var1/N_f)"),
             std_xy,
             sigma,
             4.0 * sigma / (2.0 * (kk - 1.0)).sqrt() + fac * rel_sd_bias.abs() * sigma,
         ));
-        out.checks.push(Check::abs(format!("{lab}: time mean of tau_p,xy/G_p"), sd.mean, 0.0, 4.0 * sigma / kk.sqrt()));
-        out.checks.push(Check::abs(format!("{lab}: time mean of tau_p,xx/G_p"), mean_xx.mean, bias_xx, 4.0 * sigma_xx / kk.sqrt() + (fac - 1.0) * bias_xx.abs()));
+        out.checks.push(Check::abs(
+            format!("{lab}: time mean of tau_p,xy/G_p"),
+            sd.mean,
+            0.0,
+            4.0 * sigma / kk.sqrt(),
+        ));
+        out.checks.push(Check::abs(
+            format!("{lab}: time mean of tau_p,xx/G_p"),
+            mean_xx.mean,
+            bias_xx,
+            4.0 * sigma_xx / kk.sqrt() + (fac - 1.0) * bias_xx.abs(),
+        ));
         out.checks.push(Check::abs(
             format!("{lab}: mean reported ensemble SE of tau_p,xy/G_p vs sqrt((M-1)Var1/N_f)"),
             mean_se.mean,
@@ -139,7 +194,20 @@ fn rest_1d(out: &mut CaseOutcome, heads: &mut Vec<String>, tier: Tier) {
             "{lab}: std(tau_xy)/G_p {std_xy:.4} vs {sigma:.4}, fields bitwise identical: {} (max |dQ| {maxd:.1e})",
             differing == 0
         ));
-        for (c, v) in [k as f64, m.beads as f64, g_p, std_xy, sigma, sd.mean, mean_xx.mean, bias_xx, differing as f64].into_iter().enumerate() {
+        for (c, v) in [
+            k as f64,
+            m.beads as f64,
+            g_p,
+            std_xy,
+            sigma,
+            sd.mean,
+            mean_xx.mean,
+            bias_xx,
+            differing as f64,
+        ]
+        .into_iter()
+        .enumerate()
+        {
             rows[c].push(v);
         }
         let _ = mean_xx.se;
@@ -182,14 +250,20 @@ fn sph_rest_system(spec: &Spec) -> (SphSystem, f64) {
             particles.vx_mut()[i] = 0.0;
         }
     }
-    let walls = WallSet { top_speed: 0.0, ..*sys.walls() };
-    let rest = SphSystem::new(particles, walls, *sys.params(), sys.lx(), *sys.guard()).expect("rest system");
+    let walls = WallSet {
+        top_speed: 0.0,
+        ..*sys.walls()
+    };
+    let rest = SphSystem::new(particles, walls, *sys.params(), sys.lx(), *sys.guard())
+        .expect("rest system");
     (rest, sim.dt())
 }
 
 fn sph_kappa(sys: &SphSystem) -> Vec<Mat3> {
     let p = sys.particles();
-    (0..p.fluid_count()).map(|i| kappa2(p.kxx()[i], p.kxy()[i], p.kyx()[i], p.kyy()[i])).collect()
+    (0..p.fluid_count())
+        .map(|i| kappa2(p.kxx()[i], p.kxy()[i], p.kyx()[i], p.kyy()[i]))
+        .collect()
 }
 
 /// SPH at rest: all particles' fields stay identical; SPH Couette: particles of one row agree
@@ -206,15 +280,34 @@ fn sph_checks(out: &mut CaseOutcome, heads: &mut Vec<String>, tier: Tier) {
     let (mut sys, dt) = sph_rest_system(&spec);
     let sc = spec.scene();
     let p = sc.polymer.as_ref().expect("polymer");
-    let mut pc = PolymerCoupling::new(p, sys.particles().fluid_count(), spec.wi, spec.beta, &sph_kappa(&sys));
+    let mut pc = PolymerCoupling::new(
+        p,
+        sys.particles().fluid_count(),
+        spec.wi,
+        spec.beta,
+        &sph_kappa(&sys),
+    );
     let mut kmax = 0.0f64;
     let mut vmax = 0.0f64;
     for _ in 0..steps {
         sys.step(dt).expect("SPH rest step");
         let k = sph_kappa(&sys);
-        kmax = k.iter().map(|k| k[0][1].abs().max(k[0][0].abs()).max(k[1][0].abs()).max(k[1][1].abs())).fold(kmax, f64::max);
+        kmax = k
+            .iter()
+            .map(|k| {
+                k[0][1]
+                    .abs()
+                    .max(k[0][0].abs())
+                    .max(k[1][0].abs())
+                    .max(k[1][1].abs())
+            })
+            .fold(kmax, f64::max);
         let pp = sys.particles();
-        vmax = pp.vx()[..pp.fluid_count()].iter().chain(&pp.vy()[..pp.fluid_count()]).map(|v| v.abs()).fold(vmax, f64::max);
+        vmax = pp.vx()[..pp.fluid_count()]
+            .iter()
+            .chain(&pp.vy()[..pp.fluid_count()])
+            .map(|v| v.abs())
+            .fold(vmax, f64::max);
         if pc.after_flow_step(&k, dt).expect("polymer step") {
             let s = pc.stress_components();
             let nfl = sys.particles().fluid_count();
@@ -257,18 +350,31 @@ fn sph_checks(out: &mut CaseOutcome, heads: &mut Vec<String>, tier: Tier) {
     let mut spread_k = 0.0f64;
     let mut tau_scale = 0.0f64;
     run_sampled(&spec, &[t_c], |run, _, _| {
-        if let ChannelRun::Sph { sim, polymer: Some(pc) } = run {
+        if let ChannelRun::Sph {
+            sim,
+            polymer: Some(pc),
+        } = run
+        {
             let ys = sim.particles().y();
             let k = sim.kappa();
             let st = pc.stress_components();
             let rows = n;
             for b in 0..rows {
-                let members: Vec<usize> = (0..sim.fluid_count()).filter(|&i| ((ys[i] * rows as f64).floor().max(0.0) as usize).min(rows - 1) == b).collect();
+                let members: Vec<usize> = (0..sim.fluid_count())
+                    .filter(|&i| {
+                        ((ys[i] * rows as f64).floor().max(0.0) as usize).min(rows - 1) == b
+                    })
+                    .collect();
                 let p0 = members[0];
                 let (x0, y0, z0) = pc.fields.point(p0);
                 for &p in &members[1..] {
                     let (x, y, z) = pc.fields.point(p);
-                    for (a, c) in x.iter().chain(y).chain(z).zip(x0.iter().chain(y0).chain(z0)) {
+                    for (a, c) in x
+                        .iter()
+                        .chain(y)
+                        .chain(z)
+                        .zip(x0.iter().chain(y0).chain(z0))
+                    {
                         spread_q = spread_q.max((a - c).abs());
                     }
                     spread_t = spread_t.max((st[p][2] - st[p0][2]).abs());
@@ -278,8 +384,18 @@ fn sph_checks(out: &mut CaseOutcome, heads: &mut Vec<String>, tier: Tier) {
             }
         }
     });
-    out.checks.push(Check::abs(format!("SPH Couette t={t_c}: max |Q_p - Q_row| within rows [sqrt(kT/H)]"), spread_q, 0.0, 1e-8));
-    out.checks.push(Check::abs(format!("SPH Couette t={t_c}: max |tau_p,xy(p) - tau_p,xy(row)| / max |tau_p,xy|"), spread_t / tau_scale, 0.0, 1e-8));
+    out.checks.push(Check::abs(
+        format!("SPH Couette t={t_c}: max |Q_p - Q_row| within rows [sqrt(kT/H)]"),
+        spread_q,
+        0.0,
+        1e-8,
+    ));
+    out.checks.push(Check::abs(
+        format!("SPH Couette t={t_c}: max |tau_p,xy(p) - tau_p,xy(row)| / max |tau_p,xy|"),
+        spread_t / tau_scale,
+        0.0,
+        1e-8,
+    ));
     heads.push(format!("SPH Couette rows: max |dQ| {spread_q:.1e}, max |d tau_xy| {spread_t:.1e}, max |d kappa_xy| {spread_k:.1e}"));
     out.tables.push(table(
         "sph_couette_rows",

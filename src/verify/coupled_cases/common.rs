@@ -22,10 +22,16 @@ pub struct Model {
 
 impl Model {
     pub const fn hookean(beads: usize) -> Self {
-        Model { spring: Spring::Hookean, beads }
+        Model {
+            spring: Spring::Hookean,
+            beads,
+        }
     }
     pub const fn fene(b: f64, beads: usize) -> Self {
-        Model { spring: Spring::Fene { b }, beads }
+        Model {
+            spring: Spring::Fene { b },
+            beads,
+        }
     }
     /// C = (M² − 1)/3 · b/(b + 5) (b → ∞ for Hookean): the true zero-shear factor.
     pub fn c_true(&self) -> f64 {
@@ -103,7 +109,16 @@ pub struct Spec {
 impl Spec {
     /// A polymer channel scene with the defaults of this suite (dumbbell scale, seed 1).
     #[allow(clippy::too_many_arguments)]
-    pub fn polymer(kind: &'static str, solver: &'static str, n: usize, re: f64, wi: f64, beta: f64, model: Model, fields: usize) -> Self {
+    pub fn polymer(
+        kind: &'static str,
+        solver: &'static str,
+        n: usize,
+        re: f64,
+        wi: f64,
+        beta: f64,
+        model: Model,
+        fields: usize,
+    ) -> Self {
         Spec {
             kind,
             solver,
@@ -214,7 +229,11 @@ pub fn advance(run: &mut ChannelRun, t: f64, spec: &Spec) {
 
 /// Run `spec`, calling `at(run, scene, i)` when the time first reaches `times[i]`.
 /// Returns the wall time (s).
-pub fn run_sampled(spec: &Spec, times: &[f64], mut at: impl FnMut(&ChannelRun, &ChannelScene, usize)) -> f64 {
+pub fn run_sampled(
+    spec: &Spec,
+    times: &[f64],
+    mut at: impl FnMut(&ChannelRun, &ChannelScene, usize),
+) -> f64 {
     let sc = spec.scene();
     let start = Instant::now();
     let mut run = new_run(&sc, spec);
@@ -223,23 +242,6 @@ pub fn run_sampled(spec: &Spec, times: &[f64], mut at: impl FnMut(&ChannelRun, &
         at(&run, &sc, i);
     }
     start.elapsed().as_secs_f64()
-}
-
-/// Linear interpolation of `v(y)` at `at` between bin centres (end values outside).
-pub fn interp(y: &[f64], v: &[f64], at: f64) -> f64 {
-    let n = y.len();
-    if n == 1 || at <= y[0] {
-        return v[0];
-    }
-    if at >= y[n - 1] {
-        return v[n - 1];
-    }
-    let mut j = 0;
-    while y[j + 1] < at {
-        j += 1;
-    }
-    let w = (at - y[j]) / (y[j + 1] - y[j]);
-    v[j] * (1.0 - w) + v[j + 1] * w
 }
 
 /// Quadratic (3-point Lagrange) interpolation weights `[(index, weight)]` at `at` on the
@@ -298,16 +300,6 @@ pub fn tau_col(f: &Frame, k: usize) -> Vec<f64> {
     f.tau.iter().map(|a| a[k]).collect()
 }
 
-/// u at `y` from a frame.
-pub fn u_at(f: &Frame, y: f64) -> f64 {
-    interp(&f.y, &f.u, y)
-}
-
-/// τ_p,xy at `y` from a frame.
-pub fn txy_at(f: &Frame, y: f64) -> f64 {
-    interp(&f.y, &tau_col(f, 2), y)
-}
-
 /// Run `f` for every seed in parallel (each replica is independent and deterministic).
 pub fn replicas<T: Send>(seeds: &[u64], f: impl Fn(u64) -> T + Sync + Send) -> Vec<T> {
     seeds.par_iter().map(|&s| f(s)).collect()
@@ -334,7 +326,11 @@ pub fn control_variate(s: &[f64], d_all: &[f64]) -> MeanSe {
     let var_a = sample_var(&a);
     let var_d = sample_var(d_all);
     let var = var_a / rs as f64 + (rd - rs) as f64 * var_d / (rd as f64 * rd as f64);
-    MeanSe { mean, se: var.sqrt(), n: rs }
+    MeanSe {
+        mean,
+        se: var.sqrt(),
+        n: rs,
+    }
 }
 
 /// Unbiased sample variance (NaN for fewer than 2 samples).
@@ -376,7 +372,9 @@ pub fn per_field(pc: &PolymerCoupling, p: usize) -> Vec<[f64; 3]> {
 /// weights over the bins/cells at `y`) of per-field values, SPH bins averaging their particles.
 /// Returns `fields` rows of [xx, yy, xy] in n k T.
 pub fn per_field_at(run: &ChannelRun, n_bins: usize, yq: f64) -> Vec<[f64; 3]> {
-    let ycent: Vec<f64> = (0..n_bins).map(|j| (j as f64 + 0.5) / n_bins as f64).collect();
+    let ycent: Vec<f64> = (0..n_bins)
+        .map(|j| (j as f64 + 0.5) / n_bins as f64)
+        .collect();
     let w = interp_weights(&ycent, yq);
     let pc = run.polymer().expect("polymer run");
     let nf = pc.fields.fields;
@@ -395,7 +393,9 @@ pub fn per_field_at(run: &ChannelRun, n_bins: usize, yq: f64) -> Vec<[f64; 3]> {
             let ys = sim.particles().y();
             for &(b, wb) in &w {
                 let members: Vec<usize> = (0..sim.fluid_count())
-                    .filter(|&i| ((ys[i] * n_bins as f64).floor().max(0.0) as usize).min(n_bins - 1) == b)
+                    .filter(|&i| {
+                        ((ys[i] * n_bins as f64).floor().max(0.0) as usize).min(n_bins - 1) == b
+                    })
                     .collect();
                 let inv = 1.0 / members.len().max(1) as f64;
                 for &i in &members {
@@ -438,7 +438,7 @@ pub fn newtonian_shear_rate(kind: &str, y: f64, t: f64, re: f64) -> f64 {
         "couette" => {
             for n in 1..=nmax {
                 let nf = n as f64;
-                let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
+                let sign = if n.is_multiple_of(2) { 1.0 } else { -1.0 };
                 s += sign * 2.0 * (nf * PI * y).cos() * (-nf * nf * decay).exp();
             }
             1.0 + s
@@ -486,11 +486,26 @@ pub struct DiscError {
 /// thickness at the time β·t. So the Newtonian error from t_from = β·t_first on measures the
 /// discretisation error of the same SPH operators on layers at least as thin as those of the
 /// viscoelastic comparison from t_first on, at the same resolution and Re.
-pub fn newtonian_error(kind: &'static str, solver: &'static str, n: usize, re: f64, t_from: f64, t_to: f64, probes: &[f64]) -> DiscError {
+pub fn newtonian_error(
+    kind: &'static str,
+    solver: &'static str,
+    n: usize,
+    re: f64,
+    t_from: f64,
+    t_to: f64,
+    probes: &[f64],
+) -> DiscError {
     let mut spec = Spec::newtonian(kind, solver, n, re);
-    let times: Vec<f64> = [1.0, 1.5, 2.0, 3.0, 5.0, 10.0, 20.0].iter().map(|m| m * t_from).filter(|&t| t <= t_to * (1.0 + 1e-9)).collect();
+    let times: Vec<f64> = [1.0, 1.5, 2.0, 3.0, 5.0, 10.0, 20.0]
+        .iter()
+        .map(|m| m * t_from)
+        .filter(|&t| t <= t_to * (1.0 + 1e-9))
+        .collect();
     spec.t_end = *times.last().expect("times");
-    let mut e = DiscError { t_from, ..Default::default() };
+    let mut e = DiscError {
+        t_from,
+        ..Default::default()
+    };
     let wall_exact = |t: f64, top: bool| -> f64 {
         let y = if top { 1.0 } else { 0.0 };
         newtonian_shear_rate(kind, y, t, re)
@@ -501,7 +516,8 @@ pub fn newtonian_error(kind: &'static str, solver: &'static str, n: usize, re: f
         match run {
             ChannelRun::OneD(c) => {
                 for (j, u) in c.u.iter().enumerate() {
-                    e.u = e.u.max((u - newtonian_velocity(kind, j as f64 * c.dy, t, re)).abs());
+                    e.u =
+                        e.u.max((u - newtonian_velocity(kind, j as f64 * c.dy, t, re)).abs());
                 }
             }
             ChannelRun::Sph { .. } => {
@@ -511,15 +527,21 @@ pub fn newtonian_error(kind: &'static str, solver: &'static str, n: usize, re: f
             }
         }
         for &yp in probes {
-            e.u = e.u.max((probe_u(run, &f, yp) - newtonian_velocity(kind, yp, t, re)).abs());
+            e.u =
+                e.u.max((probe_u(run, &f, yp) - newtonian_velocity(kind, yp, t, re)).abs());
         }
-        e.wall = e.wall.max((f.wall.0 - wall_exact(t, false)).abs()).max((f.wall.1 - wall_exact(t, true)).abs());
+        e.wall = e
+            .wall
+            .max((f.wall.0 - wall_exact(t, false)).abs())
+            .max((f.wall.1 - wall_exact(t, true)).abs());
         let mut kb = Vec::new();
         match run {
             ChannelRun::OneD(c) => {
                 for (j, k) in c.kappa().iter().enumerate() {
                     let y = (j as f64 + 0.5) * c.dy;
-                    e.kappa = e.kappa.max((k[0][1] - newtonian_shear_rate(kind, y, t, re)).abs());
+                    e.kappa = e
+                        .kappa
+                        .max((k[0][1] - newtonian_shear_rate(kind, y, t, re)).abs());
                     kb.push(k[0][1]);
                 }
             }
@@ -528,22 +550,26 @@ pub fn newtonian_error(kind: &'static str, solver: &'static str, n: usize, re: f
                 let ys = sim.particles().y();
                 let mut sum = vec![0.0; n];
                 let mut cnt = vec![0usize; n];
-                for i in 0..sim.fluid_count() {
-                    let b = ((ys[i] * n as f64).floor().max(0.0) as usize).min(n - 1);
-                    sum[b] += k.xy[i];
+                for (&y, &kxy) in ys.iter().zip(k.xy).take(sim.fluid_count()) {
+                    let b = ((y * n as f64).floor().max(0.0) as usize).min(n - 1);
+                    sum[b] += kxy;
                     cnt[b] += 1;
                 }
                 for b in 0..n {
                     let y = (b as f64 + 0.5) / n as f64;
                     let k = sum[b] / cnt[b].max(1) as f64;
-                    e.kappa = e.kappa.max((k - newtonian_shear_rate(kind, y, t, re)).abs());
+                    e.kappa = e
+                        .kappa
+                        .max((k - newtonian_shear_rate(kind, y, t, re)).abs());
                     kb.push(k);
                 }
             }
         }
         let yc: Vec<f64> = (0..n).map(|j| (j as f64 + 0.5) / n as f64).collect();
         for &yp in probes {
-            e.kappa_probe = e.kappa_probe.max((qinterp(&yc, &kb, yp) - newtonian_shear_rate(kind, yp, t, re)).abs());
+            e.kappa_probe = e
+                .kappa_probe
+                .max((qinterp(&yc, &kb, yp) - newtonian_shear_rate(kind, yp, t, re)).abs());
         }
     });
     e
@@ -555,21 +581,46 @@ pub fn newtonian_error(kind: &'static str, solver: &'static str, n: usize, re: f
 
 /// A points-with-error-bars series (yerr = 1 SE; drawn as ±2 SE).
 pub fn points(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, se: Vec<f64>) -> Series {
-    Series { label: label.into(), x, y, yerr: Some(se), style: Style::Points }
+    Series {
+        label: label.into(),
+        x,
+        y,
+        yerr: Some(se),
+        style: Style::Points,
+    }
 }
 
 /// A reference line.
 pub fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Series {
-    Series { label: label.into(), x, y, yerr: None, style: Style::Line }
+    Series {
+        label: label.into(),
+        x,
+        y,
+        yerr: None,
+        style: Style::Line,
+    }
 }
 
 /// A dashed line.
 pub fn dashed(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Series {
-    Series { label: label.into(), x, y, yerr: None, style: Style::Dashed }
+    Series {
+        label: label.into(),
+        x,
+        y,
+        yerr: None,
+        style: Style::Dashed,
+    }
 }
 
 /// A figure (linear axes unless `log`).
-pub fn figure(name: impl Into<String>, title: impl Into<String>, x_label: &str, y_label: &str, log: bool, series: Vec<Series>) -> Figure {
+pub fn figure(
+    name: impl Into<String>,
+    title: impl Into<String>,
+    x_label: &str,
+    y_label: &str,
+    log: bool,
+    series: Vec<Series>,
+) -> Figure {
     Figure {
         name: name.into(),
         title: title.into(),
@@ -584,8 +635,18 @@ pub fn figure(name: impl Into<String>, title: impl Into<String>, x_label: &str, 
 /// A table from named columns (all the same length).
 pub fn table(name: impl Into<String>, cols: Vec<(String, Vec<f64>)>) -> Table {
     let n = cols.iter().map(|c| c.1.len()).max().unwrap_or(0);
-    let rows = (0..n).map(|i| cols.iter().map(|c| c.1.get(i).copied().unwrap_or(f64::NAN)).collect()).collect();
-    Table { name: name.into(), header: cols.iter().map(|c| c.0.clone()).collect(), rows }
+    let rows = (0..n)
+        .map(|i| {
+            cols.iter()
+                .map(|c| c.1.get(i).copied().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    Table {
+        name: name.into(),
+        header: cols.iter().map(|c| c.0.clone()).collect(),
+        rows,
+    }
 }
 
 /// `(name, values)` column helper.
@@ -611,4 +672,88 @@ pub fn sample_times(fine: f64, t_fine: f64, coarse: f64, t_end: f64) -> Vec<f64>
 /// Whether `t` is (to 1e-9) one of `marks`.
 pub fn is_mark(t: f64, marks: &[f64]) -> bool {
     marks.iter().any(|m| (m - t).abs() < 1e-9)
+}
+
+// ---------------------------------------------------------------------------------------
+// SPH polymer-stress divergence error (the operator a Newtonian run does not exercise).
+// ---------------------------------------------------------------------------------------
+
+/// Velocity error bound from SPH's ∇·τ_p operator (symmetric SPH sum, wall particles by the
+/// mirror rule) on the steady polymer stress of a channel flow, at `n` across.
+///
+/// Measured deterministically: on the initial lattice (v = 0, ρ = ρ₀, p = 0, so the only
+/// acceleration besides the body force is ∇·τ_p/ρ₀) the fluid particles get the steady
+/// linear-viscosity stress τ_xy(y) = (η_p/η_tot)·u_N'(y) of the flow (Poiseuille:
+/// u_N' = 4 − 8y; Couette: uniform 1), the walls their mirror values, and `compute_rates`
+/// gives the force density; its error δf(y) against the exact ∂τ_xy/∂y is turned into a
+/// steady velocity error through η_tot δu'' = −δf, δu(0) = δu(1) = 0 (Green's function,
+/// midpoint sums over the rows). Returns max over `probes` of |δu|, for |u| ≤ U = 1.
+pub fn sph_divergence_error(
+    kind: &'static str,
+    n: usize,
+    re: f64,
+    beta: f64,
+    ratio: f64,
+    probes: &[f64],
+) -> f64 {
+    use crate::sph::equations::{compute_rates, Rates};
+    // Walls at rest (the Poiseuille set-up) whatever the flow, so that no viscous force acts
+    // on the lattice at rest; the body force is subtracted.
+    let mut spec = Spec::newtonian("poiseuille", "sph", n, re);
+    spec.t_end = 1.0;
+    let sc = spec.scene();
+    let mut sim =
+        crate::sph::ChannelSim::new(&crate::scene::channel::sph_config(&sc)).expect("SPH set-up");
+    let eta_p = (1.0 - beta) * ratio;
+    let eta_t = beta + eta_p;
+    let (tau, slope): (Box<dyn Fn(f64) -> f64>, f64) = match kind {
+        "couette" => (Box::new(move |_y| eta_p / eta_t), 0.0),
+        _ => (
+            Box::new(move |y| eta_p / eta_t * (4.0 - 8.0 * y)),
+            -8.0 * eta_p / eta_t,
+        ),
+    };
+    let ys: Vec<f64> = sim.particles().y()[..sim.fluid_count()].to_vec();
+    {
+        let t = sim.tau_mut();
+        for (i, &y) in ys.iter().enumerate() {
+            t.xy[i] = tau(y);
+            t.xx[i] = 0.0;
+            t.yy[i] = 0.0;
+        }
+    }
+    sim.sync_wall_tau().expect("mirror");
+    let sys = sim.system();
+    let mut rates = Rates::new();
+    compute_rates(
+        sys.particles(),
+        sys.neighbors(),
+        sys.walls(),
+        sys.params(),
+        &mut rates,
+    );
+    let rho0 = sys.params().rho0;
+    let g = sys.params().body_force[0];
+    let mut df = vec![0.0; n];
+    let mut cnt = vec![0usize; n];
+    for (i, &y) in ys.iter().enumerate() {
+        let b = ((y * n as f64).floor().max(0.0) as usize).min(n - 1);
+        df[b] += rho0 * (rates.rows[i].ax - g) - slope;
+        cnt[b] += 1;
+    }
+    for b in 0..n {
+        df[b] /= cnt[b].max(1) as f64;
+    }
+    let h = 1.0 / n as f64;
+    let green = |y: f64, s: f64| if s < y { s * (1.0 - y) } else { y * (1.0 - s) };
+    probes
+        .iter()
+        .map(|&yp| {
+            let du: f64 = (0..n)
+                .map(|b| green(yp, (b as f64 + 0.5) * h) * df[b] * h)
+                .sum::<f64>()
+                / eta_t;
+            du.abs()
+        })
+        .fold(0.0, f64::max)
 }

@@ -9,7 +9,9 @@
 //! for τ_p from the per-field paired differences X_k(SPH) − X_k(1-D) (SE = sd_k/√N_f, the
 //! fields being independent chains), for u (no per-field form) from the spread over seeds
 //! of the per-seed differences. What remains is the discretisation difference, bounded by
-//! 2 × (ε_SPH + ε_1D), the two solvers' measured Newtonian start-up errors.
+//! 2 × (ε_SPH + ε_div + ε_1D) × max(1, |u|): the two solvers' measured Newtonian start-up
+//! errors plus the measured error of SPH's ∇·τ_p operator on the steady stress shape
+//! (`common::sph_divergence_error`), scaled by the velocity magnitude (Newtonian |u| ≤ 1).
 
 use super::common::*;
 use super::startup::SAFETY;
@@ -21,7 +23,12 @@ use crate::verify::{CaseOutcome, Check, Tier};
 
 /// The FENE models of the issue: dumbbells b = 10, 50 and chains M = 3, 5 (b = 10 per spring).
 pub fn models() -> Vec<Model> {
-    vec![Model::fene(10.0, 2), Model::fene(50.0, 2), Model::fene(10.0, 3), Model::fene(10.0, 5)]
+    vec![
+        Model::fene(10.0, 2),
+        Model::fene(50.0, 2),
+        Model::fene(10.0, 3),
+        Model::fene(10.0, 5),
+    ]
 }
 
 /// One channel flow of the comparison.
@@ -36,9 +43,23 @@ struct Flow {
 
 fn flows() -> Vec<Flow> {
     vec![
-        Flow { kind: "couette", re: 0.1, wi: 1.0, beta: 0.1, u_probes: vec![0.25, 0.5, 0.75], tau_probe: 0.5 },
+        Flow {
+            kind: "couette",
+            re: 0.1,
+            wi: 1.0,
+            beta: 0.1,
+            u_probes: vec![0.25, 0.5, 0.75],
+            tau_probe: 0.5,
+        },
         // β = 0.5: at β = 0.1 the SPH Poiseuille run is tensile-unstable (see the report).
-        Flow { kind: "poiseuille", re: 0.1, wi: 1.0, beta: 0.5, u_probes: vec![0.5, 0.25], tau_probe: 0.25 },
+        Flow {
+            kind: "poiseuille",
+            re: 0.1,
+            wi: 1.0,
+            beta: 0.5,
+            u_probes: vec![0.5, 0.25],
+            tau_probe: 0.25,
+        },
     ]
 }
 
@@ -54,7 +75,11 @@ fn record(spec: &Spec, times: &[f64], flow: &Flow) -> Vec<Rec> {
     let mut out = Vec::new();
     run_sampled(spec, times, |run, sc, _| {
         let f = run.frame(sc, spec.n);
-        out.push(Rec { t: f.t, u: flow.u_probes.iter().map(|&y| probe_u(run, &f, y)).collect(), fields: per_field_at(run, spec.n, flow.tau_probe) });
+        out.push(Rec {
+            t: f.t,
+            u: flow.u_probes.iter().map(|&y| probe_u(run, &f, y)).collect(),
+            fields: per_field_at(run, spec.n, flow.tau_probe),
+        });
     });
     out
 }
@@ -63,18 +88,24 @@ fn record(spec: &Spec, times: &[f64], flow: &Flow) -> Vec<Rec> {
 pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
     let mut out = CaseOutcome::default();
     let (n, nf, seeds, sub, t_end): (usize, usize, u64, usize, f64) = match tier {
-        Tier::Quick => (10, 100, 3, 40, 0.5),
+        Tier::Quick => (12, 100, 3, 40, 0.5),
         Tier::Full => (16, 250, 3, 20, 2.0),
     };
     let times: Vec<f64> = sample_times(0.025, 0.5, 0.25, t_end);
     let marks = [0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 1.0, 1.5, 2.0];
     let mut heads = Vec::new();
     for flow in flows() {
-        let probes: Vec<f64> = flow.u_probes.iter().cloned().chain([flow.tau_probe]).collect();
+        let probes: Vec<f64> = flow
+            .u_probes
+            .iter()
+            .cloned()
+            .chain([flow.tau_probe])
+            .collect();
         let t_from = flow.beta * marks[0];
         let e_s = newtonian_error(flow.kind, "sph", n, flow.re, t_from, t_end, &probes);
         let e_d = newtonian_error(flow.kind, "channel_1d", n, flow.re, t_from, t_end, &probes);
         let mut worst = (0.0f64, String::new());
+        let mut last_div = 0.0;
         for m in models() {
             let mut base = Spec::polymer(flow.kind, "sph", n, flow.re, flow.wi, flow.beta, m, nf);
             base.substeps = sub;
@@ -83,6 +114,10 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
             base.dt = Some(dt);
             let g_p = base.g_p();
             let ratio = m.c_true() / base.scale.c_used(&m);
+            // SPH ∇·τ_p operator error on the steady stress shape (see common).
+            let e_div =
+                sph_divergence_error(flow.kind, n, flow.re, flow.beta, ratio, &flow.u_probes);
+            last_div = e_div;
             let seed_list: Vec<u64> = (1..=seeds).collect();
             let recs: Vec<(Vec<Rec>, Vec<Rec>)> = replicas(&seed_list, |s| {
                 let ss = base.clone().with_seed(s);
@@ -94,40 +129,66 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
             let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 1 + 4 * (flow.u_probes.len() + 1)];
             for (i, &nominal) in times.iter().enumerate() {
                 let t = recs[0].0[i].t;
-                assert!(recs.iter().all(|r| (r.0[i].t - t).abs() < 1e-12 && (r.1[i].t - t).abs() < 1e-12), "SPH and 1-D sample the same times");
+                assert!(
+                    recs.iter()
+                        .all(|r| (r.0[i].t - t).abs() < 1e-12 && (r.1[i].t - t).abs() < 1e-12),
+                    "SPH and 1-D sample the same times"
+                );
                 cols[0].push(t);
                 let mut c = 1;
                 for (q, &yp) in flow.u_probes.iter().enumerate() {
                     let d: Vec<f64> = recs.iter().map(|r| r.0[i].u[q] - r.1[i].u[q]).collect();
                     let md = MeanSe::from_samples(&d);
                     let us = recs.iter().map(|r| r.0[i].u[q]).sum::<f64>() / seeds as f64;
-                    let tol = SAFETY * (e_s.u + e_d.u) + 4.0 * md.se;
+                    // the bound scales with the velocity magnitude (linear momentum equation)
+                    let tol = SAFETY * (e_s.u + e_div + e_d.u) * us.abs().max(1.0) + 4.0 * md.se;
                     for v in [us, us - md.mean, md.mean, tol] {
                         cols[c].push(v);
                         c += 1;
                     }
                     if is_mark(nominal, &marks) {
-                        out.checks.push(Check::abs(format!("{tag} t={t:.3}: u_SPH - u_1D at y={yp}"), md.mean, 0.0, tol));
+                        out.checks.push(Check::abs(
+                            format!("{tag} t={t:.3}: u_SPH - u_1D at y={yp}"),
+                            md.mean,
+                            0.0,
+                            tol,
+                        ));
                         if md.mean.abs() / tol > worst.0 {
                             worst = (md.mean.abs() / tol, format!("{tag} u(y={yp}) t={t:.2}"));
                         }
                     }
                 }
                 // τ_p,xy: per-field paired differences within each seed, then over seeds.
-                let per_seed: Vec<MeanSe> = recs.iter().map(|r| paired(&r.0[i].fields, &r.1[i].fields, 2)).collect();
+                let per_seed: Vec<MeanSe> = recs
+                    .iter()
+                    .map(|r| paired(&r.0[i].fields, &r.1[i].fields, 2))
+                    .collect();
                 let mean = per_seed.iter().map(|m| m.mean).sum::<f64>() / seeds as f64;
-                let se_fields = (per_seed.iter().map(|m| m.se * m.se).sum::<f64>()).sqrt() / seeds as f64;
-                let se_seeds = MeanSe::from_samples(&per_seed.iter().map(|m| m.mean).collect::<Vec<_>>()).se;
+                let se_fields =
+                    (per_seed.iter().map(|m| m.se * m.se).sum::<f64>()).sqrt() / seeds as f64;
+                let se_seeds =
+                    MeanSe::from_samples(&per_seed.iter().map(|m| m.mean).collect::<Vec<_>>()).se;
                 let se = g_p * se_fields.max(se_seeds);
                 let d = g_p * mean;
-                let ts = g_p * recs.iter().map(|r| field_mean(&r.0[i].fields, 2).mean).sum::<f64>() / seeds as f64;
-                let tol = SAFETY * (1.0 - flow.beta) * ratio * (e_s.kappa_probe + e_d.kappa_probe) + 4.0 * se;
+                let ts = g_p
+                    * recs
+                        .iter()
+                        .map(|r| field_mean(&r.0[i].fields, 2).mean)
+                        .sum::<f64>()
+                    / seeds as f64;
+                let tol = SAFETY * (1.0 - flow.beta) * ratio * (e_s.kappa_probe + e_d.kappa_probe)
+                    + 4.0 * se;
                 for v in [ts, ts - d, d, tol] {
                     cols[c].push(v);
                     c += 1;
                 }
                 if is_mark(nominal, &marks) {
-                    out.checks.push(Check::abs(format!("{tag} t={t:.3}: tau_p_xy SPH - 1D at y={}", flow.tau_probe), d, 0.0, tol));
+                    out.checks.push(Check::abs(
+                        format!("{tag} t={t:.3}: tau_p_xy SPH - 1D at y={}", flow.tau_probe),
+                        d,
+                        0.0,
+                        tol,
+                    ));
                     if d.abs() / tol > worst.0 {
                         worst = (d.abs() / tol, format!("{tag} tau t={t:.2}"));
                     }
@@ -135,14 +196,20 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
             }
             let mut named = vec![col("t [L/U]", cols[0].clone())];
             let mut c = 1;
-            let qn: Vec<String> = flow.u_probes.iter().map(|y| format!("u(y={y}) [U]")).chain([format!("tau_p_xy(y={}) [eta0 U/L]", flow.tau_probe)]).collect();
+            let qn: Vec<String> = flow
+                .u_probes
+                .iter()
+                .map(|y| format!("u(y={y}) [U]"))
+                .chain([format!("tau_p_xy(y={}) [eta0 U/L]", flow.tau_probe)])
+                .collect();
             for q in &qn {
                 for what in ["SPH", "1D", "SPH-1D", "tol"] {
                     named.push(col(format!("{q} {what}"), cols[c].clone()));
                     c += 1;
                 }
             }
-            out.tables.push(table(format!("fene_sph_vs_1d_{tag}"), named));
+            out.tables
+                .push(table(format!("fene_sph_vs_1d_{tag}"), named));
             // Figure: SPH and 1-D τ_p,xy(t) at the probe, and u at the first probe.
             let tcol = cols[0].clone();
             let nu = flow.u_probes.len();
@@ -162,8 +229,8 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
             ));
         }
         heads.push(format!(
-            "{}: worst |SPH-1D|/tol {:.2} ({}); eps_u SPH {:.1e} 1D {:.1e}, eps_kappa(probe) SPH {:.1e} 1D {:.1e}",
-            flow.kind, worst.0, worst.1, e_s.u, e_d.u, e_s.kappa_probe, e_d.kappa_probe
+            "{}: eps_div SPH (last model) {:.1e}; worst |SPH-1D|/tol {:.2} ({}); eps_u SPH {:.1e} 1D {:.1e}, eps_kappa(probe) SPH {:.1e} 1D {:.1e}",
+            flow.kind, last_div, worst.0, worst.1, e_s.u, e_d.u, e_s.kappa_probe, e_d.kappa_probe
         ));
     }
     out.headline = heads.join("; ");
@@ -172,13 +239,25 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
 
 /// The homogeneous scene text matching a 1-D Couette run: shear at rate Wi (λ_H units), step
 /// Δt_Q/Wi, same model, N_f and seed.
-fn homogeneous_scene(m: &Model, rate: f64, dt: f64, t_end: f64, nf: usize, seed: u64) -> HomogeneousScene {
+fn homogeneous_scene(
+    m: &Model,
+    rate: f64,
+    dt: f64,
+    t_end: f64,
+    nf: usize,
+    seed: u64,
+) -> HomogeneousScene {
     let mut s = format!("[scene]\nkind = \"homogeneous\"\nflow = \"shear\"\nrate = {rate:?}\nt_end = {t_end:?}\ndt = {dt:?}\noutput_interval = {t_end:?}\n\n[polymer]\n");
     match m.spring {
         crate::polymer::Spring::Hookean => s.push_str("spring = \"hookean\"\n"),
-        crate::polymer::Spring::Fene { b } => s.push_str(&format!("spring = \"fene\"\nb = {b:?}\n")),
+        crate::polymer::Spring::Fene { b } => {
+            s.push_str(&format!("spring = \"fene\"\nb = {b:?}\n"))
+        }
     }
-    s.push_str(&format!("beads = {}\nfields = {nf}\nintegrator = \"semi_implicit\"\nseed = {seed}\n", m.beads));
+    s.push_str(&format!(
+        "beads = {}\nfields = {nf}\nintegrator = \"semi_implicit\"\nseed = {seed}\n",
+        m.beads
+    ));
     match crate::scene::parse_scene(&s) {
         Ok(crate::scene::Scene::Homogeneous(h)) => h,
         other => panic!("homogeneous scene rejected: {:?}\n{s}", other.err()),
@@ -252,7 +331,11 @@ pub fn core_vs_homogeneous(tier: Tier) -> CaseOutcome {
                 for cell in [n / 2 - 1, n / 2] {
                     let cf = per_field(pc, cell);
                     let dxy = paired(&cf, &hf, 2);
-                    let dn1: Vec<f64> = cf.iter().zip(&hf).map(|(a, b)| (a[0] - a[1]) - (b[0] - b[1])).collect();
+                    let dn1: Vec<f64> = cf
+                        .iter()
+                        .zip(&hf)
+                        .map(|(a, b)| (a[0] - a[1]) - (b[0] - b[1]))
+                        .collect();
                     let dn1 = MeanSe::from_samples(&dn1);
                     let c1 = field_mean(&cf, 2);
                     let h1 = field_mean(&hf, 2);
@@ -303,19 +386,34 @@ pub fn core_vs_homogeneous(tier: Tier) -> CaseOutcome {
             let allowance = half[4].abs() * (-(end[0] - half[0]) / lam1).exp() + 2.0 * delta * s1;
             let tol = 4.0 * end[5] + allowance;
             out.checks.push(Check::abs(
-                format!("{} cell y={:.3} t={:.1}: tau_xy/G_p (1-D) - tau_xy (homogeneous) [nkT]", m.label(), end[1], end[0]),
+                format!(
+                    "{} cell y={:.3} t={:.1}: tau_xy/G_p (1-D) - tau_xy (homogeneous) [nkT]",
+                    m.label(),
+                    end[1],
+                    end[0]
+                ),
                 end[4],
                 0.0,
                 tol,
             ));
-            let allowance_n1 = half[7].abs() * (-(end[0] - half[0]) / lam1).exp() + 2.0 * delta * 4.0 * wi * s2;
+            let allowance_n1 =
+                half[7].abs() * (-(end[0] - half[0]) / lam1).exp() + 2.0 * delta * 4.0 * wi * s2;
             out.checks.push(Check::abs(
-                format!("{} cell y={:.3}: N1/G_p (1-D) - N1 (homogeneous) [nkT]", m.label(), end[1]),
+                format!(
+                    "{} cell y={:.3}: N1/G_p (1-D) - N1 (homogeneous) [nkT]",
+                    m.label(),
+                    end[1]
+                ),
                 end[7],
                 0.0,
                 4.0 * end[8] + allowance_n1,
             ));
-            out.checks.push(Check::abs(format!("{} cell y={:.3}: local Wi = Wi kappa_xy", m.label(), end[1]), end[9], wi, 1e-3));
+            out.checks.push(Check::abs(
+                format!("{} cell y={:.3}: local Wi = Wi kappa_xy", m.label(), end[1]),
+                end[9],
+                wi,
+                1e-3,
+            ));
             heads.push(format!(
                 "{} y={:.3}: tau/G_p {:.4} vs homogeneous {:.4} (paired diff {:+.1e} ± {:.1e}; unpaired SE {:.1e})",
                 m.label(),
@@ -326,7 +424,13 @@ pub fn core_vs_homogeneous(tier: Tier) -> CaseOutcome {
                 end[5],
                 end[6]
             ));
-            for (k, v) in [end[0], end[1], end[2], end[3], end[4], end[5], end[6], end[7], end[8], end[9], end[10], tol].into_iter().enumerate() {
+            for (k, v) in [
+                end[0], end[1], end[2], end[3], end[4], end[5], end[6], end[7], end[8], end[9],
+                end[10], tol,
+            ]
+            .into_iter()
+            .enumerate()
+            {
                 rows[k].push(v);
             }
         }

@@ -21,7 +21,14 @@ fn mol_at(run: &ChannelRun, n: usize, y: f64) -> [f64; 6] {
     let mut out = [0.0; 6];
     let mut add = |p: usize, wt: f64| {
         let m = pc.molecular(p);
-        for (o, v) in out.iter_mut().zip([m.stretch, m.stretch_se, m.orientation_angle, m.orientation_angle_se, m.thickness, m.thickness_se]) {
+        for (o, v) in out.iter_mut().zip([
+            m.stretch,
+            m.stretch_se,
+            m.orientation_angle,
+            m.orientation_angle_se,
+            m.thickness,
+            m.thickness_se,
+        ]) {
             *o += wt * v;
         }
     };
@@ -34,7 +41,9 @@ fn mol_at(run: &ChannelRun, n: usize, y: f64) -> [f64; 6] {
         ChannelRun::Sph { sim, .. } => {
             let ys = sim.particles().y();
             for &(b, wb) in &w {
-                let members: Vec<usize> = (0..sim.fluid_count()).filter(|&i| ((ys[i] * n as f64).floor().max(0.0) as usize).min(n - 1) == b).collect();
+                let members: Vec<usize> = (0..sim.fluid_count())
+                    .filter(|&i| ((ys[i] * n as f64).floor().max(0.0) as usize).min(n - 1) == b)
+                    .collect();
                 let inv = 1.0 / members.len().max(1) as f64;
                 for &i in &members {
                     add(i, wb * inv);
@@ -49,7 +58,11 @@ fn mol_at(run: &ChannelRun, n: usize, y: f64) -> [f64; 6] {
 fn max_ratio(run: &ChannelRun, b: f64) -> f64 {
     let pc = run.polymer().expect("polymer");
     let (x, y, z) = (&pc.fields.qx, &pc.fields.qy, &pc.fields.qz);
-    x.iter().zip(y).zip(z).map(|((a, c), d)| ((a * a + c * c + d * d) / b).sqrt()).fold(0.0, f64::max)
+    x.iter()
+        .zip(y)
+        .zip(z)
+        .map(|((a, c), d)| ((a * a + c * c + d * d) / b).sqrt())
+        .fold(0.0, f64::max)
 }
 
 /// Per-run time series at y = 0.5: t, stretch, SE, angle, SE, thickness, SE; plus the max
@@ -65,7 +78,14 @@ struct MolSeries {
 }
 
 fn mol_run(spec: &Spec, times: &[f64], eq_thickness: f64) -> MolSeries {
-    let mut s = MolSeries { t: Vec::new(), v: Vec::new(), max_stretch: 0.0, max_q_ratio: 0.0, last_all_z: 0.0, frame_mol_ok: true };
+    let mut s = MolSeries {
+        t: Vec::new(),
+        v: Vec::new(),
+        max_stretch: 0.0,
+        max_q_ratio: 0.0,
+        last_all_z: 0.0,
+        frame_mol_ok: true,
+    };
     let sc = spec.scene();
     let mut run = new_run(&sc, spec);
     let mut all_times = vec![0.0];
@@ -73,7 +93,8 @@ fn mol_run(spec: &Spec, times: &[f64], eq_thickness: f64) -> MolSeries {
     for (i, &t) in all_times.iter().enumerate() {
         advance(&mut run, t, spec);
         let f = run.frame(&sc, spec.n);
-        s.frame_mol_ok &= f.mol.len() == spec.n && f.mol.iter().all(|m| m.iter().all(|v| v.is_finite()));
+        s.frame_mol_ok &=
+            f.mol.len() == spec.n && f.mol.iter().all(|m| m.iter().all(|v| v.is_finite()));
         s.max_stretch = f.mol.iter().map(|m| m[0]).fold(s.max_stretch, f64::max);
         if let Spring::Fene { b } = spec.model.expect("polymer").spring {
             s.max_q_ratio = s.max_q_ratio.max(max_ratio(&run, b));
@@ -84,7 +105,9 @@ fn mol_run(spec: &Spec, times: &[f64], eq_thickness: f64) -> MolSeries {
             let pc = run.polymer().expect("polymer");
             for p in 0..pc.points() {
                 let m = pc.molecular(p);
-                s.last_all_z = s.last_all_z.max((m.thickness - eq_thickness).abs() / m.thickness_se);
+                s.last_all_z = s
+                    .last_all_z
+                    .max((m.thickness - eq_thickness).abs() / m.thickness_se);
             }
         }
     }
@@ -136,41 +159,88 @@ pub fn molecular(tier: Tier) -> CaseOutcome {
     for (m, s) in models.iter().zip(&series) {
         let lab = m.label();
         let eq = eq_thick(m);
-        out.checks.push(Check::abs(format!("{lab}: frame molecular columns present and finite (1 = yes)"), if s.frame_mol_ok { 1.0 } else { 0.0 }, 1.0, 0.0));
+        out.checks.push(Check::abs(
+            format!("{lab}: frame molecular columns present and finite (1 = yes)"),
+            if s.frame_mol_ok { 1.0 } else { 0.0 },
+            1.0,
+            0.0,
+        ));
         match m.spring {
             Spring::Hookean => {
                 // Thickness stays at equilibrium (semi-implicit bias on ⟨Q_y²⟩ at rest is
                 // −Δt̂ aₖ/8 ≤ 2e-3 relative here, well below 4 SE).
                 for (i, &t) in s.t.iter().enumerate() {
                     if i == 0 || is_mark(times[i - 1], &marks) {
-                        out.checks.push(Check::abs(format!("{lab} t={t:.2}: thickness at y=0.5 (equilibrium in shear)"), s.v[i][4], eq, 4.0 * s.v[i][5] + 2e-3 * eq));
+                        out.checks.push(Check::abs(
+                            format!("{lab} t={t:.2}: thickness at y=0.5 (equilibrium in shear)"),
+                            s.v[i][4],
+                            eq,
+                            4.0 * s.v[i][5] + 2e-3 * eq,
+                        ));
                     }
                 }
-                out.checks.push(Check::at_most(format!("{lab} t={t_end}: max over cells |thickness - eq|/SE"), s.last_all_z, 4.0, 0.0));
+                out.checks.push(Check::at_most(
+                    format!("{lab} t={t_end}: max over cells |thickness - eq|/SE"),
+                    s.last_all_z,
+                    4.0,
+                    0.0,
+                ));
             }
             Spring::Fene { b } => {
                 let l = (m.beads as f64 - 1.0) * b.sqrt();
                 let s_eq = (3.0 / ((m.beads as f64 - 1.0) * (b + 5.0))).sqrt();
                 let _ = l;
-                out.checks.push(Check::abs(format!("{lab} t=0: stretch (equilibrium sqrt(3/((M-1)(b+5))))"), s.v[0][0], s_eq, 4.0 * s.v[0][1]));
-                out.checks.push(Check::abs(format!("{lab} t=0: thickness (equilibrium)"), s.v[0][4], eq, 4.0 * s.v[0][5]));
-                out.checks.push(Check::at_most(format!("{lab}: max stretch over cells and times (< 1)"), s.max_stretch, 1.0 - 1e-12, 0.0));
-                out.checks.push(Check::at_most(format!("{lab}: max |Q_i|/sqrt(b) over all fields and times (< 1)"), s.max_q_ratio, 1.0 - 1e-12, 0.0));
+                out.checks.push(Check::abs(
+                    format!("{lab} t=0: stretch (equilibrium sqrt(3/((M-1)(b+5))))"),
+                    s.v[0][0],
+                    s_eq,
+                    4.0 * s.v[0][1],
+                ));
+                out.checks.push(Check::abs(
+                    format!("{lab} t=0: thickness (equilibrium)"),
+                    s.v[0][4],
+                    eq,
+                    4.0 * s.v[0][5],
+                ));
+                out.checks.push(Check::at_most(
+                    format!("{lab}: max stretch over cells and times (< 1)"),
+                    s.max_stretch,
+                    1.0 - 1e-12,
+                    0.0,
+                ));
+                out.checks.push(Check::at_most(
+                    format!("{lab}: max |Q_i|/sqrt(b) over all fields and times (< 1)"),
+                    s.max_q_ratio,
+                    1.0 - 1e-12,
+                    0.0,
+                ));
                 let last = s.v.last().expect("samples");
                 out.checks.push(Check::at_most(format!("{lab} t={t_end}: thickness does not exceed equilibrium (FENE thins in shear)"), last[4], eq, 4.0 * last[5]));
-                out.checks.push(Check::at_least(format!("{lab} t={t_end}: stretch grows in shear"), last[0], s_eq, 4.0 * last[1]));
-                heads.push(format!("{lab}: stretch {:.3} → {:.3}, angle {:.1}°, thickness {:.3} → {:.3}", s.v[0][0], last[0], last[2], s.v[0][4], last[4]));
+                if m.beads >= 3 {
+                    // significant growth (at M = 2, Wi = 1 the growth, ~6%, is below 4 SE at this N_f)
+                    out.checks.push(Check::at_least(format!("{lab} t={t_end}: stretch - 4 SE exceeds equilibrium (chains stretch in shear)"), last[0] - 4.0 * last[1], s_eq, 0.0));
+                }
+                heads.push(format!(
+                    "{lab}: stretch {:.3} → {:.3}, angle {:.1}°, thickness {:.3} → {:.3}",
+                    s.v[0][0], last[0], last[2], s.v[0][4], last[4]
+                ));
             }
         }
     }
     // FENE: the orientation angle at the end decreases with M (λ₁ grows like M², dumbbell scale).
-    let fene_last: Vec<f64> = series[beads.len()..].iter().map(|s| s.v.last().expect("samples")[2]).collect();
-    let fene_se: Vec<f64> = series[beads.len()..].iter().map(|s| s.v.last().expect("samples")[3]).collect();
+    let fene_last: Vec<f64> = series[beads.len()..]
+        .iter()
+        .map(|s| s.v.last().expect("samples")[2])
+        .collect();
+    let fene_se: Vec<f64> = series[beads.len()..]
+        .iter()
+        .map(|s| s.v.last().expect("samples")[3])
+        .collect();
     out.checks.push(Check::at_least(
-        format!("FENE b={b}: angle(M=2) - angle(M=10) at t={t_end} [deg] (more elastic, more aligned)"),
-        fene_last[0] - fene_last[3],
+        format!("FENE b={b}: angle(M=2) - angle(M=10) - 4 SE at t={t_end} [deg] (more elastic, more aligned)"),
+        fene_last[0] - fene_last[3] - 4.0 * (fene_se[0] + fene_se[3]),
         0.0,
-        4.0 * (fene_se[0] + fene_se[3]),
+        0.0,
     ));
     // Steady Hookean dumbbell orientation: tan 2χ = 1/Wi_local.
     {
@@ -198,24 +268,46 @@ pub fn molecular(tier: Tier) -> CaseOutcome {
             expected,
             4.0 * chi[3] + transient,
         ));
-        heads.push(format!("Hookean dumbbell steady: chi {:.2}° ± {:.2}° vs {:.2}° (Wi_local {wl:.5})", chi[2], chi[3], expected));
+        heads.push(format!(
+            "Hookean dumbbell steady: chi {:.2}° ± {:.2}° vs {:.2}° (Wi_local {wl:.5})",
+            chi[2], chi[3], expected
+        ));
     }
     // Figures and tables: stretch, angle, thickness vs t at y = 0.5 for M = 2, 3, 5, 10.
     for (kind_i, kind) in ["hookean", "fene10"].iter().enumerate() {
-        for (q, (qname, unit)) in [("stretch", "[-]"), ("orientation_angle", "[deg]"), ("thickness", "[sqrt(kT/H)]")].iter().enumerate() {
+        for (q, (qname, unit)) in [
+            ("stretch", "[-]"),
+            ("orientation_angle", "[deg]"),
+            ("thickness", "[sqrt(kT/H)]"),
+        ]
+        .iter()
+        .enumerate()
+        {
             let mut ser = Vec::new();
             for (bi, &mm) in beads.iter().enumerate() {
                 let s = &series[kind_i * beads.len() + bi];
                 let (t, v, e): (Vec<f64>, Vec<f64>, Vec<f64>) = if q == 1 {
                     // the angle is undefined at t = 0 (rest)
-                    (s.t[1..].to_vec(), s.v[1..].iter().map(|r| r[2]).collect(), s.v[1..].iter().map(|r| r[3]).collect())
+                    (
+                        s.t[1..].to_vec(),
+                        s.v[1..].iter().map(|r| r[2]).collect(),
+                        s.v[1..].iter().map(|r| r[3]).collect(),
+                    )
                 } else {
-                    (s.t.clone(), s.v.iter().map(|r| r[2 * q]).collect(), s.v.iter().map(|r| r[2 * q + 1]).collect())
+                    (
+                        s.t.clone(),
+                        s.v.iter().map(|r| r[2 * q]).collect(),
+                        s.v.iter().map(|r| r[2 * q + 1]).collect(),
+                    )
                 };
                 ser.push(points(format!("M={mm}"), t, v, e));
                 if q == 2 {
                     let eq = eq_thick(&models[kind_i * beads.len() + bi]);
-                    ser.push(line(format!("equilibrium M={mm}"), vec![0.0, t_end], vec![eq, eq]));
+                    ser.push(line(
+                        format!("equilibrium M={mm}"),
+                        vec![0.0, t_end],
+                        vec![eq, eq],
+                    ));
                 }
             }
             out.figures.push(figure(
@@ -238,10 +330,19 @@ pub fn molecular(tier: Tier) -> CaseOutcome {
                     col("t [L/U]", s.t.clone()),
                     col("stretch [-]", s.v.iter().map(|r| r[0]).collect()),
                     col("stretch_se [-]", s.v.iter().map(|r| r[1]).collect()),
-                    col("orientation_angle [deg]", s.v.iter().map(|r| r[2]).collect()),
-                    col("orientation_angle_se [deg]", s.v.iter().map(|r| r[3]).collect()),
+                    col(
+                        "orientation_angle [deg]",
+                        s.v.iter().map(|r| r[2]).collect(),
+                    ),
+                    col(
+                        "orientation_angle_se [deg]",
+                        s.v.iter().map(|r| r[3]).collect(),
+                    ),
                     col("thickness [sqrt(kT/H)]", s.v.iter().map(|r| r[4]).collect()),
-                    col("thickness_se [sqrt(kT/H)]", s.v.iter().map(|r| r[5]).collect()),
+                    col(
+                        "thickness_se [sqrt(kT/H)]",
+                        s.v.iter().map(|r| r[5]).collect(),
+                    ),
                 ],
             ));
         }
@@ -254,9 +355,24 @@ pub fn molecular(tier: Tier) -> CaseOutcome {
         spec.molecular = true;
         spec.t_end = 0.2;
         let s = mol_run(&spec, &[0.1, 0.2], eq_thick(&m));
-        out.checks.push(Check::abs("SPH FENE b=10 M=3: frame molecular columns present and finite (1 = yes)", if s.frame_mol_ok { 1.0 } else { 0.0 }, 1.0, 0.0));
-        out.checks.push(Check::at_most("SPH FENE b=10 M=3: max stretch (< 1)", s.max_stretch, 1.0 - 1e-12, 0.0));
-        out.checks.push(Check::at_most("SPH FENE b=10 M=3: max |Q_i|/sqrt(b) (< 1)", s.max_q_ratio, 1.0 - 1e-12, 0.0));
+        out.checks.push(Check::abs(
+            "SPH FENE b=10 M=3: frame molecular columns present and finite (1 = yes)",
+            if s.frame_mol_ok { 1.0 } else { 0.0 },
+            1.0,
+            0.0,
+        ));
+        out.checks.push(Check::at_most(
+            "SPH FENE b=10 M=3: max stretch (< 1)",
+            s.max_stretch,
+            1.0 - 1e-12,
+            0.0,
+        ));
+        out.checks.push(Check::at_most(
+            "SPH FENE b=10 M=3: max |Q_i|/sqrt(b) (< 1)",
+            s.max_q_ratio,
+            1.0 - 1e-12,
+            0.0,
+        ));
     }
     // history.csv of the real driver carries the molecular columns at the probes.
     {
@@ -270,9 +386,17 @@ pub fn molecular(tier: Tier) -> CaseOutcome {
         let res = crate::scene::channel::run(&sc, &dir, &mut crate::run::Silent);
         let header = std::fs::read_to_string(dir.join("history.csv")).unwrap_or_default();
         let first = header.lines().next().unwrap_or("").to_string();
-        let ok = res.is_ok() && ["stretch_y0.5", "orientation_angle_y0.5", "thickness_y0.5"].iter().all(|c| first.split(',').any(|h| h.trim() == *c));
+        let ok = res.is_ok()
+            && ["stretch_y0.5", "orientation_angle_y0.5", "thickness_y0.5"]
+                .iter()
+                .all(|c| first.split(',').any(|h| h.trim() == *c));
         let _ = std::fs::remove_dir_all(&dir);
-        out.checks.push(Check::abs("history.csv has stretch/orientation_angle/thickness probe columns (1 = yes)", if ok { 1.0 } else { 0.0 }, 1.0, 0.0));
+        out.checks.push(Check::abs(
+            "history.csv has stretch/orientation_angle/thickness probe columns (1 = yes)",
+            if ok { 1.0 } else { 0.0 },
+            1.0,
+            0.0,
+        ));
     }
     out.headline = heads.join("; ");
     out

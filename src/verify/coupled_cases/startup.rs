@@ -12,8 +12,11 @@
 //!
 //! Discretisation bound. Each solver's Newtonian start-up error at the same resolution and
 //! Re (`common::newtonian_error`, window from β·t_first, see there), times a safety factor
-//! 2: ε_u for velocities, and (1 − β)(C_true/C_used)·ε_κ for τ_p,xy (τ_p is a relaxation
+//! 2: ε_u·max(1, |u|) for velocities (the momentum equation is linear in u, so the error
+//! scales with the velocity magnitude; the Newtonian flows have |u| ≤ U = 1), and (1 − β)(C_true/C_used)·ε_κ for τ_p,xy (τ_p is a relaxation
 //! integral of (1 − β)(C_true/C_used)κ, so a κ error bounds it; ε_κ at the probe heights).
+//! For SPH, ε_u also includes the velocity error of the ∇·τ_p operator on the steady stress
+//! shape (`common::sph_divergence_error`), which a Newtonian run does not exercise.
 //! Probes: the 1-D solver's nodal velocities and both solvers' cell/bin values, with
 //! quadratic interpolation (`common::probe_u`).
 
@@ -42,7 +45,10 @@ impl Reference {
                 let s = o.snapshot(t);
                 (ys.iter().map(|&y| s.velocity(y)).collect(), s.tau_p_xy(yt))
             }
-            Reference::Poiseuille(w) => (ys.iter().map(|&y| w.velocity(y, t)).collect(), w.tau_p_xy(yt, t)),
+            Reference::Poiseuille(w) => (
+                ys.iter().map(|&y| w.velocity(y, t)).collect(),
+                w.tau_p_xy(yt, t),
+            ),
         }
     }
     fn name(&self) -> &'static str {
@@ -99,7 +105,11 @@ fn sample_run(spec: &Spec, times: &[f64], probes: &[f64], probe_tau: f64) -> (Ve
     let mut out = Vec::with_capacity(times.len());
     let secs = run_sampled(spec, times, |run, sc, _| {
         let f = run.frame(sc, spec.n);
-        out.push(Sample { t: f.t, u: probes.iter().map(|&y| probe_u(run, &f, y)).collect(), tau: probe_txy(&f, probe_tau) });
+        out.push(Sample {
+            t: f.t,
+            u: probes.iter().map(|&y| probe_u(run, &f, y)).collect(),
+            tau: probe_txy(&f, probe_tau),
+        });
     });
     (out, secs)
 }
@@ -123,7 +133,16 @@ struct SolverStats {
     reference: Vec<Vec<f64>>,
 }
 
-fn deviations(runs: &[Vec<Sample>], r: &Reference, probes: &[f64], probe_tau: f64) -> (Vec<Vec<Vec<f64>>>, Vec<Vec<f64>>, Vec<f64>) {
+/// Per run, per time, per quantity: deviation from the reference.
+type Deviations = Vec<Vec<Vec<f64>>>;
+
+/// (deviations, reference values [time][quantity], actual times).
+fn deviations(
+    runs: &[Vec<Sample>],
+    r: &Reference,
+    probes: &[f64],
+    probe_tau: f64,
+) -> (Deviations, Vec<Vec<f64>>, Vec<f64>) {
     // per run r, per time i, per quantity q
     let nq = probes.len() + 1;
     let nt = runs[0].len();
@@ -137,7 +156,10 @@ fn deviations(runs: &[Vec<Sample>], r: &Reference, probes: &[f64], probe_tau: f6
         }
         reference[i][nq - 1] = rt;
         for (k, run) in runs.iter().enumerate() {
-            assert!((run[i].t - runs[0][i].t).abs() < 1e-12, "replicas sample at the same times");
+            assert!(
+                (run[i].t - runs[0][i].t).abs() < 1e-12,
+                "replicas sample at the same times"
+            );
             for q in 0..nq - 1 {
                 dev[k][i][q] = run[i].u[q] - reference[i][q];
             }
@@ -149,10 +171,25 @@ fn deviations(runs: &[Vec<Sample>], r: &Reference, probes: &[f64], probe_tau: f6
 
 fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<String>) {
     let times_1d = sample_times(0.01, 1.0, 0.1, st.t_end_1d);
-    let times_sph: Vec<f64> = times_1d.iter().cloned().filter(|&t| t <= st.t_end_sph + 1e-9).collect();
-    let marks = [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0];
+    let times_sph: Vec<f64> = times_1d
+        .iter()
+        .cloned()
+        .filter(|&t| t <= st.t_end_sph + 1e-9)
+        .collect();
+    let marks = [
+        0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0,
+    ];
     let base = {
-        let mut s = Spec::polymer(set.kind, "channel_1d", st.n, set.re, set.wi, set.beta, set.model, st.fields);
+        let mut s = Spec::polymer(
+            set.kind,
+            "channel_1d",
+            st.n,
+            set.re,
+            set.wi,
+            set.beta,
+            set.model,
+            st.fields,
+        );
         s.scale = set.scale;
         s
     };
@@ -174,7 +211,14 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
     };
     spec_1d.t_end = st.t_end_1d;
     let seeds_1d: Vec<u64> = (1..=st.seeds_1d as u64).collect();
-    let runs_1d = replicas(&seeds_1d, |s| sample_run(&spec_1d.clone().with_seed(s), &times_1d, &set.probes, set.probe_tau));
+    let runs_1d = replicas(&seeds_1d, |s| {
+        sample_run(
+            &spec_1d.clone().with_seed(s),
+            &times_1d,
+            &set.probes,
+            set.probe_tau,
+        )
+    });
     let secs_1d: f64 = runs_1d.iter().map(|r| r.1).sum::<f64>() / runs_1d.len() as f64;
     let runs_1d: Vec<Vec<Sample>> = runs_1d.into_iter().map(|r| r.0).collect();
     let (dev_1d, ref_1d, t_1d) = deviations(&runs_1d, &set.reference, &set.probes, set.probe_tau);
@@ -182,11 +226,21 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
     let ratio = set.model.c_true() / set.scale.c_used(&set.model);
     let all_probes: Vec<f64> = set.probes.iter().cloned().chain([set.probe_tau]).collect();
     let t_from = set.beta * T_FIRST;
-    let e_1d = newtonian_error(set.kind, "channel_1d", st.n, set.re, t_from, st.t_end_1d, &all_probes);
+    let e_1d = newtonian_error(
+        set.kind,
+        "channel_1d",
+        st.n,
+        set.re,
+        t_from,
+        st.t_end_1d,
+        &all_probes,
+    );
     let nq = set.probes.len() + 1;
-    let tol_disc = |e: &DiscError, q: usize| -> f64 {
+    // `r`: the reference value (velocities: the error bound scales with the velocity
+    // magnitude, the equations being linear in u; the Newtonian flows have |u| ≤ U = 1).
+    let tol_disc = |e: &DiscError, q: usize, r: f64| -> f64 {
         if q < nq - 1 {
-            SAFETY * e.u
+            SAFETY * e.u * r.abs().max(1.0)
         } else {
             SAFETY * (1.0 - set.beta) * ratio * e.kappa_probe
         }
@@ -212,19 +266,31 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
                 .collect();
             dev.push(row);
         }
-        SolverStats { t: t_1d.clone(), dev, reference: ref_1d.clone() }
+        SolverStats {
+            t: t_1d.clone(),
+            dev,
+            reference: ref_1d.clone(),
+        }
     };
 
     // SPH with the 1-D control variate.
     let mut stats_sph = None;
     let mut e_sph = DiscError::default();
+    let mut e_div = 0.0;
     let mut secs_sph = 0.0;
     if set.sph {
         let mut spec_s = base.clone();
         spec_s.solver = "sph";
         spec_s.t_end = st.t_end_sph;
         let seeds_s: Vec<u64> = (1..=st.seeds_sph as u64).collect();
-        let runs_s = replicas(&seeds_s, |s| sample_run(&spec_s.clone().with_seed(s), &times_sph, &set.probes, set.probe_tau));
+        let runs_s = replicas(&seeds_s, |s| {
+            sample_run(
+                &spec_s.clone().with_seed(s),
+                &times_sph,
+                &set.probes,
+                set.probe_tau,
+            )
+        });
         secs_sph = runs_s.iter().map(|r| r.1).sum::<f64>() / runs_s.len() as f64;
         let runs_s: Vec<Vec<Sample>> = runs_s.into_iter().map(|r| r.0).collect();
         let (dev_s, ref_s, t_s) = deviations(&runs_s, &set.reference, &set.probes, set.probe_tau);
@@ -240,8 +306,25 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
                 .collect();
             dev.push(row);
         }
-        stats_sph = Some(SolverStats { t: t_s, dev, reference: ref_s });
-        e_sph = newtonian_error(set.kind, "sph", st.n, set.re, t_from, st.t_end_sph, &all_probes);
+        stats_sph = Some(SolverStats {
+            t: t_s,
+            dev,
+            reference: ref_s,
+        });
+        e_sph = newtonian_error(
+            set.kind,
+            "sph",
+            st.n,
+            set.re,
+            t_from,
+            st.t_end_sph,
+            &all_probes,
+        );
+        // + the SPH ∇·τ_p operator's error on the steady stress shape (not exercised by a
+        // Newtonian run; zero for the uniform Couette stress, O(h²) but ~10× the Newtonian
+        // centreline error in Poiseuille).
+        e_div = sph_divergence_error(set.kind, st.n, set.re, set.beta, ratio, &set.probes);
+        e_sph.u += e_div;
     }
 
     // Checks, tables and figures per solver.
@@ -258,9 +341,14 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
             }
             for q in 0..nq {
                 let (m, se) = s.dev[i][q];
-                let tol = tol_disc(e, q) + 4.0 * se;
                 let r = s.reference[i][q];
-                out.checks.push(Check::abs(format!("{} {sname} t={t:.3}: {}", set.tag, qname(q)), r + m, r, tol));
+                let tol = tol_disc(e, q, r) + 4.0 * se;
+                out.checks.push(Check::abs(
+                    format!("{} {sname} t={t:.3}: {}", set.tag, qname(q)),
+                    r + m,
+                    r,
+                    tol,
+                ));
                 if m.abs() / tol > worst.0 {
                     worst = (m.abs() / tol, format!("{} t={t:.2}", qname(q)));
                 }
@@ -268,16 +356,42 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
         }
         // Overshoot.
         if let Some((yo, steady)) = set.overshoot {
-            let q = set.probes.iter().position(|&p| (p - yo).abs() < 1e-12).expect("overshoot probe is a velocity probe");
-            let idx: Vec<usize> = (0..s.t.len()).filter(|&i| s.t[i] >= set.overshoot_window.0 && s.t[i] <= set.overshoot_window.1).collect();
-            let (isim, vsim) = idx.iter().map(|&i| (i, s.reference[i][q] + s.dev[i][q].0)).max_by(|a, b| a.1.total_cmp(&b.1)).expect("window");
-            let vref = idx.iter().map(|&i| s.reference[i][q]).fold(f64::NEG_INFINITY, f64::max);
+            let q = set
+                .probes
+                .iter()
+                .position(|&p| (p - yo).abs() < 1e-12)
+                .expect("overshoot probe is a velocity probe");
+            let idx: Vec<usize> = (0..s.t.len())
+                .filter(|&i| s.t[i] >= set.overshoot_window.0 && s.t[i] <= set.overshoot_window.1)
+                .collect();
+            let (isim, vsim) = idx
+                .iter()
+                .map(|&i| (i, s.reference[i][q] + s.dev[i][q].0))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .expect("window");
+            let vref = idx
+                .iter()
+                .map(|&i| s.reference[i][q])
+                .fold(f64::NEG_INFINITY, f64::max);
             let se = s.dev[isim][q].1;
             let ov = vsim - steady;
             let ovr = vref - steady;
-            out.checks.push(Check::abs(format!("{} {sname}: overshoot max_t u(y={yo}) - {steady}", set.tag), ov, ovr, tol_disc(e, q) + 4.0 * se));
-            out.checks.push(Check::at_least(format!("{} {sname}: overshoot - 4 SE (must be > 0)", set.tag), ov - 4.0 * se, 0.0, 0.0));
-            heads.push(format!("{} {sname}: overshoot {ov:.4} ± {se:.4} (series {ovr:.4}) at t = {:.2}", set.tag, s.t[isim]));
+            out.checks.push(Check::abs(
+                format!("{} {sname}: overshoot max_t u(y={yo}) - {steady}", set.tag),
+                ov,
+                ovr,
+                tol_disc(e, q, vref) + 4.0 * se,
+            ));
+            out.checks.push(Check::at_least(
+                format!("{} {sname}: overshoot - 4 SE (must be > 0)", set.tag),
+                ov - 4.0 * se,
+                0.0,
+                0.0,
+            ));
+            heads.push(format!(
+                "{} {sname}: overshoot {ov:.4} ± {se:.4} (series {ovr:.4}) at t = {:.2}",
+                set.tag, s.t[isim]
+            ));
         }
         heads.push(format!(
             "{} {sname}: worst |dev|/tol {:.2} ({}); eps_u {:.2e}, eps_kappa(probe) {:.2e}",
@@ -287,29 +401,58 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
         let mut cols = vec![col("t [L/U]", s.t.clone())];
         for q in 0..nq {
             let unit = if q < nq - 1 { "[U]" } else { "[eta0 U/L]" };
-            cols.push(col(format!("{}_sim {unit}", qname(q)), (0..s.t.len()).map(|i| s.reference[i][q] + s.dev[i][q].0).collect()));
-            cols.push(col(format!("{}_se {unit}", qname(q)), (0..s.t.len()).map(|i| s.dev[i][q].1).collect()));
-            cols.push(col(format!("{}_ref {unit}", qname(q)), (0..s.t.len()).map(|i| s.reference[i][q]).collect()));
-            cols.push(col(format!("{}_tol {unit}", qname(q)), (0..s.t.len()).map(|i| tol_disc(e, q) + 4.0 * s.dev[i][q].1).collect()));
+            cols.push(col(
+                format!("{}_sim {unit}", qname(q)),
+                (0..s.t.len())
+                    .map(|i| s.reference[i][q] + s.dev[i][q].0)
+                    .collect(),
+            ));
+            cols.push(col(
+                format!("{}_se {unit}", qname(q)),
+                (0..s.t.len()).map(|i| s.dev[i][q].1).collect(),
+            ));
+            cols.push(col(
+                format!("{}_ref {unit}", qname(q)),
+                (0..s.t.len()).map(|i| s.reference[i][q]).collect(),
+            ));
+            cols.push(col(
+                format!("{}_tol {unit}", qname(q)),
+                (0..s.t.len())
+                    .map(|i| tol_disc(e, q, s.reference[i][q]) + 4.0 * s.dev[i][q].1)
+                    .collect(),
+            ));
         }
         let stag = if sname == "SPH" { "sph" } else { "1d" };
         out.tables.push(table(format!("{}_{stag}", set.tag), cols));
         // Figures: velocity at the probes, τ at its probe; reference on a fine grid.
         let tf: Vec<f64> = sample_times(0.005, 1.0, 0.05, *s.t.last().expect("times"));
-        let rf: Vec<(Vec<f64>, f64)> = tf.iter().map(|&t| set.reference.eval(t, &set.probes, set.probe_tau)).collect();
+        let rf: Vec<(Vec<f64>, f64)> = tf
+            .iter()
+            .map(|&t| set.reference.eval(t, &set.probes, set.probe_tau))
+            .collect();
         let mut su = Vec::new();
         for (q, &yp) in set.probes.iter().enumerate() {
             su.push(points(
                 format!("{sname} y={yp} (±2 SE)"),
                 s.t.clone(),
-                (0..s.t.len()).map(|i| s.reference[i][q] + s.dev[i][q].0).collect(),
+                (0..s.t.len())
+                    .map(|i| s.reference[i][q] + s.dev[i][q].0)
+                    .collect(),
                 (0..s.t.len()).map(|i| s.dev[i][q].1).collect(),
             ));
-            su.push(line(format!("series y={yp}"), tf.clone(), rf.iter().map(|r| r.0[q]).collect()));
+            su.push(line(
+                format!("series y={yp}"),
+                tf.clone(),
+                rf.iter().map(|r| r.0[q]).collect(),
+            ));
         }
         out.figures.push(figure(
             format!("{}_{stag}_velocity", set.tag),
-            format!("{} {sname}: u(t) at the probes vs {}", set.tag, set.reference.name()),
+            format!(
+                "{} {sname}: u(t) at the probes vs {}",
+                set.tag,
+                set.reference.name()
+            ),
             "t [L/U]",
             "u [U]",
             false,
@@ -317,7 +460,12 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
         ));
         out.figures.push(figure(
             format!("{}_{stag}_tau", set.tag),
-            format!("{} {sname}: tau_p,xy(y={}, t) vs {}", set.tag, set.probe_tau, set.reference.name()),
+            format!(
+                "{} {sname}: tau_p,xy(y={}, t) vs {}",
+                set.tag,
+                set.probe_tau,
+                set.reference.name()
+            ),
             "t [L/U]",
             "tau_p,xy [eta0 U/L]",
             false,
@@ -325,7 +473,9 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
                 points(
                     format!("{sname} (±2 SE)"),
                     s.t.clone(),
-                    (0..s.t.len()).map(|i| s.reference[i][nq - 1] + s.dev[i][nq - 1].0).collect(),
+                    (0..s.t.len())
+                        .map(|i| s.reference[i][nq - 1] + s.dev[i][nq - 1].0)
+                        .collect(),
                     (0..s.t.len()).map(|i| s.dev[i][nq - 1].1).collect(),
                 ),
                 line("series", tf.clone(), rf.iter().map(|r| r.1).collect()),
@@ -335,7 +485,11 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
     heads.push(format!(
         "{}: substeps {substeps} (dt {dt_flow:.2e}), wall/run 1-D {secs_1d:.1} s{}",
         set.tag,
-        if set.sph { format!(", SPH {secs_sph:.1} s") } else { String::new() }
+        if set.sph {
+            format!(", SPH {secs_sph:.1} s")
+        } else {
+            String::new()
+        }
     ));
     out.tables.push(table(
         format!("{}_discretisation_bound", set.tag),
@@ -343,19 +497,61 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
             col("solver (0 = 1-D, 1 = SPH)", vec![0.0, 1.0]),
             col("t_from [L/U]", vec![e_1d.t_from, e_sph.t_from]),
             col("eps_u Newtonian [U]", vec![e_1d.u, e_sph.u]),
-            col("eps_kappa Newtonian, all bins [U/L]", vec![e_1d.kappa, e_sph.kappa]),
-            col("eps_kappa Newtonian, probes [U/L]", vec![e_1d.kappa_probe, e_sph.kappa_probe]),
+            col(
+                "eps_kappa Newtonian, all bins [U/L]",
+                vec![e_1d.kappa, e_sph.kappa],
+            ),
+            col(
+                "eps_kappa Newtonian, probes [U/L]",
+                vec![e_1d.kappa_probe, e_sph.kappa_probe],
+            ),
             col("eps_wall Newtonian [eta0 U/L]", vec![e_1d.wall, e_sph.wall]),
+            col(
+                "eps_div SPH div(tau_p) [U] (included in eps_u)",
+                vec![0.0, e_div],
+            ),
         ],
     ));
 }
 
 fn settings(tier: Tier, kind: &str) -> Settings {
     match (tier, kind) {
-        (Tier::Quick, "couette") => Settings { n: 12, fields: 250, seeds_1d: 16, seeds_sph: 4, dt_q: 1.75e-3, t_end_1d: 5.0, t_end_sph: 1.0 },
-        (Tier::Quick, _) => Settings { n: 12, fields: 250, seeds_1d: 24, seeds_sph: 4, dt_q: 1.75e-3, t_end_1d: 3.0, t_end_sph: 1.0 },
-        (Tier::Full, "couette") => Settings { n: 20, fields: 1000, seeds_1d: 16, seeds_sph: 4, dt_q: 1e-3, t_end_1d: 5.0, t_end_sph: 5.0 },
-        (Tier::Full, _) => Settings { n: 20, fields: 1000, seeds_1d: 24, seeds_sph: 4, dt_q: 1e-3, t_end_1d: 5.0, t_end_sph: 3.0 },
+        (Tier::Quick, "couette") => Settings {
+            n: 12,
+            fields: 250,
+            seeds_1d: 16,
+            seeds_sph: 4,
+            dt_q: 1.75e-3,
+            t_end_1d: 5.0,
+            t_end_sph: 1.0,
+        },
+        (Tier::Quick, _) => Settings {
+            n: 12,
+            fields: 250,
+            seeds_1d: 24,
+            seeds_sph: 4,
+            dt_q: 1.75e-3,
+            t_end_1d: 3.0,
+            t_end_sph: 1.0,
+        },
+        (Tier::Full, "couette") => Settings {
+            n: 20,
+            fields: 1000,
+            seeds_1d: 16,
+            seeds_sph: 4,
+            dt_q: 1e-3,
+            t_end_1d: 5.0,
+            t_end_sph: 5.0,
+        },
+        (Tier::Full, _) => Settings {
+            n: 20,
+            fields: 1000,
+            seeds_1d: 24,
+            seeds_sph: 4,
+            dt_q: 1e-3,
+            t_end_1d: 5.0,
+            t_end_sph: 3.0,
+        },
     }
 }
 
@@ -398,7 +594,8 @@ pub fn hookean_poiseuille(tier: Tier) -> CaseOutcome {
     let mut out = CaseOutcome::default();
     let mut heads = Vec::new();
     let st = settings(tier, "poiseuille");
-    for (re, wi, beta, sph) in [(0.1, 1.0, 0.5, true)] {
+    {
+        let (re, wi, beta, sph) = (0.1, 1.0, 0.5, true);
         let w = WatersKing::new(re, wi, beta);
         let set = StartupSet {
             kind: "poiseuille",
@@ -419,8 +616,20 @@ pub fn hookean_poiseuille(tier: Tier) -> CaseOutcome {
     }
     // The series against METHOD.md §7.5's independent table (E = 1, β = 0.1; u_c/U∞ at t/λ).
     let w = WatersKing::from_elasticity(1.0, 0.1);
-    for (t, v) in [(0.25, 0.74999), (0.5, 1.49255), (1.0, 2.49542), (2.0, 2.06787), (4.0, 1.30846), (6.0, 1.55914)] {
-        out.checks.push(Check::abs(format!("Waters-King u_c/U_inf (E=1, beta=0.1) t/lambda={t} vs METHOD table"), w.velocity_wk(0.0, t), v, 1e-4));
+    for (t, v) in [
+        (0.25, 0.74999),
+        (0.5, 1.49255),
+        (1.0, 2.49542),
+        (2.0, 2.06787),
+        (4.0, 1.30846),
+        (6.0, 1.55914),
+    ] {
+        out.checks.push(Check::abs(
+            format!("Waters-King u_c/U_inf (E=1, beta=0.1) t/lambda={t} vs METHOD table"),
+            w.velocity_wk(0.0, t),
+            v,
+            1e-4,
+        ));
     }
     out.headline = heads.join("; ");
     out
@@ -436,7 +645,10 @@ pub fn rouse_couette(tier: Tier) -> CaseOutcome {
         st.seeds_1d = 12;
     }
     let (re, wi, beta) = (0.1, 1.0, 0.1);
-    for (scale, conv) in [(Scale::Dumbbell, WeightConvention::Dumbbell), (Scale::ZeroShear, WeightConvention::ZeroShear)] {
+    for (scale, conv) in [
+        (Scale::Dumbbell, WeightConvention::Dumbbell),
+        (Scale::ZeroShear, WeightConvention::ZeroShear),
+    ] {
         let set = StartupSet {
             kind: "couette",
             re,

@@ -26,7 +26,9 @@ impl RestTwin {
     fn new(spec: &Spec) -> Self {
         let sc = spec.scene();
         let p = sc.polymer.as_ref().expect("polymer");
-        RestTwin { pc: PolymerCoupling::new(p, 1, spec.wi, spec.beta, &[ZERO3]) }
+        RestTwin {
+            pc: PolymerCoupling::new(p, 1, spec.wi, spec.beta, &[ZERO3]),
+        }
     }
     fn step(&mut self, dt: f64) {
         let k: [Mat3; 1] = [ZERO3];
@@ -45,7 +47,10 @@ fn advance_pair(run: &mut ChannelRun, twin: &mut RestTwin, t: f64, spec: &Spec) 
         twin.step(dt);
     }
     let a = run.polymer().expect("polymer").poly_steps;
-    assert_eq!(a, twin.pc.poly_steps, "run and rest twin take the same polymer steps");
+    assert_eq!(
+        a, twin.pc.poly_steps,
+        "run and rest twin take the same polymer steps"
+    );
 }
 
 /// What one steady run gives.
@@ -86,8 +91,17 @@ fn steady(spec: &Spec) -> SteadyResult {
     let bn1 = at_bin(n - 1);
     let bn2 = at_bin(n - 2);
     let wall_fields = |a: &[[f64; 3]], b: &[[f64; 3]]| -> (MeanSe, MeanSe) {
-        let vr: Vec<f64> = a.iter().zip(b).zip(&rest).map(|((x, y), r)| 1.5 * x[2] - 0.5 * y[2] - r[2]).collect();
-        let raw: Vec<f64> = a.iter().zip(b).map(|(x, y)| 1.5 * x[2] - 0.5 * y[2]).collect();
+        let vr: Vec<f64> = a
+            .iter()
+            .zip(b)
+            .zip(&rest)
+            .map(|((x, y), r)| 1.5 * x[2] - 0.5 * y[2] - r[2])
+            .collect();
+        let raw: Vec<f64> = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| 1.5 * x[2] - 0.5 * y[2])
+            .collect();
         (MeanSe::from_samples(&vr), MeanSe::from_samples(&raw))
     };
     let (vb, rb) = wall_fields(&b0, &b1);
@@ -106,7 +120,11 @@ fn steady(spec: &Spec) -> SteadyResult {
             spread_se = g_p * d.se;
         }
     }
-    let u_dev = f.y.iter().zip(&f.u).map(|(y, u)| (u - y).abs()).fold(0.0, f64::max);
+    let u_dev =
+        f.y.iter()
+            .zip(&f.u)
+            .map(|(y, u)| (u - y).abs())
+            .fold(0.0, f64::max);
     SteadyResult {
         t: f.t,
         wall_raw,
@@ -159,7 +177,8 @@ pub fn convention(tier: Tier) -> CaseOutcome {
             // independent noise per run
             s.seed = 21 + k as u64;
             // 6 longest relaxation times (Hookean bound) after the (fast, E = Wi/Re = 0.2) start-up.
-            s.t_end = ((6.0 * lambda1(m.beads) * wi + 0.1) / (dt * sub as f64)).ceil() * dt * sub as f64;
+            s.t_end =
+                ((6.0 * lambda1(m.beads) * wi + 0.1) / (dt * sub as f64)).ceil() * dt * sub as f64;
             s
         })
         .collect();
@@ -182,13 +201,28 @@ pub fn convention(tier: Tier) -> CaseOutcome {
         let lab = format!("{} {}", m.label(), scale.key());
         for (w, wname) in [(0, "bottom"), (1, "top")] {
             let tol = 4.0 * r.wall_se[w] + allowance;
-            out.checks.push(Check::abs(format!("{lab}: wall shear stress ({wname}, variance-reduced)"), r.wall_vr[w], expected, tol));
+            out.checks.push(Check::abs(
+                format!("{lab}: wall shear stress ({wname}, variance-reduced)"),
+                r.wall_vr[w],
+                expected,
+                tol,
+            ));
         }
         // τ_p uniform: every cell equals the middle one within 4 paired SE + 1e-3 relative
         // (start-up memory e^{-6} ≈ 2.5e-3 of a start-up difference that is itself ≪ τ_p).
-        out.checks.push(Check::abs(format!("{lab}: max_j |tau_p,xy(y_j) - tau_p,xy(mid)|"), r.spread, 0.0, 4.0 * r.spread_se + 1e-3 * pol));
+        out.checks.push(Check::abs(
+            format!("{lab}: max_j |tau_p,xy(y_j) - tau_p,xy(mid)|"),
+            r.spread,
+            0.0,
+            4.0 * r.spread_se + 1e-3 * pol,
+        ));
         // u linear: β u_y + τ_p,xy = const, so |u − y| ≤ (τ spread)/β.
-        out.checks.push(Check::abs(format!("{lab}: max |u - y| (steady Couette)"), r.u_dev, 0.0, (r.spread + 4.0 * r.spread_se) / beta));
+        out.checks.push(Check::abs(
+            format!("{lab}: max |u - y| (steady Couette)"),
+            r.u_dev,
+            0.0,
+            (r.spread + 4.0 * r.spread_se) / beta,
+        ));
         heads.push(format!(
             "{lab}: wall {:.4} ± {:.4} (raw {:.3} ± {:.3}) vs {:.4}",
             0.5 * (r.wall_vr[0] + r.wall_vr[1]),
@@ -239,19 +273,34 @@ pub fn convention(tier: Tier) -> CaseOutcome {
         let dt_hat = subs as f64 * new_run(&s.scene(), &s).dt() / wi_s;
         // SPH wall-stress discretisation: the Newtonian steady wall-stress error scaled by the
         // total viscosity, ×2; τ uniformity: the κ error bound ×(1 − β)C_true, ×2.
-        let tol_w = |w: usize| 4.0 * r.wall_se[w] + SAFETY * e.wall * expected + (expected - beta) * 0.5 * dt_hat;
+        let tol_w = |w: usize| {
+            4.0 * r.wall_se[w] + SAFETY * e.wall * expected + (expected - beta) * 0.5 * dt_hat
+        };
         for (w, wname) in [(0, "bottom"), (1, "top")] {
-            out.checks.push(Check::abs(format!("SPH Hookean M=3 dumbbell Wi=0.05: wall shear stress ({wname}, VR)"), r.wall_vr[w], expected, tol_w(w)));
+            out.checks.push(Check::abs(
+                format!("SPH Hookean M=3 dumbbell Wi=0.05: wall shear stress ({wname}, VR)"),
+                r.wall_vr[w],
+                expected,
+                tol_w(w),
+            ));
         }
         let tol_s = 4.0 * r.spread_se + SAFETY * (1.0 - beta) * m.c_true() * e.kappa;
-        out.checks.push(Check::abs("SPH Hookean M=3 dumbbell Wi=0.05: max_bins |tau_p,xy - tau_p,xy(mid)|", r.spread, 0.0, tol_s));
+        out.checks.push(Check::abs(
+            "SPH Hookean M=3 dumbbell Wi=0.05: max_bins |tau_p,xy - tau_p,xy(mid)|",
+            r.spread,
+            0.0,
+            tol_s,
+        ));
         heads.push(format!(
             "SPH Hookean M=3 dumbbell Wi=0.05: wall {:.4}/{:.4} ± {:.4} vs {:.4} ({:.1} s)",
             r.wall_vr[0], r.wall_vr[1], r.wall_se[0], expected, r.seconds
         ));
         out.tables.push(table(
             "steady_couette_sph_profile",
-            vec![col("y [L]", r.y.clone()), col("tau_p_xy [eta0 U/L]", r.tau.clone())],
+            vec![
+                col("y [L]", r.y.clone()),
+                col("tau_p_xy [eta0 U/L]", r.tau.clone()),
+            ],
         ));
     }
     out.tables.push(table(

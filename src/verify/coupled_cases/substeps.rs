@@ -34,7 +34,11 @@ fn window_run(spec: &Spec, times: &[f64]) -> (Vec<f64>, f64) {
 
 /// Signed window mean of (u_n − u_1) per seed → D_n with SE.
 fn window_error(runs_n: &[Vec<f64>], runs_1: &[Vec<f64>]) -> MeanSe {
-    let per_seed: Vec<f64> = runs_n.iter().zip(runs_1).map(|(a, b)| a.iter().zip(b).map(|(x, y)| x - y).sum::<f64>() / a.len() as f64).collect();
+    let per_seed: Vec<f64> = runs_n
+        .iter()
+        .zip(runs_1)
+        .map(|(a, b)| a.iter().zip(b).map(|(x, y)| x - y).sum::<f64>() / a.len() as f64)
+        .collect();
     MeanSe::from_samples(&per_seed)
 }
 
@@ -44,11 +48,13 @@ pub fn trade(tier: Tier) -> CaseOutcome {
     let (re, wi, beta) = (0.1, 1.0, 0.1);
     let m = Model::hookean(2);
     let (n, nf, seeds, t_wall): (usize, usize, u64, f64) = match tier {
-        Tier::Quick => (12, 500, 8, 0.5),
+        Tier::Quick => (12, 1000, 12, 0.5),
         Tier::Full => (20, 2000, 16, 1.0),
     };
     let subs = [1usize, 5, 10, 20, 50, 100];
-    let times: Vec<f64> = (1..=((WINDOW / DT_SAMPLE).round() as usize)).map(|i| i as f64 * DT_SAMPLE).collect();
+    let times: Vec<f64> = (1..=((WINDOW / DT_SAMPLE).round() as usize))
+        .map(|i| i as f64 * DT_SAMPLE)
+        .collect();
     let seed_list: Vec<u64> = (1..=seeds).collect();
     let base = {
         let mut s = Spec::polymer("couette", "channel_1d", n, re, wi, beta, m, nf);
@@ -62,7 +68,9 @@ pub fn trade(tier: Tier) -> CaseOutcome {
         .map(|&sb| {
             let mut s = base.clone();
             s.substeps = sb;
-            replicas(&seed_list, |seed| window_run(&s.clone().with_seed(seed), &times).0)
+            replicas(&seed_list, |seed| {
+                window_run(&s.clone().with_seed(seed), &times).0
+            })
         })
         .collect();
     // Wall time per unit simulated time (single seed, 1-D, t ≤ t_wall).
@@ -77,7 +85,9 @@ pub fn trade(tier: Tier) -> CaseOutcome {
             start.elapsed().as_secs_f64() / t_wall
         })
         .collect();
-    let errs: Vec<MeanSe> = (0..subs.len()).map(|k| window_error(&runs[k], &runs[0])).collect();
+    let errs: Vec<MeanSe> = (0..subs.len())
+        .map(|k| window_error(&runs[k], &runs[0]))
+        .collect();
     // Fit log|D_n| = p log(nΔt) + c over n ≥ 5 (n = 1 is the reference).
     let (xs, ys, sig): (Vec<f64>, Vec<f64>, Vec<f64>) = {
         let mut x = Vec::new();
@@ -92,11 +102,26 @@ pub fn trade(tier: Tier) -> CaseOutcome {
     };
     let fit = weighted_linear_fit(&xs, &ys, &sig);
     let (lo, hi) = fit.slope_ci(0.95);
-    out.checks.push(Check::abs("fitted order p of |D_n| vs n dt (n = 5..100)", fit.slope, 1.0, 0.25));
-    out.checks.push(Check::abs("95% CI of p contains 1 (1 = yes)", if lo <= 1.0 && hi >= 1.0 { 1.0 } else { 0.0 }, 1.0, 0.0));
+    out.checks.push(Check::abs(
+        "fitted order p of |D_n| vs n dt (n = 5..100)",
+        fit.slope,
+        1.0,
+        0.25,
+    ));
+    out.checks.push(Check::abs(
+        "95% CI of p contains 1 (1 = yes)",
+        if lo <= 1.0 && hi >= 1.0 { 1.0 } else { 0.0 },
+        1.0,
+        0.0,
+    ));
     for k in 1..subs.len() {
         // Every D_n must be resolved (|D|/SE ≥ 3) for the fit to mean anything.
-        out.checks.push(Check::at_least(format!("n={}: |D_n| resolved (|D|/SE)", subs[k]), errs[k].mean.abs() / errs[k].se, 3.0, 0.0));
+        out.checks.push(Check::at_least(
+            format!("n={}: |D_n| resolved (|D|/SE)", subs[k]),
+            errs[k].mean.abs() / errs[k].se,
+            3.0,
+            0.0,
+        ));
     }
     // One SPH point: n = 20 against n = 1 at 10 across, against the 1-D law at the same Δt_Q.
     let sph = {
@@ -113,20 +138,32 @@ pub fn trade(tier: Tier) -> CaseOutcome {
         let mut s20 = s.clone();
         s20.substeps = 20;
         let start = Instant::now();
-        let r1 = replicas(&sl, |seed| window_run(&s1.clone().with_seed(seed), &times).0);
+        let r1 = replicas(&sl, |seed| {
+            window_run(&s1.clone().with_seed(seed), &times).0
+        });
         let w1 = start.elapsed().as_secs_f64();
         let start = Instant::now();
-        let r20 = replicas(&sl, |seed| window_run(&s20.clone().with_seed(seed), &times).0);
+        let r20 = replicas(&sl, |seed| {
+            window_run(&s20.clone().with_seed(seed), &times).0
+        });
         let w20 = start.elapsed().as_secs_f64();
         let e = window_error(&r20, &r1);
         let dtq = 20.0 * dts;
         let predicted = (fit.intercept + fit.slope * dtq.ln()).exp();
-        (e, dtq, predicted, w1 / (sseeds as f64 * WINDOW), w20 / (sseeds as f64 * WINDOW))
+        (
+            e,
+            dtq,
+            predicted,
+            w1 / (sseeds as f64 * WINDOW),
+            w20 / (sseeds as f64 * WINDOW),
+        )
     };
     let (e_s, dtq_s, pred_s, w1_s, w20_s) = sph;
     let pred_abs = pred_s;
     out.checks.push(Check::abs(
-        format!("SPH n=20 (dt_Q = {dtq_s:.2e}): |D| vs 1-D fit at the same dt_Q (ratio within 1/3..3)"),
+        format!(
+            "SPH n=20 (dt_Q = {dtq_s:.2e}): |D| vs 1-D fit at the same dt_Q (ratio within 1/3..3)"
+        ),
         (e_s.mean.abs() / pred_abs).ln(),
         0.0,
         3f64.ln() + 4.0 * e_s.se / e_s.mean.abs(),
@@ -138,10 +175,16 @@ pub fn trade(tier: Tier) -> CaseOutcome {
         vec![
             col("substeps n", subs.iter().map(|&s| s as f64).collect()),
             col("dt_Q [L/U]", dtq.clone()),
-            col("D_n = window mean of u_n - u_1 [U]", errs.iter().map(|e| e.mean).collect()),
+            col(
+                "D_n = window mean of u_n - u_1 [U]",
+                errs.iter().map(|e| e.mean).collect(),
+            ),
             col("SE of D_n [U]", errs.iter().map(|e| e.se).collect()),
             col("wall time per unit time, 1-D [s/(L/U)]", wall.clone()),
-            col("speed-up vs n=1", wall.iter().map(|w| wall[0] / w).collect()),
+            col(
+                "speed-up vs n=1",
+                wall.iter().map(|w| wall[0] / w).collect(),
+            ),
         ],
     ));
     out.tables.push(table(
@@ -156,7 +199,10 @@ pub fn trade(tier: Tier) -> CaseOutcome {
         ],
     ));
     let fit_x: Vec<f64> = dtq[1..].to_vec();
-    let fit_y: Vec<f64> = fit_x.iter().map(|x| (fit.intercept + fit.slope * x.ln()).exp()).collect();
+    let fit_y: Vec<f64> = fit_x
+        .iter()
+        .map(|x| (fit.intercept + fit.slope * x.ln()).exp())
+        .collect();
     out.figures.push(figure(
         "substeps_error",
         format!("Multi-rate stepping, Hookean Couette (0.1, 1, 0.1), 1-D {n} cells, N_f = {nf}, {seeds} seeds: |D_n| vs dt_Q (±2 SE)"),
