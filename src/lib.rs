@@ -17,6 +17,10 @@
 //! * [`run`]: stop requests, progress, summaries, run errors.
 //! * [`output`]: CSV at fixed significant figures.
 
+// Index loops over vector components and springs mirror the formulas they implement
+// (Γᵢ, (A F)ᵢ, tensor components); iterator rewrites would obscure them.
+#![allow(clippy::needless_range_loop)]
+
 pub mod output;
 pub mod report;
 pub mod polymer;

@@ -179,7 +179,9 @@ pub fn sph_config(scene: &ChannelScene) -> ChannelConfig {
     cfg
 }
 
-/// A channel simulation of either kind, stepping and sampling frames.
+/// A channel simulation of either kind, stepping and sampling frames. (One per run, never
+/// in a hot container, so the size difference of the variants does not matter.)
+#[allow(clippy::large_enum_variant)]
 pub enum ChannelRun {
     Sph { sim: Box<ChannelSim>, polymer: Option<PolymerCoupling> },
     OneD(Box<Channel1d>),

@@ -210,7 +210,7 @@ pub fn run_with(
             sweeps: state.sweeps.sweeps - before.sweeps,
             max_sweeps: state.sweeps.max_sweeps,
         });
-        if state.step % scene.output_every == 0 || state.step == scene.steps {
+        if state.step.is_multiple_of(scene.output_every) || state.step == scene.steps {
             let t = state.step as f64 * scene.dt;
             csv.row(&history_row(scene, &state.fields, t, window.mean())).map_err(|e| RunError::io(&path, e))?;
             window = Default::default();

@@ -644,6 +644,9 @@ pub fn rouse_couette(tier: Tier) -> CaseOutcome {
     if tier == Tier::Quick {
         st.seeds_1d = 12;
     }
+    // SPH only to t = 2: with M = 3 on the dumbbell scale the steady N1 ≈ 8 η₀U/L and the SPH
+    // run turns tensile-unstable at t ≈ 3 (density guard), as in Poiseuille (see the report).
+    st.t_end_sph = st.t_end_sph.min(2.0);
     let (re, wi, beta) = (0.1, 1.0, 0.1);
     for (scale, conv) in [
         (Scale::Dumbbell, WeightConvention::Dumbbell),
