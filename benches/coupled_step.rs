@@ -16,7 +16,11 @@ fn scene(polymer: Option<(usize, &str)>) -> chainsph::scene::ChannelScene {
         ),
         None => String::new(),
     };
-    let flow = if polymer.is_some() { "re = 0.1\nwi = 1.0\nbeta = 0.1\n" } else { "re = 0.1\n" };
+    let flow = if polymer.is_some() {
+        "re = 0.1\nwi = 1.0\nbeta = 0.1\n"
+    } else {
+        "re = 0.1\n"
+    };
     let text = format!(
         "[scene]\nkind = \"couette\"\nt_end = 1.0\noutput_interval = 0.1\n[flow]\n{flow}[sph]\nparticles_across = 40\n{poly}"
     );
@@ -48,24 +52,31 @@ fn bench(c: &mut Criterion) {
         }
         let elements = (n_fluid * 1000 * (m - 1)) as u64;
         g.throughput(Throughput::Elements(elements));
-        g.bench_function(BenchmarkId::new("coupled", format!("{spring}_M{m}")), |b| b.iter(|| run.step().expect("step")));
+        g.bench_function(BenchmarkId::new("coupled", format!("{spring}_M{m}")), |b| {
+            b.iter(|| run.step().expect("step"))
+        });
         // the field update alone, with the same κ at every particle as the coupled run has now
         let (kappa, p) = match &run {
             ChannelRun::Sph { sim, polymer } => {
                 let k = sim.kappa();
-                let ks: Vec<_> = (0..k.xx.len()).map(|i| chainsph::coupling::kappa2(k.xx[i], k.xy[i], k.yx[i], k.yy[i])).collect();
+                let ks: Vec<_> = (0..k.xx.len())
+                    .map(|i| chainsph::coupling::kappa2(k.xx[i], k.xy[i], k.yx[i], k.yy[i]))
+                    .collect();
                 (ks, polymer.as_ref().expect("polymer").params.clone())
             }
             _ => unreachable!(),
         };
         let mut pc = PolymerCoupling::new(&p, n_fluid, 1.0, 0.1, &kappa);
         let dt = run.dt();
-        g.bench_function(BenchmarkId::new("fields_only", format!("{spring}_M{m}")), |b| {
-            b.iter(|| {
-                pc.after_flow_step(&kappa, dt).expect("fields");
-                pc.stress_components()
-            })
-        });
+        g.bench_function(
+            BenchmarkId::new("fields_only", format!("{spring}_M{m}")),
+            |b| {
+                b.iter(|| {
+                    pc.after_flow_step(&kappa, dt).expect("fields");
+                    pc.stress_components()
+                })
+            },
+        );
     }
     g.finish();
 }

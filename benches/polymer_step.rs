@@ -17,7 +17,11 @@ fn shear() -> Mat3 {
 fn setups() -> Vec<(&'static str, Spring, Scheme)> {
     vec![
         ("hookean_euler", Spring::Hookean, Scheme::Euler),
-        ("fene_semi_implicit", Spring::Fene { b: 50.0 }, Scheme::SemiImplicit),
+        (
+            "fene_semi_implicit",
+            Spring::Fene { b: 50.0 },
+            Scheme::SemiImplicit,
+        ),
     ]
 }
 
@@ -37,7 +41,9 @@ fn bench_single_point(c: &mut Criterion) {
             g.bench_function(BenchmarkId::new(name, format!("M{beads}")), |b| {
                 b.iter(|| {
                     noise.fill(1, step, dt, &integ.chain);
-                    integ.advance(&mut fields, std::slice::from_ref(&ctx), &noise, step).expect("step");
+                    integ
+                        .advance(&mut fields, std::slice::from_ref(&ctx), &noise, step)
+                        .expect("step");
                     step += 1;
                 })
             });

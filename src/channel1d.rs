@@ -79,7 +79,9 @@ impl Channel1d {
 
     /// κ at the cell centres (flow units).
     pub fn kappa(&self) -> Vec<Mat3> {
-        (0..self.n).map(|j| kappa2(0.0, (self.u[j + 1] - self.u[j]) / self.dy, 0.0, 0.0)).collect()
+        (0..self.n)
+            .map(|j| kappa2(0.0, (self.u[j + 1] - self.u[j]) / self.dy, 0.0, 0.0))
+            .collect()
     }
 
     /// One explicit step.
@@ -105,7 +107,9 @@ impl Channel1d {
 
     /// Velocity at the cell centres.
     pub fn u_centres(&self) -> Vec<f64> {
-        (0..self.n).map(|j| 0.5 * (self.u[j] + self.u[j + 1])).collect()
+        (0..self.n)
+            .map(|j| 0.5 * (self.u[j] + self.u[j + 1]))
+            .collect()
     }
 
     /// Total shear stress β u_y + τ_p,xy at the bottom and top walls, one-sided second order.

@@ -17,7 +17,9 @@
 //! coupling error, measured in the verification suite).
 
 use crate::polymer::observables::{self, MolecularEstimate, StressEstimate};
-use crate::polymer::{ChainIntegrator, ConfigFields, Mat3, NoiseTable, PolymerError, SweepStats, ZERO3};
+use crate::polymer::{
+    ChainIntegrator, ConfigFields, Mat3, NoiseTable, PolymerError, SweepStats, ZERO3,
+};
 use crate::scene::{PolymerParams, StressScale};
 
 /// Configuration fields of every point of a coupled flow.
@@ -76,7 +78,13 @@ impl PolymerCoupling {
     /// Equilibrium fields at `points` points, with κ(0) = `kappa0` per point (flow units).
     pub fn new(params: &PolymerParams, points: usize, wi: f64, beta: f64, kappa0: &[Mat3]) -> Self {
         let integ = params.integrator();
-        let fields = ConfigFields::equilibrium(points, params.fields, &integ.chain, &params.spring, params.seed);
+        let fields = ConfigFields::equilibrium(
+            points,
+            params.fields,
+            &integ.chain,
+            &params.spring,
+            params.seed,
+        );
         let noise = NoiseTable::new(params.fields, &integ.chain);
         PolymerCoupling {
             params: params.clone(),
@@ -134,8 +142,11 @@ impl PolymerCoupling {
             })
             .collect();
         let ctx = ctx?;
-        self.noise.fill(self.params.seed, self.poly_steps, dt_hat, &self.integ.chain);
-        let st = self.integ.advance(&mut self.fields, &ctx, &self.noise, self.poly_steps)?;
+        self.noise
+            .fill(self.params.seed, self.poly_steps, dt_hat, &self.integ.chain);
+        let st = self
+            .integ
+            .advance(&mut self.fields, &ctx, &self.noise, self.poly_steps)?;
         self.sweeps = self.sweeps.merge(st);
         self.poly_steps += 1;
         self.pending = 0;
@@ -153,7 +164,11 @@ impl PolymerCoupling {
             .into_par_iter()
             .map(|p| {
                 let e = self.estimate(p);
-                [self.g_p * e.tau[0], self.g_p * e.tau[1], self.g_p * e.tau[3]]
+                [
+                    self.g_p * e.tau[0],
+                    self.g_p * e.tau[1],
+                    self.g_p * e.tau[3],
+                ]
             })
             .collect()
     }
@@ -172,7 +187,9 @@ impl PolymerCoupling {
 }
 
 fn flat(v: &[Mat3]) -> Vec<f64> {
-    v.iter().flat_map(|m| m.iter().flat_map(|r| r.iter().copied())).collect()
+    v.iter()
+        .flat_map(|m| m.iter().flat_map(|r| r.iter().copied()))
+        .collect()
 }
 
 fn unflat(v: &[f64]) -> Vec<Mat3> {
@@ -207,7 +224,10 @@ impl PolymerCoupling {
     }
 
     /// Restore the state written by [`PolymerCoupling::save`] for the same scene.
-    pub fn load(&mut self, r: &mut crate::output::checkpoint::Reader) -> Result<(), crate::output::checkpoint::CheckpointError> {
+    pub fn load(
+        &mut self,
+        r: &mut crate::output::checkpoint::Reader,
+    ) -> Result<(), crate::output::checkpoint::CheckpointError> {
         let n = self.fields.qx.len();
         self.fields.qx = r.f64s(Some(n), "connector x components")?;
         self.fields.qy = r.f64s(Some(n), "connector y components")?;

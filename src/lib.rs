@@ -21,14 +21,14 @@
 // (Γᵢ, (A F)ᵢ, tensor components); iterator rewrites would obscure them.
 #![allow(clippy::needless_range_loop)]
 
+pub mod analytic;
+pub mod channel1d;
+pub mod coupling;
 pub mod output;
-pub mod report;
 pub mod polymer;
+pub mod report;
 pub mod run;
 pub mod scene;
-pub mod verify;
-pub mod coupling;
-pub mod channel1d;
-pub mod analytic;
-pub mod stats;
 pub mod sph;
+pub mod stats;
+pub mod verify;

@@ -10,7 +10,11 @@ use chainsph::run::{Monitor, StopReason};
 use chainsph::scene::{self, Scene};
 
 #[derive(Parser)]
-#[command(name = "chainsph", version, about = "Multiscale SPH + Brownian configuration fields of bead-spring chains")]
+#[command(
+    name = "chainsph",
+    version,
+    about = "Multiscale SPH + Brownian configuration fields of bead-spring chains"
+)]
 struct Cli {
     #[command(subcommand)]
     cmd: Cmd,
@@ -75,7 +79,10 @@ impl Monitor for Bar {
 }
 
 fn default_out(scene_path: &Path) -> PathBuf {
-    let stem = scene_path.file_stem().map(|s| s.to_string_lossy().to_string()).unwrap_or_else(|| "run".into());
+    let stem = scene_path
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "run".into());
     PathBuf::from("runs").join(stem)
 }
 
@@ -91,7 +98,10 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
             all.len()
         );
         for c in &all {
-            println!("{}\n  requirement: {}\n  tolerance:   {}\n", c.name, c.requirement, c.tolerance);
+            println!(
+                "{}\n  requirement: {}\n  tolerance:   {}\n",
+                c.name, c.requirement, c.tolerance
+            );
         }
         return Ok(());
     }
@@ -102,12 +112,21 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
     let selected: Vec<_> = if names.is_empty() {
         all.clone()
     } else {
-        let unknown: Vec<&String> = names.iter().filter(|n| !all.iter().any(|c| c.name == n.as_str())).collect();
+        let unknown: Vec<&String> = names
+            .iter()
+            .filter(|n| !all.iter().any(|c| c.name == n.as_str()))
+            .collect();
         if !unknown.is_empty() {
             let known: Vec<&str> = all.iter().map(|c| c.name).collect();
-            anyhow::bail!("unknown case(s) {unknown:?}; known cases: {}", known.join(", "));
+            anyhow::bail!(
+                "unknown case(s) {unknown:?}; known cases: {}",
+                known.join(", ")
+            );
         }
-        all.iter().filter(|c| names.iter().any(|n| n == c.name)).cloned().collect()
+        all.iter()
+            .filter(|c| names.iter().any(|n| n == c.name))
+            .cloned()
+            .collect()
     };
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let pb = ProgressBar::new(selected.len() as u64);
@@ -147,7 +166,13 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
     for w in &summary.warnings {
         eprintln!("warning: {w}");
     }
-    eprintln!("{} of {} cases pass, {} fail; report in {}", summary.passed, outcomes.len(), summary.failed, summary.index.display());
+    eprintln!(
+        "{} of {} cases pass, {} fail; report in {}",
+        summary.passed,
+        outcomes.len(),
+        summary.failed,
+        summary.index.display()
+    );
     if summary.failed > 0 {
         std::process::exit(1);
     }
@@ -157,8 +182,19 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.cmd {
-        Cmd::Verify { tier, out, cases, list } => verify(tier, &out, &cases, list)?,
-        Cmd::Run { scene: path, out, check, checkpoint_every, resume } => {
+        Cmd::Verify {
+            tier,
+            out,
+            cases,
+            list,
+        } => verify(tier, &out, &cases, list)?,
+        Cmd::Run {
+            scene: path,
+            out,
+            check,
+            checkpoint_every,
+            resume,
+        } => {
             let (path, out) = match (&resume, path) {
                 (Some(dir), _) => (dir.join(chainsph::run::SCENE_FILE), dir.clone()),
                 (None, Some(p)) => {
@@ -167,8 +203,10 @@ fn main() -> Result<()> {
                 }
                 (None, None) => anyhow::bail!("a scene file or --resume DIR is required"),
             };
-            let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read scene file {}", path.display()))?;
-            let sc = scene::parse_scene(&text).with_context(|| format!("scene {}", path.display()))?;
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("cannot read scene file {}", path.display()))?;
+            let sc =
+                scene::parse_scene(&text).with_context(|| format!("scene {}", path.display()))?;
             if let Some(t) = checkpoint_every {
                 if !(t.is_finite() && t > 0.0) {
                     anyhow::bail!("invalid value for `--checkpoint-every`: {t} (allowed: a positive simulated time)");
@@ -176,31 +214,51 @@ fn main() -> Result<()> {
             }
             if let Scene::Channel(c) = &sc {
                 // checks that need the SPH set-up (stability limit of sph.dt), before anything is written
-                chainsph::scene::channel::preflight(c).with_context(|| format!("scene {}", path.display()))?;
+                chainsph::scene::channel::preflight(c)
+                    .with_context(|| format!("scene {}", path.display()))?;
             }
             if check {
                 eprintln!("{}: valid\n{sc:#?}", path.display());
                 return Ok(());
             }
-            std::fs::create_dir_all(&out).with_context(|| format!("cannot create output directory {}", out.display()))?;
+            std::fs::create_dir_all(&out)
+                .with_context(|| format!("cannot create output directory {}", out.display()))?;
             if resume.is_none() {
-                std::fs::write(out.join(chainsph::run::SCENE_FILE), &text)
-                    .with_context(|| format!("cannot write {}", out.join(chainsph::run::SCENE_FILE).display()))?;
+                std::fs::write(out.join(chainsph::run::SCENE_FILE), &text).with_context(|| {
+                    format!(
+                        "cannot write {}",
+                        out.join(chainsph::run::SCENE_FILE).display()
+                    )
+                })?;
             }
-            let opts = chainsph::run::RunOptions { checkpoint_every, resume: resume.is_some() };
-            ctrlc::set_handler(chainsph::run::request_stop).context("installing the SIGINT/SIGTERM handler")?;
+            let opts = chainsph::run::RunOptions {
+                checkpoint_every,
+                resume: resume.is_some(),
+            };
+            ctrlc::set_handler(chainsph::run::request_stop)
+                .context("installing the SIGINT/SIGTERM handler")?;
             let pb = ProgressBar::new(1);
             pb.set_style(
-                ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} steps, eta {eta}")
-                    .unwrap_or_else(|_| ProgressStyle::default_bar()),
+                ProgressStyle::with_template(
+                    "{elapsed_precise} [{bar:40}] {pos}/{len} steps, eta {eta}",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
             );
             let mut bar = Bar(pb);
             let summary = match &sc {
-                Scene::Homogeneous(h) => chainsph::scene::homogeneous::run_with(h, &out, &mut bar, &opts),
+                Scene::Homogeneous(h) => {
+                    chainsph::scene::homogeneous::run_with(h, &out, &mut bar, &opts)
+                }
                 Scene::Channel(c) => chainsph::scene::channel::run_with(c, &out, &mut bar, &opts),
             };
             bar.0.finish_and_clear();
-            let summary = summary.with_context(|| format!("run of {} (output so far kept in {})", path.display(), out.display()))?;
+            let summary = summary.with_context(|| {
+                format!(
+                    "run of {} (output so far kept in {})",
+                    path.display(),
+                    out.display()
+                )
+            })?;
             match summary.stop {
                 StopReason::Completed => eprintln!(
                     "done: {} steps to t = {} in {:.2} s (mean corrector sweeps {:.3}); output in {}",

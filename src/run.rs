@@ -80,9 +80,16 @@ pub struct RunSummary {
 #[derive(Debug, Error)]
 pub enum RunError {
     #[error("cannot write {path}: {source}")]
-    Io { path: PathBuf, source: std::io::Error },
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("polymer integration failed at t = {t:.6} ({units}): {source}")]
-    Polymer { t: f64, units: &'static str, source: crate::polymer::PolymerError },
+    Polymer {
+        t: f64,
+        units: &'static str,
+        source: crate::polymer::PolymerError,
+    },
     #[error("{0}")]
     Scene(#[from] crate::scene::SceneError),
     #[error("{0}")]
@@ -94,6 +101,9 @@ pub enum RunError {
 impl RunError {
     /// Wrap an I/O error with its path.
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        RunError::Io { path: path.into(), source }
+        RunError::Io {
+            path: path.into(),
+            source,
+        }
     }
 }

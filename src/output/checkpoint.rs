@@ -29,7 +29,9 @@ pub struct Writer {
 impl Writer {
     /// A new checkpoint with the magic header and a kind tag.
     pub fn new(kind: u64) -> Self {
-        let mut w = Writer { buf: MAGIC.to_vec() };
+        let mut w = Writer {
+            buf: MAGIC.to_vec(),
+        };
         w.u64(kind);
         w
     }
@@ -62,7 +64,10 @@ impl Writer {
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
     #[error("cannot read checkpoint {path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
     #[error("{path} is not a chainsph checkpoint of this version or kind")]
     BadHeader { path: String },
     #[error(
@@ -85,7 +90,10 @@ impl Reader {
     /// Open `path` and check the header and kind tag.
     pub fn open(path: &Path, kind: u64) -> Result<Self, CheckpointError> {
         let p = path.display().to_string();
-        let data = std::fs::read(path).map_err(|e| CheckpointError::Io { path: p.clone(), source: e })?;
+        let data = std::fs::read(path).map_err(|e| CheckpointError::Io {
+            path: p.clone(),
+            source: e,
+        })?;
         if data.len() < 8 || &data[..8] != MAGIC {
             return Err(CheckpointError::BadHeader { path: p });
         }
@@ -98,7 +106,11 @@ impl Reader {
         }
         let mut data = data;
         data.truncate(data.len() - 8);
-        let mut r = Reader { data, pos: 8, path: p };
+        let mut r = Reader {
+            data,
+            pos: 8,
+            path: p,
+        };
         if r.u64()? != kind {
             return Err(CheckpointError::BadHeader { path: r.path });
         }
@@ -106,7 +118,10 @@ impl Reader {
     }
     fn take(&mut self, n: usize) -> Result<&[u8], CheckpointError> {
         if self.pos + n > self.data.len() {
-            return Err(CheckpointError::Mismatch { path: self.path.clone(), what: "unexpected end of file".into() });
+            return Err(CheckpointError::Mismatch {
+                path: self.path.clone(),
+                what: "unexpected end of file".into(),
+            });
         }
         let s = &self.data[self.pos..self.pos + n];
         self.pos += n;
@@ -125,14 +140,20 @@ impl Reader {
         let n = self.u64()? as usize;
         if let Some(e) = expect {
             if n != e {
-                return Err(CheckpointError::Mismatch { path: self.path.clone(), what: format!("{what}: {n} values, scene needs {e}") });
+                return Err(CheckpointError::Mismatch {
+                    path: self.path.clone(),
+                    what: format!("{what}: {n} values, scene needs {e}"),
+                });
             }
         }
         (0..n).map(|_| self.f64()).collect()
     }
     /// Error for a value that does not match.
     pub fn mismatch(&self, what: &str) -> CheckpointError {
-        CheckpointError::Mismatch { path: self.path.clone(), what: what.to_string() }
+        CheckpointError::Mismatch {
+            path: self.path.clone(),
+            what: what.to_string(),
+        }
     }
 }
 

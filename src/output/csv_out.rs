@@ -12,7 +12,11 @@ pub fn fmt_sig(v: f64, sig: usize) -> String {
     if v.is_nan() {
         "nan".to_string()
     } else if v.is_infinite() {
-        if v > 0.0 { "inf".into() } else { "-inf".into() }
+        if v > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        }
     } else if v == 0.0 {
         // avoid "-0e0" differences between runs that produce ±0
         format!("{:.*e}", sig.saturating_sub(1), 0.0)
@@ -36,14 +40,24 @@ impl CsvOut {
         let mut w = csv::WriterBuilder::new().from_writer(BufWriter::new(f));
         w.write_record(header).map_err(std::io::Error::other)?;
         w.flush()?;
-        Ok(CsvOut { w, path: path.to_path_buf(), sig, columns: header.len() })
+        Ok(CsvOut {
+            w,
+            path: path.to_path_buf(),
+            sig,
+            columns: header.len(),
+        })
     }
 
     /// Open an existing file for appending (used on resume; no header is written).
     pub fn append(path: &Path, columns: usize, sig: usize) -> std::io::Result<Self> {
         let f = std::fs::OpenOptions::new().append(true).open(path)?;
         let w = csv::WriterBuilder::new().from_writer(BufWriter::new(f));
-        Ok(CsvOut { w, path: path.to_path_buf(), sig, columns })
+        Ok(CsvOut {
+            w,
+            path: path.to_path_buf(),
+            sig,
+            columns,
+        })
     }
 
     /// Write one row of numbers and flush it to the file.

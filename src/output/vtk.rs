@@ -8,38 +8,67 @@ use std::path::Path;
 use crate::sph::particles::Particles;
 
 /// Write all particles to `path`.
-pub fn write_particles(path: &Path, p: &Particles, fluid: usize, polymer: bool) -> std::io::Result<()> {
+pub fn write_particles(
+    path: &Path,
+    p: &Particles,
+    fluid: usize,
+    polymer: bool,
+) -> std::io::Result<()> {
     let n = p.len();
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(w, r#"<?xml version="1.0"?>"#)?;
-    writeln!(w, r#"<VTKFile type="UnstructuredGrid" version="0.1" byte_order="LittleEndian">"#)?;
-    writeln!(w, "<UnstructuredGrid><Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">")?;
-    writeln!(w, r#"<Points><DataArray type="Float64" NumberOfComponents="3" format="ascii">"#)?;
+    writeln!(
+        w,
+        r#"<VTKFile type="UnstructuredGrid" version="0.1" byte_order="LittleEndian">"#
+    )?;
+    writeln!(
+        w,
+        "<UnstructuredGrid><Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{n}\">"
+    )?;
+    writeln!(
+        w,
+        r#"<Points><DataArray type="Float64" NumberOfComponents="3" format="ascii">"#
+    )?;
     for i in 0..n {
         writeln!(w, "{:.9e} {:.9e} 0", p.x()[i], p.y()[i])?;
     }
     writeln!(w, "</DataArray></Points>")?;
-    writeln!(w, "<Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">")?;
+    writeln!(
+        w,
+        "<Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">"
+    )?;
     for i in 0..n {
         write!(w, "{i} ")?;
     }
-    writeln!(w, "</DataArray><DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">")?;
+    writeln!(
+        w,
+        "</DataArray><DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">"
+    )?;
     for i in 0..n {
         write!(w, "{} ", i + 1)?;
     }
-    writeln!(w, "</DataArray><DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">")?;
+    writeln!(
+        w,
+        "</DataArray><DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">"
+    )?;
     for _ in 0..n {
         write!(w, "1 ")?;
     }
     writeln!(w, "</DataArray></Cells>")?;
     writeln!(w, "<PointData>")?;
-    writeln!(w, r#"<DataArray type="Float64" Name="velocity" NumberOfComponents="3" format="ascii">"#)?;
+    writeln!(
+        w,
+        r#"<DataArray type="Float64" Name="velocity" NumberOfComponents="3" format="ascii">"#
+    )?;
     for i in 0..n {
         writeln!(w, "{:.9e} {:.9e} 0", p.vx()[i], p.vy()[i])?;
     }
     writeln!(w, "</DataArray>")?;
     let scalar = |w: &mut dyn Write, name: &str, v: &[f64]| -> std::io::Result<()> {
-        writeln!(w, r#"<DataArray type="Float64" Name="{name}" format="ascii">"#)?;
+        writeln!(
+            w,
+            r#"<DataArray type="Float64" Name="{name}" format="ascii">"#
+        )?;
         for x in v {
             writeln!(w, "{x:.9e}")?;
         }

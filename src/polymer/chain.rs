@@ -31,9 +31,17 @@ impl Chain {
         for i in 1..=ns {
             let fi = i as f64;
             noise_diag.push(((fi + 1.0) / fi).sqrt());
-            noise_sub.push(if i == 1 { 0.0 } else { -((fi - 1.0) / fi).sqrt() });
+            noise_sub.push(if i == 1 {
+                0.0
+            } else {
+                -((fi - 1.0) / fi).sqrt()
+            });
         }
-        Chain { beads, noise_diag, noise_sub }
+        Chain {
+            beads,
+            noise_diag,
+            noise_sub,
+        }
     }
 
     /// Number of connectors M − 1.

@@ -40,14 +40,22 @@ impl ConfigFields {
     /// Springs of a free-draining chain are independent at equilibrium. Each field is
     /// drawn from its own keyed stream and the same fields are copied to every point
     /// (METHOD.md §2.2 rule 3), so all points start identical.
-    pub fn equilibrium(points: usize, fields: usize, chain: &Chain, spring: &Spring, seed: u64) -> Self {
+    pub fn equilibrium(
+        points: usize,
+        fields: usize,
+        chain: &Chain,
+        spring: &Spring,
+        seed: u64,
+    ) -> Self {
         let ns = chain.springs();
         let per = fields * ns;
         let mut qx = vec![0.0; per];
         let mut qy = vec![0.0; per];
         let mut qz = vec![0.0; per];
         let beta = match *spring {
-            Spring::Fene { b } => Some(Beta::new(1.5, 0.5 * b + 1.0).expect("b > 0 validated by the scene")),
+            Spring::Fene { b } => {
+                Some(Beta::new(1.5, 0.5 * b + 1.0).expect("b > 0 validated by the scene"))
+            }
             Spring::Hookean => None,
         };
         for k in 0..fields {
@@ -80,7 +88,14 @@ impl ConfigFields {
             }
             out
         };
-        ConfigFields { points, fields, springs: ns, qx: rep(qx), qy: rep(qy), qz: rep(qz) }
+        ConfigFields {
+            points,
+            fields,
+            springs: ns,
+            qx: rep(qx),
+            qy: rep(qy),
+            qz: rep(qz),
+        }
     }
 
     /// Connector `i` of field `k` at point `p`.

@@ -225,7 +225,14 @@ impl ChainIntegrator {
 
     /// Precompute the step constants for velocity gradients `kn`, `kn1` (λ_H units) and
     /// time step `dt` (λ_H). Fails if (sI − K) can be singular for some admissible s.
-    pub fn context(&self, kn: &Mat3, kn1: &Mat3, dt: f64, step: u64, point: usize) -> Result<StepContext, PolymerError> {
+    pub fn context(
+        &self,
+        kn: &Mat3,
+        kn1: &Mat3,
+        dt: f64,
+        step: u64,
+        point: usize,
+    ) -> Result<StepContext, PolymerError> {
         let mut k = ZERO3;
         let mut k_zero = true;
         if self.implicit_flow && self.scheme != Scheme::Euler {
@@ -257,21 +264,36 @@ impl ChainIntegrator {
         }
         if !k_zero {
             let km = nalgebra::Matrix3::from_fn(|i, j| k[i][j]);
-            let eig = km.complex_eigenvalues().iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max);
+            let eig = km
+                .complex_eigenvalues()
+                .iter()
+                .map(|z| z.re)
+                .fold(f64::NEG_INFINITY, f64::max);
             if eig >= (1.0 + c) * (1.0 - 1e-9) {
                 // eig scales with dt: eig(dt') = eig·dt'/dt; c scales too, so bisect-free bound:
                 // need ½dt'·e < 1 + θdt'/2 with e = 2eig/dt → dt' < 1/(e/2·... ) (e > θ).
                 let e = 2.0 * eig / dt;
                 let th = self.scheme.theta();
-                let dt_max = if e > th { 2.0 / (e - th) } else { f64::INFINITY };
-                return Err(PolymerError::SingularFlowTerm { step, point, eig, limit: 1.0 + c, dt_max });
+                let dt_max = if e > th {
+                    2.0 / (e - th)
+                } else {
+                    f64::INFINITY
+                };
+                return Err(PolymerError::SingularFlowTerm {
+                    step,
+                    point,
+                    eig,
+                    limit: 1.0 + c,
+                    dt_max,
+                });
             }
         }
         let t1 = k[0][0] + k[1][1] + k[2][2];
         let k2 = mm(&k, &k);
         let trk2 = k2[0][0] + k2[1][1] + k2[2][2];
         let t2 = 0.5 * (t1 * t1 - trk2);
-        let t3 = k[0][0] * (k[1][1] * k[2][2] - k[1][2] * k[2][1]) - k[0][1] * (k[1][0] * k[2][2] - k[1][2] * k[2][0])
+        let t3 = k[0][0] * (k[1][1] * k[2][2] - k[1][2] * k[2][1])
+            - k[0][1] * (k[1][0] * k[2][2] - k[1][2] * k[2][0])
             + k[0][2] * (k[1][0] * k[2][1] - k[1][1] * k[2][0]);
         let mut adj1 = k;
         let mut adj2 = ZERO3;
@@ -286,7 +308,8 @@ impl ChainIntegrator {
         let mut hook_inv = ZERO3;
         for i in 0..3 {
             for j in 0..3 {
-                hook_inv[i][j] = (if i == j { s * s } else { 0.0 } + s * adj1[i][j] + adj2[i][j]) / det;
+                hook_inv[i][j] =
+                    (if i == j { s * s } else { 0.0 } + s * adj1[i][j] + adj2[i][j]) / det;
             }
         }
         ctx.hook_inv = hook_inv;
@@ -320,7 +343,13 @@ impl ChainIntegrator {
                     let s = q / gn;
                     [g[0] * s, g[1] * s, g[2] * s]
                 } else {
-                    fene_flow_solve(ctx, g, c, b, 1.0 + c / (1.0 - (q_guess * q_guess / b).min(1.0 - 1e-16)))
+                    fene_flow_solve(
+                        ctx,
+                        g,
+                        c,
+                        b,
+                        1.0 + c / (1.0 - (q_guess * q_guess / b).min(1.0 - 1e-16)),
+                    )
                 }
             }
         }
@@ -347,13 +376,30 @@ impl ChainIntegrator {
         let mut stats = SweepStats::default();
         let nchains = qx.len() / ns;
         let mut first = 0;
-        if let (1, true, Spring::Fene { b }) = (ns, self.implicit_flow && self.scheme != Scheme::Euler, self.spring) {
+        if let (1, true, Spring::Fene { b }) = (
+            ns,
+            self.implicit_flow && self.scheme != Scheme::Euler,
+            self.spring,
+        ) {
             // FENE dumbbells: batched, one sweep each (exact, see the fast path in step_chain).
             let full = nchains / LANES * LANES;
             for ch in (0..full).step_by(LANES) {
                 let r = ch..ch + LANES;
-                if let Some(l) = self.fene_dumbbells(ctx, b, &mut qx[r.clone()], &mut qy[r.clone()], &mut qz[r], &noise[3 * ch..3 * (ch + LANES)]) {
-                    return Err(PolymerError::NonFinite { step, point, field: first_field + ch + l, spring: 0, magnitude: f64::NAN });
+                if let Some(l) = self.fene_dumbbells(
+                    ctx,
+                    b,
+                    &mut qx[r.clone()],
+                    &mut qy[r.clone()],
+                    &mut qz[r],
+                    &noise[3 * ch..3 * (ch + LANES)],
+                ) {
+                    return Err(PolymerError::NonFinite {
+                        step,
+                        point,
+                        field: first_field + ch + l,
+                        spring: 0,
+                        magnitude: f64::NAN,
+                    });
                 }
             }
             stats.chains += full as u64;
@@ -364,7 +410,14 @@ impl ChainIntegrator {
         for ch in first..nchains {
             let r = ch * ns..(ch + 1) * ns;
             let db = &noise[ch * 3 * ns..(ch + 1) * 3 * ns];
-            let res = self.step_chain(ctx, &mut qx[r.clone()], &mut qy[r.clone()], &mut qz[r], db, scratch);
+            let res = self.step_chain(
+                ctx,
+                &mut qx[r.clone()],
+                &mut qy[r.clone()],
+                &mut qz[r],
+                db,
+                scratch,
+            );
             let field = first_field + ch;
             match res {
                 Ok(sw) => {
@@ -373,13 +426,32 @@ impl ChainIntegrator {
                     stats.max_sweeps = stats.max_sweeps.max(sw);
                 }
                 Err(ChainFail::NotConverged { sweeps, residual }) => {
-                    return Err(PolymerError::NotConverged { step, point, field, sweeps, residual, tol: self.tol })
+                    return Err(PolymerError::NotConverged {
+                        step,
+                        point,
+                        field,
+                        sweeps,
+                        residual,
+                        tol: self.tol,
+                    })
                 }
                 Err(ChainFail::OverExtended { spring, ratio }) => {
-                    return Err(PolymerError::OverExtended { step, point, field, spring, ratio })
+                    return Err(PolymerError::OverExtended {
+                        step,
+                        point,
+                        field,
+                        spring,
+                        ratio,
+                    })
                 }
                 Err(ChainFail::NonFinite { spring, magnitude }) => {
-                    return Err(PolymerError::NonFinite { step, point, field, spring, magnitude })
+                    return Err(PolymerError::NonFinite {
+                        step,
+                        point,
+                        field,
+                        spring,
+                        magnitude,
+                    })
                 }
             }
         }
@@ -424,7 +496,10 @@ impl ChainIntegrator {
             };
             let n2 = dot(qn, qn);
             if !n2.is_finite() || n2 > 1e200 {
-                return Err(ChainFail::NonFinite { spring: 0, magnitude: n2.sqrt() });
+                return Err(ChainFail::NonFinite {
+                    spring: 0,
+                    magnitude: n2.sqrt(),
+                });
             }
             qx[0] = qn[0];
             qy[0] = qn[1];
@@ -463,11 +538,17 @@ impl ChainIntegrator {
                 let q = s.qnew[i];
                 let q2 = dot(q, q);
                 if !q2.is_finite() || q2 > 1e200 {
-                    return Err(ChainFail::NonFinite { spring: i, magnitude: q2.sqrt() });
+                    return Err(ChainFail::NonFinite {
+                        spring: i,
+                        magnitude: q2.sqrt(),
+                    });
                 }
                 if let Spring::Fene { b } = sp {
                     if q2 >= b {
-                        return Err(ChainFail::OverExtended { spring: i, ratio: (q2 / b).sqrt() });
+                        return Err(ChainFail::OverExtended {
+                            spring: i,
+                            ratio: (q2 / b).sqrt(),
+                        });
                     }
                 }
                 qx[i] = q[0];
@@ -537,7 +618,11 @@ impl ChainIntegrator {
                 let q = self.solve_spring(ctx, g, c_own, guess);
                 let f = sp.factor(dot(q, q));
                 s.fnew[i] = [f * q[0], f * q[1], f * q[2]];
-                let d = [q[0] - s.qold[i][0], q[1] - s.qold[i][1], q[2] - s.qold[i][2]];
+                let d = [
+                    q[0] - s.qold[i][0],
+                    q[1] - s.qold[i][1],
+                    q[2] - s.qold[i][2],
+                ];
                 eps2 += dot(d, d);
                 s.qnew[i] = q;
             }
@@ -546,13 +631,19 @@ impl ChainIntegrator {
             }
             let eps = eps2.sqrt();
             if !eps.is_finite() {
-                return Err(ChainFail::NonFinite { spring: 0, magnitude: eps });
+                return Err(ChainFail::NonFinite {
+                    spring: 0,
+                    magnitude: eps,
+                });
             }
             if eps < self.tol * scale {
                 break;
             }
             if sweeps >= self.max_sweeps {
-                return Err(ChainFail::NotConverged { sweeps, residual: eps / scale });
+                return Err(ChainFail::NotConverged {
+                    sweeps,
+                    residual: eps / scale,
+                });
             }
             std::mem::swap(&mut s.qold, &mut s.qnew);
             std::mem::swap(&mut s.fold, &mut s.fnew);
@@ -561,7 +652,10 @@ impl ChainIntegrator {
             let q = s.qnew[i];
             let q2 = dot(q, q);
             if !q2.is_finite() || q2 > 1e200 {
-                return Err(ChainFail::NonFinite { spring: i, magnitude: q2.sqrt() });
+                return Err(ChainFail::NonFinite {
+                    spring: i,
+                    magnitude: q2.sqrt(),
+                });
             }
             qx[i] = q[0];
             qy[i] = q[1];
@@ -582,7 +676,11 @@ struct FeneSolve {
 impl FeneSolve {
     #[inline(always)]
     fn new(ctx: &StepContext, g: [f64; 3]) -> Self {
-        FeneSolve { g, u: mv(&ctx.adj1, g), w: mv(&ctx.adj2, g) }
+        FeneSolve {
+            g,
+            u: mv(&ctx.adj1, g),
+            w: mv(&ctx.adj2, g),
+        }
     }
 
     /// **v**(s) and D(s).
@@ -590,7 +688,11 @@ impl FeneSolve {
     fn vd(&self, ctx: &StepContext, sv: f64) -> ([f64; 3], f64) {
         let (g, u, w) = (self.g, self.u, self.w);
         let s2 = sv * sv;
-        let v = [s2 * g[0] + sv * u[0] + w[0], s2 * g[1] + sv * u[1] + w[1], s2 * g[2] + sv * u[2] + w[2]];
+        let v = [
+            s2 * g[0] + sv * u[0] + w[0],
+            s2 * g[1] + sv * u[1] + w[1],
+            s2 * g[2] + sv * u[2] + w[2],
+        ];
         (v, ((sv - ctx.t1) * sv + ctx.t2) * sv - ctx.t3)
     }
 
@@ -599,7 +701,11 @@ impl FeneSolve {
     fn p(&self, ctx: &StepContext, sv: f64, b: f64, c: f64) -> (f64, f64) {
         let (g, u) = (self.g, self.u);
         let (v, d) = self.vd(ctx, sv);
-        let vp = [2.0 * sv * g[0] + u[0], 2.0 * sv * g[1] + u[1], 2.0 * sv * g[2] + u[2]];
+        let vp = [
+            2.0 * sv * g[0] + u[0],
+            2.0 * sv * g[1] + u[1],
+            2.0 * sv * g[2] + u[2],
+        ];
         let dp = (3.0 * sv - 2.0 * ctx.t1) * sv + ctx.t2;
         let e = sv - 1.0 - c;
         let vv = dot(v, v);
@@ -638,8 +744,17 @@ impl Newton {
     #[inline(always)]
     fn start(s_guess: f64, c: f64) -> Self {
         let lo = 1.0 + c;
-        let s = if s_guess > lo && s_guess.is_finite() { s_guess } else { lo * (1.0 + 1e-3) };
-        Newton { s, lo, hi: f64::INFINITY, done: false }
+        let s = if s_guess > lo && s_guess.is_finite() {
+            s_guess
+        } else {
+            lo * (1.0 + 1e-3)
+        };
+        Newton {
+            s,
+            lo,
+            hi: f64::INFINITY,
+            done: false,
+        }
     }
 
     /// One update from P(s), P'(s) at the current s.
@@ -665,10 +780,15 @@ impl Newton {
         let mut sn = sv - step;
         let newton = sn > self.lo && sn < self.hi;
         if !newton {
-            sn = if self.hi.is_finite() { 0.5 * (self.lo + self.hi) } else { 2.0 * self.lo };
+            sn = if self.hi.is_finite() {
+                0.5 * (self.lo + self.hi)
+            } else {
+                2.0 * self.lo
+            };
         }
         // quadratic convergence: a Newton step below 1e-9 (s − 1) leaves ~1e-18 relative error
-        self.done = (newton && (sn - sv).abs() <= 1e-9 * (sn - 1.0)) || (self.hi.is_finite() && (self.hi - self.lo) <= 4.0 * f64::EPSILON * self.hi);
+        self.done = (newton && (sn - sv).abs() <= 1e-9 * (sn - 1.0))
+            || (self.hi.is_finite() && (self.hi - self.lo) <= 4.0 * f64::EPSILON * self.hi);
         self.s = sn;
     }
 }
@@ -706,13 +826,30 @@ impl ChainIntegrator {
     /// arithmetic as the one-chain path, so results are identical). Returns the lane of a
     /// non-finite result, if any.
     #[inline]
-    fn fene_dumbbells(&self, ctx: &StepContext, b: f64, qx: &mut [f64], qy: &mut [f64], qz: &mut [f64], db: &[f64]) -> Option<usize> {
+    fn fene_dumbbells(
+        &self,
+        ctx: &StepContext,
+        b: f64,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+    ) -> Option<usize> {
         let dt = ctx.dt;
         let a = 0.25 * dt;
         let theta = self.scheme.theta();
         let c = 2.0 * a * theta;
-        let mut fs = [FeneSolve { g: [0.0; 3], u: [0.0; 3], w: [0.0; 3] }; LANES];
-        let mut nt = [Newton { s: 0.0, lo: 0.0, hi: 0.0, done: false }; LANES];
+        let mut fs = [FeneSolve {
+            g: [0.0; 3],
+            u: [0.0; 3],
+            w: [0.0; 3],
+        }; LANES];
+        let mut nt = [Newton {
+            s: 0.0,
+            lo: 0.0,
+            hi: 0.0,
+            done: false,
+        }; LANES];
         for l in 0..LANES {
             let q = [qx[l], qy[l], qz[l]];
             let f = 1.0 / (1.0 - dot(q, q) / b);
@@ -757,7 +894,11 @@ impl ChainIntegrator {
 /// whole points when there are many, chunks of at most `max_fields` fields otherwise.
 fn work_ranges(points: usize, fields: usize, max_fields: usize) -> Vec<(usize, usize, usize)> {
     // Independent of the thread count (the partition must not change results).
-    let per = if points >= 4 { fields } else { max_fields.min(fields).max(1) };
+    let per = if points >= 4 {
+        fields
+    } else {
+        max_fields.min(fields).max(1)
+    };
     let mut out = Vec::new();
     for p in 0..points {
         let mut k = 0;

@@ -86,7 +86,10 @@ impl NoiseTable {
     /// An empty table for `fields` chains of `chain`.
     pub fn new(fields: usize, chain: &Chain) -> Self {
         let stride = 3 * chain.springs();
-        NoiseTable { db: vec![0.0; fields * stride], stride }
+        NoiseTable {
+            db: vec![0.0; fields * stride],
+            stride,
+        }
     }
 
     /// Fill the table for step `step` with time step `dt` (λ_H units); parallel over blocks
@@ -96,12 +99,15 @@ impl NoiseTable {
     pub fn fill(&mut self, seed: u64, step: u64, dt: f64, chain: &Chain) {
         use rayon::prelude::*;
         let stride = self.stride;
-        self.db.par_chunks_mut(stride * FIELD_BLOCK).enumerate().for_each(|(blk, db)| {
-            let mut rng = stream(seed, Purpose::Wiener, step, blk as u64);
-            for f in db.chunks_exact_mut(stride) {
-                chain_increments(&mut rng, chain, dt, f);
-            }
-        });
+        self.db
+            .par_chunks_mut(stride * FIELD_BLOCK)
+            .enumerate()
+            .for_each(|(blk, db)| {
+                let mut rng = stream(seed, Purpose::Wiener, step, blk as u64);
+                for f in db.chunks_exact_mut(stride) {
+                    chain_increments(&mut rng, chain, dt, f);
+                }
+            });
     }
 
     /// Increments of field `k`.

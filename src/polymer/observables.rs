@@ -79,7 +79,13 @@ pub struct MolecularEstimate {
 }
 
 /// Kramers stress of the chains in `qx, qy, qz` (`fields × springs` values each).
-pub fn stress(spring: &Spring, springs: usize, qx: &[f64], qy: &[f64], qz: &[f64]) -> StressEstimate {
+pub fn stress(
+    spring: &Spring,
+    springs: usize,
+    qx: &[f64],
+    qy: &[f64],
+    qz: &[f64],
+) -> StressEstimate {
     let nf = qx.len() / springs;
     let mut acc = [Acc::default(); 6];
     let mut n1 = Acc::default();
@@ -121,7 +127,13 @@ pub fn stress(spring: &Spring, springs: usize, qx: &[f64], qy: &[f64], qz: &[f64
 }
 
 /// Molecular stretch, orientation angle and thickness of the chains in `qx, qy, qz`.
-pub fn molecular(spring: &Spring, springs: usize, qx: &[f64], qy: &[f64], qz: &[f64]) -> MolecularEstimate {
+pub fn molecular(
+    spring: &Spring,
+    springs: usize,
+    qx: &[f64],
+    qy: &[f64],
+    qz: &[f64],
+) -> MolecularEstimate {
     let nf = qx.len() / springs;
     let m = (springs + 1) as f64;
     let mut r2 = Acc::default();
@@ -178,7 +190,11 @@ pub fn molecular(spring: &Spring, springs: usize, qx: &[f64], qy: &[f64], qz: &[
         None => 3.0 * springs as f64,
     };
     let stretch = (r2m / norm).sqrt();
-    let stretch_se = if stretch > 0.0 { r2se / norm / (2.0 * stretch) } else { 0.0 };
+    let stretch_se = if stretch > 0.0 {
+        r2se / norm / (2.0 * stretch)
+    } else {
+        0.0
+    };
     let mut gm = [0.0; 6];
     for c in 0..6 {
         gm[c] = g[c].mean_se(n).0;
@@ -186,7 +202,11 @@ pub fn molecular(spring: &Spring, springs: usize, qx: &[f64], qy: &[f64], qz: &[
     let (xm, xse) = xa.mean_se(n);
     let (ym, yse) = ya.mean_se(n);
     let chi = 0.5 * ym.atan2(xm);
-    let cov = if n > 1.0 { (xy_cross - n * xm * ym) / (n - 1.0) / n } else { 0.0 };
+    let cov = if n > 1.0 {
+        (xy_cross - n * xm * ym) / (n - 1.0) / n
+    } else {
+        0.0
+    };
     let den = xm * xm + ym * ym;
     let var_chi = if den > 0.0 {
         0.25 * (xm * xm * yse * yse + ym * ym * xse * xse - 2.0 * xm * ym * cov) / (den * den)
@@ -201,7 +221,11 @@ pub fn molecular(spring: &Spring, springs: usize, qx: &[f64], qy: &[f64], qz: &[
         orientation_angle: chi.to_degrees(),
         orientation_angle_se: var_chi.max(0.0).sqrt().to_degrees(),
         thickness,
-        thickness_se: if thickness > 0.0 { gyy_se / (2.0 * thickness) } else { 0.0 },
+        thickness_se: if thickness > 0.0 {
+            gyy_se / (2.0 * thickness)
+        } else {
+            0.0
+        },
         gyration: gm,
     }
 }

@@ -105,7 +105,11 @@ pub fn fene_root(gn: f64, c: f64, b: f64, q_guess: f64) -> f64 {
     };
     // Start right of the root if possible: the guess if it is already right of it,
     // otherwise hi (when hi = gn < √b, h(hi) ≥ 0).
-    let mut q = if q_guess > 0.0 && q_guess < hi { q_guess } else { hi };
+    let mut q = if q_guess > 0.0 && q_guess < hi {
+        q_guess
+    } else {
+        hi
+    };
     if q >= sb {
         q = 0.5 * (lo + sb);
     }

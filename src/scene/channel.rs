@@ -24,10 +24,12 @@ use std::time::Instant;
 use super::validate::{ChannelKind, ChannelScene, ChannelSolver, KernelChoice};
 use crate::channel1d::Channel1d;
 use crate::coupling::{kappa2, stress_prefactor, PolymerCoupling};
+use crate::output::checkpoint::{Reader, Writer};
 use crate::output::CsvOut;
 use crate::polymer::Mat3;
-use crate::output::checkpoint::{Reader, Writer};
-use crate::run::{stop_requested, Monitor, RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE};
+use crate::run::{
+    stop_requested, Monitor, RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE,
+};
 use crate::sph::channel::{ChannelConfig, ChannelSim, FlowKind};
 use crate::sph::kernel::Kernel;
 
@@ -65,7 +67,14 @@ fn interp(y: &[f64], v: &[f64], at: f64) -> f64 {
 }
 
 fn polymer_cols(molecular: bool) -> Vec<&'static str> {
-    let mut c = vec!["tau_p_xx", "tau_p_yy", "tau_p_xy", "tau_p_xy_se", "n1", "n1_se"];
+    let mut c = vec![
+        "tau_p_xx",
+        "tau_p_yy",
+        "tau_p_xy",
+        "tau_p_xy_se",
+        "n1",
+        "n1_se",
+    ];
     if molecular {
         c.extend(["stretch", "orientation_angle", "thickness"]);
     }
@@ -74,7 +83,10 @@ fn polymer_cols(molecular: bool) -> Vec<&'static str> {
 
 /// Column names of `profile.csv`.
 pub fn profile_header(polymer: bool, molecular: bool) -> Vec<String> {
-    let mut h: Vec<String> = ["t", "y", "u", "v", "rho", "p"].iter().map(|s| s.to_string()).collect();
+    let mut h: Vec<String> = ["t", "y", "u", "v", "rho", "p"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     if polymer {
         h.extend(polymer_cols(molecular).iter().map(|s| s.to_string()));
     }
@@ -83,7 +95,10 @@ pub fn profile_header(polymer: bool, molecular: bool) -> Vec<String> {
 
 /// Column names of `history.csv`.
 pub fn history_header(polymer: bool, molecular: bool, probes: &[f64]) -> Vec<String> {
-    let mut h: Vec<String> = ["t", "wall_shear_stress_bottom", "wall_shear_stress_top"].iter().map(|s| s.to_string()).collect();
+    let mut h: Vec<String> = ["t", "wall_shear_stress_bottom", "wall_shear_stress_top"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
     for y in probes {
         h.push(format!("u_y{y}"));
         if polymer {
@@ -99,7 +114,14 @@ impl Frame {
     fn profile_rows(&self) -> Vec<Vec<f64>> {
         (0..self.y.len())
             .map(|i| {
-                let mut r = vec![self.t, self.y[i], self.u[i], self.v[i], self.rho[i], self.p[i]];
+                let mut r = vec![
+                    self.t,
+                    self.y[i],
+                    self.u[i],
+                    self.v[i],
+                    self.rho[i],
+                    self.p[i],
+                ];
                 if !self.tau.is_empty() {
                     r.extend_from_slice(&self.tau[i]);
                 }
@@ -140,7 +162,14 @@ fn point_polymer(pc: &PolymerCoupling, molecular: bool) -> (Vec<[f64; 6]>, Vec<[
         .into_par_iter()
         .map(|p| {
             let e = pc.estimate(p);
-            let t = [g * e.tau[0], g * e.tau[1], g * e.tau[3], g * e.tau_se[3], g * e.n1, g * e.n1_se];
+            let t = [
+                g * e.tau[0],
+                g * e.tau[1],
+                g * e.tau[3],
+                g * e.tau_se[3],
+                g * e.n1,
+                g * e.n1_se,
+            ];
             let m = if molecular {
                 let m = pc.molecular(p);
                 [m.stretch, m.orientation_angle, m.thickness]
@@ -183,13 +212,18 @@ pub fn sph_config(scene: &ChannelScene) -> ChannelConfig {
 /// in a hot container, so the size difference of the variants does not matter.)
 #[allow(clippy::large_enum_variant)]
 pub enum ChannelRun {
-    Sph { sim: Box<ChannelSim>, polymer: Option<PolymerCoupling> },
+    Sph {
+        sim: Box<ChannelSim>,
+        polymer: Option<PolymerCoupling>,
+    },
     OneD(Box<Channel1d>),
 }
 
 fn sph_kappa(sim: &ChannelSim) -> Vec<Mat3> {
     let k = sim.kappa();
-    (0..k.xx.len()).map(|i| kappa2(k.xx[i], k.xy[i], k.yx[i], k.yy[i])).collect()
+    (0..k.xx.len())
+        .map(|i| kappa2(k.xx[i], k.xy[i], k.yx[i], k.yy[i]))
+        .collect()
 }
 
 /// An SPH set-up error as a scene error when a scene key caused it (a `dt` above the stability
@@ -231,10 +265,19 @@ impl ChannelRun {
             ChannelSolver::Sph => {
                 let sim = ChannelSim::new(&sph_config(scene)).map_err(sph_setup_error)?;
                 let polymer = match (&scene.polymer, scene.wi) {
-                    (Some(p), Some(wi)) => Some(PolymerCoupling::new(p, sim.fluid_count(), wi, scene.beta, &sph_kappa(&sim))),
+                    (Some(p), Some(wi)) => Some(PolymerCoupling::new(
+                        p,
+                        sim.fluid_count(),
+                        wi,
+                        scene.beta,
+                        &sph_kappa(&sim),
+                    )),
                     _ => None,
                 };
-                Ok(ChannelRun::Sph { sim: Box::new(sim), polymer })
+                Ok(ChannelRun::Sph {
+                    sim: Box::new(sim),
+                    polymer,
+                })
             }
         }
     }
@@ -274,11 +317,17 @@ impl ChannelRun {
     /// One flow step (and the polymer update it triggers).
     pub fn step(&mut self) -> Result<(), RunError> {
         let t = self.time();
-        let perr = |e| RunError::Polymer { t, units: "L/U", source: e };
+        let perr = |e| RunError::Polymer {
+            t,
+            units: "L/U",
+            source: e,
+        };
         match self {
             ChannelRun::OneD(c) => c.step().map_err(perr),
             ChannelRun::Sph { sim, polymer } => {
-                sim.step().map_err(|e| RunError::Other(format!("SPH step failed at t = {t:.6} (L/U): {e}")))?;
+                sim.step().map_err(|e| {
+                    RunError::Other(format!("SPH step failed at t = {t:.6} (L/U): {e}"))
+                })?;
                 if let Some(pc) = polymer.as_mut() {
                     let k = sph_kappa(sim);
                     let dt = sim.dt();
@@ -379,7 +428,10 @@ impl ChannelRun {
                     let uy0 = (9.0 * u[0] - u[1]) / (3.0 * h);
                     let uy1 = (8.0 * top_u - 9.0 * u[nb - 1] + u[nb - 2]) / (3.0 * h);
                     let (t0, t1) = if tau.len() >= 2 {
-                        (1.5 * tau[0][2] - 0.5 * tau[1][2], 1.5 * tau[nb - 1][2] - 0.5 * tau[nb - 2][2])
+                        (
+                            1.5 * tau[0][2] - 0.5 * tau[1][2],
+                            1.5 * tau[nb - 1][2] - 0.5 * tau[nb - 2][2],
+                        )
                     } else {
                         (0.0, 0.0)
                     };
@@ -409,11 +461,23 @@ impl ChannelRun {
 /// quantity and, for SPH, the fluid particle farthest outside the channel) instead, keeping
 /// every row written before.
 fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
-    const TAU: [&str; 6] = ["tau_p_xx", "tau_p_yy", "tau_p_xy", "tau_p_xy_se", "n1", "n1_se"];
+    const TAU: [&str; 6] = [
+        "tau_p_xx",
+        "tau_p_yy",
+        "tau_p_xy",
+        "tau_p_xy_se",
+        "n1",
+        "n1_se",
+    ];
     const MOL: [&str; 3] = ["stretch", "orientation_angle", "thickness"];
     let mut bad: Option<(usize, &'static str, f64)> = None;
     'bins: for k in 0..f.y.len() {
-        let mut vals: Vec<(&'static str, f64)> = vec![("u", f.u[k]), ("v", f.v[k]), ("rho", f.rho[k]), ("p", f.p[k])];
+        let mut vals: Vec<(&'static str, f64)> = vec![
+            ("u", f.u[k]),
+            ("v", f.v[k]),
+            ("rho", f.rho[k]),
+            ("p", f.p[k]),
+        ];
         if let Some(t) = f.tau.get(k) {
             vals.extend(TAU.iter().copied().zip(t.iter().copied()));
         }
@@ -430,7 +494,10 @@ fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
     let step = run.steps();
     let t = f.t;
     let Some((k, q, v)) = bad else {
-        for (q, v) in [("wall_shear_stress_bottom", f.wall.0), ("wall_shear_stress_top", f.wall.1)] {
+        for (q, v) in [
+            ("wall_shear_stress_bottom", f.wall.0),
+            ("wall_shear_stress_top", f.wall.1),
+        ] {
             if !v.is_finite() {
                 return Err(RunError::Other(format!(
                     "unstable run stopped at step {step}, t = {t:.6} (L/U): non-finite {q} = {v}; the output up to the previous output time is complete"
@@ -507,7 +574,9 @@ impl ChannelRun {
         match self {
             ChannelRun::OneD(c) => {
                 if tag != 1 {
-                    return Err(r.mismatch("solver (checkpoint is not from the 1-D solver)").into());
+                    return Err(r
+                        .mismatch("solver (checkpoint is not from the 1-D solver)")
+                        .into());
                 }
                 c.u = r.f64s(Some(c.u.len()), "velocity")?;
                 let t = r.f64s(Some(3 * c.tau.len()), "stress")?;
@@ -520,9 +589,13 @@ impl ChannelRun {
             }
             ChannelRun::Sph { sim, polymer } => {
                 if tag != 2 {
-                    return Err(r.mismatch("solver (checkpoint is not from the SPH solver)").into());
+                    return Err(r
+                        .mismatch("solver (checkpoint is not from the SPH solver)")
+                        .into());
                 }
-                sim.system_mut().load(r).map_err(|e| RunError::Other(format!("restoring the SPH state: {e}")))?;
+                sim.system_mut()
+                    .load(r)
+                    .map_err(|e| RunError::Other(format!("restoring the SPH state: {e}")))?;
                 if let Some(pc) = polymer.as_mut() {
                     pc.load(r)?;
                 }
@@ -533,12 +606,21 @@ impl ChannelRun {
 }
 
 /// Run a channel scene, writing `profile.csv` and `history.csv` into `out_dir`.
-pub fn run(scene: &ChannelScene, out_dir: &Path, monitor: &mut dyn Monitor) -> Result<RunSummary, RunError> {
+pub fn run(
+    scene: &ChannelScene,
+    out_dir: &Path,
+    monitor: &mut dyn Monitor,
+) -> Result<RunSummary, RunError> {
     run_with(scene, out_dir, monitor, &RunOptions::default())
 }
 
 /// Run with checkpoint/resume options (see [`RunOptions`]).
-pub fn run_with(scene: &ChannelScene, out_dir: &Path, monitor: &mut dyn Monitor, opts: &RunOptions) -> Result<RunSummary, RunError> {
+pub fn run_with(
+    scene: &ChannelScene,
+    out_dir: &Path,
+    monitor: &mut dyn Monitor,
+    opts: &RunOptions,
+) -> Result<RunSummary, RunError> {
     let start = Instant::now();
     let mut run = ChannelRun::new(scene)?;
     if let ChannelRun::Sph { sim, .. } = &run {
@@ -555,7 +637,10 @@ pub fn run_with(scene: &ChannelScene, out_dir: &Path, monitor: &mut dyn Monitor,
             l.limiting()
         ));
         if let Some(w) = sim.dt_warning() {
-            monitor.message(&format!("warning: {}", w.strip_prefix("warning: ").unwrap_or(w)));
+            monitor.message(&format!(
+                "warning: {}",
+                w.strip_prefix("warning: ").unwrap_or(w)
+            ));
         }
     }
     if let (Some(p), Some(wi)) = (&scene.polymer, scene.wi) {
@@ -593,30 +678,56 @@ pub fn run_with(scene: &ChannelScene, out_dir: &Path, monitor: &mut dyn Monitor,
         run.load(&mut r)?;
         crate::output::checkpoint::truncate(&ppath, plen).map_err(|e| RunError::io(&ppath, e))?;
         crate::output::checkpoint::truncate(&hpath, hlen).map_err(|e| RunError::io(&hpath, e))?;
-        monitor.message(&format!("resumed from {} at t = {}", ckpt.display(), run.time()));
+        monitor.message(&format!(
+            "resumed from {} at t = {}",
+            ckpt.display(),
+            run.time()
+        ));
         (
-            CsvOut::append(&ppath, profile_header(polymer, scene.molecular).len(), sig).map_err(|e| RunError::io(&ppath, e))?,
-            CsvOut::append(&hpath, history_header(polymer, scene.molecular, &scene.probes).len(), sig).map_err(|e| RunError::io(&hpath, e))?,
+            CsvOut::append(&ppath, profile_header(polymer, scene.molecular).len(), sig)
+                .map_err(|e| RunError::io(&ppath, e))?,
+            CsvOut::append(
+                &hpath,
+                history_header(polymer, scene.molecular, &scene.probes).len(),
+                sig,
+            )
+            .map_err(|e| RunError::io(&hpath, e))?,
         )
     } else {
         (
-            CsvOut::create(&ppath, &profile_header(polymer, scene.molecular), sig).map_err(|e| RunError::io(&ppath, e))?,
-            CsvOut::create(&hpath, &history_header(polymer, scene.molecular, &scene.probes), sig).map_err(|e| RunError::io(&hpath, e))?,
+            CsvOut::create(&ppath, &profile_header(polymer, scene.molecular), sig)
+                .map_err(|e| RunError::io(&ppath, e))?,
+            CsvOut::create(
+                &hpath,
+                &history_header(polymer, scene.molecular, &scene.probes),
+                sig,
+            )
+            .map_err(|e| RunError::io(&hpath, e))?,
         )
     };
     let mut files = vec![ppath.clone(), hpath.clone()];
-    let write = |run: &ChannelRun, k: usize, prof: &mut CsvOut, hist: &mut CsvOut| -> Result<(), RunError> {
+    let write = |run: &ChannelRun,
+                 k: usize,
+                 prof: &mut CsvOut,
+                 hist: &mut CsvOut|
+     -> Result<(), RunError> {
         let f = run.frame(scene, bins);
         check_frame(run, &f)?;
         for r in f.profile_rows() {
             prof.row(&r).map_err(|e| RunError::io(&ppath, e))?;
         }
-        hist.row(&f.history_row(&scene.probes)).map_err(|e| RunError::io(&hpath, e))?;
+        hist.row(&f.history_row(&scene.probes))
+            .map_err(|e| RunError::io(&hpath, e))?;
         if scene.vtk {
             if let ChannelRun::Sph { sim, polymer } = run {
                 let path = out_dir.join(format!("particles_{k:05}.vtu"));
-                crate::output::vtk::write_particles(&path, sim.particles(), sim.fluid_count(), polymer.is_some())
-                    .map_err(|e| RunError::io(&path, e))?;
+                crate::output::vtk::write_particles(
+                    &path,
+                    sim.particles(),
+                    sim.fluid_count(),
+                    polymer.is_some(),
+                )
+                .map_err(|e| RunError::io(&path, e))?;
             }
         }
         Ok(())
@@ -630,7 +741,9 @@ pub fn run_with(scene: &ChannelScene, out_dir: &Path, monitor: &mut dyn Monitor,
     let mut next_ckpt = opts.checkpoint_every.map(|d| run.time() + d);
     while run.time() < scene.t_end - eps {
         run.step()?;
-        if run.time() >= k_out as f64 * scene.output_interval - eps || run.time() >= scene.t_end - eps {
+        if run.time() >= k_out as f64 * scene.output_interval - eps
+            || run.time() >= scene.t_end - eps
+        {
             write(&run, k_out, &mut prof, &mut hist)?;
             while k_out as f64 * scene.output_interval <= run.time() + eps {
                 k_out += 1;

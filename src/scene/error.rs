@@ -16,23 +16,42 @@ pub enum SceneError {
     Missing { key: String, allowed: String },
     /// A value outside its allowed range or set.
     #[error("invalid value for `{key}`: {value} (allowed: {allowed})")]
-    OutOfRange { key: String, value: String, allowed: String },
+    OutOfRange {
+        key: String,
+        value: String,
+        allowed: String,
+    },
     /// A key that does not apply to this scene, or a combination that is not allowed.
     #[error("`{key}` = {value} is not allowed here: {why}")]
-    Conflict { key: String, value: String, why: String },
+    Conflict {
+        key: String,
+        value: String,
+        why: String,
+    },
 }
 
 impl SceneError {
     /// Shorthand for [`SceneError::OutOfRange`].
     pub fn range(key: &str, value: impl std::fmt::Display, allowed: &str) -> Self {
-        SceneError::OutOfRange { key: key.to_string(), value: value.to_string(), allowed: allowed.to_string() }
+        SceneError::OutOfRange {
+            key: key.to_string(),
+            value: value.to_string(),
+            allowed: allowed.to_string(),
+        }
     }
     /// Shorthand for [`SceneError::Missing`].
     pub fn missing(key: &str, allowed: &str) -> Self {
-        SceneError::Missing { key: key.to_string(), allowed: allowed.to_string() }
+        SceneError::Missing {
+            key: key.to_string(),
+            allowed: allowed.to_string(),
+        }
     }
     /// Shorthand for [`SceneError::Conflict`].
     pub fn conflict(key: &str, value: impl std::fmt::Display, why: &str) -> Self {
-        SceneError::Conflict { key: key.to_string(), value: value.to_string(), why: why.to_string() }
+        SceneError::Conflict {
+            key: key.to_string(),
+            value: value.to_string(),
+            why: why.to_string(),
+        }
     }
 }

@@ -9,19 +9,42 @@ use std::time::Instant;
 use super::validate::{FlowType, HomogeneousScene};
 use crate::output::CsvOut;
 use crate::polymer::{observables, ConfigFields, Mat3, NoiseTable, ZERO3};
-use crate::run::{stop_requested, Monitor, RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE};
+use crate::run::{
+    stop_requested, Monitor, RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE,
+};
 
 /// Column names of `history.csv`.
 pub fn history_header(molecular: bool) -> Vec<String> {
     let mut h: Vec<String> = [
-        "t", "tau_xx", "tau_yy", "tau_zz", "tau_xy", "tau_xy_se", "n1", "n1_se", "n2", "n2_se", "tau_xx_se",
-        "tau_yy_se", "tau_zz_se", "q2", "q2_se", "mean_sweeps",
+        "t",
+        "tau_xx",
+        "tau_yy",
+        "tau_zz",
+        "tau_xy",
+        "tau_xy_se",
+        "n1",
+        "n1_se",
+        "n2",
+        "n2_se",
+        "tau_xx_se",
+        "tau_yy_se",
+        "tau_zz_se",
+        "q2",
+        "q2_se",
+        "mean_sweeps",
     ]
     .iter()
     .map(|s| s.to_string())
     .collect();
     if molecular {
-        for s in ["stretch", "stretch_se", "orientation_angle", "orientation_angle_se", "thickness", "thickness_se"] {
+        for s in [
+            "stretch",
+            "stretch_se",
+            "orientation_angle",
+            "orientation_angle_se",
+            "thickness",
+            "thickness_se",
+        ] {
             h.push(s.to_string());
         }
     }
@@ -29,7 +52,12 @@ pub fn history_header(molecular: bool) -> Vec<String> {
 }
 
 /// One `history.csv` row from the current fields.
-pub fn history_row(scene: &HomogeneousScene, fields: &ConfigFields, t: f64, mean_sweeps: f64) -> Vec<f64> {
+pub fn history_row(
+    scene: &HomogeneousScene,
+    fields: &ConfigFields,
+    t: f64,
+    mean_sweeps: f64,
+) -> Vec<f64> {
     let p = &scene.polymer;
     let (qx, qy, qz) = fields.point(0);
     let s = observables::stress(&p.spring, fields.springs, qx, qy, qz);
@@ -90,18 +118,38 @@ impl HomogeneousState {
         let integ = p.integrator();
         let fields = ConfigFields::equilibrium(1, p.fields, &integ.chain, &p.spring, p.seed);
         let noise = NoiseTable::new(p.fields, &integ.chain);
-        HomogeneousState { fields, noise, step: 0, sweeps: Default::default() }
+        HomogeneousState {
+            fields,
+            noise,
+            step: 0,
+            sweeps: Default::default(),
+        }
     }
 
     /// Advance one step.
-    pub fn advance(&mut self, scene: &HomogeneousScene, integ: &crate::polymer::ChainIntegrator) -> Result<(), RunError> {
+    pub fn advance(
+        &mut self,
+        scene: &HomogeneousScene,
+        integ: &crate::polymer::ChainIntegrator,
+    ) -> Result<(), RunError> {
         let p = &scene.polymer;
         let t0 = self.step as f64 * scene.dt;
         let k = kappa_on_step(scene, t0);
-        let err = |e| RunError::Polymer { t: t0, units: "λ_H", source: e };
+        let err = |e| RunError::Polymer {
+            t: t0,
+            units: "λ_H",
+            source: e,
+        };
         let ctx = integ.context(&k, &k, scene.dt, self.step, 0).map_err(err)?;
         self.noise.fill(p.seed, self.step, scene.dt, &integ.chain);
-        let st = integ.advance(&mut self.fields, std::slice::from_ref(&ctx), &self.noise, self.step).map_err(err)?;
+        let st = integ
+            .advance(
+                &mut self.fields,
+                std::slice::from_ref(&ctx),
+                &self.noise,
+                self.step,
+            )
+            .map_err(err)?;
         self.sweeps = self.sweeps.merge(st);
         self.step += 1;
         Ok(())
@@ -154,7 +202,11 @@ fn load_checkpoint(
 }
 
 /// Run a homogeneous scene, writing `out_dir/history.csv`.
-pub fn run(scene: &HomogeneousScene, out_dir: &Path, monitor: &mut dyn Monitor) -> Result<RunSummary, RunError> {
+pub fn run(
+    scene: &HomogeneousScene,
+    out_dir: &Path,
+    monitor: &mut dyn Monitor,
+) -> Result<RunSummary, RunError> {
     run_with(scene, out_dir, monitor, &RunOptions::default())
 }
 
@@ -179,7 +231,11 @@ pub fn run_with(
         p.zero_shear_factor(),
         p.longest_relaxation()
     ));
-    if scene.flow != FlowType::None && p.spring.is_hookean() && scene.flow != FlowType::Shear && scene.rate.abs() > 0.5 / p.longest_relaxation() {
+    if scene.flow != FlowType::None
+        && p.spring.is_hookean()
+        && scene.flow != FlowType::Shear
+        && scene.rate.abs() > 0.5 / p.longest_relaxation()
+    {
         monitor.message("warning: Hookean chains are unbounded in extension above rate·λ₁ = 0.5 (coil-stretch); expect the run to diverge");
     }
     std::fs::create_dir_all(out_dir).map_err(|e| RunError::io(out_dir, e))?;
@@ -191,16 +247,31 @@ pub fn run_with(
         let (w, hist_len) = load_checkpoint(&ckpt, &mut state)?;
         window = w;
         crate::output::checkpoint::truncate(&path, hist_len).map_err(|e| RunError::io(&path, e))?;
-        monitor.message(&format!("resumed from {} at step {}", ckpt.display(), state.step));
-        CsvOut::append(&path, history_header(scene.molecular).len(), scene.significant_figures)
-            .map_err(|e| RunError::io(&path, e))?
+        monitor.message(&format!(
+            "resumed from {} at step {}",
+            ckpt.display(),
+            state.step
+        ));
+        CsvOut::append(
+            &path,
+            history_header(scene.molecular).len(),
+            scene.significant_figures,
+        )
+        .map_err(|e| RunError::io(&path, e))?
     } else {
-        let mut c = CsvOut::create(&path, &history_header(scene.molecular), scene.significant_figures)
+        let mut c = CsvOut::create(
+            &path,
+            &history_header(scene.molecular),
+            scene.significant_figures,
+        )
+        .map_err(|e| RunError::io(&path, e))?;
+        c.row(&history_row(scene, &state.fields, 0.0, 0.0))
             .map_err(|e| RunError::io(&path, e))?;
-        c.row(&history_row(scene, &state.fields, 0.0, 0.0)).map_err(|e| RunError::io(&path, e))?;
         c
     };
-    let mut next_ckpt = opts.checkpoint_every.map(|dt| state.step as f64 * scene.dt + dt);
+    let mut next_ckpt = opts
+        .checkpoint_every
+        .map(|dt| state.step as f64 * scene.dt + dt);
     let mut stop = StopReason::Completed;
     while state.step < scene.steps {
         let before = state.sweeps;
@@ -212,7 +283,8 @@ pub fn run_with(
         });
         if state.step.is_multiple_of(scene.output_every) || state.step == scene.steps {
             let t = state.step as f64 * scene.dt;
-            csv.row(&history_row(scene, &state.fields, t, window.mean())).map_err(|e| RunError::io(&path, e))?;
+            csv.row(&history_row(scene, &state.fields, t, window.mean()))
+                .map_err(|e| RunError::io(&path, e))?;
             window = Default::default();
             monitor.progress(state.step, scene.steps);
             if let (Some(nc), Some(every)) = (next_ckpt, opts.checkpoint_every) {

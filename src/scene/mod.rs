@@ -3,8 +3,8 @@
 //! * `kind = "homogeneous"`: the polymer core alone in a prescribed flow (no SPH).
 //! * `kind = "couette" | "poiseuille"`: channel flows (SPH or the 1-D channel solver).
 
-pub mod error;
 pub mod channel;
+pub mod error;
 pub mod homogeneous;
 pub mod raw;
 pub mod validate;
@@ -14,7 +14,9 @@ pub use validate::*;
 
 /// Read and validate a scene file.
 pub fn load(path: &std::path::Path) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| SceneError::Io { path: path.display().to_string(), reason: e.to_string() })?;
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    })?;
     parse_scene(&text)
 }

@@ -5,7 +5,10 @@ use serde::Deserialize;
 
 /// Whole scene file.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a scene file of TOML tables ([scene], [polymer], …)")]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a scene file of TOML tables ([scene], [polymer], …)"
+)]
 pub struct RawScene {
     pub scene: Option<RawSceneTable>,
     pub polymer: Option<RawPolymer>,
@@ -17,7 +20,10 @@ pub struct RawScene {
 
 /// `[scene]`.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a [scene] table (kind = \"homogeneous\" | \"couette\" | \"poiseuille\", t_end, …)")]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a [scene] table (kind = \"homogeneous\" | \"couette\" | \"poiseuille\", t_end, …)"
+)]
 pub struct RawSceneTable {
     pub kind: Option<String>,
     pub flow: Option<String>,
@@ -33,7 +39,10 @@ pub struct RawSceneTable {
 
 /// `[polymer]`.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields, expecting = "a [polymer] table (spring, beads, fields, …)")]
+#[serde(
+    deny_unknown_fields,
+    expecting = "a [polymer] table (spring, beads, fields, …)"
+)]
 pub struct RawPolymer {
     pub spring: Option<String>,
     pub b: Option<f64>,
@@ -49,7 +58,10 @@ pub struct RawPolymer {
 
 /// `[observables]`.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields, expecting = "an [observables] table (molecular = true | false)")]
+#[serde(
+    deny_unknown_fields,
+    expecting = "an [observables] table (molecular = true | false)"
+)]
 pub struct RawObservables {
     pub molecular: Option<bool>,
 }
@@ -65,7 +77,10 @@ pub struct RawFlow {
 
 /// `[sph]` (channel scenes).
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields, expecting = "an [sph] table (particles_across, kernel, …)")]
+#[serde(
+    deny_unknown_fields,
+    expecting = "an [sph] table (particles_across, kernel, …)"
+)]
 pub struct RawSph {
     pub particles_across: Option<i64>,
     pub kernel: Option<String>,
@@ -77,7 +92,10 @@ pub struct RawSph {
 
 /// `[output]`.
 #[derive(Debug, Clone, Default, Deserialize)]
-#[serde(deny_unknown_fields, expecting = "an [output] table (significant_figures, bins, probes, vtk)")]
+#[serde(
+    deny_unknown_fields,
+    expecting = "an [output] table (significant_figures, bins, probes, vtk)"
+)]
 pub struct RawOutput {
     /// Significant figures of CSV values (default 10).
     pub significant_figures: Option<i64>,

@@ -161,7 +161,12 @@ fn req<T: Clone>(v: &Option<T>, key: &str, allowed: &str) -> Result<T, SceneErro
     v.clone().ok_or_else(|| SceneError::missing(key, allowed))
 }
 
-fn check_f64(v: f64, key: &str, ok: impl Fn(f64) -> bool, allowed: &str) -> Result<f64, SceneError> {
+fn check_f64(
+    v: f64,
+    key: &str,
+    ok: impl Fn(f64) -> bool,
+    allowed: &str,
+) -> Result<f64, SceneError> {
     if v.is_finite() && ok(v) {
         Ok(v)
     } else {
@@ -173,7 +178,14 @@ fn check_int(v: i64, key: &str, lo: i64, hi: i64) -> Result<i64, SceneError> {
     if v >= lo && v <= hi {
         Ok(v)
     } else {
-        Err(SceneError::range(key, v, &format!("integer {lo} ≤ {key_short} ≤ {hi}", key_short = key.rsplit('.').next().unwrap_or(key))))
+        Err(SceneError::range(
+            key,
+            v,
+            &format!(
+                "integer {lo} ≤ {key_short} ≤ {hi}",
+                key_short = key.rsplit('.').next().unwrap_or(key)
+            ),
+        ))
     }
 }
 
@@ -187,7 +199,11 @@ fn reject<T: std::fmt::Debug>(v: &Option<T>, key: &str, why: &str) -> Result<(),
 /// Like [`reject`] for a whole table: the value is shown as the table, not as its Rust form.
 fn reject_table<T>(v: &Option<T>, table: &str, why: &str) -> Result<(), SceneError> {
     match v {
-        Some(_) => Err(SceneError::conflict(table, format!("a [{table}] table"), why)),
+        Some(_) => Err(SceneError::conflict(
+            table,
+            format!("a [{table}] table"),
+            why,
+        )),
         None => Ok(()),
     }
 }
@@ -199,7 +215,10 @@ fn whole_steps(interval: f64, dt: f64, key: &str) -> Result<u64, SceneError> {
         return Err(SceneError::range(
             key,
             interval,
-            &format!("a positive whole multiple of dt = {dt} (nearest: {})", (n.max(1.0)) * dt),
+            &format!(
+                "a positive whole multiple of dt = {dt} (nearest: {})",
+                (n.max(1.0)) * dt
+            ),
         ));
     }
     Ok(n as u64)
@@ -208,13 +227,26 @@ fn whole_steps(interval: f64, dt: f64, key: &str) -> Result<u64, SceneError> {
 /// Parse and validate scene text. Nothing is written.
 pub fn parse_scene(text: &str) -> Result<Scene, SceneError> {
     let raw: RawScene = toml::from_str(text).map_err(|e| SceneError::Parse(e.to_string()))?;
-    let st = raw.scene.clone().ok_or_else(|| SceneError::missing("scene", "a [scene] table with kind = \"homogeneous\" | \"couette\" | \"poiseuille\""))?;
-    let kind = req(&st.kind, "scene.kind", "\"homogeneous\" | \"couette\" | \"poiseuille\"")?;
+    let st = raw.scene.clone().ok_or_else(|| {
+        SceneError::missing(
+            "scene",
+            "a [scene] table with kind = \"homogeneous\" | \"couette\" | \"poiseuille\"",
+        )
+    })?;
+    let kind = req(
+        &st.kind,
+        "scene.kind",
+        "\"homogeneous\" | \"couette\" | \"poiseuille\"",
+    )?;
     match kind.as_str() {
         "homogeneous" => Ok(Scene::Homogeneous(homogeneous(&raw, &st)?)),
         "couette" => Ok(Scene::Channel(channel(&raw, &st, ChannelKind::Couette)?)),
         "poiseuille" => Ok(Scene::Channel(channel(&raw, &st, ChannelKind::Poiseuille)?)),
-        other => Err(SceneError::range("scene.kind", format!("\"{other}\""), "\"homogeneous\" | \"couette\" | \"poiseuille\"")),
+        other => Err(SceneError::range(
+            "scene.kind",
+            format!("\"{other}\""),
+            "\"homogeneous\" | \"couette\" | \"poiseuille\"",
+        )),
     }
 }
 
@@ -233,12 +265,29 @@ fn polymer(p: &RawPolymer, channel: bool) -> Result<PolymerParams, SceneError> {
             Spring::Hookean
         }
         "fene" => {
-            let b = req(&p.b, "polymer.b", "required for spring = \"fene\": 0 < b ≤ 1e8")?;
-            Spring::Fene { b: check_f64(b, "polymer.b", |b| b > 0.0 && b <= 1e8, "0 < b ≤ 1e8")? }
+            let b = req(
+                &p.b,
+                "polymer.b",
+                "required for spring = \"fene\": 0 < b ≤ 1e8",
+            )?;
+            Spring::Fene {
+                b: check_f64(b, "polymer.b", |b| b > 0.0 && b <= 1e8, "0 < b ≤ 1e8")?,
+            }
         }
-        o => return Err(SceneError::range("polymer.spring", format!("\"{o}\""), "\"hookean\" | \"fene\"")),
+        o => {
+            return Err(SceneError::range(
+                "polymer.spring",
+                format!("\"{o}\""),
+                "\"hookean\" | \"fene\"",
+            ))
+        }
     };
-    let beads = check_int(req(&p.beads, "polymer.beads", "integer M ≥ 2")?, "polymer.beads", 2, 1000)? as usize;
+    let beads = check_int(
+        req(&p.beads, "polymer.beads", "integer M ≥ 2")?,
+        "polymer.beads",
+        2,
+        1000,
+    )? as usize;
     let fields = check_int(
         req(&p.fields, "polymer.fields", "integer N_f ≥ 2")?,
         "polymer.fields",
@@ -258,23 +307,61 @@ fn polymer(p: &RawPolymer, channel: bool) -> Result<PolymerParams, SceneError> {
         }
     };
     let seed = check_int(p.seed.unwrap_or(1), "polymer.seed", 0, i64::MAX)? as u64;
-    let tolerance = check_f64(p.tolerance.unwrap_or(1e-10), "polymer.tolerance", |t| t > 0.0 && t <= 1e-2, "0 < tolerance ≤ 1e-2")?;
-    let max_sweeps = check_int(p.max_sweeps.unwrap_or(200), "polymer.max_sweeps", 1, 100_000)? as u32;
+    let tolerance = check_f64(
+        p.tolerance.unwrap_or(1e-10),
+        "polymer.tolerance",
+        |t| t > 0.0 && t <= 1e-2,
+        "0 < tolerance ≤ 1e-2",
+    )?;
+    let max_sweeps = check_int(
+        p.max_sweeps.unwrap_or(200),
+        "polymer.max_sweeps",
+        1,
+        100_000,
+    )? as u32;
     let stress_scale = match p.stress_scale.as_deref() {
         None | Some("dumbbell") => StressScale::Dumbbell,
         Some("zero_shear") => StressScale::ZeroShear,
-        Some(o) => return Err(SceneError::range("polymer.stress_scale", format!("\"{o}\""), "\"dumbbell\" | \"zero_shear\"")),
+        Some(o) => {
+            return Err(SceneError::range(
+                "polymer.stress_scale",
+                format!("\"{o}\""),
+                "\"dumbbell\" | \"zero_shear\"",
+            ))
+        }
     };
     if !channel {
-        reject(&p.stress_scale, "polymer.stress_scale", "homogeneous scenes report τ_p in n k T; stress_scale applies to channel scenes")?;
-        reject(&p.substeps, "polymer.substeps", "substeps applies to channel scenes")?;
+        reject(
+            &p.stress_scale,
+            "polymer.stress_scale",
+            "homogeneous scenes report τ_p in n k T; stress_scale applies to channel scenes",
+        )?;
+        reject(
+            &p.substeps,
+            "polymer.substeps",
+            "substeps applies to channel scenes",
+        )?;
     }
     let substeps = check_int(p.substeps.unwrap_or(1), "polymer.substeps", 1, 10_000)? as usize;
-    Ok(PolymerParams { spring, beads, fields, scheme, seed, tolerance, max_sweeps, stress_scale, substeps })
+    Ok(PolymerParams {
+        spring,
+        beads,
+        fields,
+        scheme,
+        seed,
+        tolerance,
+        max_sweeps,
+        stress_scale,
+        substeps,
+    })
 }
 
 fn homogeneous(raw: &RawScene, st: &RawSceneTable) -> Result<HomogeneousScene, SceneError> {
-    reject_table(&raw.flow, "flow", "the [flow] table applies to channel scenes; homogeneous scenes use scene.rate")?;
+    reject_table(
+        &raw.flow,
+        "flow",
+        "the [flow] table applies to channel scenes; homogeneous scenes use scene.rate",
+    )?;
     reject_table(&raw.sph, "sph", "a homogeneous scene has no SPH")?;
     reject(&st.solver, "scene.solver", "applies to channel scenes")?;
     if let Some(o) = &raw.output {
@@ -282,7 +369,11 @@ fn homogeneous(raw: &RawScene, st: &RawSceneTable) -> Result<HomogeneousScene, S
         reject(&o.probes, "output.probes", "applies to channel scenes")?;
         reject(&o.vtk, "output.vtk", "applies to channel SPH scenes")?;
     }
-    let flow_s = req(&st.flow, "scene.flow", "\"shear\" | \"planar_extension\" | \"uniaxial_extension\" | \"none\"")?;
+    let flow_s = req(
+        &st.flow,
+        "scene.flow",
+        "\"shear\" | \"planar_extension\" | \"uniaxial_extension\" | \"none\"",
+    )?;
     let flow = match flow_s.as_str() {
         "shear" => FlowType::Shear,
         "planar_extension" => FlowType::PlanarExtension,
@@ -298,24 +389,56 @@ fn homogeneous(raw: &RawScene, st: &RawSceneTable) -> Result<HomogeneousScene, S
     };
     let rate = if flow == FlowType::None {
         match st.rate {
-            Some(r) if r != 0.0 => return Err(SceneError::conflict("scene.rate", r, "flow = \"none\" has no rate (omit it or set 0)")),
+            Some(r) if r != 0.0 => {
+                return Err(SceneError::conflict(
+                    "scene.rate",
+                    r,
+                    "flow = \"none\" has no rate (omit it or set 0)",
+                ))
+            }
             _ => 0.0,
         }
     } else {
-        let r = req(&st.rate, "scene.rate", "Weissenberg number rate × λ_H, |rate| ≤ 1e6")?;
+        let r = req(
+            &st.rate,
+            "scene.rate",
+            "Weissenberg number rate × λ_H, |rate| ≤ 1e6",
+        )?;
         check_f64(r, "scene.rate", |r| r.abs() <= 1e6, "finite, |rate| ≤ 1e6")?
     };
-    let t_end = check_f64(req(&st.t_end, "scene.t_end", "t_end > 0 in λ_H")?, "scene.t_end", |t| t > 0.0, "t_end > 0 (λ_H)")?;
-    let dt = check_f64(req(&st.dt, "scene.dt", "0 < dt ≤ 1 in λ_H")?, "scene.dt", |d| d > 0.0 && d <= 1.0, "0 < dt ≤ 1 (λ_H)")?;
+    let t_end = check_f64(
+        req(&st.t_end, "scene.t_end", "t_end > 0 in λ_H")?,
+        "scene.t_end",
+        |t| t > 0.0,
+        "t_end > 0 (λ_H)",
+    )?;
+    let dt = check_f64(
+        req(&st.dt, "scene.dt", "0 < dt ≤ 1 in λ_H")?,
+        "scene.dt",
+        |d| d > 0.0 && d <= 1.0,
+        "0 < dt ≤ 1 (λ_H)",
+    )?;
     if t_end < dt {
-        return Err(SceneError::range("scene.t_end", t_end, &format!("t_end ≥ dt = {dt}")));
+        return Err(SceneError::range(
+            "scene.t_end",
+            t_end,
+            &format!("t_end ≥ dt = {dt}"),
+        ));
     }
     let steps = whole_steps(t_end, dt, "scene.t_end")?;
     if steps > 10_000_000_000 {
-        return Err(SceneError::range("scene.dt", dt, "at most 1e10 steps: dt ≥ t_end/1e10"));
+        return Err(SceneError::range(
+            "scene.dt",
+            dt,
+            "at most 1e10 steps: dt ≥ t_end/1e10",
+        ));
     }
     let output_interval = check_f64(
-        req(&st.output_interval, "scene.output_interval", "dt ≤ output_interval ≤ t_end")?,
+        req(
+            &st.output_interval,
+            "scene.output_interval",
+            "dt ≤ output_interval ≤ t_end",
+        )?,
         "scene.output_interval",
         |o| o >= dt * (1.0 - 1e-9) && o <= t_end * (1.0 + 1e-9),
         &format!("dt = {dt} ≤ output_interval ≤ t_end = {t_end}"),
@@ -324,18 +447,33 @@ fn homogeneous(raw: &RawScene, st: &RawSceneTable) -> Result<HomogeneousScene, S
     let flow_stop = match st.flow_stop {
         None => None,
         Some(fs) => {
-            let fs = check_f64(fs, "scene.flow_stop", |f| f > 0.0 && f <= t_end, &format!("0 < flow_stop ≤ t_end = {t_end}"))?;
+            let fs = check_f64(
+                fs,
+                "scene.flow_stop",
+                |f| f > 0.0 && f <= t_end,
+                &format!("0 < flow_stop ≤ t_end = {t_end}"),
+            )?;
             whole_steps(fs, dt, "scene.flow_stop")?;
             Some(fs)
         }
     };
-    let p = raw.polymer.as_ref().ok_or_else(|| SceneError::missing("polymer", "a [polymer] table (spring, beads, fields, …)"))?;
+    let p = raw.polymer.as_ref().ok_or_else(|| {
+        SceneError::missing("polymer", "a [polymer] table (spring, beads, fields, …)")
+    })?;
     let polymer = polymer(p, false)?;
     let bytes = polymer.fields as f64 * (polymer.beads - 1) as f64 * 3.0 * 8.0 * 2.0;
     if bytes > 8.0e9 {
-        return Err(SceneError::range("polymer.fields", polymer.fields, "fields × (beads − 1) small enough for ≤ 8 GB of connector storage"));
+        return Err(SceneError::range(
+            "polymer.fields",
+            polymer.fields,
+            "fields × (beads − 1) small enough for ≤ 8 GB of connector storage",
+        ));
     }
-    let molecular = raw.observables.as_ref().and_then(|o| o.molecular).unwrap_or(false);
+    let molecular = raw
+        .observables
+        .as_ref()
+        .and_then(|o| o.molecular)
+        .unwrap_or(false);
     Ok(HomogeneousScene {
         flow,
         rate,
@@ -351,61 +489,157 @@ fn homogeneous(raw: &RawScene, st: &RawSceneTable) -> Result<HomogeneousScene, S
     })
 }
 
-fn channel(raw: &RawScene, st: &RawSceneTable, kind: ChannelKind) -> Result<ChannelScene, SceneError> {
+fn channel(
+    raw: &RawScene,
+    st: &RawSceneTable,
+    kind: ChannelKind,
+) -> Result<ChannelScene, SceneError> {
     reject(&st.flow, "scene.flow", "channel scenes have their flow set by the walls/body force; scene.flow applies to kind = \"homogeneous\"")?;
-    reject(&st.rate, "scene.rate", "applies to kind = \"homogeneous\"; channel scenes use [flow] wi")?;
-    reject(&st.dt, "scene.dt", "channel scenes choose dt from the stability limits; set [sph] dt to force a smaller one")?;
-    reject(&st.flow_stop, "scene.flow_stop", "applies to kind = \"homogeneous\"")?;
+    reject(
+        &st.rate,
+        "scene.rate",
+        "applies to kind = \"homogeneous\"; channel scenes use [flow] wi",
+    )?;
+    reject(
+        &st.dt,
+        "scene.dt",
+        "channel scenes choose dt from the stability limits; set [sph] dt to force a smaller one",
+    )?;
+    reject(
+        &st.flow_stop,
+        "scene.flow_stop",
+        "applies to kind = \"homogeneous\"",
+    )?;
     let solver = match st.solver.as_deref().unwrap_or("sph") {
         "sph" => ChannelSolver::Sph,
         "channel_1d" => ChannelSolver::Channel1d,
-        o => return Err(SceneError::range("scene.solver", format!("\"{o}\""), "\"sph\" | \"channel_1d\"")),
+        o => {
+            return Err(SceneError::range(
+                "scene.solver",
+                format!("\"{o}\""),
+                "\"sph\" | \"channel_1d\"",
+            ))
+        }
     };
-    let t_end = check_f64(req(&st.t_end, "scene.t_end", "t_end > 0 in L/U")?, "scene.t_end", |t| t > 0.0 && t <= 1e6, "0 < t_end ≤ 1e6 (L/U)")?;
+    let t_end = check_f64(
+        req(&st.t_end, "scene.t_end", "t_end > 0 in L/U")?,
+        "scene.t_end",
+        |t| t > 0.0 && t <= 1e6,
+        "0 < t_end ≤ 1e6 (L/U)",
+    )?;
     let output_interval = check_f64(
-        req(&st.output_interval, "scene.output_interval", "0 < output_interval ≤ t_end")?,
+        req(
+            &st.output_interval,
+            "scene.output_interval",
+            "0 < output_interval ≤ t_end",
+        )?,
         "scene.output_interval",
         |o| o > 0.0 && o <= t_end * (1.0 + 1e-9),
         &format!("0 < output_interval ≤ t_end = {t_end}"),
     )?;
-    let fl = raw.flow.clone().ok_or_else(|| SceneError::missing("flow", "a [flow] table with re (and wi, beta for a polymer)"))?;
-    let re = check_f64(req(&fl.re, "flow.re", "Re = ρUL/η₀ > 0")?, "flow.re", |r| r > 0.0 && r <= 1e4, "0 < re ≤ 1e4")?;
+    let fl = raw.flow.clone().ok_or_else(|| {
+        SceneError::missing(
+            "flow",
+            "a [flow] table with re (and wi, beta for a polymer)",
+        )
+    })?;
+    let re = check_f64(
+        req(&fl.re, "flow.re", "Re = ρUL/η₀ > 0")?,
+        "flow.re",
+        |r| r > 0.0 && r <= 1e4,
+        "0 < re ≤ 1e4",
+    )?;
     let (wi, beta, polymer) = match &raw.polymer {
         Some(p) => {
-            let wi = check_f64(req(&fl.wi, "flow.wi", "Wi = λ_H U/L > 0 (required with [polymer])")?, "flow.wi", |w| w > 0.0 && w <= 1e4, "0 < wi ≤ 1e4")?;
-            let beta = check_f64(req(&fl.beta, "flow.beta", "0 < β = η_s/η₀ < 1 (required with [polymer])")?, "flow.beta", |b| b > 0.0 && b < 1.0, "0 < beta < 1")?;
+            let wi = check_f64(
+                req(
+                    &fl.wi,
+                    "flow.wi",
+                    "Wi = λ_H U/L > 0 (required with [polymer])",
+                )?,
+                "flow.wi",
+                |w| w > 0.0 && w <= 1e4,
+                "0 < wi ≤ 1e4",
+            )?;
+            let beta = check_f64(
+                req(
+                    &fl.beta,
+                    "flow.beta",
+                    "0 < β = η_s/η₀ < 1 (required with [polymer])",
+                )?,
+                "flow.beta",
+                |b| b > 0.0 && b < 1.0,
+                "0 < beta < 1",
+            )?;
             (Some(wi), beta, Some(polymer(p, true)?))
         }
         None => {
-            reject(&fl.wi, "flow.wi", "a Newtonian scene (no [polymer] table) has no Weissenberg number")?;
+            reject(
+                &fl.wi,
+                "flow.wi",
+                "a Newtonian scene (no [polymer] table) has no Weissenberg number",
+            )?;
             if let Some(b) = fl.beta {
                 if b != 1.0 {
-                    return Err(SceneError::conflict("flow.beta", b, "a Newtonian scene (no [polymer] table) has beta = 1"));
+                    return Err(SceneError::conflict(
+                        "flow.beta",
+                        b,
+                        "a Newtonian scene (no [polymer] table) has beta = 1",
+                    ));
                 }
             }
             (None, 1.0, None)
         }
     };
     let sph = raw.sph.clone().unwrap_or_default();
-    let particles_across = check_int(req(&sph.particles_across, "sph.particles_across", "integer 4 ≤ N ≤ 2000")?, "sph.particles_across", 4, 2000)? as usize;
+    let particles_across = check_int(
+        req(
+            &sph.particles_across,
+            "sph.particles_across",
+            "integer 4 ≤ N ≤ 2000",
+        )?,
+        "sph.particles_across",
+        4,
+        2000,
+    )? as usize;
     let kernel = match sph.kernel.as_deref().unwrap_or("quintic") {
         "quintic" => KernelChoice::Quintic,
         "wendland_c2" => KernelChoice::WendlandC2,
-        o => return Err(SceneError::range("sph.kernel", format!("\"{o}\""), "\"quintic\" | \"wendland_c2\"")),
+        o => {
+            return Err(SceneError::range(
+                "sph.kernel",
+                format!("\"{o}\""),
+                "\"quintic\" | \"wendland_c2\"",
+            ))
+        }
     };
     let columns = match sph.columns {
         Some(c) => Some(check_int(c, "sph.columns", 1, 100_000)? as usize),
         None => None,
     };
     let dt = match sph.dt {
-        Some(d) => Some(check_f64(d, "sph.dt", |d| d > 0.0 && d <= t_end, &format!("0 < dt ≤ t_end = {t_end} (L/U)"))?),
+        Some(d) => Some(check_f64(
+            d,
+            "sph.dt",
+            |d| d > 0.0 && d <= t_end,
+            &format!("0 < dt ≤ t_end = {t_end} (L/U)"),
+        )?),
         None => None,
     };
     let allow_unstable_dt = sph.allow_unstable_dt.unwrap_or(false);
     if allow_unstable_dt && dt.is_none() {
-        return Err(SceneError::conflict("sph.allow_unstable_dt", true, "only meaningful together with an explicit sph.dt"));
+        return Err(SceneError::conflict(
+            "sph.allow_unstable_dt",
+            true,
+            "only meaningful together with an explicit sph.dt",
+        ));
     }
-    let density_error_limit = check_f64(sph.density_error_limit.unwrap_or(0.05), "sph.density_error_limit", |d| d > 0.0 && d < 1.0, "0 < density_error_limit < 1")?;
+    let density_error_limit = check_f64(
+        sph.density_error_limit.unwrap_or(0.05),
+        "sph.density_error_limit",
+        |d| d > 0.0 && d < 1.0,
+        "0 < density_error_limit < 1",
+    )?;
     let out = raw.output.clone().unwrap_or_default();
     let bins = match out.bins {
         Some(b) => {
@@ -419,15 +653,32 @@ fn channel(raw: &RawScene, st: &RawSceneTable, kind: ChannelKind) -> Result<Chan
     };
     let probes = out.probes.clone().unwrap_or_else(|| vec![0.25, 0.5, 0.75]);
     for (i, &y) in probes.iter().enumerate() {
-        check_f64(y, &format!("output.probes[{i}]"), |y| y > 0.0 && y < 1.0, "0 < y < 1 (channel height L = 1)")?;
+        check_f64(
+            y,
+            &format!("output.probes[{i}]"),
+            |y| y > 0.0 && y < 1.0,
+            "0 < y < 1 (channel height L = 1)",
+        )?;
     }
-    let molecular = raw.observables.as_ref().and_then(|o| o.molecular).unwrap_or(false);
+    let molecular = raw
+        .observables
+        .as_ref()
+        .and_then(|o| o.molecular)
+        .unwrap_or(false);
     if molecular && polymer.is_none() {
-        return Err(SceneError::conflict("observables.molecular", true, "a Newtonian scene has no molecules"));
+        return Err(SceneError::conflict(
+            "observables.molecular",
+            true,
+            "a Newtonian scene has no molecules",
+        ));
     }
     let vtk = out.vtk.unwrap_or(false);
     if vtk && solver == ChannelSolver::Channel1d {
-        return Err(SceneError::conflict("output.vtk", true, "the 1-D channel solver has no particles"));
+        return Err(SceneError::conflict(
+            "output.vtk",
+            true,
+            "the 1-D channel solver has no particles",
+        ));
     }
     Ok(ChannelScene {
         kind,

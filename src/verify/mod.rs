@@ -8,9 +8,9 @@
 
 use std::time::Instant;
 
+pub mod coupled_cases;
 pub mod polymer_cases;
 pub mod sph_cases;
-pub mod coupled_cases;
 pub mod tradeoff;
 
 /// Which tier to run: `Quick` is what `cargo test --release` runs; `Full` uses higher
@@ -47,15 +47,43 @@ pub enum CheckKind {
 impl Check {
     /// |measured − reference| ≤ tolerance.
     pub fn abs(quantity: impl Into<String>, measured: f64, reference: f64, tolerance: f64) -> Self {
-        Check { quantity: quantity.into(), measured, reference, tolerance, kind: CheckKind::Abs }
+        Check {
+            quantity: quantity.into(),
+            measured,
+            reference,
+            tolerance,
+            kind: CheckKind::Abs,
+        }
     }
     /// measured ≥ reference − tolerance.
-    pub fn at_least(quantity: impl Into<String>, measured: f64, reference: f64, tolerance: f64) -> Self {
-        Check { quantity: quantity.into(), measured, reference, tolerance, kind: CheckKind::AtLeast }
+    pub fn at_least(
+        quantity: impl Into<String>,
+        measured: f64,
+        reference: f64,
+        tolerance: f64,
+    ) -> Self {
+        Check {
+            quantity: quantity.into(),
+            measured,
+            reference,
+            tolerance,
+            kind: CheckKind::AtLeast,
+        }
     }
     /// measured ≤ reference + tolerance.
-    pub fn at_most(quantity: impl Into<String>, measured: f64, reference: f64, tolerance: f64) -> Self {
-        Check { quantity: quantity.into(), measured, reference, tolerance, kind: CheckKind::AtMost }
+    pub fn at_most(
+        quantity: impl Into<String>,
+        measured: f64,
+        reference: f64,
+        tolerance: f64,
+    ) -> Self {
+        Check {
+            quantity: quantity.into(),
+            measured,
+            reference,
+            tolerance,
+            kind: CheckKind::AtMost,
+        }
     }
     /// Signed error measured − reference.
     pub fn error(&self) -> f64 {
@@ -212,5 +240,11 @@ pub fn assert_case(name: &str) {
             if ch.passed() { "ok" } else { "FAIL" }
         );
     }
-    assert!(out.passed(), "case {} failed: {}\n{}", c.name, c.requirement, out.failures());
+    assert!(
+        out.passed(),
+        "case {} failed: {}\n{}",
+        c.name,
+        c.requirement,
+        out.failures()
+    );
 }
