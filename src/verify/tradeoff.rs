@@ -1230,7 +1230,7 @@ mod tests {
 
     /// `cargo test --release --lib tradeoff::tests::print_couette_plan -- --ignored --nocapture`
     #[test]
-    #[ignore]
+    #[ignore = "diagnostic printout of the Couette trade-off plan, asserts nothing"]
     fn print_couette_plan() {
         for tier in [Tier::Quick, Tier::Full] {
             let plan = couette_plan(tier);
