@@ -259,6 +259,12 @@ fn main() -> Result<()> {
                     out.display()
                 )
             })?;
+            if let Some(st) = summary.stability {
+                eprintln!(
+                    "stability: largest bin-averaged |v| = {:.3e} U, largest |rho/rho0 - 1| = {:.3e} (at the output times)",
+                    st.max_transverse_velocity, st.max_density_deviation
+                );
+            }
             match summary.stop {
                 StopReason::Completed => eprintln!(
                     "done: {} steps to t = {} in {:.2} s (mean corrector sweeps {:.3}); output in {}",

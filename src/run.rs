@@ -74,6 +74,18 @@ pub struct RunSummary {
     /// Mean corrector sweeps per chain-step (0 for Euler or Newtonian runs).
     pub mean_sweeps: f64,
     pub files: Vec<PathBuf>,
+    /// What the stability monitor saw (SPH channel runs only).
+    pub stability: Option<StabilityRecord>,
+}
+
+/// The largest deviations from the exact solution's symmetries that an SPH channel run saw
+/// at its output times.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StabilityRecord {
+    /// Largest bin-averaged transverse velocity |v| (U; zero in the exact solution).
+    pub max_transverse_velocity: f64,
+    /// Largest particle |ρ/ρ₀ − 1|.
+    pub max_density_deviation: f64,
 }
 
 /// A run that failed; all output rows written before the failure are kept on disk.
@@ -94,6 +106,17 @@ pub enum RunError {
     Scene(#[from] crate::scene::SceneError),
     #[error("{0}")]
     Checkpoint(#[from] crate::output::checkpoint::CheckpointError),
+    #[error(
+        "unstable run stopped at step {step}, t = {t:.6} (L/U): the bin-averaged transverse velocity |v| = {value:.3e} U at y = {y:.5} (bin {bin}) exceeds sph.transverse_velocity_limit = {limit:e} U (zero in the exact channel flow; raise the limit in the scene to run on); the output up to and including this time is kept"
+    )]
+    Unstable {
+        step: u64,
+        t: f64,
+        bin: usize,
+        y: f64,
+        value: f64,
+        limit: f64,
+    },
     #[error("{0}")]
     Other(String),
 }

@@ -165,6 +165,7 @@ fn general_linear_field_exact_away_from_walls() {
                 bottom_speed: 0.0,
                 top_speed: 0.0,
                 beta_max: 10.0,
+                tau_rule: Default::default(),
             };
             let params = FluidParams {
                 rho0: 1.0,
@@ -176,6 +177,9 @@ fn general_linear_field_exact_away_from_walls() {
                 h: kernel.h_over_dx() * dx,
                 kappa_correction: true,
                 viscous_epsilon: 0.0,
+                background_pressure: 0.0,
+                artificial_stress: 0.0,
+                spacing: 0.03,
             };
             let sys =
                 SphSystem::new(p, walls, params, 5.0, StabilityGuard::default()).expect("system");

@@ -7,8 +7,9 @@
 use std::io::Write;
 use std::path::Path;
 
-/// File magic and format version (02: with the trailing checksum).
-pub const MAGIC: &[u8; 8] = b"CHSPCK02";
+/// File magic and format version (02: with the trailing checksum; 03: SPH state with the
+/// background pressure).
+pub const MAGIC: &[u8; 8] = b"CHSPCK03";
 
 /// FNV-1a 64-bit hash (the checkpoint checksum).
 pub fn checksum(data: &[u8]) -> u64 {

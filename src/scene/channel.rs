@@ -28,7 +28,8 @@ use crate::output::checkpoint::{Reader, Writer};
 use crate::output::CsvOut;
 use crate::polymer::Mat3;
 use crate::run::{
-    stop_requested, Monitor, RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE,
+    stop_requested, Monitor, RunError, RunOptions, RunSummary, StabilityRecord, StopReason,
+    CHECKPOINT_FILE,
 };
 use crate::sph::channel::{ChannelConfig, ChannelSim, FlowKind};
 use crate::sph::kernel::Kernel;
@@ -202,6 +203,9 @@ pub fn sph_config(scene: &ChannelScene) -> ChannelConfig {
     cfg.dt = scene.dt;
     cfg.allow_unstable_dt = scene.allow_unstable_dt;
     cfg.density_error_limit = scene.density_error_limit;
+    cfg.wall_tau = scene.wall_stress;
+    cfg.background_pressure = scene.background_pressure;
+    cfg.artificial_stress = scene.artificial_stress;
     if let (Some(p), Some(wi)) = (&scene.polymer, scene.wi) {
         cfg.g_p = stress_prefactor(p, wi, scene.beta);
     }
@@ -706,6 +710,7 @@ pub fn run_with(
         )
     };
     let mut files = vec![ppath.clone(), hpath.clone()];
+    let record = std::cell::RefCell::new(StabilityRecord::default());
     let write = |run: &ChannelRun,
                  k: usize,
                  prof: &mut CsvOut,
@@ -718,6 +723,29 @@ pub fn run_with(
         }
         hist.row(&f.history_row(&scene.probes))
             .map_err(|e| RunError::io(&hpath, e))?;
+        if let ChannelRun::Sph { sim, .. } = run {
+            let rec = &mut record.borrow_mut();
+            rec.max_density_deviation = rec.max_density_deviation.max(sim.max_density_deviation());
+            let worst = f
+                .v
+                .iter()
+                .enumerate()
+                .map(|(k, v)| (k, v.abs()))
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+            if let Some((k, v)) = worst {
+                rec.max_transverse_velocity = rec.max_transverse_velocity.max(v);
+                if v > scene.transverse_velocity_limit {
+                    return Err(RunError::Unstable {
+                        step: run.steps(),
+                        t: f.t,
+                        bin: k,
+                        y: f.y[k],
+                        value: v,
+                        limit: scene.transverse_velocity_limit,
+                    });
+                }
+            }
+        }
         if scene.vtk {
             if let ChannelRun::Sph { sim, polymer } = run {
                 let path = out_dir.join(format!("particles_{k:05}.vtu"));
@@ -776,5 +804,9 @@ pub fn run_with(
         stop,
         mean_sweeps: run.polymer().map(|p| p.sweeps.mean()).unwrap_or(0.0),
         files,
+        stability: match run {
+            ChannelRun::Sph { .. } => Some(record.into_inner()),
+            ChannelRun::OneD(_) => None,
+        },
     })
 }

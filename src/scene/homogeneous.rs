@@ -307,5 +307,6 @@ pub fn run_with(
         stop,
         mean_sweeps: state.sweeps.mean(),
         files: vec![path],
+        stability: None,
     })
 }

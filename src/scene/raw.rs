@@ -88,6 +88,10 @@ pub struct RawSph {
     pub dt: Option<f64>,
     pub allow_unstable_dt: Option<bool>,
     pub density_error_limit: Option<f64>,
+    pub wall_stress: Option<String>,
+    pub transverse_velocity_limit: Option<f64>,
+    pub background_pressure: Option<NumberOrWord>,
+    pub artificial_stress: Option<f64>,
 }
 
 /// `[output]`.
@@ -105,4 +109,12 @@ pub struct RawOutput {
     pub probes: Option<Vec<f64>>,
     /// Write a VTK particle snapshot at every output time (channel SPH scenes).
     pub vtk: Option<bool>,
+}
+
+/// A key that takes a number or a word (`background_pressure = 20.0` or `"auto"`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+pub enum NumberOrWord {
+    Number(f64),
+    Word(String),
 }

@@ -1,5 +1,7 @@
 //! Typed, validated scene parameters. Every check names the key, the value and the range.
 
+use crate::sph::channel::BackgroundPressure;
+use crate::sph::walls::WallTauRule;
 use super::error::SceneError;
 use super::raw::*;
 use crate::polymer::{Scheme, Spring};
@@ -124,6 +126,11 @@ pub enum KernelChoice {
     WendlandC2,
 }
 
+/// Default `[sph] transverse_velocity_limit` (U): the exact channel flows have v = 0; stable
+/// SPH runs stay at bin-averaged |v| ≤ 3·10⁻⁴ U (measured 2026-12-15 on every committed scene),
+/// while the tensile instability grows through 10⁻² U within about one L/U of its onset.
+pub const DEFAULT_TRANSVERSE_VELOCITY_LIMIT: f64 = 1e-2;
+
 /// Validated channel (Couette / Poiseuille) scene; time in L/U.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChannelScene {
@@ -144,6 +151,14 @@ pub struct ChannelScene {
     pub dt: Option<f64>,
     pub allow_unstable_dt: bool,
     pub density_error_limit: f64,
+    /// Stop when a bin-averaged |v| exceeds this (U; `[sph] transverse_velocity_limit`).
+    pub transverse_velocity_limit: f64,
+    /// Polymer stress of the wall particles (`[sph] wall_stress`).
+    pub wall_stress: WallTauRule,
+    /// Background pressure (`[sph] background_pressure`).
+    pub background_pressure: BackgroundPressure,
+    /// Monaghan artificial-stress coefficient (`[sph] artificial_stress`).
+    pub artificial_stress: f64,
     pub bins: usize,
     pub probes: Vec<f64>,
     pub vtk: bool,
@@ -640,6 +655,48 @@ fn channel(
         |d| d > 0.0 && d < 1.0,
         "0 < density_error_limit < 1",
     )?;
+    let wall_stress = match sph.wall_stress.as_deref().unwrap_or("extrapolate") {
+        "extrapolate" => WallTauRule::Extrapolate,
+        "mirror" => WallTauRule::Mirror,
+        o => {
+            return Err(SceneError::range(
+                "sph.wall_stress",
+                format!("\"{o}\""),
+                "\"extrapolate\" | \"mirror\"",
+            ))
+        }
+    };
+    let bp_allowed = "\"auto\" (1.5 × the largest principal polymer stress seen) or a number 0 ≤ p_b ≤ 1e6 (η₀U/L)";
+    let background_pressure = match &sph.background_pressure {
+        None => BackgroundPressure::default(),
+        Some(NumberOrWord::Word(w)) if w == "auto" => BackgroundPressure::default(),
+        Some(NumberOrWord::Word(w)) => {
+            return Err(SceneError::range(
+                "sph.background_pressure",
+                format!("\"{w}\""),
+                bp_allowed,
+            ))
+        }
+        Some(NumberOrWord::Number(v)) => BackgroundPressure::Fixed(check_f64(
+            *v,
+            "sph.background_pressure",
+            |p| (0.0..=1e6).contains(&p),
+            bp_allowed,
+        )?),
+    };
+    let artificial_stress = check_f64(
+        sph.artificial_stress.unwrap_or(0.0),
+        "sph.artificial_stress",
+        |e| (0.0..=1.0).contains(&e),
+        "0 ≤ artificial_stress ≤ 1",
+    )?;
+    let transverse_velocity_limit = check_f64(
+        sph.transverse_velocity_limit
+            .unwrap_or(DEFAULT_TRANSVERSE_VELOCITY_LIMIT),
+        "sph.transverse_velocity_limit",
+        |v| v > 0.0 && v <= 1e3,
+        "0 < transverse_velocity_limit ≤ 1e3 (U)",
+    )?;
     let out = raw.output.clone().unwrap_or_default();
     let bins = match out.bins {
         Some(b) => {
@@ -696,6 +753,10 @@ fn channel(
         dt,
         allow_unstable_dt,
         density_error_limit,
+        transverse_velocity_limit,
+        wall_stress,
+        background_pressure,
+        artificial_stress,
         bins,
         probes,
         vtk,

@@ -21,7 +21,7 @@ use super::integrator::{SphSystem, StabilityGuard, TimeStepLimits};
 use super::kernel::Kernel;
 use super::particles::{ParticleInit, ParticleKind, Particles};
 use super::walls::{
-    layers_for_support, push_wall_particles, WallLattice, WallSet, DEFAULT_BETA_MAX,
+    layers_for_support, push_wall_particles, WallLattice, WallSet, WallTauRule, DEFAULT_BETA_MAX,
 };
 use super::{invalid, SphError};
 use serde::{Deserialize, Serialize};
@@ -37,6 +37,55 @@ pub enum FlowKind {
 
 /// Target relative density variation `δ` of the sound-speed rule (METHOD.md §4.4).
 pub const SOUND_SPEED_DELTA: f64 = 0.01;
+
+/// Default safety factor of [`BackgroundPressure::Tension`]: the background pressure is kept
+/// at 1.5 × the largest principal polymer stress seen so far.
+///
+/// Why (measured 2026-12-15, start-up Poiseuille, Hookean dumbbells, (Re, Wi, β) = (1, 1, 0.5),
+/// 16 across, N_f = 200, substeps 5, to t = 12, largest principal τ_p ≈ 16 at the walls): with
+/// `p_b = 0` the largest bin-averaged |v| grows from 1e-4 U at t = 5 to 6e-2 U at t = 7 (the
+/// tensile instability of SPH: the total stress −p I + τ_p is tensile along the streamlines);
+/// `p_b = 5` (below the tension) delays it to t ≈ 11; `p_b = 20` keeps |v| ≤ 2.6e-4 U to t = 12
+/// with the steady centreline speed and wall stress within the N_f = 200 noise; a large
+/// `p_b = ρ₀c² = 800` (Morris's p = c²ρ) is stable too but biases the centreline speed by
+/// −3.6 % (the background pressure acts on the lattice disorder); Monaghan's artificial stress
+/// (ε = 0.2) is stable but biases it by +4.5 %.
+pub const TENSION_SAFETY: f64 = 1.5;
+
+/// How the uniform background pressure `p_b` of the equation of state is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum BackgroundPressure {
+    /// A fixed value (η₀U/L).
+    Fixed(f64),
+    /// `p_b = factor × max_a σ₁(τ_p,a)` (σ₁ the largest principal value of the polymer
+    /// stress over all fluid particles), raised whenever the polymer stress is updated and
+    /// never lowered, so the total stress `−p I + τ_p` stays compressive (no tensile
+    /// instability). Zero for a Newtonian fluid.
+    Tension {
+        /// Safety factor (default [`TENSION_SAFETY`]).
+        factor: f64,
+    },
+}
+
+impl Default for BackgroundPressure {
+    fn default() -> Self {
+        BackgroundPressure::Tension {
+            factor: TENSION_SAFETY,
+        }
+    }
+}
+
+/// Largest principal value of the 2-D stresses `(xx, xy, yy)` over all entries (0 if none
+/// is positive).
+pub fn max_principal_stress(xx: &[f64], xy: &[f64], yy: &[f64]) -> f64 {
+    let mut m: f64 = 0.0;
+    for i in 0..xx.len() {
+        let mean = 0.5 * (xx[i] + yy[i]);
+        let half = 0.5 * (xx[i] - yy[i]);
+        m = m.max(mean + (half * half + xy[i] * xy[i]).sqrt());
+    }
+    m
+}
 
 /// Channel configuration. [`ChannelConfig::default`] gives a Newtonian Couette start-up at
 /// `Re = 1`, 40 particles across.
@@ -77,6 +126,13 @@ pub struct ChannelConfig {
     pub wall_layers: Option<usize>,
     /// Regulariser `ε` of the Morris term (`r² + ε²h²`; default 0, Morris used 0.1).
     pub viscous_epsilon: f64,
+    /// Polymer stress of the wall particles (default linear extrapolation).
+    pub wall_tau: WallTauRule,
+    /// Uniform background pressure added to the equation of state (default
+    /// [`BackgroundPressure::Tension`]).
+    pub background_pressure: BackgroundPressure,
+    /// Monaghan artificial-stress coefficient `ε_a` (default 0 = off).
+    pub artificial_stress: f64,
 }
 
 impl Default for ChannelConfig {
@@ -97,6 +153,9 @@ impl Default for ChannelConfig {
             beta_max: DEFAULT_BETA_MAX,
             wall_layers: None,
             viscous_epsilon: 0.0,
+            wall_tau: WallTauRule::Extrapolate,
+            background_pressure: BackgroundPressure::default(),
+            artificial_stress: 0.0,
         }
     }
 }
@@ -305,6 +364,7 @@ impl ChannelSim {
                 FlowKind::Poiseuille => 0.0,
             },
             beta_max: config.beta_max,
+            tau_rule: config.wall_tau,
         };
         let layers = config.wall_layers.unwrap_or_else(|| config.needed_layers());
         let mut particles = Particles::with_capacity(nx * (ny + 2 * layers));
@@ -342,6 +402,12 @@ impl ChannelSim {
             h,
             kappa_correction: config.kappa_correction,
             viscous_epsilon: config.viscous_epsilon,
+            background_pressure: match config.background_pressure {
+                BackgroundPressure::Fixed(p) => p,
+                BackgroundPressure::Tension { .. } => 0.0,
+            },
+            artificial_stress: config.artificial_stress,
+            spacing: dx,
         };
         let guard = StabilityGuard {
             density_error_limit: config.density_error_limit,
@@ -479,9 +545,23 @@ impl ChannelSim {
         }
     }
 
-    /// Copy `τ_p` to the wall particles by the mirror rule.
+    /// After new `τ_p` was written at the fluid particles: give the wall particles theirs by
+    /// the configured [`WallTauRule`], and raise the background pressure if the
+    /// configuration asks for [`BackgroundPressure::Tension`].
     pub fn sync_wall_tau(&mut self) -> Result<(), SphError> {
-        self.system.mirror_wall_tau()
+        self.system.wall_tau()?;
+        if let BackgroundPressure::Tension { factor } = self.config.background_pressure {
+            let n = self.fluid_count();
+            let p = self.system.particles();
+            let s = max_principal_stress(&p.tau_xx[..n], &p.tau_xy[..n], &p.tau_yy[..n]);
+            self.system.raise_background_pressure(factor * s);
+        }
+        Ok(())
+    }
+
+    /// The background pressure in use (η₀U/L).
+    pub fn background_pressure(&self) -> f64 {
+        self.system.params().background_pressure
     }
 
     /// Default number of profile bins: one per particle layer, `N_y`.
@@ -518,6 +598,7 @@ impl ChannelSim {
             return rows;
         }
         let p = self.system.particles();
+        let p_bg = self.background_pressure();
         for i in 0..p.fluid_count() {
             let f = p.y()[i] * n_bins as f64;
             let k = if f <= 0.0 {
@@ -538,7 +619,7 @@ impl ChannelSim {
             r.u /= c;
             r.v /= c;
             r.rho /= c;
-            r.p /= c;
+            r.p = r.p / c - p_bg;
         }
         rows
     }
@@ -766,6 +847,9 @@ mod tests {
             h: 0.03,
             kappa_correction: true,
             viscous_epsilon: 0.0,
+            background_pressure: 0.0,
+            artificial_stress: 0.0,
+            spacing: 0.03,
         };
         let walls = WallSet {
             y_bottom: 0.0,
@@ -773,6 +857,7 @@ mod tests {
             bottom_speed: 0.0,
             top_speed: 0.0,
             beta_max: DEFAULT_BETA_MAX,
+            tau_rule: Default::default(),
         };
         let r = SphSystem::new(p, walls, params, 1.0, StabilityGuard::default());
         assert!(

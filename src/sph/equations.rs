@@ -160,7 +160,16 @@ pub struct FluidParams {
     pub kappa_correction: bool,
     /// Regulariser `ε` of the Morris term, `r² + ε² h²` (default 0; Morris used 0.1).
     pub viscous_epsilon: f64,
+    /// Uniform background pressure `p_b` added to the equation of state (default 0).
+    pub background_pressure: f64,
+    /// Monaghan (2000) artificial-stress coefficient `ε_a` (METHOD.md §4.3; 0 = off).
+    pub artificial_stress: f64,
+    /// Lattice spacing `Δx` (the reference distance of the artificial stress).
+    pub spacing: f64,
 }
+
+/// Exponent `n` of Monaghan's artificial-stress factor `f_ab^n`, `f_ab = W(r_ab)/W(Δx)`.
+pub const ARTIFICIAL_STRESS_EXPONENT: i32 = 4;
 
 impl FluidParams {
     /// Check ranges.
@@ -189,6 +198,14 @@ impl FluidParams {
                 "must be finite and non-negative",
             ));
         }
+        for (name, v) in [
+            ("background_pressure", self.background_pressure),
+            ("artificial_stress", self.artificial_stress),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(super::invalid(name, v, "must be finite and non-negative"));
+            }
+        }
         if !(self.body_force[0].is_finite() && self.body_force[1].is_finite()) {
             return Err(super::invalid(
                 "body_force",
@@ -211,7 +228,7 @@ impl FluidParams {
     /// Pressure from the equation of state.
     #[inline(always)]
     pub fn pressure(&self, rho: f64) -> f64 {
-        self.eos.pressure(rho, self.rho0, self.sound_speed)
+        self.eos.pressure(rho, self.rho0, self.sound_speed) + self.background_pressure
     }
 }
 
@@ -233,6 +250,30 @@ pub struct Rates {
     pub rows: Vec<Rate>,
     /// Scratch: the neighbour data.
     nbr: Vec<NbrData>,
+    /// Scratch: Monaghan's artificial stress `R = (R_xx, R_xy, R_yy)` per particle.
+    art: Vec<[f64; 3]>,
+}
+
+/// Monaghan's (2000) artificial stress of one particle (METHOD.md §4.3): with the total
+/// stress `σ = −p I + τ_p` rotated to its principal axes, `R'_ii = −ε_a σ'_ii/ρ²` where
+/// `σ'_ii > 0` (tension) and 0 otherwise, rotated back.
+pub fn artificial_stress(eps: f64, p: f64, rho: f64, txx: f64, txy: f64, tyy: f64) -> [f64; 3] {
+    let (sxx, sxy, syy) = (txx - p, txy, tyy - p);
+    let mean = 0.5 * (sxx + syy);
+    let half = 0.5 * (sxx - syy);
+    let rad = (half * half + sxy * sxy).sqrt();
+    let (s1, s2) = (mean + rad, mean - rad);
+    // Principal direction of s1: angle θ with tan 2θ = 2σxy/(σxx − σyy).
+    let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let (c, s) = (theta.cos(), theta.sin());
+    let k = -eps / (rho * rho);
+    let r1 = if s1 > 0.0 { k * s1 } else { 0.0 };
+    let r2 = if s2 > 0.0 { k * s2 } else { 0.0 };
+    [
+        c * c * r1 + s * s * r2,
+        c * s * (r1 - r2),
+        s * s * r1 + c * c * r2,
+    ]
 }
 
 /// What the pair loops read about a neighbour `b`, packed into one cache line (one gather per
@@ -296,6 +337,22 @@ pub fn compute_rates(
     pack_neighbor_data(particles, walls, &mut out.nbr);
     let polymer = particles.has_polymer_stress();
     let eps2 = params.viscous_epsilon * params.viscous_epsilon * params.h * params.h;
+    let art_on = params.artificial_stress > 0.0;
+    out.art.clear();
+    if art_on {
+        let e = params.artificial_stress;
+        out.art.extend((0..n).map(|i| {
+            artificial_stress(
+                e,
+                particles.p[i],
+                particles.rho[i],
+                particles.tau_xx[i],
+                particles.tau_xy[i],
+                particles.tau_yy[i],
+            )
+        }));
+    }
+    let w_dx = params.kernel.value(params.spacing, params.h);
     let ctx = RateCtx {
         p: particles,
         nl,
@@ -304,6 +361,8 @@ pub fn compute_rates(
         nbr: &out.nbr,
         n_fluid: particles.fluid_count(),
         eps2,
+        art: &out.art,
+        inv_w_dx: 1.0 / w_dx,
     };
     let rows = &mut out.rows;
     macro_rules! run {
@@ -332,6 +391,10 @@ struct RateCtx<'a> {
     nbr: &'a [NbrData],
     n_fluid: usize,
     eps2: f64,
+    /// Artificial stress per particle (empty when off).
+    art: &'a [[f64; 3]],
+    /// `1/W(Δx)`.
+    inv_w_dx: f64,
 }
 
 impl RateCtx<'_> {
@@ -402,6 +465,16 @@ impl RateCtx<'_> {
                 let tyy = tyya + p.tau_yy[b] * s;
                 ax += nb.mass * (txx * gx + txy * gy);
                 ay += nb.mass * (txy * gx + tyy * gy);
+            }
+            if !self.art.is_empty() {
+                // Monaghan: m_b f_ab⁴ (R_a + R_b)·∇W, f_ab = W(r)/W(Δx).
+                let r = (pr.dx * pr.dx + pr.dy * pr.dy).sqrt();
+                let fab = self.params.kernel.value(r, self.params.h) * self.inv_w_dx;
+                let fn_ = fab.powi(ARTIFICIAL_STRESS_EXPONENT);
+                let (ra, rb) = (self.art[a], self.art[b]);
+                let m = nb.mass * fn_;
+                ax += m * ((ra[0] + rb[0]) * gx + (ra[1] + rb[1]) * gy);
+                ay += m * ((ra[1] + rb[1]) * gx + (ra[2] + rb[2]) * gy);
             }
         }
         let f = self.params.body_force;

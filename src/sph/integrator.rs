@@ -40,7 +40,7 @@ use super::equations::{compute_rates, velocity_gradient, FluidParams, GradientSc
 use super::kernel::KernelEval;
 use super::neighbors::{CellList, NeighborList};
 use super::particles::{ParticleKind, Particles};
-use super::walls::{mirror_wall_tau, WallSet};
+use super::walls::{extrapolate_wall_tau, mirror_wall_tau, WallSet, WallTauRule};
 use super::SphError;
 
 /// The stability limits on `Δt` and the chosen step.
@@ -424,12 +424,38 @@ impl SphSystem {
         }
     }
 
-    /// Set the wall particles' `τ_p` by the mirror rule ([`crate::sph::walls::mirror_wall_tau`]).
+    /// Set the wall particles' `τ_p` by the wall's [`WallTauRule`]
+    /// ([`crate::sph::walls::extrapolate_wall_tau`] or [`crate::sph::walls::mirror_wall_tau`]).
     /// Call after writing `τ_p` at the fluid particles and before the next [`SphSystem::step`].
-    pub fn mirror_wall_tau(&mut self) -> Result<(), SphError> {
+    pub fn wall_tau(&mut self) -> Result<(), SphError> {
         self.mirror_cells
             .build(&self.particles.x, &self.particles.y)?;
-        mirror_wall_tau(&mut self.particles, &self.mirror_cells, &self.walls)
+        match self.walls.tau_rule {
+            WallTauRule::Extrapolate => extrapolate_wall_tau(
+                &mut self.particles,
+                &self.mirror_cells,
+                &self.walls,
+                &self.kernel,
+            ),
+            WallTauRule::Mirror => {
+                mirror_wall_tau(&mut self.particles, &self.mirror_cells, &self.walls)
+            }
+        }
+    }
+
+    /// Raise the uniform background pressure to `p_b` if it is higher than the current one
+    /// (it never decreases), and recompute every particle's pressure. Returns whether it
+    /// changed.
+    pub fn raise_background_pressure(&mut self, p_b: f64) -> bool {
+        if !(p_b > self.params.background_pressure) {
+            return false;
+        }
+        self.params.background_pressure = p_b;
+        let (params, p) = (&self.params, &mut self.particles);
+        for i in 0..p.len() {
+            p.p[i] = params.pressure(p.rho[i]);
+        }
+        true
     }
 
     /// The particles.
@@ -524,6 +550,7 @@ impl SphSystem {
         }
         w.f64(self.time);
         w.u64(self.steps);
+        w.f64(self.params.background_pressure);
     }
 
     /// Restore a state written by [`SphSystem::save`] for the same configuration; the
@@ -559,6 +586,7 @@ impl SphSystem {
         }
         self.time = r.f64().map_err(bad)?;
         self.steps = r.u64().map_err(bad)?;
+        self.params.background_pressure = r.f64().map_err(bad)?;
         self.rebuild_neighbors()
     }
 }

@@ -36,9 +36,17 @@
 //! their true (rigid) velocity, and their pressure follows from the equation of state, as in
 //! Morris et al. (1997); this gives the wall a pressure response that resists penetration.
 //!
-//! **Polymer stress at wall particles** (needed in the symmetric `τ_p` sum):
-//! [`mirror_wall_tau`] copies to every wall particle the `τ_p` of the fluid particle nearest to
-//! its mirror image across its wall line (METHOD.md §4.6 option (a): zero normal gradient).
+//! **Polymer stress at wall particles** (needed in the symmetric `τ_p` sum), chosen by
+//! [`WallTauRule`]:
+//! * [`extrapolate_wall_tau`] (default, METHOD.md §4.6 option (a′)): every wall particle gets
+//!   the value, at its own wall-normal position, of a kernel-weighted linear least-squares fit
+//!   `τ(n) = τ̄ + g (n − n̄)` of the fluid `τ_p` around its mirror image (`n` the signed distance
+//!   from the wall line into the fluid). Exact for uniform and for linear profiles, so the
+//!   symmetric divergence on the first fluid rows has the interior's error.
+//! * [`mirror_wall_tau`] (option (a), kept for comparison): copies the `τ_p` of the fluid
+//!   particle nearest to the mirror image (zero normal gradient). First-order wrong whenever
+//!   `τ_p` varies normal to the wall: with `τ_xy = a + b y` the quintic divergence on the
+//!   first fluid row is `0.46 b` (`verification/sph_wall_stress.rs`).
 
 use super::neighbors::CellList;
 use super::particles::{ParticleInit, ParticleKind, Particles};
@@ -50,6 +58,16 @@ pub const DEFAULT_BETA_MAX: f64 = 10.0;
 
 /// Morris et al. (1997)'s clip `β_max = 1.5`.
 pub const MORRIS_BETA_MAX: f64 = 1.5;
+
+/// How wall particles get their polymer stress (see the module documentation).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum WallTauRule {
+    /// Linear least-squares extrapolation in the wall-normal distance (METHOD.md §4.6 a′).
+    #[default]
+    Extrapolate,
+    /// Copy of the fluid particle nearest to the mirror image (METHOD.md §4.6 a).
+    Mirror,
+}
 
 /// Geometry and motion of the two walls.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,6 +82,8 @@ pub struct WallSet {
     pub top_speed: f64,
     /// Clip of the artificial-velocity factor `β` (≥ 1).
     pub beta_max: f64,
+    /// Rule for the wall particles' polymer stress.
+    pub tau_rule: WallTauRule,
 }
 
 impl WallSet {
@@ -254,6 +274,108 @@ pub fn mirror_wall_tau(
         particles.tau_xx[w] = particles.tau_xx[best];
         particles.tau_xy[w] = particles.tau_xy[best];
         particles.tau_yy[w] = particles.tau_yy[best];
+    }
+    Ok(())
+}
+
+/// Set every wall particle's `τ_p` by linear extrapolation (METHOD.md §4.6 option (a′)).
+///
+/// For wall particle `w` with mirror image `x̃_w`, the fluid particles `b` with
+/// `|x_b − x̃_w| < r_c` (minimum image in `x`) get weights `w_b = W(|x_b − x̃_w|)` and
+/// wall-normal coordinates `n_b = s (y_b − y_w)` (`s`, `y_w` from [`WallSet::side`]); the
+/// weighted least-squares line through `(n_b, τ_b)` is
+/// `τ(n) = τ̄ + g (n − n̄)`, `n̄ = Σw n/Σw`, `τ̄ = Σw τ/Σw`, `g = Σw (n − n̄)(τ − τ̄)/Σw (n − n̄)²`,
+/// and the wall particle receives `τ(n_w)`, `n_w = −d_w` its (negative) coordinate. Uniform and
+/// linear profiles are reproduced exactly. If the candidates span less than `10⁻⁶ r_c` in `n`
+/// (a degenerate set) the weighted mean `τ̄` is used. Sums run in ascending particle index, so
+/// the result does not depend on the thread count. `cells` must be built on the current
+/// positions with radius `kernel.radius`.
+///
+/// Fails with [`SphError::NoMirrorParticle`] if no fluid particle lies within the radius.
+pub fn extrapolate_wall_tau(
+    particles: &mut Particles,
+    cells: &CellList,
+    walls: &WallSet,
+    kernel: &super::kernel::KernelEval,
+) -> Result<(), SphError> {
+    let radius = cells.radius();
+    let r2max = radius * radius;
+    let n_fluid = particles.fluid_count();
+    let mut cand: Vec<(usize, f64)> = Vec::new();
+    for w in n_fluid..particles.len() {
+        let kind = particles.kind[w];
+        let (s, yw) = walls.side(kind);
+        let mx = particles.x[w];
+        let my = walls.mirror_y(kind, particles.y[w]);
+        cand.clear();
+        cells.for_each_candidate(mx, my, |b| {
+            if particles.kind[b] != ParticleKind::Fluid {
+                return;
+            }
+            let dx = cells.min_image(particles.x[b] - mx);
+            let dy = particles.y[b] - my;
+            let r2 = dx * dx + dy * dy;
+            if r2 < r2max {
+                cand.push((b, r2));
+            }
+        });
+        if cand.is_empty() {
+            return Err(SphError::NoMirrorParticle {
+                index: w,
+                x: particles.x[w],
+                y: particles.y[w],
+                mx,
+                my,
+                radius,
+            });
+        }
+        cand.sort_unstable_by_key(|c| c.0);
+        let (mut sw, mut sn) = (0.0, 0.0);
+        let mut st = [0.0; 3];
+        for &(b, r2) in &cand {
+            let wt = kernel.value(r2.sqrt());
+            let n = s * (particles.y[b] - yw);
+            sw += wt;
+            sn += wt * n;
+            st[0] += wt * particles.tau_xx[b];
+            st[1] += wt * particles.tau_xy[b];
+            st[2] += wt * particles.tau_yy[b];
+        }
+        if sw <= 0.0 {
+            // Only candidates on the rim of the support: use the nearest one.
+            let b = cand
+                .iter()
+                .min_by(|p, q| p.1.total_cmp(&q.1))
+                .map(|c| c.0)
+                .unwrap_or(cand[0].0);
+            particles.tau_xx[w] = particles.tau_xx[b];
+            particles.tau_xy[w] = particles.tau_xy[b];
+            particles.tau_yy[w] = particles.tau_yy[b];
+            continue;
+        }
+        let nbar = sn / sw;
+        let tbar = [st[0] / sw, st[1] / sw, st[2] / sw];
+        let (mut snn, mut snt) = (0.0, [0.0; 3]);
+        for &(b, r2) in &cand {
+            let wt = kernel.value(r2.sqrt());
+            let dn = s * (particles.y[b] - yw) - nbar;
+            snn += wt * dn * dn;
+            snt[0] += wt * dn * (particles.tau_xx[b] - tbar[0]);
+            snt[1] += wt * dn * (particles.tau_xy[b] - tbar[1]);
+            snt[2] += wt * dn * (particles.tau_yy[b] - tbar[2]);
+        }
+        let spread = 1e-6 * radius;
+        let nw = s * (particles.y[w] - yw) - nbar;
+        let value = |c: usize| {
+            if snn > sw * spread * spread {
+                tbar[c] + snt[c] / snn * nw
+            } else {
+                tbar[c]
+            }
+        };
+        particles.tau_xx[w] = value(0);
+        particles.tau_xy[w] = value(1);
+        particles.tau_yy[w] = value(2);
     }
     Ok(())
 }

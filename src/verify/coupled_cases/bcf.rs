@@ -317,7 +317,7 @@ fn sph_checks(out: &mut CaseOutcome, heads: &mut Vec<String>, tier: Tier) {
                 yy[i] = v[1];
                 xy[i] = v[2];
             }
-            sys.mirror_wall_tau().expect("mirror");
+            sys.wall_tau().expect("wall tau");
         }
     }
     let (differing, maxd) = fields_identical(&pc);
