@@ -5,11 +5,14 @@
 //! neighbour data are linear, `K_a = G M_a` exactly, so `κ_a = G` up to round-off, on any
 //! particle configuration with invertible `M_a`. Next to a wall the wall particles carry the
 //! Morris artificial velocity, which for a profile linear in `y` is its exact linear extension
-//! (unclipped `β`). Tolerance `1e-10·|G|`: the sums have ~28 terms of size `O(|G|)` and `M` is
+//! (unclipped `β`), and so is the default quadratic wall-velocity extension
+//! ([`chainsph::sph::walls::WallVelocityRule::Quadratic`]), which is exact for quadratic
+//! profiles too (`quadratic_profile_exact_next_to_walls`). Tolerance `1e-10·|G|`: the sums have ~28 terms of size `O(|G|)` and `M` is
 //! well conditioned (normalised determinant ≈ 1), so round-off is `~1e-14`; any modelling
 //! error (a missing wall term, a clipped extension, a sign) is `≥ 1e-3`.
 
 use chainsph::sph::particles::{ParticleInit, ParticleKind, Particles};
+use chainsph::sph::walls::WallVelocityRule;
 use chainsph::sph::{
     ChannelConfig, ChannelSim, EquationOfState, FluidParams, Kernel, SphSystem, StabilityGuard,
     WallSet,
@@ -97,6 +100,7 @@ fn alternatives_are_not_exact() {
     let base = ChannelConfig::couette(1.0, 20);
     let clipped = ChannelConfig {
         beta_max: 1.5,
+        wall_velocity: WallVelocityRule::Linear,
         ..base.clone()
     };
     let sim = shear_channel(&clipped, 0.0, 1.0, 0.0);
@@ -116,6 +120,53 @@ fn alternatives_are_not_exact() {
         err_unc > 1e-5,
         "uncorrected gradient unexpectedly exact: {err_unc}"
     );
+}
+
+/// The default wall-velocity rule extends the near-wall velocity quadratically through the
+/// no-slip value, so `κ` is exact (to `1e-10`) for the steady Poiseuille profile
+/// `u = 4y(1 − y)` on every row, both kernels; Morris's per-pair linear extension is first-order
+/// wrong there (first row 2.2 % low at 16 across, measured 2026-12-15), which this test shows
+/// too so that the exactness is not an accident of the field.
+#[test]
+fn quadratic_profile_exact_next_to_walls() {
+    for kernel in [Kernel::Quintic, Kernel::WendlandC2] {
+        for (rule, exact) in [
+            (WallVelocityRule::Quadratic, true),
+            (WallVelocityRule::Linear, false),
+        ] {
+            let cfg = ChannelConfig {
+                kernel,
+                wall_velocity: rule,
+                ..ChannelConfig::poiseuille(1.0, 16)
+            };
+            let mut sim = ChannelSim::new(&cfg).expect("channel");
+            let nf = sim.fluid_count();
+            {
+                let p = sim.particles_mut();
+                for i in 0..nf {
+                    let y = p.y()[i];
+                    p.vx_mut()[i] = 4.0 * y * (1.0 - y);
+                }
+            }
+            sim.refresh().expect("refresh");
+            let (p, mut worst) = (sim.particles(), 0.0f64);
+            for i in 0..nf {
+                let y = p.y()[i];
+                let e = (p.kxy()[i] - 4.0 * (1.0 - 2.0 * y))
+                    .abs()
+                    .max(p.kxx()[i].abs())
+                    .max(p.kyx()[i].abs())
+                    .max(p.kyy()[i].abs());
+                worst = worst.max(e);
+            }
+            println!("{kernel:?} {rule:?}: max |κ − κ_exact| = {worst:.3e}");
+            if exact {
+                assert!(worst < 1e-10 * 4.0, "{kernel:?} {rule:?}: {worst}");
+            } else {
+                assert!(worst > 1e-2, "{kernel:?} {rule:?} unexpectedly exact: {worst}");
+            }
+        }
+    }
 }
 
 /// splitmix64, for reproducible position jitter.
@@ -166,6 +217,7 @@ fn general_linear_field_exact_away_from_walls() {
                 top_speed: 0.0,
                 beta_max: 10.0,
                 tau_rule: Default::default(),
+                kappa_rule: Default::default(),
             };
             let params = FluidParams {
                 rho0: 1.0,

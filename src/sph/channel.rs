@@ -21,7 +21,8 @@ use super::integrator::{SphSystem, StabilityGuard, TimeStepLimits};
 use super::kernel::Kernel;
 use super::particles::{ParticleInit, ParticleKind, Particles};
 use super::walls::{
-    layers_for_support, push_wall_particles, WallLattice, WallSet, WallTauRule, DEFAULT_BETA_MAX,
+    layers_for_support, push_wall_particles, WallLattice, WallSet, WallTauRule, WallVelocityRule,
+    DEFAULT_BETA_MAX,
 };
 use super::{invalid, SphError};
 use serde::{Deserialize, Serialize};
@@ -128,6 +129,8 @@ pub struct ChannelConfig {
     pub viscous_epsilon: f64,
     /// Polymer stress of the wall particles (default linear extrapolation).
     pub wall_tau: WallTauRule,
+    /// Wall velocities seen by `κ` (default quadratic extension).
+    pub wall_velocity: WallVelocityRule,
     /// Uniform background pressure added to the equation of state (default
     /// [`BackgroundPressure::Tension`]).
     pub background_pressure: BackgroundPressure,
@@ -154,6 +157,7 @@ impl Default for ChannelConfig {
             wall_layers: None,
             viscous_epsilon: 0.0,
             wall_tau: WallTauRule::Extrapolate,
+            wall_velocity: WallVelocityRule::Quadratic,
             background_pressure: BackgroundPressure::default(),
             artificial_stress: 0.0,
         }
@@ -365,6 +369,7 @@ impl ChannelSim {
             },
             beta_max: config.beta_max,
             tau_rule: config.wall_tau,
+            kappa_rule: config.wall_velocity,
         };
         let layers = config.wall_layers.unwrap_or_else(|| config.needed_layers());
         let mut particles = Particles::with_capacity(nx * (ny + 2 * layers));
@@ -858,6 +863,7 @@ mod tests {
             top_speed: 0.0,
             beta_max: DEFAULT_BETA_MAX,
             tau_rule: Default::default(),
+            kappa_rule: Default::default(),
         };
         let r = SphSystem::new(p, walls, params, 1.0, StabilityGuard::default());
         assert!(

@@ -526,6 +526,7 @@ pub fn velocity_gradient(
     nl: &NeighborList,
     walls: &WallSet,
     params: &FluidParams,
+    wall_velocity: Option<&[[f64; 2]]>,
     scratch: &mut GradientScratch,
     step: u64,
 ) -> Result<(), SphError> {
@@ -548,7 +549,12 @@ pub fn velocity_gradient(
                 let b = pr.j as usize;
                 let nb = &nbr[b];
                 let (mut dvx, mut dvy) = (nb.vx - vxa, nb.vy - vya);
-                if b >= n_fluid {
+                if let (true, Some(wv)) = (b >= n_fluid, wall_velocity) {
+                    // Extended wall velocity (one value per wall particle).
+                    let v = wv[b - n_fluid];
+                    dvx = v[0] - vxa;
+                    dvy = v[1] - vya;
+                } else if b >= n_fluid {
                     // Wall: v_B − v_a = −β (v_a − v_w) = β (v_w − v_a).
                     let da = nb.wall_sign * (ya - nb.wall_y);
                     let beta = walls.beta_from_distances(da, nb.wall_depth);

@@ -40,7 +40,10 @@ use super::equations::{compute_rates, velocity_gradient, FluidParams, GradientSc
 use super::kernel::KernelEval;
 use super::neighbors::{CellList, NeighborList};
 use super::particles::{ParticleKind, Particles};
-use super::walls::{extrapolate_wall_tau, mirror_wall_tau, WallSet, WallTauRule};
+use super::walls::{
+    extrapolate_wall_tau, extrapolate_wall_velocity, mirror_wall_tau, WallSet, WallTauRule,
+    WallVelocityRule,
+};
 use super::SphError;
 
 /// The stability limits on `Δt` and the chosen step.
@@ -266,6 +269,8 @@ pub struct SphSystem {
     guard: StabilityGuard,
     cells: CellList,
     mirror_cells: CellList,
+    /// Scratch: the wall particles' extended velocities for `κ`.
+    wall_velocity: Vec<[f64; 2]>,
     neighbors: NeighborList,
     rates: Rates,
     gradient: GradientScratch,
@@ -314,6 +319,7 @@ impl SphSystem {
             guard,
             cells,
             mirror_cells,
+            wall_velocity: Vec::new(),
             neighbors,
             rates: Rates::new(),
             gradient: GradientScratch::default(),
@@ -336,11 +342,33 @@ impl SphSystem {
     /// unchanged.
     pub fn refresh(&mut self) -> Result<(), SphError> {
         self.rebuild_neighbors()?;
+        self.gradient()
+    }
+
+    /// `κ` at the current state (with the wall velocities of the wall's
+    /// [`WallVelocityRule`]), then the `κ` guard.
+    fn gradient(&mut self) -> Result<(), SphError> {
+        let ext = match self.walls.kappa_rule {
+            WallVelocityRule::Quadratic => {
+                self.mirror_cells
+                    .build(&self.particles.x, &self.particles.y)?;
+                extrapolate_wall_velocity(
+                    &self.particles,
+                    &self.mirror_cells,
+                    &self.walls,
+                    &self.kernel,
+                    &mut self.wall_velocity,
+                )?;
+                Some(&self.wall_velocity[..])
+            }
+            WallVelocityRule::Linear => None,
+        };
         velocity_gradient(
             &mut self.particles,
             &self.neighbors,
             &self.walls,
             &self.params,
+            ext,
             &mut self.gradient,
             self.steps,
         )?;
@@ -394,15 +422,7 @@ impl SphSystem {
             .check_state(&self.particles, self.params.rho0, self.steps)?;
         self.update_neighbors()?;
         self.particles.store_kappa_as_previous();
-        velocity_gradient(
-            &mut self.particles,
-            &self.neighbors,
-            &self.walls,
-            &self.params,
-            &mut self.gradient,
-            self.steps,
-        )?;
-        self.guard.check_kappa(&self.particles, self.steps)
+        self.gradient()
     }
 
     /// Kick, drift, density and pressure update. Serial: `O(N)` with a few flops per particle,

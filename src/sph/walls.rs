@@ -69,6 +69,20 @@ pub enum WallTauRule {
     Mirror,
 }
 
+/// How the velocity gradient `κ` of a fluid particle sees its wall neighbours.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum WallVelocityRule {
+    /// Every wall particle gets one velocity, a quadratic extension of the near-wall fluid
+    /// velocity through the no-slip value ([`extrapolate_wall_velocity`]): `κ` is exact for
+    /// quadratic profiles next to the wall.
+    #[default]
+    Quadratic,
+    /// Morris's per-pair linear extension `v_B = v_w − (d_B/d_a)(v_a − v_w)` (exact for linear
+    /// profiles only: for `u = 4y(1 − y)` the first row's `κ_xy` is 2.2 % low at 16 across,
+    /// 1.4 % at 24, 0.7 % at 48, an `O(Δx)` error that the polymer stress inherits).
+    Linear,
+}
+
 /// Geometry and motion of the two walls.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WallSet {
@@ -84,6 +98,8 @@ pub struct WallSet {
     pub beta_max: f64,
     /// Rule for the wall particles' polymer stress.
     pub tau_rule: WallTauRule,
+    /// Rule for the wall velocities seen by `κ`.
+    pub kappa_rule: WallVelocityRule,
 }
 
 impl WallSet {
@@ -376,6 +392,91 @@ pub fn extrapolate_wall_tau(
         particles.tau_xx[w] = value(0);
         particles.tau_xy[w] = value(1);
         particles.tau_yy[w] = value(2);
+    }
+    Ok(())
+}
+
+/// Velocities of the wall particles for the velocity gradient `κ` ([`WallVelocityRule::Quadratic`]):
+/// for wall particle `w` (wall speed `v_w`, depth `d_w`) and the fluid particles `b` within
+/// `r_c` of its mirror image, weights `W(|x_b − x̃_w|)` and wall-normal coordinates `n_b`, the
+/// weighted least-squares fit `v(n) − v_w = a n + c n²` (through the no-slip value at the wall
+/// line) is evaluated at `n = −d_w`. The 2×2 normal equations
+/// `[Σw n², Σw n³; Σw n³, Σw n⁴] (a, c) = (Σw n δv, Σw n² δv)` are solved per component; if
+/// they are ill-conditioned (normalised determinant < 10⁻⁸) the linear fit `c = 0` is used.
+/// Linear and quadratic profiles are reproduced exactly. `out[w − n_fluid]` receives `(vx, vy)`.
+/// Sums in ascending particle index (thread-count independent).
+pub fn extrapolate_wall_velocity(
+    particles: &Particles,
+    cells: &CellList,
+    walls: &WallSet,
+    kernel: &super::kernel::KernelEval,
+    out: &mut Vec<[f64; 2]>,
+) -> Result<(), SphError> {
+    let radius = cells.radius();
+    let r2max = radius * radius;
+    let n_fluid = particles.fluid_count();
+    out.clear();
+    let mut cand: Vec<(usize, f64)> = Vec::new();
+    for w in n_fluid..particles.len() {
+        let kind = particles.kind[w];
+        let (s, yw) = walls.side(kind);
+        // The wall's velocity is the wall particle's own (rigid) velocity.
+        let vw = [particles.vx[w], particles.vy[w]];
+        let mx = particles.x[w];
+        let my = walls.mirror_y(kind, particles.y[w]);
+        cand.clear();
+        cells.for_each_candidate(mx, my, |b| {
+            if particles.kind[b] != ParticleKind::Fluid {
+                return;
+            }
+            let dx = cells.min_image(particles.x[b] - mx);
+            let dy = particles.y[b] - my;
+            let r2 = dx * dx + dy * dy;
+            if r2 < r2max {
+                cand.push((b, r2));
+            }
+        });
+        if cand.is_empty() {
+            return Err(SphError::NoMirrorParticle {
+                index: w,
+                x: particles.x[w],
+                y: particles.y[w],
+                mx,
+                my,
+                radius,
+            });
+        }
+        cand.sort_unstable_by_key(|c| c.0);
+        let (mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0);
+        let (mut r1, mut r2) = ([0.0; 2], [0.0; 2]);
+        for &(b, rr) in &cand {
+            let wt = kernel.value(rr.sqrt());
+            let n = s * (particles.y[b] - yw);
+            let dv = [particles.vx[b] - vw[0], particles.vy[b] - vw[1]];
+            let (n2, n3) = (n * n, n * n * n);
+            s2 += wt * n2;
+            s3 += wt * n3;
+            s4 += wt * n2 * n2;
+            for c in 0..2 {
+                r1[c] += wt * n * dv[c];
+                r2[c] += wt * n2 * dv[c];
+            }
+        }
+        // The wall particle's own coordinate (negative: outside the fluid).
+        let nw = s * (particles.y[w] - yw);
+        let det = s2 * s4 - s3 * s3;
+        let mut v = vw;
+        for c in 0..2 {
+            let (a, q) = if s2 > 0.0 && det > 1e-8 * s2 * s4 {
+                ((r1[c] * s4 - r2[c] * s3) / det, (s2 * r2[c] - s3 * r1[c]) / det)
+            } else if s2 > 0.0 {
+                (r1[c] / s2, 0.0)
+            } else {
+                (0.0, 0.0)
+            };
+            v[c] += a * nw + q * nw * nw;
+        }
+        out.push(v);
     }
     Ok(())
 }
