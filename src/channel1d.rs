@@ -105,10 +105,25 @@ impl Channel1d {
         Ok(())
     }
 
-    /// Velocity at the cell centres.
+    /// Velocity at the cell centres, interpolated from the nodes with third-order Lagrange
+    /// weights (`(−u_{j−1} + 9u_j + 9u_{j+1} − u_{j+2})/16`; next to a wall the quadratic
+    /// `(3u_0 + 6u_1 − u_2)/8`), exact for the quadratic steady Poiseuille profile (the plain
+    /// two-node mean would be low by `u''Δy²/8`).
     pub fn u_centres(&self) -> Vec<f64> {
-        (0..self.n)
-            .map(|j| 0.5 * (self.u[j] + self.u[j + 1]))
+        let (n, u) = (self.n, &self.u);
+        if n < 3 {
+            return (0..n).map(|j| 0.5 * (u[j] + u[j + 1])).collect();
+        }
+        (0..n)
+            .map(|j| {
+                if j == 0 {
+                    (3.0 * u[0] + 6.0 * u[1] - u[2]) / 8.0
+                } else if j == n - 1 {
+                    (3.0 * u[n] + 6.0 * u[n - 1] - u[n - 2]) / 8.0
+                } else {
+                    (-u[j - 1] + 9.0 * u[j] + 9.0 * u[j + 1] - u[j + 2]) / 16.0
+                }
+            })
             .collect()
     }
 

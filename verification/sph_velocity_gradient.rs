@@ -218,6 +218,7 @@ fn general_linear_field_exact_away_from_walls() {
                 beta_max: 10.0,
                 tau_rule: Default::default(),
                 kappa_rule: Default::default(),
+                viscous_rule: WallVelocityRule::Linear,
             };
             let params = FluidParams {
                 rho0: 1.0,

@@ -59,6 +59,7 @@ fn forces(
         sys.neighbors(),
         sys.walls(),
         sys.params(),
+        None,
         &mut r,
     );
     let rho = sys.particles().rho();

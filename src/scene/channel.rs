@@ -51,20 +51,38 @@ pub struct Frame {
     pub wall: (f64, f64),
 }
 
-fn interp(y: &[f64], v: &[f64], at: f64) -> f64 {
+/// Quadratic (3-point Lagrange) interpolation weights `[(index, weight)]` at `at` on the
+/// increasing abscissae `y` (the three points nearest to `at`; linear or constant for fewer
+/// points). Exact for quadratic profiles such as steady Poiseuille flow, where linear
+/// interpolation between bin centres would be off by u''Δ²/8 (0.4 % of U at the centreline
+/// with 16 bins).
+pub fn interp_weights(y: &[f64], at: f64) -> Vec<(usize, f64)> {
     let n = y.len();
-    if n == 1 || at <= y[0] {
-        return v[0];
+    if n == 1 {
+        return vec![(0, 1.0)];
     }
-    if at >= y[n - 1] {
-        return v[n - 1];
+    if n == 2 {
+        let w = (at - y[0]) / (y[1] - y[0]);
+        return vec![(0, 1.0 - w), (1, w)];
     }
     let mut j = 0;
-    while y[j + 1] < at {
-        j += 1;
+    for k in 0..n {
+        if (y[k] - at).abs() < (y[j] - at).abs() {
+            j = k;
+        }
     }
-    let w = (at - y[j]) / (y[j + 1] - y[j]);
-    v[j] * (1.0 - w) + v[j + 1] * w
+    let j0 = j.clamp(1, n - 2) - 1;
+    let (a, b, c) = (y[j0], y[j0 + 1], y[j0 + 2]);
+    vec![
+        (j0, (at - b) * (at - c) / ((a - b) * (a - c))),
+        (j0 + 1, (at - a) * (at - c) / ((b - a) * (b - c))),
+        (j0 + 2, (at - a) * (at - b) / ((c - a) * (c - b))),
+    ]
+}
+
+/// Quadratic interpolation of `v(y)` at `at` (see [`interp_weights`]).
+pub fn qinterp(y: &[f64], v: &[f64], at: f64) -> f64 {
+    interp_weights(y, at).iter().map(|&(j, w)| w * v[j]).sum()
 }
 
 fn polymer_cols(molecular: bool) -> Vec<&'static str> {
@@ -139,15 +157,15 @@ impl Frame {
         let col = |k: usize, src: &Vec<[f64; 6]>| src.iter().map(|a| a[k]).collect::<Vec<_>>();
         let colm = |k: usize| self.mol.iter().map(|a| a[k]).collect::<Vec<_>>();
         for &yp in probes {
-            r.push(interp(&self.y, &self.u, yp));
+            r.push(qinterp(&self.y, &self.u, yp));
             if !self.tau.is_empty() {
                 for k in 0..6 {
-                    r.push(interp(&self.y, &col(k, &self.tau), yp));
+                    r.push(qinterp(&self.y, &col(k, &self.tau), yp));
                 }
             }
             if !self.mol.is_empty() {
                 for k in 0..3 {
-                    r.push(interp(&self.y, &colm(k), yp));
+                    r.push(qinterp(&self.y, &colm(k), yp));
                 }
             }
         }

@@ -131,6 +131,8 @@ pub struct ChannelConfig {
     pub wall_tau: WallTauRule,
     /// Wall velocities seen by `κ` (default quadratic extension).
     pub wall_velocity: WallVelocityRule,
+    /// Wall velocities seen by the viscous term.
+    pub viscous_wall_velocity: WallVelocityRule,
     /// Uniform background pressure added to the equation of state (default
     /// [`BackgroundPressure::Tension`]).
     pub background_pressure: BackgroundPressure,
@@ -158,6 +160,7 @@ impl Default for ChannelConfig {
             viscous_epsilon: 0.0,
             wall_tau: WallTauRule::Extrapolate,
             wall_velocity: WallVelocityRule::Quadratic,
+            viscous_wall_velocity: WallVelocityRule::Quadratic,
             background_pressure: BackgroundPressure::default(),
             artificial_stress: 0.0,
         }
@@ -370,6 +373,7 @@ impl ChannelSim {
             beta_max: config.beta_max,
             tau_rule: config.wall_tau,
             kappa_rule: config.wall_velocity,
+            viscous_rule: config.viscous_wall_velocity,
         };
         let layers = config.wall_layers.unwrap_or_else(|| config.needed_layers());
         let mut particles = Particles::with_capacity(nx * (ny + 2 * layers));
@@ -722,7 +726,10 @@ mod tests {
     /// top wall by a fraction of a spacing).
     #[test]
     fn mirror_rule_copies_nearest_fluid_tau() {
-        let mut sim = ChannelSim::new(&ChannelConfig::couette(10.0, 20)).expect("sim");
+        let mut cfg = ChannelConfig::couette(10.0, 20);
+        cfg.wall_tau = WallTauRule::Mirror;
+        cfg.background_pressure = BackgroundPressure::Fixed(0.0);
+        let mut sim = ChannelSim::new(&cfg).expect("sim");
         for _ in 0..37 {
             sim.step().expect("step");
         }
@@ -864,6 +871,7 @@ mod tests {
             beta_max: DEFAULT_BETA_MAX,
             tau_rule: Default::default(),
             kappa_rule: Default::default(),
+            viscous_rule: WallVelocityRule::Linear,
         };
         let r = SphSystem::new(p, walls, params, 1.0, StabilityGuard::default());
         assert!(

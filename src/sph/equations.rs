@@ -330,6 +330,7 @@ pub fn compute_rates(
     nl: &NeighborList,
     walls: &WallSet,
     params: &FluidParams,
+    wall_velocity: Option<&[[f64; 2]]>,
     out: &mut Rates,
 ) {
     let n = particles.len();
@@ -363,6 +364,7 @@ pub fn compute_rates(
         eps2,
         art: &out.art,
         inv_w_dx: 1.0 / w_dx,
+        wall_velocity,
     };
     let rows = &mut out.rows;
     macro_rules! run {
@@ -395,6 +397,8 @@ struct RateCtx<'a> {
     art: &'a [[f64; 3]],
     /// `1/W(Δx)`.
     inv_w_dx: f64,
+    /// Extended wall-particle velocities for the viscous term (`None`: Morris per pair).
+    wall_velocity: Option<&'a [[f64; 2]]>,
 }
 
 impl RateCtx<'_> {
@@ -450,13 +454,21 @@ impl RateCtx<'_> {
                 let r2 = pr.dx * pr.dx + pr.dy * pr.dy;
                 visc *= r2 / (r2 + self.eps2);
             }
+            let (mut dvx_v, mut dvy_v) = (dvx, dvy);
             if b >= self.n_fluid {
-                // Wall neighbour: v_a − v_B = β (v_a − v_w), v_w = (vx_b, vy_b).
-                let da = nb.wall_sign * (ya - nb.wall_y);
-                visc *= self.walls.beta_from_distances(da, nb.wall_depth);
+                if let Some(wv) = self.wall_velocity {
+                    // Wall neighbour with its extended velocity.
+                    let v = wv[b - self.n_fluid];
+                    dvx_v = vxa - v[0];
+                    dvy_v = vya - v[1];
+                } else {
+                    // Wall neighbour: v_a − v_B = β (v_a − v_w), v_w = (vx_b, vy_b).
+                    let da = nb.wall_sign * (ya - nb.wall_y);
+                    visc *= self.walls.beta_from_distances(da, nb.wall_depth);
+                }
             }
-            ax += visc * dvx;
-            ay += visc * dvy;
+            ax += visc * dvx_v;
+            ay += visc * dvy_v;
             if POLYMER {
                 let ir = 1.0 / p.rho[b];
                 let s = ir * ir;
@@ -656,6 +668,7 @@ mod tests {
             sys.neighbors(),
             sys.walls(),
             sys.params(),
+            None,
             &mut r,
         );
         r

@@ -408,11 +408,27 @@ impl SphSystem {
                 "particles were added since the last neighbour build; call refresh()".into(),
             ));
         }
+        let ext = match self.walls.viscous_rule {
+            WallVelocityRule::Quadratic => {
+                self.mirror_cells
+                    .build(&self.particles.x, &self.particles.y)?;
+                extrapolate_wall_velocity(
+                    &self.particles,
+                    &self.mirror_cells,
+                    &self.walls,
+                    &self.kernel,
+                    &mut self.wall_velocity,
+                )?;
+                Some(&self.wall_velocity[..])
+            }
+            WallVelocityRule::Linear => None,
+        };
         compute_rates(
             &self.particles,
             &self.neighbors,
             &self.walls,
             &self.params,
+            ext,
             &mut self.rates,
         );
         self.kick_drift(dt);

@@ -100,6 +100,8 @@ pub struct WallSet {
     pub tau_rule: WallTauRule,
     /// Rule for the wall velocities seen by `κ`.
     pub kappa_rule: WallVelocityRule,
+    /// Rule for the wall velocities seen by the Morris viscous term.
+    pub viscous_rule: WallVelocityRule,
 }
 
 impl WallSet {

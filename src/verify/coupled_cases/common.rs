@@ -244,38 +244,7 @@ pub fn run_sampled(
     start.elapsed().as_secs_f64()
 }
 
-/// Quadratic (3-point Lagrange) interpolation weights `[(index, weight)]` at `at` on the
-/// increasing abscissae `y` (the three points nearest to `at`; linear or constant for fewer
-/// points). Exact for quadratic profiles such as steady Poiseuille flow, where linear
-/// interpolation between bin centres would be off by u''Δ²/8.
-pub fn interp_weights(y: &[f64], at: f64) -> Vec<(usize, f64)> {
-    let n = y.len();
-    if n == 1 {
-        return vec![(0, 1.0)];
-    }
-    if n == 2 {
-        let w = (at - y[0]) / (y[1] - y[0]);
-        return vec![(0, 1.0 - w), (1, w)];
-    }
-    let mut j = 0;
-    for k in 0..n {
-        if (y[k] - at).abs() < (y[j] - at).abs() {
-            j = k;
-        }
-    }
-    let j0 = j.clamp(1, n - 2) - 1;
-    let (a, b, c) = (y[j0], y[j0 + 1], y[j0 + 2]);
-    vec![
-        (j0, (at - b) * (at - c) / ((a - b) * (a - c))),
-        (j0 + 1, (at - a) * (at - c) / ((b - a) * (b - c))),
-        (j0 + 2, (at - a) * (at - b) / ((c - a) * (c - b))),
-    ]
-}
-
-/// Quadratic interpolation of `v(y)` at `at` (see [`interp_weights`]).
-pub fn qinterp(y: &[f64], v: &[f64], at: f64) -> f64 {
-    interp_weights(y, at).iter().map(|&(j, w)| w * v[j]).sum()
-}
+pub use crate::scene::channel::{interp_weights, qinterp};
 
 /// Velocity at height `y` as the solver computes it: the 1-D solver's nodal values (not the
 /// cell-centre averages of the frame, which smooth by u''Δy²/8), SPH bin means; quadratic
@@ -730,6 +699,7 @@ pub fn sph_divergence_error(
         sys.neighbors(),
         sys.walls(),
         sys.params(),
+        None,
         &mut rates,
     );
     let rho0 = sys.params().rho0;
