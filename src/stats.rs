@@ -178,7 +178,7 @@ impl LinearFit {
 }
 
 /// Two-sided Student-t quantile t_ν((1 + level)/2); NaN on invalid input.
-fn t_quantile(dof: f64, level: f64) -> f64 {
+pub fn t_quantile(dof: f64, level: f64) -> f64 {
     // comparisons are false for NaN, so NaN input is rejected too
     let valid = dof >= 1.0 && level > 0.0 && level < 1.0;
     if !valid {

@@ -10,3 +10,11 @@
 fn coupled_steady_couette_convention() {
     chainsph::verify::assert_case("coupled_steady_couette_convention");
 }
+
+/// Requirement: start-up Poiseuille (Hookean and FENE b = 50 dumbbells) in SPH runs to steady
+/// state without transverse motion (|v| ≤ 1e-3 U), with the centreline velocity and the wall
+/// stress of the exact / 1-D steady state within 1 % + 4 SE (Student-t, seeds).
+#[test]
+fn coupled_channel_steady_state() {
+    chainsph::verify::assert_case("coupled_channel_steady_state");
+}

@@ -12,6 +12,7 @@ mod fene;
 mod molecular;
 mod startup;
 mod steady;
+mod steady_state;
 mod substeps;
 
 use super::Case;
@@ -53,6 +54,13 @@ pub fn cases() -> Vec<Case> {
             reference: "scene::homogeneous (HomogeneousState of a parsed homogeneous scene: shear at rate Wi, dt = substeps*dt_flow/Wi, same model, N_f and seed), verified separately against Fokker-Planck data (polymer_fene_startup).",
             tolerance: "4 SE of the per-field paired difference (same seed and polymer step: identical initial fields and Wiener tables, so only the start-up kappa history differs) + a derived bound on the remaining start-up memory, |d(T/2)| exp(-(T/2)/lambda_1) with lambda_1 the Hookean longest relaxation time (FENE chains relax faster). The local rate must be Wi to 1e-3 (shared-noise stress fluctuations leave it off by ~1e-4 at N_f = 250; its linear-response effect, x2, is added to the tolerance). A wrong kappa scaling (Wi factor), dt_hat or G_p gives an O(1) relative difference.",
             run: fene::core_vs_homogeneous,
+        },
+        Case {
+            name: "coupled_channel_steady_state",
+            requirement: "Start-up channel flows computed by SPH shall run to steady state (t >= 10 lambda_1) without transverse motion (largest bin-averaged |v| <= 1e-3 U at every output) and settle on the right steady state: Hookean dumbbell Poiseuille (Re, Wi, beta) = (1, 1, 0.5): time-averaged centreline velocity within 1 % + 4 SE of 1 and wall shear stress within 1 % + 4 SE of 4; FENE b = 50 dumbbells: the same wall stress, and the centreline velocity of the 1-D solver's steady state within 1 % + 4 SE (paired seeds). Full tier adds FENE chains M = 5 and Couette for each model.",
+            reference: "Steady Oldroyd-B Poiseuille = Newtonian with eta_0 (u_c = 1); wall stress rho_0 g L/2 = 4 eta_0 U/L by the momentum balance (any model); Couette u(1/2) = 1/2 by symmetry; for FENE the 1-D channel solver's steady state (same N_f, seeds, dt, substeps: shared noise streams).",
+            tolerance: "Committed: |v| <= 1e-3 U (stable runs measured <= 3.9e-4 U at 16/24 across, the unstable code reached 6e-2 U); SPH discretisation 1 % (measured 2026-12-15, 16 across: wall stress 4.003/-3.996, centreline equal to the paired 1-D run to 2e-4); 1-D 0.2 %; plus the two-sided Student-t factor at (seeds - 1) dof for the level of +-4 SE times the SE over independent seeds of the time averages (t = 6...t_end: no batch-size assumption). Without the background pressure the runs go unstable at t ~ 7 (|v| check fails); with the old mirror wall rule the wall stress is ~8 % high; a G_p off by 10 % moves the Hookean u_c by 5 %.",
+            run: steady_state::to_steady_state,
         },
         Case {
             name: "coupled_steady_couette_convention",

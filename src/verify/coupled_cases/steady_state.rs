@@ -1,0 +1,369 @@
+//! Coupled channel flows run to steady state (t ≥ 10 λ₁): the SPH solution stays free of
+//! transverse motion (the tensile instability, see `sph::channel::BackgroundPressure`) and
+//! settles on the right steady state.
+//!
+//! Per parameter set, R seeds of SPH and of the 1-D solver (same N_f, seed, Δt and substeps,
+//! so a seed's noise streams coincide step by step) are sampled every `OUTPUT` L/U. Per run:
+//! the largest bin-averaged |v| over all outputs; the time averages over
+//! `[t_avg, t_end]` (≥ 10 λ₁ of averaging) of the centreline velocity and the wall shear
+//! stress. Statistics over seeds (independent replicas: the true SE of a time average, no
+//! batch-size assumption), with two-sided Student-t factors at R − 1 degrees of freedom
+//! for the 99.994 % level that is ±4 SE for a normal estimate.
+//!
+//! References: the steady Oldroyd-B (Hookean dumbbell) Poiseuille profile is the Newtonian
+//! one with η₀, u_c = 1, and the steady wall shear stress of any Poiseuille flow is
+//! ρ₀ g L/2 = 4 η₀U/L by the momentum balance; Couette: u(½) = ½ by symmetry for any model.
+//! For FENE models the 1-D solver's steady state (an independent discretisation of the same
+//! equations with the same polymer core) is the reference of the SPH values.
+
+use super::common::*;
+use crate::stats::t_quantile;
+use crate::verify::{CaseOutcome, Check, Tier};
+
+/// Output interval of the samples (L/U).
+const OUTPUT: f64 = 0.25;
+/// Bound on the bin-averaged transverse velocity (U) at every output: stable runs measured
+/// 2026-12-15 (Hookean Poiseuille (1, 1, 0.5), 16 and 24 across, N_f = 2000, to t = 20)
+/// stay ≤ 3.9·10⁻⁴ U; the unstable code reached 6·10⁻² U by t = 7.
+pub const V_LIMIT: f64 = 1e-3;
+/// Allowed discretisation error of the SPH centreline velocity and wall stress (relative):
+/// the 1 %. Measured 2026-12-15 at 16 across (N_f = 2000, seed 21, t = 6…20): wall
+/// stress 4.003 and −3.996 against 4; centreline 1.0151 against the 1-D run's 1.0149 of the
+/// same seed (the shared-noise offset from 1 is statistical).
+pub const SPH_REL: f64 = 0.01;
+/// Allowed discretisation error of the 1-D solver's centreline velocity (relative):
+/// second-order finite differences, u''Δy²/12 ≈ 5·10⁻⁴ at 12 cells; 2·10⁻³ allows the
+/// one-step coupling lag (measured 1-D Hookean Poiseuille at 12 cells, N_f = 500, 32 seeds,
+/// 2026-12-15: within its SE of 1).
+pub const ONE_D_REL: f64 = 2e-3;
+/// Two-sided level of the statistical allowance (±4 SE for a normal estimate).
+const LEVEL: f64 = 0.999_937;
+
+/// One steady-state parameter set.
+struct Set {
+    kind: &'static str,
+    re: f64,
+    wi: f64,
+    beta: f64,
+    model: Model,
+    /// Exact steady centreline velocity (None: compare with the 1-D solver).
+    u_c: Option<f64>,
+    /// Exact steady wall shear stress (None: compare with the 1-D solver).
+    wall: Option<f64>,
+}
+
+struct Settings {
+    n: usize,
+    fields: usize,
+    seeds_sph: usize,
+    seeds_1d: usize,
+    substeps: usize,
+    t_avg: f64,
+    t_end: f64,
+}
+
+/// What one run gives.
+#[derive(Clone, Debug, Default)]
+struct RunStats {
+    v_max: f64,
+    u_c: f64,
+    wall: f64,
+    /// Samples for the figure: t, u_c, |v|max.
+    t: Vec<f64>,
+    uc_t: Vec<f64>,
+    v_t: Vec<f64>,
+    secs: f64,
+}
+
+fn run_one(spec: &Spec, times: &[f64], t_avg: f64) -> RunStats {
+    let mut r = RunStats::default();
+    let (mut su, mut sw, mut n) = (0.0, 0.0, 0usize);
+    let probe = if spec.kind == "couette" { 0.5 } else { 0.5 };
+    r.secs = run_sampled(spec, times, |run, sc, _| {
+        let f = run.frame(sc, spec.n);
+        let v = f.v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let u = probe_u(run, &f, probe);
+        r.v_max = r.v_max.max(v);
+        r.t.push(f.t);
+        r.uc_t.push(u);
+        r.v_t.push(v);
+        if f.t >= t_avg - 1e-9 {
+            su += u;
+            // Mean of the two walls' magnitudes (they are equal in the exact flow).
+            sw += 0.5 * (f.wall.0.abs() + f.wall.1.abs());
+            n += 1;
+        }
+    });
+    r.u_c = su / n as f64;
+    r.wall = sw / n as f64;
+    r
+}
+
+fn mean_se(x: &[f64]) -> (f64, f64) {
+    let m = over(x);
+    (m.mean, m.se)
+}
+
+/// Student-t allowance factor at `n − 1` degrees of freedom.
+fn t_factor(n: usize) -> f64 {
+    t_quantile((n - 1) as f64, LEVEL)
+}
+
+fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<String>) {
+    let mut base = Spec::polymer(
+        set.kind,
+        "sph",
+        st.n,
+        set.re,
+        set.wi,
+        set.beta,
+        set.model,
+        st.fields,
+    );
+    base.substeps = st.substeps;
+    base.t_end = st.t_end;
+    let times: Vec<f64> = (1..=(st.t_end / OUTPUT).round() as usize)
+        .map(|k| k as f64 * OUTPUT)
+        .collect();
+    let dt_sph = new_run(&base.scene(), &base).dt();
+    let mut spec_1d = base.clone();
+    spec_1d.solver = "channel_1d";
+    spec_1d.dt = Some(dt_sph);
+    let seeds_1d: Vec<u64> = (1..=st.seeds_1d as u64).collect();
+    let seeds_s: Vec<u64> = (1..=st.seeds_sph as u64).collect();
+    let r1 = replicas(&seeds_1d, |s| {
+        run_one(&spec_1d.clone().with_seed(s), &times, st.t_avg)
+    });
+    let rs = replicas(&seeds_s, |s| {
+        run_one(&base.clone().with_seed(s), &times, st.t_avg)
+    });
+    let lab = format!(
+        "{} {} (Re, Wi, beta) = ({}, {}, {}), {} across, N_f = {}",
+        set.kind,
+        set.model.label(),
+        set.re,
+        set.wi,
+        set.beta,
+        st.n,
+        st.fields
+    );
+    let tag = format!("{}_{}", set.kind, set.model.tag());
+
+    // 1. No transverse motion.
+    let v_max = rs.iter().map(|r| r.v_max).fold(0.0, f64::max);
+    out.checks.push(Check::at_most(
+        format!("{lab}: SPH largest bin-averaged |v| over all outputs and seeds (U)"),
+        v_max,
+        0.0,
+        V_LIMIT,
+    ));
+
+    // 2. Centreline velocity and wall stress.
+    let uc_s: Vec<f64> = rs.iter().map(|r| r.u_c).collect();
+    let uc_1: Vec<f64> = r1.iter().map(|r| r.u_c).collect();
+    let w_s: Vec<f64> = rs.iter().map(|r| r.wall).collect();
+    let w_1: Vec<f64> = r1.iter().map(|r| r.wall).collect();
+    let (mu_s, se_s) = mean_se(&uc_s);
+    let (mu_1, se_1) = mean_se(&uc_1);
+    let (mw_s, sew_s) = mean_se(&w_s);
+    let (mw_1, sew_1) = mean_se(&w_1);
+    // Paired SPH − 1-D differences of the same seeds.
+    let d_u: Vec<f64> = uc_s.iter().zip(&uc_1).map(|(a, b)| a - b).collect();
+    let d_w: Vec<f64> = w_s.iter().zip(&w_1).map(|(a, b)| a - b).collect();
+    let (md_u, sed_u) = mean_se(&d_u);
+    let (md_w, sed_w) = mean_se(&d_w);
+    let (ks, k1) = (t_factor(rs.len()), t_factor(r1.len()));
+    let avg = format!("time average t = {}…{} L/U", st.t_avg, st.t_end);
+    match set.u_c {
+        Some(exact) => {
+            out.checks.push(Check::abs(
+                format!("{lab}: 1-D centreline velocity, {avg}, {} seeds (U)", r1.len()),
+                mu_1,
+                exact,
+                ONE_D_REL * exact + k1 * se_1,
+            ));
+            out.checks.push(Check::abs(
+                format!("{lab}: SPH centreline velocity, {avg}, {} seeds (U)", rs.len()),
+                mu_s,
+                exact,
+                SPH_REL * exact + ks * se_s,
+            ));
+        }
+        None => {}
+    }
+    out.checks.push(Check::abs(
+        format!("{lab}: SPH - 1-D centreline velocity, paired over {} seeds (U)", rs.len()),
+        md_u,
+        0.0,
+        SPH_REL * mu_1.abs() + ks * sed_u,
+    ));
+    match set.wall {
+        Some(exact) => {
+            out.checks.push(Check::abs(
+                format!("{lab}: SPH wall shear stress, {avg} (eta0 U/L)"),
+                mw_s,
+                exact,
+                SPH_REL * exact + ks * sew_s,
+            ));
+            out.checks.push(Check::abs(
+                format!("{lab}: 1-D wall shear stress, {avg} (eta0 U/L)"),
+                mw_1,
+                exact,
+                ONE_D_REL * exact + k1 * sew_1,
+            ));
+        }
+        None => {
+            out.checks.push(Check::abs(
+                format!("{lab}: SPH - 1-D wall shear stress, paired (eta0 U/L)"),
+                md_w,
+                0.0,
+                SPH_REL * mw_1.abs() + ks * sed_w,
+            ));
+        }
+    }
+    heads.push(format!(
+        "{} {}: |v| <= {:.1e} U, u_c SPH {:.4} ± {:.4} / 1-D {:.4} ± {:.4}, wall SPH {:.4} ± {:.4}",
+        set.kind,
+        set.model.label(),
+        v_max,
+        mu_s,
+        se_s,
+        mu_1,
+        se_1,
+        mw_s,
+        sew_s
+    ));
+
+    // Table and figures: per-time means over seeds.
+    let nt = rs[0].t.len();
+    let t = rs[0].t.clone();
+    let mean_at = |runs: &[RunStats], f: fn(&RunStats) -> &Vec<f64>| -> (Vec<f64>, Vec<f64>) {
+        let mut m = vec![];
+        let mut s = vec![];
+        for i in 0..nt {
+            let x: Vec<f64> = runs.iter().map(|r| f(r)[i]).collect();
+            let (a, b) = mean_se(&x);
+            m.push(a);
+            s.push(b);
+        }
+        (m, s)
+    };
+    let (uc_sph, uc_sph_se) = mean_at(&rs, |r| &r.uc_t);
+    let (uc_1d, uc_1d_se) = mean_at(&r1, |r| &r.uc_t);
+    let v_worst: Vec<f64> = (0..nt)
+        .map(|i| rs.iter().map(|r| r.v_t[i]).fold(0.0, f64::max))
+        .collect();
+    out.tables.push(table(
+        format!("steady_{tag}"),
+        vec![
+            col("t [L/U]", t.clone()),
+            col("u_c SPH [U]", uc_sph.clone()),
+            col("u_c SPH SE [U]", uc_sph_se.clone()),
+            col("u_c 1-D [U]", uc_1d.clone()),
+            col("u_c 1-D SE [U]", uc_1d_se.clone()),
+            col("max |v| SPH [U]", v_worst.clone()),
+        ],
+    ));
+    let mut series = vec![
+        points("SPH (mean of seeds, ±2 SE)", t.clone(), uc_sph, uc_sph_se),
+        points("1-D (mean of seeds, ±2 SE)", t.clone(), uc_1d, uc_1d_se),
+    ];
+    if let Some(e) = set.u_c {
+        series.push(line("exact steady state", vec![0.0, st.t_end], vec![e, e]));
+    }
+    out.figures.push(figure(
+        format!("steady_{tag}_centreline"),
+        format!("Start-up to steady state: {lab}"),
+        "t [L/U]",
+        "u(y = 0.5) [U]",
+        false,
+        series,
+    ));
+    let floor: Vec<f64> = v_worst.iter().map(|v| v.max(1e-12)).collect();
+    out.figures.push(figure(
+        format!("steady_{tag}_transverse_velocity"),
+        format!("Largest bin-averaged |v| over the seeds: {lab}"),
+        "t [L/U]",
+        "max |v| [U]",
+        false,
+        vec![
+            line("SPH", t, floor),
+            dashed("limit", vec![0.0, st.t_end], vec![V_LIMIT, V_LIMIT]),
+        ],
+    ));
+    let _ = (rs.iter().map(|r| r.secs).sum::<f64>(), r1.len());
+}
+
+/// The case: start-up channel flows to steady state.
+pub fn to_steady_state(tier: Tier) -> CaseOutcome {
+    let mut out = CaseOutcome::default();
+    let mut heads = Vec::new();
+    let (hookean, fene50) = (Model::hookean(2), Model::fene(50.0, 2));
+    let pois = |model: Model, wi: f64, exact: bool| Set {
+        kind: "poiseuille",
+        re: 1.0,
+        wi,
+        beta: 0.5,
+        model,
+        u_c: if exact { Some(1.0) } else { None },
+        wall: Some(4.0),
+    };
+    let couette = |model: Model, wi: f64| Set {
+        kind: "couette",
+        re: 1.0,
+        wi,
+        beta: 0.5,
+        model,
+        u_c: Some(0.5),
+        wall: None,
+    };
+    match tier {
+        Tier::Quick => {
+            // t_end = 14 ≥ 10 λ₁ (λ₁ = Wi λ_H = 1 L/U), averages over 6…14.
+            let st = Settings {
+                n: 12,
+                fields: 400,
+                seeds_sph: 8,
+                seeds_1d: 32,
+                substeps: 5,
+                t_avg: 6.0,
+                t_end: 14.0,
+            };
+            run_set(&pois(hookean, 1.0, true), &st, &mut out, &mut heads);
+            // FENE: N_f = 250 left the noise-driven |v| at 1.35e-3 U (2026-12-15); 500 fields.
+            let st_f = Settings {
+                fields: 500,
+                seeds_1d: 8,
+                substeps: 10,
+                ..st
+            };
+            run_set(&pois(fene50, 1.0, false), &st_f, &mut out, &mut heads);
+        }
+        Tier::Full => {
+            let st = Settings {
+                n: 24,
+                fields: 1000,
+                seeds_sph: 8,
+                seeds_1d: 32,
+                substeps: 5,
+                t_avg: 6.0,
+                t_end: 20.0,
+            };
+            run_set(&pois(hookean, 1.0, true), &st, &mut out, &mut heads);
+            let st8 = Settings { seeds_1d: 8, ..st };
+            run_set(&pois(fene50, 1.0, false), &st8, &mut out, &mut heads);
+            // FENE chains M = 5 (λ₁ = 5.24 λ_H): Wi = 0.2 puts 10 λ₁ inside t = 12.
+            let chain = Model::fene(50.0, 5);
+            let st_c = Settings {
+                fields: 500,
+                ..st8
+            };
+            run_set(&pois(chain, 0.2, false), &st_c, &mut out, &mut heads);
+            run_set(&couette(hookean, 1.0), &st, &mut out, &mut heads);
+            run_set(&couette(fene50, 1.0), &st8, &mut out, &mut heads);
+            run_set(&couette(chain, 0.2), &st_c, &mut out, &mut heads);
+        }
+    }
+    out.headline = heads.join("; ");
+    out
+}
