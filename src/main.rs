@@ -179,7 +179,36 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
     Ok(())
 }
 
-fn main() -> Result<()> {
+/// Print an error as its message chain only: `error: …` then one `caused by: …` line per
+/// source. User errors (bad scene, bad option, unwritable directory) are not crashes, so no
+/// backtrace is printed even when `RUST_BACKTRACE` is set (anyhow captures one then, and
+/// `fn main() -> Result` would print it through `{:?}`). Internal bugs panic, and a panic
+/// still prints its backtrace under `RUST_BACKTRACE`.
+fn print_error_chain(e: &anyhow::Error) {
+    eprintln!("error: {e}");
+    for cause in e.chain().skip(1) {
+        let text = cause.to_string();
+        let mut lines = text.lines();
+        if let Some(first) = lines.next() {
+            eprintln!("  caused by: {first}");
+        }
+        for l in lines {
+            eprintln!("    {l}");
+        }
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    match real_main() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            print_error_chain(&e);
+            std::process::ExitCode::from(1)
+        }
+    }
+}
+
+fn real_main() -> Result<()> {
     let cli = Cli::parse();
     match cli.cmd {
         Cmd::Verify {

@@ -457,6 +457,91 @@ fn bad_input_writes_nothing() {
     );
 }
 
+/// Requirement: with `RUST_BACKTRACE=1` (and `RUST_LIB_BACKTRACE=1`) exported, a user error
+/// (bad scene key, out-of-range value, missing file, bad option) prints the message chain
+/// only: exit code 1, the message names the key, and no line mentions "backtrace" or
+/// "panicking" (a backtrace is for internal bugs, which panic). Against: the stderr text.
+/// Exact.
+#[test]
+fn user_errors_print_no_backtrace() {
+    let cases: Vec<(&str, String, Vec<&str>, Vec<&str>)> = vec![
+        (
+            "unknown key",
+            HOM.replace("dt = 0.01", "dt = 0.01\ntimestep = 0.01"),
+            vec!["timestep"],
+            vec![],
+        ),
+        (
+            "out of range",
+            HOM.replace("beads = 3", "beads = 1"),
+            vec!["`polymer.beads`"],
+            vec![],
+        ),
+        (
+            "set-up check",
+            SPH_C.replace("particles_across = 10", "particles_across = 10\ndt = 0.1"),
+            vec!["`sph.dt`"],
+            vec![],
+        ),
+        (
+            "bad option",
+            HOM.to_string(),
+            vec!["`--checkpoint-every`"],
+            vec!["--checkpoint-every=-1"],
+        ),
+    ];
+    for (name, text, needles, extra) in &cases {
+        for check in [false, true] {
+            let d = TempDir::new("bt");
+            let scene = write_scene(d.path(), "bad_scene.toml", text);
+            let mut c = Command::new(BIN);
+            c.env("RUST_BACKTRACE", "1")
+                .env("RUST_LIB_BACKTRACE", "1")
+                .env("RAYON_NUM_THREADS", "1")
+                .current_dir(d.path())
+                .arg("run")
+                .arg(&scene)
+                .arg("--out")
+                .arg(d.path().join("out"))
+                .args(extra);
+            if check {
+                c.arg("--check");
+            }
+            let o = c.output().expect("spawn");
+            let err = stderr(&o);
+            assert_eq!(
+                o.status.code(),
+                Some(1),
+                "{name}: exit code, stderr:\n{err}"
+            );
+            for n in needles {
+                assert!(err.contains(n), "{name}: message lacks {n:?}:\n{err}");
+            }
+            for line in err.lines() {
+                let l = line.to_lowercase();
+                assert!(
+                    !l.contains("backtrace") && !l.contains("panicking"),
+                    "{name} (--check {check}): backtrace-like line {line:?} in:\n{err}"
+                );
+            }
+            assert!(err.starts_with("error: "), "{name}: {err}");
+        }
+    }
+    let o = Command::new(BIN)
+        .env("RUST_BACKTRACE", "full")
+        .arg("run")
+        .arg("/nonexistent/no_such_scene.toml")
+        .output()
+        .expect("spawn");
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("no_such_scene.toml"), "{err}");
+    assert!(
+        !err.to_lowercase().contains("backtrace") && !err.contains("panicking"),
+        "{err}"
+    );
+}
+
 // ---------------------------------------------------------------------------------------
 // (b) signals
 // ---------------------------------------------------------------------------------------
