@@ -720,14 +720,17 @@ pub fn run_with(
             .map_err(|e| RunError::io(&hpath, e))?;
         if scene.vtk {
             if let ChannelRun::Sph { sim, polymer } = run {
-                let path = out_dir.join(format!("particles_{k:05}.vtu"));
-                crate::output::vtk::write_particles(
-                    &path,
+                crate::output::vtk::write_snapshot(
+                    out_dir,
+                    k,
+                    run.time(),
                     sim.particles(),
                     sim.fluid_count(),
                     polymer.is_some(),
                 )
-                .map_err(|e| RunError::io(&path, e))?;
+                .map_err(|e| {
+                    RunError::io(&out_dir.join(crate::output::vtk::snapshot_name(k)), e)
+                })?;
             }
         }
         Ok(())
@@ -768,6 +771,7 @@ pub fn run_with(
     }
     if scene.vtk {
         files.push(out_dir.join("particles_*.vtu"));
+        files.push(out_dir.join(crate::output::vtk::COLLECTION_FILE));
     }
     Ok(RunSummary {
         steps: run.steps(),
