@@ -247,7 +247,19 @@ fn real_main() -> Result<()> {
                     .with_context(|| format!("scene {}", path.display()))?;
             }
             if check {
-                eprintln!("{}: valid\n{sc:#?}", path.display());
+                // a short calibration of the real set-up; nothing is written
+                let budget = std::time::Duration::from_millis(1500);
+                let plan = match &sc {
+                    Scene::Homogeneous(h) => chainsph::scene::check::check_homogeneous(h, budget),
+                    Scene::Channel(c) => chainsph::scene::check::check_channel(c, budget),
+                }
+                .with_context(|| format!("calibrating scene {}", path.display()))?;
+                println!(
+                    "{}: valid. The run will be (output into {}):",
+                    path.display(),
+                    out.display()
+                );
+                print!("{plan}");
                 return Ok(());
             }
             std::fs::create_dir_all(&out)

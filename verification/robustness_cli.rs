@@ -542,6 +542,126 @@ fn user_errors_print_no_backtrace() {
     );
 }
 
+/// The number after `key` in `text` (up to the next space or comma).
+fn number_after(text: &str, key: &str) -> f64 {
+    let i = text
+        .find(key)
+        .unwrap_or_else(|| panic!("{key:?} not in:\n{text}"))
+        + key.len();
+    let t: String = text[i..]
+        .trim_start()
+        .chars()
+        .take_while(|c| !c.is_whitespace() && *c != ',')
+        .collect();
+    t.parse()
+        .unwrap_or_else(|_| panic!("no number after {key:?} ({t:?}) in:\n{text}"))
+}
+
+/// Requirement: `run --check` answers what the run will be instead of a debug dump: for
+/// channel scenes the particles (fluid/wall) or grid, the fields, Δt with the condition that
+/// limits it, flow and polymer steps, total spring-updates, memory and an estimated wall time
+/// from a calibration; for homogeneous scenes the same without particles. The counts are
+/// consistent (flow steps = ⌈t_end/Δt⌉, polymer steps = flow steps / substeps,
+/// spring-updates = polymer steps × chains × (M − 1)), no Rust debug dump is printed, and
+/// nothing is written. Against: the scene's parameters; the directory listing. Exact.
+#[test]
+fn check_prints_the_plan_and_writes_nothing() {
+    let sph_sub = SPH_C.replace("seed = 5", "seed = 5\nsubsteps = 4");
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "sph",
+            sph_sub,
+            vec![
+                "particles:",
+                "fluid +",
+                "wall",
+                "N_f = 50",
+                "time step:",
+                "limited by the",
+                "flow steps",
+                "polymer steps",
+                "spring-updates:",
+                "memory:",
+                "field arrays",
+                "calibration:",
+                "wall time:",
+                "estimate",
+            ],
+        ),
+        (
+            "c1d",
+            C1D.to_string(),
+            vec![
+                "grid:",
+                "N_f = 500",
+                "time step:",
+                "limited by the",
+                "flow steps",
+                "spring-updates:",
+                "memory:",
+                "wall time:",
+                "estimate",
+            ],
+        ),
+        (
+            "hom",
+            HOM.to_string(),
+            vec![
+                "N_f = 1000",
+                "time step:",
+                "2000 polymer steps",
+                "spring-updates:",
+                "memory:",
+                "field arrays",
+                "wall time:",
+                "estimate",
+            ],
+        ),
+    ];
+    for (name, text, needles) in &cases {
+        let d = TempDir::new("check");
+        let scene = write_scene(d.path(), "s.toml", text);
+        let o = cmd(Some(2))
+            .current_dir(d.path())
+            .arg("run")
+            .arg(&scene)
+            .arg("--check")
+            .output()
+            .expect("spawn");
+        let out = String::from_utf8_lossy(&o.stdout).to_string();
+        assert_eq!(o.status.code(), Some(0), "{name}: {}\n{out}", stderr(&o));
+        for n in needles {
+            assert!(
+                out.contains(n),
+                "{name}: --check output lacks {n:?}:\n{out}"
+            );
+        }
+        assert!(
+            !out.contains("ChannelScene") && !out.contains("HomogeneousScene"),
+            "{name}: still a debug dump:\n{out}"
+        );
+        assert_eq!(
+            only_entries(d.path()),
+            vec!["s.toml".to_string()],
+            "{name}: --check wrote something"
+        );
+        if *name == "sph" {
+            let dt = number_after(&out, "Δt =");
+            let flow = number_after(&out, "steps:");
+            assert_eq!(flow, (2.0 / dt - 1e-9).ceil(), "flow steps vs Δt:\n{out}");
+            let poly = number_after(&out, "flow steps,");
+            assert_eq!(poly, (flow / 4.0).floor(), "polymer steps:\n{out}");
+            let fluid = number_after(&out, "particles:");
+            let updates = number_after(&out, "spring-updates:");
+            let want = poly * fluid * 50.0;
+            assert!(
+                (updates - want).abs() <= 1e-3 * want,
+                "spring-updates {updates} vs {want}:\n{out}"
+            );
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------
 // (b) signals
 // ---------------------------------------------------------------------------------------

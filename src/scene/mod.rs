@@ -4,6 +4,7 @@
 //! * `kind = "couette" | "poiseuille"`: channel flows (SPH or the 1-D channel solver).
 
 pub mod channel;
+pub mod check;
 pub mod error;
 pub mod homogeneous;
 pub mod raw;
