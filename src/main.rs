@@ -179,6 +179,23 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
     Ok(())
 }
 
+/// Write the PNG figures of a run from its CSVs in `out` (`[output] figures`). A figure that
+/// cannot be made is a warning: the CSVs are the run's result and stay as they are.
+fn write_figures(sc: &Scene, out: &Path) {
+    match chainsph::output::run_figures::write_run_figures(sc, out) {
+        Ok(files) if files.is_empty() => {
+            eprintln!("figures: none (fewer than two output rows were written)")
+        }
+        Ok(files) => eprintln!(
+            "figures: {} PNG file{} in {}",
+            files.len(),
+            if files.len() == 1 { "" } else { "s" },
+            out.display()
+        ),
+        Err(e) => eprintln!("warning: figures not written: {e}"),
+    }
+}
+
 /// Print an error as its message chain only: `error: …` then one `caused by: …` line per
 /// source. User errors (bad scene, bad option, unwritable directory) are not crashes, so no
 /// backtrace is printed even when `RUST_BACKTRACE` is set (anyhow captures one then, and
@@ -293,6 +310,14 @@ fn real_main() -> Result<()> {
                 Scene::Channel(c) => chainsph::scene::channel::run_with(c, &out, &mut bar, &opts),
             };
             bar.0.finish_and_clear();
+            // figures from whatever the run wrote: also after an instability or a signal
+            let wants_figures = match &sc {
+                Scene::Homogeneous(h) => h.figures,
+                Scene::Channel(c) => c.figures,
+            };
+            if wants_figures {
+                write_figures(&sc, &out);
+            }
             let summary = summary.with_context(|| {
                 format!(
                     "run of {} (output so far kept in {})",

@@ -205,6 +205,7 @@ seed = 5
 
 [output]
 vtk = true
+figures = false
 "#;
     let Scene::Channel(c) = scene::parse_scene(text).expect("valid scene") else {
         panic!("not a channel scene")

@@ -701,6 +701,16 @@ fn signals_stop_cleanly() {
                 o.status.code()
             );
             assert!(err.contains("stopped by signal"), "{name} SIG{sig}: {err}");
+            // the figures are drawn from what was written before the stop
+            let png = if name == "hom" {
+                "history_tau_xy.png"
+            } else {
+                "history_u.png"
+            };
+            assert!(
+                out.join(png).is_file(),
+                "{name} SIG{sig}: no {png} after the stop:\n{err}"
+            );
             let got = outputs(&out);
             assert_complete_csv(&got.history, &format!("{name} SIG{sig} history.csv"));
             assert!(

@@ -3,6 +3,7 @@
 pub mod checkpoint;
 pub mod csv_out;
 pub mod figures;
+pub mod run_figures;
 pub mod vtk;
 
 pub use csv_out::{fmt_sig, CsvOut};

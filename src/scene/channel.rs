@@ -728,9 +728,7 @@ pub fn run_with(
                     sim.fluid_count(),
                     polymer.is_some(),
                 )
-                .map_err(|e| {
-                    RunError::io(&out_dir.join(crate::output::vtk::snapshot_name(k)), e)
-                })?;
+                .map_err(|e| RunError::io(out_dir.join(crate::output::vtk::snapshot_name(k)), e))?;
             }
         }
         Ok(())

@@ -94,7 +94,7 @@ pub struct RawSph {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "an [output] table (significant_figures, bins, probes, vtk)"
+    expecting = "an [output] table (significant_figures, bins, probes, vtk, figures)"
 )]
 pub struct RawOutput {
     /// Significant figures of CSV values (default 10).
@@ -105,4 +105,6 @@ pub struct RawOutput {
     pub probes: Option<Vec<f64>>,
     /// Write a VTK particle snapshot at every output time (channel SPH scenes).
     pub vtk: Option<bool>,
+    /// Write PNG figures of the run's CSVs at its end (default true).
+    pub figures: Option<bool>,
 }

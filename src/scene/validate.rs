@@ -97,6 +97,8 @@ pub struct HomogeneousScene {
     pub polymer: PolymerParams,
     pub molecular: bool,
     pub significant_figures: usize,
+    /// `[output] figures`: PNG figures of the CSVs at the end of the run (default true).
+    pub figures: bool,
     /// Total steps.
     pub steps: u64,
     /// Steps between output rows.
@@ -148,6 +150,8 @@ pub struct ChannelScene {
     pub probes: Vec<f64>,
     pub vtk: bool,
     pub significant_figures: usize,
+    /// `[output] figures`: PNG figures of the CSVs at the end of the run (default true).
+    pub figures: bool,
 }
 
 /// A validated scene.
@@ -222,6 +226,12 @@ fn whole_steps(interval: f64, dt: f64, key: &str) -> Result<u64, SceneError> {
         ));
     }
     Ok(n as u64)
+}
+
+/// `[output] figures` (default true; the TOML type check makes anything but a boolean an
+/// error naming the key).
+fn figures_flag(raw: &RawScene) -> bool {
+    raw.output.as_ref().and_then(|o| o.figures).unwrap_or(true)
 }
 
 /// Parse and validate scene text. Nothing is written.
@@ -484,6 +494,7 @@ fn homogeneous(raw: &RawScene, st: &RawSceneTable) -> Result<HomogeneousScene, S
         polymer,
         molecular,
         significant_figures: sig_figs(raw)?,
+        figures: figures_flag(raw),
         steps,
         output_every,
     })
@@ -700,5 +711,6 @@ fn channel(
         probes,
         vtk,
         significant_figures: sig_figs(raw)?,
+        figures: figures_flag(raw),
     })
 }
