@@ -281,3 +281,41 @@ fn figures_false_turns_them_off() {
     assert!(h.figures, "figures are on by default");
     std::fs::remove_dir_all(&d).ok();
 }
+
+/// Requirement: a run that stops for instability (exit 1, the diagnosis printed) still leaves
+/// its figures, drawn from the rows written before the stop. The scene forces it: Δt = 0.05
+/// L/U, 40× the viscous limit, with `allow_unstable_dt` (measured 2026-12-15: stops at step 5,
+/// t = 0.2, density deviation 10 % > 5 %). Against: the directory listing.
+#[test]
+fn unstable_run_still_leaves_figures() {
+    let d = tmp("unstable");
+    let text = COUETTE.replace("t_end = 0.3", "t_end = 2.0").replace(
+        "particles_across = 10",
+        "particles_across = 10\ndt = 0.05\nallow_unstable_dt = true",
+    );
+    let scene = d.join("scene_in.toml");
+    std::fs::write(&scene, text).unwrap();
+    let out = d.join("out");
+    let o = Command::new(BIN)
+        .env("RAYON_NUM_THREADS", "2")
+        .arg("run")
+        .arg(&scene)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .expect("spawn chainsph");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("output so far kept"), "{err}");
+    assert_eq!(
+        pngs(&out),
+        [
+            "history_tau_p_xy.png",
+            "history_u.png",
+            "profiles_tau_p_xy.png",
+            "profiles_u.png"
+        ],
+        "{err}"
+    );
+    std::fs::remove_dir_all(&d).ok();
+}
