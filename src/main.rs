@@ -179,7 +179,53 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
     Ok(())
 }
 
-fn main() -> Result<()> {
+/// Write the PNG figures of a run from its CSVs in `out` (`[output] figures`). A figure that
+/// cannot be made is a warning: the CSVs are the run's result and stay as they are.
+fn write_figures(sc: &Scene, out: &Path) {
+    match chainsph::output::run_figures::write_run_figures(sc, out) {
+        Ok(files) if files.is_empty() => {
+            eprintln!("figures: none (fewer than two output rows were written)")
+        }
+        Ok(files) => eprintln!(
+            "figures: {} PNG file{} in {}",
+            files.len(),
+            if files.len() == 1 { "" } else { "s" },
+            out.display()
+        ),
+        Err(e) => eprintln!("warning: figures not written: {e}"),
+    }
+}
+
+/// Print an error as its message chain only: `error: …` then one `caused by: …` line per
+/// source. User errors (bad scene, bad option, unwritable directory) are not crashes, so no
+/// backtrace is printed even when `RUST_BACKTRACE` is set (anyhow captures one then, and
+/// `fn main() -> Result` would print it through `{:?}`). Internal bugs panic, and a panic
+/// still prints its backtrace under `RUST_BACKTRACE`.
+fn print_error_chain(e: &anyhow::Error) {
+    eprintln!("error: {e}");
+    for cause in e.chain().skip(1) {
+        let text = cause.to_string();
+        let mut lines = text.lines();
+        if let Some(first) = lines.next() {
+            eprintln!("  caused by: {first}");
+        }
+        for l in lines {
+            eprintln!("    {l}");
+        }
+    }
+}
+
+fn main() -> std::process::ExitCode {
+    match real_main() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            print_error_chain(&e);
+            std::process::ExitCode::from(1)
+        }
+    }
+}
+
+fn real_main() -> Result<()> {
     let cli = Cli::parse();
     match cli.cmd {
         Cmd::Verify {
@@ -218,7 +264,19 @@ fn main() -> Result<()> {
                     .with_context(|| format!("scene {}", path.display()))?;
             }
             if check {
-                eprintln!("{}: valid\n{sc:#?}", path.display());
+                // a short calibration of the real set-up; nothing is written
+                let budget = std::time::Duration::from_millis(1500);
+                let plan = match &sc {
+                    Scene::Homogeneous(h) => chainsph::scene::check::check_homogeneous(h, budget),
+                    Scene::Channel(c) => chainsph::scene::check::check_channel(c, budget),
+                }
+                .with_context(|| format!("calibrating scene {}", path.display()))?;
+                println!(
+                    "{}: valid. The run will be (output into {}):",
+                    path.display(),
+                    out.display()
+                );
+                print!("{plan}");
                 return Ok(());
             }
             std::fs::create_dir_all(&out)
@@ -252,6 +310,14 @@ fn main() -> Result<()> {
                 Scene::Channel(c) => chainsph::scene::channel::run_with(c, &out, &mut bar, &opts),
             };
             bar.0.finish_and_clear();
+            // figures from whatever the run wrote: also after an instability or a signal
+            let wants_figures = match &sc {
+                Scene::Homogeneous(h) => h.figures,
+                Scene::Channel(c) => c.figures,
+            };
+            if wants_figures {
+                write_figures(&sc, &out);
+            }
             let summary = summary.with_context(|| {
                 format!(
                     "run of {} (output so far kept in {})",

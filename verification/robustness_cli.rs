@@ -457,6 +457,211 @@ fn bad_input_writes_nothing() {
     );
 }
 
+/// Requirement: with `RUST_BACKTRACE=1` (and `RUST_LIB_BACKTRACE=1`) exported, a user error
+/// (bad scene key, out-of-range value, missing file, bad option) prints the message chain
+/// only: exit code 1, the message names the key, and no line mentions "backtrace" or
+/// "panicking" (a backtrace is for internal bugs, which panic). Against: the stderr text.
+/// Exact.
+#[test]
+fn user_errors_print_no_backtrace() {
+    let cases: Vec<(&str, String, Vec<&str>, Vec<&str>)> = vec![
+        (
+            "unknown key",
+            HOM.replace("dt = 0.01", "dt = 0.01\ntimestep = 0.01"),
+            vec!["timestep"],
+            vec![],
+        ),
+        (
+            "out of range",
+            HOM.replace("beads = 3", "beads = 1"),
+            vec!["`polymer.beads`"],
+            vec![],
+        ),
+        (
+            "set-up check",
+            SPH_C.replace("particles_across = 10", "particles_across = 10\ndt = 0.1"),
+            vec!["`sph.dt`"],
+            vec![],
+        ),
+        (
+            "bad option",
+            HOM.to_string(),
+            vec!["`--checkpoint-every`"],
+            vec!["--checkpoint-every=-1"],
+        ),
+    ];
+    for (name, text, needles, extra) in &cases {
+        for check in [false, true] {
+            let d = TempDir::new("bt");
+            let scene = write_scene(d.path(), "bad_scene.toml", text);
+            let mut c = Command::new(BIN);
+            c.env("RUST_BACKTRACE", "1")
+                .env("RUST_LIB_BACKTRACE", "1")
+                .env("RAYON_NUM_THREADS", "1")
+                .current_dir(d.path())
+                .arg("run")
+                .arg(&scene)
+                .arg("--out")
+                .arg(d.path().join("out"))
+                .args(extra);
+            if check {
+                c.arg("--check");
+            }
+            let o = c.output().expect("spawn");
+            let err = stderr(&o);
+            assert_eq!(
+                o.status.code(),
+                Some(1),
+                "{name}: exit code, stderr:\n{err}"
+            );
+            for n in needles {
+                assert!(err.contains(n), "{name}: message lacks {n:?}:\n{err}");
+            }
+            for line in err.lines() {
+                let l = line.to_lowercase();
+                assert!(
+                    !l.contains("backtrace") && !l.contains("panicking"),
+                    "{name} (--check {check}): backtrace-like line {line:?} in:\n{err}"
+                );
+            }
+            assert!(err.starts_with("error: "), "{name}: {err}");
+        }
+    }
+    let o = Command::new(BIN)
+        .env("RUST_BACKTRACE", "full")
+        .arg("run")
+        .arg("/nonexistent/no_such_scene.toml")
+        .output()
+        .expect("spawn");
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("no_such_scene.toml"), "{err}");
+    assert!(
+        !err.to_lowercase().contains("backtrace") && !err.contains("panicking"),
+        "{err}"
+    );
+}
+
+/// The number after `key` in `text` (up to the next space or comma).
+fn number_after(text: &str, key: &str) -> f64 {
+    let i = text
+        .find(key)
+        .unwrap_or_else(|| panic!("{key:?} not in:\n{text}"))
+        + key.len();
+    let t: String = text[i..]
+        .trim_start()
+        .chars()
+        .take_while(|c| !c.is_whitespace() && *c != ',')
+        .collect();
+    t.parse()
+        .unwrap_or_else(|_| panic!("no number after {key:?} ({t:?}) in:\n{text}"))
+}
+
+/// Requirement: `run --check` answers what the run will be instead of a debug dump: for
+/// channel scenes the particles (fluid/wall) or grid, the fields, Δt with the condition that
+/// limits it, flow and polymer steps, total spring-updates, memory and an estimated wall time
+/// from a calibration; for homogeneous scenes the same without particles. The counts are
+/// consistent (flow steps = ⌈t_end/Δt⌉, polymer steps = flow steps / substeps,
+/// spring-updates = polymer steps × chains × (M − 1)), no Rust debug dump is printed, and
+/// nothing is written. Against: the scene's parameters; the directory listing. Exact.
+#[test]
+fn check_prints_the_plan_and_writes_nothing() {
+    let sph_sub = SPH_C.replace("seed = 5", "seed = 5\nsubsteps = 4");
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "sph",
+            sph_sub,
+            vec![
+                "particles:",
+                "fluid +",
+                "wall",
+                "N_f = 50",
+                "time step:",
+                "limited by the",
+                "flow steps",
+                "polymer steps",
+                "spring-updates:",
+                "memory:",
+                "field arrays",
+                "calibration:",
+                "wall time:",
+                "estimate",
+            ],
+        ),
+        (
+            "c1d",
+            C1D.to_string(),
+            vec![
+                "grid:",
+                "N_f = 500",
+                "time step:",
+                "limited by the",
+                "flow steps",
+                "spring-updates:",
+                "memory:",
+                "wall time:",
+                "estimate",
+            ],
+        ),
+        (
+            "hom",
+            HOM.to_string(),
+            vec![
+                "N_f = 1000",
+                "time step:",
+                "2000 polymer steps",
+                "spring-updates:",
+                "memory:",
+                "field arrays",
+                "wall time:",
+                "estimate",
+            ],
+        ),
+    ];
+    for (name, text, needles) in &cases {
+        let d = TempDir::new("check");
+        let scene = write_scene(d.path(), "s.toml", text);
+        let o = cmd(Some(2))
+            .current_dir(d.path())
+            .arg("run")
+            .arg(&scene)
+            .arg("--check")
+            .output()
+            .expect("spawn");
+        let out = String::from_utf8_lossy(&o.stdout).to_string();
+        assert_eq!(o.status.code(), Some(0), "{name}: {}\n{out}", stderr(&o));
+        for n in needles {
+            assert!(
+                out.contains(n),
+                "{name}: --check output lacks {n:?}:\n{out}"
+            );
+        }
+        assert!(
+            !out.contains("ChannelScene") && !out.contains("HomogeneousScene"),
+            "{name}: still a debug dump:\n{out}"
+        );
+        assert_eq!(
+            only_entries(d.path()),
+            vec!["s.toml".to_string()],
+            "{name}: --check wrote something"
+        );
+        if *name == "sph" {
+            let dt = number_after(&out, "Δt =");
+            let flow = number_after(&out, "steps:");
+            assert_eq!(flow, (2.0 / dt - 1e-9).ceil(), "flow steps vs Δt:\n{out}");
+            let poly = number_after(&out, "flow steps,");
+            assert_eq!(poly, (flow / 4.0).floor(), "polymer steps:\n{out}");
+            let fluid = number_after(&out, "particles:");
+            let updates = number_after(&out, "spring-updates:");
+            let want = poly * fluid * 50.0;
+            assert!(
+                (updates - want).abs() <= 1e-3 * want,
+                "spring-updates {updates} vs {want}:\n{out}"
+            );
+        }
+    }
+}
+
 // ---------------------------------------------------------------------------------------
 // (b) signals
 // ---------------------------------------------------------------------------------------
@@ -496,6 +701,16 @@ fn signals_stop_cleanly() {
                 o.status.code()
             );
             assert!(err.contains("stopped by signal"), "{name} SIG{sig}: {err}");
+            // the figures are drawn from what was written before the stop
+            let png = if name == "hom" {
+                "history_tau_xy.png"
+            } else {
+                "history_u.png"
+            };
+            assert!(
+                out.join(png).is_file(),
+                "{name} SIG{sig}: no {png} after the stop:\n{err}"
+            );
             let got = outputs(&out);
             assert_complete_csv(&got.history, &format!("{name} SIG{sig} history.csv"));
             assert!(
