@@ -54,8 +54,12 @@ for m in "${mutations[@]}"; do
     if [ ${#only[@]} -gt 0 ] && [[ ! " ${only[*]} " == *" $name "* ]]; then
         continue
     fi
+    rm -rf "$tree"
     mkdir -p "$tree"
-    rsync -a --delete --exclude target --exclude .git --exclude runs ./ "$tree/"
+    tar --exclude=./target --exclude=./.git --exclude=./runs -cf - . | (cd "$tree" && tar xf -)
+    # Every crate source newer than the last build of the copy: the crate is rebuilt (its
+    # dependencies are not), so no mutant can reuse the previous mutant's objects.
+    find "$tree/src" "$tree/verification" "$tree/benches" -type f -exec touch {} +
     before=$(md5sum "$tree/$file" | cut -d' ' -f1)
     perl -0pi -e "$subst" "$tree/$file"
     after=$(md5sum "$tree/$file" | cut -d' ' -f1)
