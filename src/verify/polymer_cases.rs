@@ -54,9 +54,9 @@ pub fn cases() -> Vec<Case> {
         },
         Case {
             name: "polymer_fene_equilibrium_bias",
-            requirement: "At rest, the semi-implicit scheme's <Q^2> bias for a FENE chain (M = 4, b = 10) shall be negative and of the size of METHOD.md §3.3's table (1.919/1.956/1.974/1.983 at dt = 0.2/0.1/0.05/0.025), and the trapezoidal scheme shall give 2.000.",
-            reference: "METHOD.md §3.3 table (independent BD, 2e4 chains, time-averaged; scatter +-0.005); exact value 3b/(b+5) = 2.",
-            tolerance: "The table's +-0.005 scatter plus 3 SE (batch means over 8 batches of 2 lambda_H after 8 lambda_H burn-in); the negative SI bias must exceed 3 SE.",
+            requirement: "At rest, the semi-implicit scheme's <Q^2> for a FENE chain (M = 4, b = 10) shall equal METHOD.md §3.3's corrected table (1.9276/1.9608/1.9819/1.9904 +- 0.0026 at dt = 0.2/0.1/0.05/0.025; quick tier the first three), with a resolved negative bias, and the trapezoidal scheme shall give 2.000 within the table's scatter.",
+            reference: "METHOD.md §3.3 corrected table (independent BD re-computation: 2e4 chains from exact equilibrium, 12 lambda_H, per-chain <Q^2> averaged over the last 6 lambda_H, SE over chains 0.0026); trapezoidal column from the earlier estimate (scatter +-0.005); exact value 3b/(b+5) = 2.",
+            tolerance: "Same protocol as the table (burn-in 6 lambda_H, per-chain time average over 6 lambda_H, SE over the N_f independent chains: a true SE whatever the autocorrelation time, lambda_1 ~ 3.4 lambda_H); Somasi: |measured - table| <= 3 sqrt(SE^2 + 0.0026^2) (quick N_f = 12000: ~0.013, a third of the 0.033 step between dt = 0.2 and 0.1); trapezoidal: 0.005 scatter + 3 SE; the negative SI bias 2 - <Q^2> must exceed 3 SE.",
             run: convergence::equilibrium_bias,
         },
         Case {

@@ -378,24 +378,39 @@ pub fn weak_order(tier: Tier) -> CaseOutcome {
     out
 }
 
-/// Table of METHOD.md §3.3: equilibrium ⟨Q²⟩ of a FENE chain (M = 4, b = 10), exact 2.000.
-const SOMASI_TABLE: [(f64, f64); 4] = [(0.2, 1.919), (0.1, 1.956), (0.05, 1.974), (0.025, 1.983)];
+/// Corrected table of METHOD.md §3.3 (independent BD, 2·10⁴ chains from exact equilibrium,
+/// 12 λ_H, each chain's ⟨Q²⟩ averaged over the last 6 λ_H, SE over chains 0.0026): equilibrium
+/// ⟨Q²⟩ per spring of a FENE chain (M = 4, b = 10) with the Somasi scheme; exact value 2.
+const SOMASI_TABLE: [(f64, f64); 4] = [
+    (0.2, 1.9276),
+    (0.1, 1.9608),
+    (0.05, 1.9819),
+    (0.025, 1.9904),
+];
+/// Standard error of every entry of [`SOMASI_TABLE`] (METHOD.md §3.3).
+const SOMASI_TABLE_SE: f64 = 0.0026;
+/// Trapezoidal column of METHOD.md §3.3 (from the earlier, time-correlated estimate; the
+/// table states a scatter of ±0.005, not an SE).
 const TRAP_TABLE: [(f64, f64); 3] = [(0.2, 2.002), (0.1, 2.000), (0.05, 1.995)];
+const TRAP_TABLE_SCATTER: f64 = 0.005;
+/// The reference protocol (METHOD.md §3.3): burn-in and averaging window (λ_H).
+const EQ_BURN: f64 = 6.0;
+const EQ_WINDOW: f64 = 6.0;
 
-/// Time-averaged equilibrium ⟨Q²⟩ per spring with a batch-means SE.
-fn equilibrium_q2(
-    scheme: Scheme,
-    dt: f64,
-    nf: usize,
-    burn: f64,
-    window: f64,
-    batches: usize,
-    seed: u64,
-) -> MeanSe {
+/// Time-averaged equilibrium ⟨Q²⟩ per spring, with the protocol of METHOD.md §3.3: each
+/// chain's ⟨Q²⟩ (mean over its springs) averaged over the steps in (burn, burn + window], then
+/// mean and SE over the N_f chains.
+///
+/// Why this SE is honest: with no flow the chains are independent (own initial sample, own
+/// noise stream), so the per-chain time averages are i.i.d. and their sample SE is a true SE
+/// whatever the autocorrelation time; the time average only lowers the variance. (A
+/// batch-means SE of the ensemble mean over time would need batches ≥ 5 λ₁ ≈ 17 λ_H, since
+/// λ₁ ≈ 3.4 λ_H for M = 4; the earlier 2 λ_H batches underestimated the SE.)
+fn equilibrium_q2(scheme: Scheme, dt: f64, nf: usize, seed: u64) -> MeanSe {
     let mut spec = SceneSpec::shear(1.0, Spring::Fene { b: 10.0 }, 4, nf, scheme);
     spec.flow = "none";
-    let n_burn = (burn / dt).round() as u64;
-    let n_win = ((window / dt).round() as u64 / batches as u64) * batches as u64;
+    let n_burn = (EQ_BURN / dt).round() as u64;
+    let n_win = (EQ_WINDOW / dt).round() as u64;
     spec.dt = dt;
     spec.t_end = (n_burn + n_win) as f64 * dt;
     spec.output_interval = spec.t_end;
@@ -403,23 +418,26 @@ fn equilibrium_q2(
     let sc = spec.scene();
     let integ = sc.polymer.integrator();
     let mut st = HomogeneousState::new(&sc);
-    let per_batch = n_win / batches as u64;
-    let mut means = Vec::new();
-    let mut acc = 0.0;
-    let mut cnt = 0u64;
+    let ns = st.fields.springs;
+    let mut acc = vec![0.0; nf];
     while st.step < n_burn + n_win {
         st.advance(&sc, &integ).expect("equilibrium run");
         if st.step > n_burn {
-            acc += stress_of(&sc.polymer.spring, &st.fields).q2;
-            cnt += 1;
-            if cnt == per_batch {
-                means.push(acc / cnt as f64);
-                acc = 0.0;
-                cnt = 0;
+            let (qx, qy, qz) = st.fields.point(0);
+            for (k, a) in acc.iter_mut().enumerate() {
+                let r = k * ns..(k + 1) * ns;
+                let q2: f64 = qx[r.clone()]
+                    .iter()
+                    .zip(&qy[r.clone()])
+                    .zip(&qz[r])
+                    .map(|((x, y), z)| x * x + y * y + z * z)
+                    .sum();
+                *a += q2 / ns as f64;
             }
         }
     }
-    MeanSe::from_samples(&means)
+    let per_chain: Vec<f64> = acc.iter().map(|a| a / n_win as f64).collect();
+    MeanSe::from_samples(&per_chain)
 }
 
 /// Equilibrium Δt bias of ⟨Q²⟩ for a FENE chain, M = 4, b = 10 (METHOD.md §3.3).
@@ -427,10 +445,9 @@ pub fn equilibrium_bias(tier: Tier) -> CaseOutcome {
     let mut out = CaseOutcome::default();
     type Rows<'a> = &'a [(f64, f64)];
     let (nf, som, trap): (usize, Rows, Rows) = match tier {
-        Tier::Quick => (4_000, &SOMASI_TABLE[..3], &TRAP_TABLE[..2]),
+        Tier::Quick => (12_000, &SOMASI_TABLE[..3], &TRAP_TABLE[..2]),
         Tier::Full => (20_000, &SOMASI_TABLE[..], &TRAP_TABLE[..]),
     };
-    let (burn, window, batches) = (8.0, 16.0, 8);
     let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 5];
     let mut heads = Vec::new();
     let mut bias_dt = Vec::new();
@@ -445,17 +462,21 @@ pub fn equilibrium_bias(tier: Tier) -> CaseOutcome {
                 scheme,
                 dt,
                 nf,
-                burn,
-                window,
-                batches,
                 5000 + i as u64 + if scheme == Scheme::Trapezoidal { 50 } else { 0 },
             );
             let lab = format!("{} dt={dt}", scheme_label(scheme));
+            // Somasi: the difference of two independent estimates of the same quantity (same
+            // protocol), within 3 combined SE. Trapezoidal: the table's ±0.005 scatter + 3 SE.
+            let tol = if scheme == Scheme::SemiImplicit {
+                3.0 * (m.se * m.se + SOMASI_TABLE_SE * SOMASI_TABLE_SE).sqrt()
+            } else {
+                TRAP_TABLE_SCATTER + 3.0 * m.se
+            };
             out.checks.push(Check::abs(
                 format!("{lab}: <Q^2> vs METHOD §3.3 table"),
                 m.mean,
                 tv,
-                0.005 + 3.0 * m.se,
+                tol,
             ));
             if scheme == Scheme::SemiImplicit {
                 // The backward-Euler spring bias is negative and resolved.
