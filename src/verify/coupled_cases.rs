@@ -8,8 +8,10 @@
 
 mod bcf;
 mod common;
+mod coverage;
 mod fene;
 mod molecular;
+mod newtonian;
 mod startup;
 mod steady;
 mod substeps;
@@ -70,10 +72,24 @@ pub fn cases() -> Vec<Case> {
         },
         Case {
             name: "coupled_molecular_information",
-            requirement: "Channel runs with [observables] molecular = true shall produce stretch, orientation angle and thickness for M = 2, 3, 5, 10 (Hookean and FENE b = 10 chains, start-up Couette (0.1, 1, 0.1)) satisfying the known limits: Hookean thickness stays at sqrt(<Q^2>/3 (M^2-1)/(6M)), steady Hookean dumbbell tan 2 chi = 1/Wi_local, FENE stretch < 1 and |Q_i| < sqrt(b) always, FENE equilibrium stretch and thickness at t = 0, FENE thickness not above equilibrium and (M >= 3) stretch significantly above it in shear, and the angle decreasing with M.",
+            requirement: "Channel runs with [observables] molecular = true shall produce stretch, orientation angle and thickness for M = 2, 3, 5, 10 (Hookean and FENE b = 10 chains, start-up Couette (0.1, 1, 0.1)) equal, paired (same seed), to the homogeneous driver advanced along each replayed point's own local rate history (1-D centre and wall cells; SPH two particles), and satisfying the known limits: Hookean thickness stays at sqrt(<Q^2>/3 (M^2-1)/(6M)), steady Hookean dumbbell tan 2 chi = 1/Wi_local, FENE equilibrium stretch and thickness at t = 0, FENE thickness not above equilibrium and (M >= 3) stretch significantly above it in shear, and the angle decreasing with M.",
             reference: "METHOD.md §5 (Hookean <G_yy> has no flow term; steady dumbbell <QQ> = [[1+2Wi^2, Wi],[Wi, 1]]; equilibrium stretch sqrt(3/((M-1)(b+5)))).",
-            tolerance: "4 SE of each estimate (SEs of the observables module, delta method), + 2e-3 relative SI bias on the Hookean thickness, + 2x the remaining homogeneous start-up transient of the angle; stretch and |Q|/sqrt(b) strictly below 1. 4 SE is <= 20% of the thickness and <= 15% of the equilibrium stretch at the quick N_f = 200, so a factor-2 error in the gyration tensor (thickness x1.41) or the contour length (stretch x2), or an orientation computed from <QQ> without the flow (45 deg instead of 22.5 deg), fails.",
+            tolerance: "Paired replay: |coupled - homogeneous| <= 1e-9 (same initial fields, Wiener tables and step constants, so round-off only; measured 0, bitwise, 2026-12-15; a missing Wi factor in kappa or dt_hat, a stale kappa or observables of the wrong point differ by >= 1e-3); this replaces the by-construction checks stretch < 1 and |Q_i| < sqrt(b). Limits: 4 SE of each estimate (SEs of the observables module, delta method), + 2e-3 relative SI bias on the Hookean thickness, + 2x the remaining homogeneous start-up transient of the angle. 4 SE is <= 20% of the thickness and <= 15% of the equilibrium stretch at the quick N_f = 200, so a factor-2 error in the gyration tensor (thickness x1.41) or the contour length (stretch x2), or an orientation computed from <QQ> without the flow (45 deg instead of 22.5 deg), fails.",
             run: molecular::molecular,
+        },
+        Case {
+            name: "channel_newtonian_parser",
+            requirement: "Newtonian start-up Couette and Poiseuille flow (Re = 1, 20 across), written as scene text and run through the scene parser with solver = \"channel_1d\" and \"sph\", with no polymer (beta = 1) and with a Hookean polymer of vanishing G_p (beta = 0.999999, Wi = 1, N_f = 8), shall match the exact series at t = 0.05, 0.1, 0.2, 0.4, 1 and give the steady wall shear stress (Couette eta = 1; Poiseuille f/2 = 4) within committed ceilings that a 3 % viscosity error exceeds.",
+            reference: "analytic::newtonian (exact Fourier series, eta0 = 1; unit-tested against the PDE); steady wall stress by the force balance.",
+            tolerance: "Committed constants, measured once (2026-12-15, this setting, 2 threads) and set at 1.5-2x: max |u - series| over the sample times and profile points (1-D nodes, SPH row bins) <= 2.0e-3 (1-D Couette, measured 1.22e-3), 3.0e-4 (1-D Poiseuille, 1.57e-4), 2.0e-3 (SPH Couette, 1.17e-3), 5.0e-3 (SPH Poiseuille, 3.21e-3); steady wall stress error <= 2.0e-4 (1-D Couette, 1.04e-4), 3.0e-4 (1-D Poiseuille, 1.69e-4), 2.5e-3 (SPH Couette, 1.46e-3), 0.25 (SPH Poiseuille, 0.159: one-sided bin extrapolation). A 3 % viscosity error (eta_s mapping, Morris or 1-D viscous term) moves u at the same points by 7.1e-3 (Couette transient) / 2.9e-2 (Poiseuille) = 3.6x / 5.8-97x the ceilings (checked: signal >= 2 x ceiling) and the Couette steady wall stress by 0.03 = 12-150x its ceilings; a body force off by 3 % moves Poiseuille u by 0.03.",
+            run: newtonian::parser,
+        },
+        Case {
+            name: "coupled_poiseuille_se_coverage",
+            requirement: "The per-run standard error of the 1-D solver's start-up Poiseuille centreline velocity (Hookean dumbbells, (Re, Wi, beta) = (1, 0.5, 0.5), 16 cells, N_f = 64) shall be calibrated: over 100 seeds the fraction with |u_c - Waters-King| <= 2 SE lies in 0.90-0.99 at t = 0.5 and 1, and the spread over seeds equals the RMS per-run SE.",
+            reference: "analytic::waters_king::WatersKing::new(1, 0.5, 0.5).velocity(0.5, t) (METHOD.md §7.5); the per-run SE is the closed-loop (flow-variability-including) delta-method SE of coverage.rs, computed from the per-field stresses of the run itself.",
+            tolerance: "Coverage fraction in [0.90, 0.99] per time (binomial SD 0.021 around 0.954 for 100 seeds); sd over seeds / RMS per-run SE = 1 within 4/sqrt(2(R-1)) = 0.28; seed mean within 4 SE of Waters-King (covers the O(1/N_f) Jensen bias of the random polymer viscosity, measured +0.012/+0.022 = 1.6/1.7 SE at t = 0.5/1). Measured once (2026-12-15, 100 seeds, 2 threads): closed-loop SE coverage 0.92/0.91, sd/RMS SE 1.07/1.07; the conditional (fixed-flow-history) SE, the analogue of the profile *_se columns, gives coverage 0.94/0.94 but sd/RMS SE 0.98/0.79: it over-states the velocity SE by up to 27 % at t = 1 because the polymer stress responds to the shared velocity fluctuation like an added viscosity and damps it.",
+            run: coverage::poiseuille_velocity,
         },
         Case {
             name: "coupled_substeps_trade",
