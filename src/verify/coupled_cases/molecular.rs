@@ -4,13 +4,149 @@
 //! * Hookean chains: ⟨G_yy⟩ stays at equilibrium in any v_x(y) flow (dQ_y has no flow term),
 //!   thickness √(⟨Q²⟩/3 · (M² − 1)/(6M)) with ⟨Q²⟩ = 3.
 //! * Steady Hookean dumbbell shear: tan 2χ = 1/Wi_local, Wi_local = Wi·du/dy.
-//! * FENE: stretch √⟨R²⟩/L < 1 always (and every |Qᵢ| < √b); at t = 0 the equilibrium values
-//!   √(3/((M−1)(b+5))) (stretch) and √(b/(b+5) · (M²−1)/(6M)) (thickness).
+//! * FENE: at t = 0 the equilibrium values √(3/((M−1)(b+5))) (stretch) and
+//!   √(b/(b+5) · (M²−1)/(6M)) (thickness).
+//! * Every model, both solvers: the molecular observables of a channel point equal, paired
+//!   (same seed), those of the homogeneous driver advanced along that point's own local rate
+//!   history (κ after every flow step, Wi-scaled, interval-averaged as METHOD.md §4.7 says).
+//!   This replaces "stretch < 1" and "|Qᵢ| < √b", which the semi-implicit scheme guarantees
+//!   by construction and so could not fail.
 
 use super::common::*;
-use crate::polymer::Spring;
+use crate::coupling::kappa2;
+use crate::polymer::{observables, ChainIntegrator, Mat3, Spring, ZERO3};
 use crate::scene::channel::ChannelRun;
+use crate::scene::homogeneous::HomogeneousState;
+use crate::scene::{self, HomogeneousScene, Scene};
 use crate::verify::{CaseOutcome, Check, Tier};
+
+/// Tolerance of the paired replay: the coupled point and the homogeneous driver start from
+/// the same fields (same seed) and use the same Wiener tables and the same step constants,
+/// so they agree to round-off. Measured once (2026-12-15, quick tier, 2 threads): 0 for
+/// every model (bitwise); 1e-9 absolute (stretch, thickness; angle in degrees) leaves room
+/// for a reordered floating-point sum while any real difference — a missing Wi factor in κ
+/// or Δt̂, a stale κ, observables of the wrong point — is O(1e-3) or more after one step.
+const REPLAY_TOL: f64 = 1e-9;
+
+/// The homogeneous driver (`scene::homogeneous::HomogeneousState` of a parsed homogeneous
+/// scene with the same chain, N_f and seed) advanced along one channel point's local rate
+/// history: κ in λ_H units = Wi × κ_flow, Δt̂ = (flow time of the polymer interval)/Wi, with
+/// the interval's trapezoidal mean κ when `substeps` > 1 (METHOD.md §4.7; coupling.rs).
+struct Replay {
+    scene: HomogeneousScene,
+    integ: ChainIntegrator,
+    st: HomogeneousState,
+    wi: f64,
+    substeps: usize,
+    k_begin: Mat3,
+    k_last: Mat3,
+    k_sum: Mat3,
+    pending: usize,
+    dt_acc: f64,
+}
+
+impl Replay {
+    fn new(spec: &Spec, k0: Mat3) -> Self {
+        let m = spec.model.expect("polymer");
+        let spring = match m.spring {
+            Spring::Hookean => "spring = \"hookean\"\n".to_string(),
+            Spring::Fene { b } => format!("spring = \"fene\"\nb = {b:?}\n"),
+        };
+        let text = format!(
+            "[scene]\nkind = \"homogeneous\"\nflow = \"shear\"\nrate = 1.0\nt_end = 1.0\ndt = 0.001\noutput_interval = 1.0\n\n[polymer]\n{spring}beads = {}\nfields = {}\nintegrator = \"semi_implicit\"\nseed = {}\n",
+            m.beads, spec.fields, spec.seed
+        );
+        let scene = match scene::parse_scene(&text) {
+            Ok(Scene::Homogeneous(h)) => h,
+            other => panic!("homogeneous replay scene: {:?}\n{text}", other.err()),
+        };
+        let integ = scene.polymer.integrator();
+        let st = HomogeneousState::new(&scene);
+        Replay {
+            scene,
+            integ,
+            st,
+            wi: spec.wi,
+            substeps: spec.substeps,
+            k_begin: k0,
+            k_last: k0,
+            k_sum: ZERO3,
+            pending: 0,
+            dt_acc: 0.0,
+        }
+    }
+
+    /// One flow step of length `dt` that ended with the point's gradient `k` (flow units).
+    fn flow_step(&mut self, k: Mat3, dt: f64) {
+        for a in 0..3 {
+            for b in 0..3 {
+                self.k_sum[a][b] += 0.5 * (self.k_last[a][b] + k[a][b]);
+            }
+        }
+        self.k_last = k;
+        self.pending += 1;
+        self.dt_acc += dt;
+        if self.pending < self.substeps {
+            return;
+        }
+        let scale = |m: &Mat3, s: f64| {
+            let mut r = *m;
+            r.iter_mut().flatten().for_each(|v| *v *= s);
+            r
+        };
+        let dt_hat = self.dt_acc / self.wi;
+        let (kn, kn1) = if self.substeps == 1 {
+            (scale(&self.k_begin, self.wi), scale(&k, self.wi))
+        } else {
+            let avg = scale(&self.k_sum, self.wi / self.substeps as f64);
+            (avg, avg)
+        };
+        let step = self.st.step;
+        let ctx = self
+            .integ
+            .context(&kn, &kn1, dt_hat, step, 0)
+            .expect("replay context");
+        let p = &self.scene.polymer;
+        self.st.noise.fill(p.seed, step, dt_hat, &self.integ.chain);
+        self.integ
+            .advance(
+                &mut self.st.fields,
+                std::slice::from_ref(&ctx),
+                &self.st.noise,
+                step,
+            )
+            .expect("replay step");
+        self.st.step += 1;
+        self.pending = 0;
+        self.dt_acc = 0.0;
+        self.k_sum = ZERO3;
+        self.k_begin = k;
+    }
+
+    /// (stretch, angle, thickness) of the replayed ensemble.
+    fn molecular(&self) -> [f64; 3] {
+        let (qx, qy, qz) = self.st.fields.point(0);
+        let m = observables::molecular(
+            &self.scene.polymer.spring,
+            self.st.fields.springs,
+            qx,
+            qy,
+            qz,
+        );
+        [m.stretch, m.orientation_angle, m.thickness]
+    }
+}
+
+/// Velocity gradient of point `p` as the coupling receives it (flow units).
+fn point_kappa(run: &ChannelRun, p: usize) -> Mat3 {
+    match run {
+        ChannelRun::OneD(c) => c.kappa()[p],
+        ChannelRun::Sph { sim, .. } => {
+            let k = sim.kappa();
+            kappa2(k.xx[p], k.xy[p], k.yx[p], k.yy[p])
+        }
+    }
+}
 
 /// Molecular estimate at height `y`, quadratic interpolation of the per-point values and SEs
 /// (1-D cells; SPH: mean over the particles of each bin).
@@ -54,24 +190,14 @@ fn mol_at(run: &ChannelRun, n: usize, y: f64) -> [f64; 6] {
     out
 }
 
-/// Largest |Qᵢ|/√b over all points, fields and springs (FENE).
-fn max_ratio(run: &ChannelRun, b: f64) -> f64 {
-    let pc = run.polymer().expect("polymer");
-    let (x, y, z) = (&pc.fields.qx, &pc.fields.qy, &pc.fields.qz);
-    x.iter()
-        .zip(y)
-        .zip(z)
-        .map(|((a, c), d)| ((a * a + c * c + d * d) / b).sqrt())
-        .fold(0.0, f64::max)
-}
-
-/// Per-run time series at y = 0.5: t, stretch, SE, angle, SE, thickness, SE; plus the max
-/// stretch over all points and times and the max |Q|/√b.
+/// Per-run time series at y = 0.5: t, stretch, SE, angle, SE, thickness, SE; plus the largest
+/// deviation of the replayed points' molecular observables from the homogeneous replay.
 struct MolSeries {
     t: Vec<f64>,
     v: Vec<[f64; 6]>,
-    max_stretch: f64,
-    max_q_ratio: f64,
+    /// max over the replayed points and sample times of |coupled − replay| per observable
+    /// (stretch, angle [deg], thickness); the angle only where the flow is not at rest.
+    replay_dev: [f64; 3],
     /// All points' thickness deviations from equilibrium at the last time, |δ − δ_eq|/SE max.
     last_all_z: f64,
     frame_mol_ok: bool,
@@ -81,23 +207,63 @@ fn mol_run(spec: &Spec, times: &[f64], eq_thickness: f64) -> MolSeries {
     let mut s = MolSeries {
         t: Vec::new(),
         v: Vec::new(),
-        max_stretch: 0.0,
-        max_q_ratio: 0.0,
+        replay_dev: [0.0; 3],
         last_all_z: 0.0,
         frame_mol_ok: true,
     };
     let sc = spec.scene();
     let mut run = new_run(&sc, spec);
+    // replayed points: 1-D the centre and the wall cells; SPH the first fluid particle of
+    // the middle row and the one nearest the moving wall
+    let points: Vec<usize> = match &run {
+        ChannelRun::OneD(c) => vec![c.n / 2, 0, c.n - 1],
+        ChannelRun::Sph { sim, .. } => {
+            let ys = sim.particles().y();
+            let nearest = |target: f64| {
+                (0..sim.fluid_count())
+                    .min_by(|&a, &b| {
+                        (ys[a] - target)
+                            .abs()
+                            .partial_cmp(&(ys[b] - target).abs())
+                            .expect("finite y")
+                    })
+                    .expect("fluid particles")
+            };
+            vec![nearest(0.5), nearest(1.0)]
+        }
+    };
+    let mut replays: Vec<Replay> = points
+        .iter()
+        .map(|&p| Replay::new(spec, point_kappa(&run, p)))
+        .collect();
     let mut all_times = vec![0.0];
     all_times.extend_from_slice(times);
+    let eps = 1e-9 * run.dt();
     for (i, &t) in all_times.iter().enumerate() {
-        advance(&mut run, t, spec);
+        while run.time() < t - eps {
+            run.step()
+                .unwrap_or_else(|e| panic!("run failed: {e}\n{}", spec.text()));
+            let dt = run.dt();
+            for (r, &p) in replays.iter_mut().zip(&points) {
+                r.flow_step(point_kappa(&run, p), dt);
+            }
+        }
         let f = run.frame(&sc, spec.n);
         s.frame_mol_ok &=
             f.mol.len() == spec.n && f.mol.iter().all(|m| m.iter().all(|v| v.is_finite()));
-        s.max_stretch = f.mol.iter().map(|m| m[0]).fold(s.max_stretch, f64::max);
-        if let Spring::Fene { b } = spec.model.expect("polymer").spring {
-            s.max_q_ratio = s.max_q_ratio.max(max_ratio(&run, b));
+        {
+            let pc = run.polymer().expect("polymer");
+            for (r, &p) in replays.iter().zip(&points) {
+                let m = pc.molecular(p);
+                let h = r.molecular();
+                let c = [m.stretch, m.orientation_angle, m.thickness];
+                for q in 0..3 {
+                    if q == 1 && i == 0 {
+                        continue; // the angle is undefined at rest
+                    }
+                    s.replay_dev[q] = s.replay_dev[q].max((c[q] - h[q]).abs());
+                }
+            }
         }
         s.t.push(f.t);
         s.v.push(mol_at(&run, spec.n, 0.5));
@@ -165,6 +331,17 @@ pub fn molecular(tier: Tier) -> CaseOutcome {
             1.0,
             0.0,
         ));
+        for (q, name) in ["stretch", "orientation angle [deg]", "thickness"]
+            .iter()
+            .enumerate()
+        {
+            out.checks.push(Check::abs(
+                format!("{lab}: {name} at centre and wall cells vs homogeneous driver at the local rate history (paired)"),
+                s.replay_dev[q],
+                0.0,
+                REPLAY_TOL,
+            ));
+        }
         match m.spring {
             Spring::Hookean => {
                 // Thickness stays at equilibrium (semi-implicit bias on ⟨Q_y²⟩ at rest is
@@ -201,18 +378,6 @@ pub fn molecular(tier: Tier) -> CaseOutcome {
                     s.v[0][4],
                     eq,
                     4.0 * s.v[0][5],
-                ));
-                out.checks.push(Check::at_most(
-                    format!("{lab}: max stretch over cells and times (< 1)"),
-                    s.max_stretch,
-                    1.0 - 1e-12,
-                    0.0,
-                ));
-                out.checks.push(Check::at_most(
-                    format!("{lab}: max |Q_i|/sqrt(b) over all fields and times (< 1)"),
-                    s.max_q_ratio,
-                    1.0 - 1e-12,
-                    0.0,
                 ));
                 let last = s.v.last().expect("samples");
                 out.checks.push(Check::at_most(format!("{lab} t={t_end}: thickness does not exceed equilibrium (FENE thins in shear)"), last[4], eq, 4.0 * last[5]));
@@ -361,18 +526,17 @@ pub fn molecular(tier: Tier) -> CaseOutcome {
             1.0,
             0.0,
         ));
-        out.checks.push(Check::at_most(
-            "SPH FENE b=10 M=3: max stretch (< 1)",
-            s.max_stretch,
-            1.0 - 1e-12,
-            0.0,
-        ));
-        out.checks.push(Check::at_most(
-            "SPH FENE b=10 M=3: max |Q_i|/sqrt(b) (< 1)",
-            s.max_q_ratio,
-            1.0 - 1e-12,
-            0.0,
-        ));
+        for (q, name) in ["stretch", "orientation angle [deg]", "thickness"]
+            .iter()
+            .enumerate()
+        {
+            out.checks.push(Check::abs(
+                format!("SPH FENE b=10 M=3: {name} of two particles vs homogeneous driver at their rate history (paired)"),
+                s.replay_dev[q],
+                0.0,
+                REPLAY_TOL,
+            ));
+        }
     }
     // history.csv of the real driver carries the molecular columns at the probes.
     {
