@@ -3,7 +3,7 @@
 use super::common::*;
 use crate::polymer::{ChainIntegrator, Scheme, Spring};
 use crate::scene::homogeneous::HomogeneousState;
-use crate::stats::{loglog_fit, MeanSe};
+use crate::stats::{loglog_fit, weighted_linear_fit, MeanSe};
 use crate::verify::{CaseOutcome, Check, Tier};
 
 /// Start-up shear rate and fixed time of the order study (λ_H units).
@@ -233,6 +233,28 @@ pub fn weak_order(tier: Tier) -> CaseOutcome {
                         ));
                         continue;
                     }
+                    // Two-sided reference order: the slope of the exact discrete-scheme error
+                    // over the same step sizes (Hookean; it is > theory where the leading
+                    // constant vanishes, e.g. EM C_xy, METHOD.md §7.7), else the theory order.
+                    let ref_order = match &s.exact {
+                        Some(ex) => {
+                            loglog_fit(&s.dts, &ex.iter().map(|e| e.abs()).collect::<Vec<_>>())
+                                .slope
+                        }
+                        None => theory,
+                    };
+                    // Statistical SE of the fitted slope from the errors' own SEs (weighted fit
+                    // of ln|e| with σ = SE/|e|, not rescaled by the residuals): the two-sided
+                    // band is ±(0.3 + 3 σ_slope), so a precisely determined wrong order fails
+                    // and a noisy one is not judged on its noise.
+                    let slope_stat_se = {
+                        let lx: Vec<f64> = s.dts.iter().map(|d| d.ln()).collect();
+                        let ly: Vec<f64> = s.err.iter().map(|e| e.abs().ln()).collect();
+                        let sy: Vec<f64> =
+                            s.err.iter().zip(&s.se).map(|(e, se)| se / e.abs()).collect();
+                        weighted_linear_fit(&lx, &ly, &sy).slope_se
+                    };
+                    let order_tol = ORDER_TOL + 3.0 * slope_stat_se;
                     if s.name == "QxQx" {
                         out.checks.push(Check::at_least(
                             format!("{lab}: error resolved, min |e|/SE"),
@@ -245,19 +267,20 @@ pub fn weak_order(tier: Tier) -> CaseOutcome {
                             0.0,
                         ));
                         out.checks.push(Check::abs(
-                            format!("{lab}: fitted weak order"),
+                            format!("{lab}: fitted weak order (two-sided)"),
                             fit.slope,
-                            theory,
-                            ORDER_TOL,
+                            ref_order,
+                            order_tol,
                         ));
                     } else if resolved {
-                        // "At least theory − 0.3", tested as: the fit's 95 % CI reaches theory − 0.3
-                        // (the data are not significantly below it).
-                        out.checks.push(Check::at_least(
-                            format!("{lab}: fitted weak order, upper 95% CI bound"),
-                            hi,
-                            theory,
-                            ORDER_TOL,
+                        // Two-sided: the fitted order within ±0.3 of the reference order (was
+                        // one-sided "upper 95 % CI ≥ theory − 0.3", which a too-fast or noisy
+                        // slope always passed).
+                        out.checks.push(Check::abs(
+                            format!("{lab}: fitted weak order (two-sided)"),
+                            fit.slope,
+                            ref_order,
+                            order_tol,
                         ));
                     } else {
                         // Not resolved above noise at every Δt: the errors must stay inside the

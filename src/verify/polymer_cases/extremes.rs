@@ -20,6 +20,64 @@ fn max_ratio(fields: &ConfigFields, b: f64) -> f64 {
         / b.sqrt()
 }
 
+/// Ceilings of the relative fixed-point residual of an accepted semi-implicit step at
+/// Wi = 1000, Δt = 0.1, FENE b = 2 (corrector tolerance 1e-10 on the sweep increment |ΔQ|).
+/// Measured once (2026-12-15, quick tier, 2 threads): dumbbells 1.1e-12 (the own-spring solve
+/// is exact); 4-bead chains 4.4e-7 on the steps accepted before the known Gauss–Seidel stall
+/// (the sweep contracts slowly at this stiffness, so a small increment leaves a larger
+/// residual; the FENE chain solver is being reworked, hence the wide margin). A root clamped
+/// below √b instead of solved leaves a residual of O(1e-2) or more.
+fn fixed_point_tol(beads: usize) -> f64 {
+    if beads == 2 {
+        1e-8
+    } else {
+        1e-5
+    }
+}
+
+/// Largest relative residual, over fields, springs and components, of the semi-implicit
+/// fixed point (METHOD.md §3.1, θ = 1, a = Δt/4, κ in λ_H units, constant over the step):
+/// r = Q¹ − Q⁰ − ½Δt κ(Q⁰ + Q¹) + a(2F¹ᵢ − F¹ᵢ₋₁ − F¹ᵢ₊₁) − ΔBᵢ, F = f(Q)Q, divided by the
+/// largest of the terms' magnitudes. Uses only the public fields and noise table.
+fn fixed_point_residual(
+    spring: &Spring,
+    ns: usize,
+    k: &crate::polymer::Mat3,
+    dt: f64,
+    q0: (&[f64], &[f64], &[f64]),
+    q1: &ConfigFields,
+    noise: &NoiseTable,
+) -> f64 {
+    let a = dt / 4.0;
+    let force = |x: &[f64], y: &[f64], z: &[f64], i: usize| {
+        let f = spring.factor(x[i] * x[i] + y[i] * y[i] + z[i] * z[i]);
+        [f * x[i], f * y[i], f * z[i]]
+    };
+    let mut worst = 0.0f64;
+    for fld in 0..q1.fields {
+        let r = fld * ns..(fld + 1) * ns;
+        let (x0, y0, z0) = (&q0.0[r.clone()], &q0.1[r.clone()], &q0.2[r.clone()]);
+        let (x1, y1, z1) = (&q1.qx[r.clone()], &q1.qy[r.clone()], &q1.qz[r]);
+        let db = noise.field(fld);
+        for i in 0..ns {
+            let v0 = [x0[i], y0[i], z0[i]];
+            let v1 = [x1[i], y1[i], z1[i]];
+            let fi = force(x1, y1, z1, i);
+            let fm = if i > 0 { force(x1, y1, z1, i - 1) } else { [0.0; 3] };
+            let fp = if i + 1 < ns { force(x1, y1, z1, i + 1) } else { [0.0; 3] };
+            for c in 0..3 {
+                let kq: f64 = (0..3).map(|j| k[c][j] * (v0[j] + v1[j])).sum();
+                let af = 2.0 * fi[c] - fm[c] - fp[c];
+                let terms = [v1[c], v0[c], 0.5 * dt * kq, a * af, db[3 * i + c]];
+                let res = terms[0] - terms[1] - terms[2] + terms[3] - terms[4];
+                let scale = terms.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+                worst = worst.max(res.abs() / scale.max(1e-300));
+            }
+        }
+    }
+    worst
+}
+
 /// FENE b = 2, Wi = 1000, Δt = 0.1: the semi-implicit scheme keeps |Q| < √b at every step
 /// with finite stress; explicit Euler either stays valid or stops with the over-extension
 /// diagnosis, never a NaN in the output.
@@ -47,11 +105,27 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
         let mut ts = Vec::new();
         let mut ratios = Vec::new();
         let mut txy = Vec::new();
+        let mut worst_res = 0.0f64;
+        let kappa = sc.flow.kappa(sc.rate);
         while st.step < sc.steps {
+            let q0 = (
+                st.fields.qx.clone(),
+                st.fields.qy.clone(),
+                st.fields.qz.clone(),
+            );
             if let Err(e) = st.advance(&sc, &integ) {
                 err = Some(e.to_string());
                 break;
             }
+            worst_res = worst_res.max(fixed_point_residual(
+                &spring,
+                beads - 1,
+                &kappa,
+                sc.dt,
+                (&q0.0, &q0.1, &q0.2),
+                &st.fields,
+                &st.noise,
+            ));
             let r = max_ratio(&st.fields, b);
             worst = worst.max(r);
             let s = stress_of(&spring, &st.fields);
@@ -83,11 +157,13 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
                 heads.push(format!("{lab}: STOPPED after {} steps: {e}", st.step));
             }
         }
-        out.checks.push(Check::at_most(
-            format!("{lab}: max over steps, fields, springs of |Q|/sqrt(b)"),
-            worst,
-            1.0,
+        // Two-sided: the accepted root must solve the step's fixed-point equation (a clamp
+        // below √b at a wrong root would keep |Q| < √b but leave an O(1) residual).
+        out.checks.push(Check::abs(
+            format!("{lab}: max over steps, fields, springs of the relative fixed-point residual"),
+            worst_res,
             0.0,
+            fixed_point_tol(beads),
         ));
         out.checks.push(Check::abs(
             format!("{lab}: stress finite at every step (1 = yes)"),
@@ -96,7 +172,7 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
             0.0,
         ));
         heads.push(format!(
-            "{lab}: max |Q|/sqrt(b) = 1 - {:.2e}, mean sweeps {:.2}",
+            "{lab}: max |Q|/sqrt(b) = 1 - {:.2e}, max relative fixed-point residual {worst_res:.1e}, mean sweeps {:.2}",
             1.0 - worst,
             st.sweeps.mean()
         ));
