@@ -42,14 +42,14 @@ pub fn cases() -> Vec<Case> {
             name: "polymer_fene_startup",
             requirement: "FENE dumbbells (b = 50) in start-up shear at Wi = 1 and 10 shall reproduce tau_xy(t) and N1(t) of the deterministic Fokker-Planck solution at every output time, resolving the Wi = 10 overshoot (peak 6.85 at t = 0.6).",
             reference: "reference_data/fene_dumbbell_startup_b50_wi{1,10}.csv: spectral Fokker-Planck solution, accurate to ~1e-7 (reference_data/README.md).",
-            tolerance: "4 SE plus a Richardson bound on the semi-implicit O(dt) bias, 2(|D| + 2 SE_D) with D = E[X_dt - X_dt/2] from a coupled (antithetic) run on 2000 fields; peak time within one output interval plus the reference's peak-location uncertainty (0.081).",
+            tolerance: "4 SE plus a committed ceiling of the semi-implicit O(dt) bias (tau_xy 0.004 / N1 0.007 at Wi = 1, dt = 0.01; 0.03 / 0.14 at Wi = 10, dt = 0.002: 1.5x the full-tier Richardson measurement 2D, D = E[X_dt - X_dt/2] from a coupled antithetic run, 2026-12-15); the bias itself is re-measured (2000 fields) and must satisfy max_t(|2D| - 4 SE) <= ceiling; peak time within one output interval plus the reference's peak-location uncertainty (0.081).",
             run: startup::fene,
         },
         Case {
             name: "polymer_weak_order",
             requirement: "The weak order in dt of the error of <QQ> (and tau_p) at t = 1 in start-up shear (Wi = 1) shall be 1 for Euler-Maruyama and the Somasi semi-implicit scheme and 2 for the trapezoidal scheme, for Hookean and FENE (b = 10) chains with M = 2 and 5.",
             reference: "Theory (METHOD.md §3.3, §7.7). Hookean: error against the exact Rouse solution (analytic::rouse), measured as coupled differences to the finest level plus that level's exact discrete error; the exact discrete recursion is itself checked against METHOD.md §7.7's EM constants. FENE: Richardson-type successive differences D(dt) = E[X_dt - X_dt/2] = c(1 - 2^-p) dt^p, which need no reference.",
-            tolerance: "Fitted log-log slope over 4 step sizes (dt0/1..dt0/8; full tier 5; dt0 = 0.2, Euler-FENE 0.02, trapezoidal-FENE 0.25): <QxQx> within theory +- 0.3 (resolved at > 2 SE) (its leading error constant is non-zero here, METHOD.md §7.7); other components at least theory - 0.3 when resolved (|e| > 2 SE at every dt; tested as: the slope's upper 95% CI bound >= theory - 0.3), otherwise inside the order-(theory - 0.3) envelope plus 4 SE; Hookean errors equal the exact discrete error within 4 SE; components that the scheme reproduces exactly (trapezoidal Hookean <QyQy>) within 4 SE of 0.",
+            tolerance: "Fitted log-log slope over 4 step sizes (dt0/1..dt0/8; full tier 5; dt0 = 0.2, Euler-FENE 0.02, trapezoidal-FENE 0.25): <QxQx> (resolved at > 2 SE) and every other component resolved at > 2 SE at every dt: fitted order within +-(0.3 + 3 sigma_slope) (two-sided; sigma_slope the slope's statistical SE propagated from the errors' SEs) of the reference order, which is the slope of the exact discrete-scheme error over the same dt (Hookean; it exceeds theory where the leading constant vanishes, e.g. EM C_xy ~ 2.3, METHOD.md §7.7) or the theory order (FENE); unresolved components inside the order-(theory - 0.3) envelope plus 4 SE; Hookean errors equal the exact discrete error within 4 SE; components that the scheme reproduces exactly (trapezoidal Hookean <QyQy>) within 4 SE of 0.",
             run: convergence::weak_order,
         },
         Case {
@@ -70,7 +70,7 @@ pub fn cases() -> Vec<Case> {
             name: "polymer_extreme_strong_flow",
             requirement: "For FENE b = 2 at Wi = 1000 and dt = 0.1, the semi-implicit scheme shall keep every |Q| < sqrt(b) with finite stress at every step (dumbbells for 300 steps; 4-bead chains up to completion or a clean corrector non-convergence stop, a known limitation of the Gauss-Seidel sweep at this stiffness), and explicit Euler shall either stay valid or stop with the over-extension diagnosis naming step, field, spring and |Q|/sqrt(b), never writing NaN.",
             reference: "The FENE bound |Q| < sqrt(b) (METHOD.md §3.1, §7.6); PolymerError::OverExtended.",
-            tolerance: "Exact: max |Q|/sqrt(b) < 1, all stresses finite, Display text contains the four items, history.csv free of NaN/inf.",
+            tolerance: "Two-sided: every accepted semi-implicit step solves its fixed-point equation (METHOD.md §3.1) to a relative residual <= 1e-8 for dumbbells (measured 1.1e-12) and <= 1e-5 for 4-bead chains (measured 4.4e-7: the Gauss-Seidel sweep stops on its increment, which understates the residual when it contracts slowly) (corrector tolerance 1e-10; a root clamped below sqrt(b) instead of solved leaves an O(1) residual; this replaces the by-construction check max |Q|/sqrt(b) < 1, now only reported); all stresses finite; Euler: Display text contains the four items, history.csv free of NaN/inf.",
             run: extremes::strong_flow,
         },
         Case {

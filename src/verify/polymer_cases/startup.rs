@@ -190,8 +190,22 @@ impl FeneRef {
     }
 }
 
+/// Committed ceilings (τ_xy, N1 in nkT) of the semi-implicit Δt bias |e(Δt)| ≈ |2D| of the
+/// FENE b = 50 dumbbell start-up at the case's (Wi, Δt) = (1, 0.01) and (10, 0.002), over all
+/// output times. Measured once (2026-12-15, full tier: coupled antithetic Δt / Δt/2 run on
+/// 1e4 fields, t ≤ 15 and 10): Wi = 1: max|2D_τ| = 0.0025, max 2(|D_N1| + 2 SE) = 0.0045;
+/// Wi = 10: max|2D_τ| = 0.0206 (at the overshoot, t = 0.4), max 2(|D_N1| + 2 SE) = 0.091.
+/// Ceilings ≈ 1.5× those.
+fn fene_bias_ceiling(wi: f64) -> (f64, f64) {
+    if wi > 1.0 {
+        (0.03, 0.14)
+    } else {
+        (0.004, 0.007)
+    }
+}
+
 /// FENE dumbbells, b = 50, Wi = 1 and 10, semi-implicit scheme, against the Fokker–Planck
-/// reference; the Δt bias bound from a coupled Δt / Δt/2 run.
+/// reference; the Δt bias bound committed ([`fene_bias_ceiling`]).
 pub fn fene(tier: Tier) -> CaseOutcome {
     let mut out = CaseOutcome::default();
     let (nf, nc) = match tier {
@@ -235,13 +249,20 @@ pub fn fene(tier: Tier) -> CaseOutcome {
         let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 10];
         let mut max_z = 0.0f64;
         let mut max_bias_ratio = 0.0f64;
+        let (ceil_t, ceil_n) = fene_bias_ceiling(wi);
+        // fixed-threshold test of the measured bias: max_t (|2D| − 4 SE_2D) ≤ ceiling
+        let (mut grown_t, mut grown_n) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
         for (r, &t) in bd.t.iter().enumerate() {
             let (rt, rn) = reference.at(t);
-            // First-order scheme: e(Δt) = 2 D + O(Δt²) with D = E[X_Δt − X_Δt/2]; bound 2(|D| + 2 SE_D).
+            // First-order scheme: e(Δt) = 2 D + O(Δt²) with D = E[X_Δt − X_Δt/2]. The bias
+            // allowance is the committed ceiling (never the run's own D); D is measured only to
+            // check that the bias has not grown past it.
             let dtx = co.diff(r, 0, 4);
             let dn = co.diff(r, 0, 5);
-            let bt = 2.0 * (dtx.mean.abs() + 2.0 * dtx.se);
-            let bn = 2.0 * (dn.mean.abs() + 2.0 * dn.se);
+            grown_t = grown_t.max(2.0 * dtx.mean.abs() - 8.0 * dtx.se);
+            grown_n = grown_n.max(2.0 * dn.mean.abs() - 8.0 * dn.se);
+            let bt = ceil_t;
+            let bn = ceil_n;
             let lab = format!("Wi={wi} t={t:.2}");
             out.checks.push(Check::abs(
                 format!("{lab}: tau_xy"),
@@ -281,6 +302,18 @@ pub fn fene(tier: Tier) -> CaseOutcome {
                 cols[c].push(v);
             }
         }
+        out.checks.push(Check::at_most(
+            format!("Wi={wi}: max_t (|2D| - 4 SE) of the tau_xy dt bias within its committed ceiling [nkT]"),
+            grown_t,
+            ceil_t,
+            0.0,
+        ));
+        out.checks.push(Check::at_most(
+            format!("Wi={wi}: max_t (|2D| - 4 SE) of the N1 dt bias within its committed ceiling [nkT]"),
+            grown_n,
+            ceil_n,
+            0.0,
+        ));
         if wi > 1.0 {
             // The overshoot must be resolved: the BD peak of τ_xy matches the reference peak.
             let (ip, &peak) = bd
