@@ -6,7 +6,7 @@
 //! mismatched lengths, degenerate abscissae) yields NaN fields rather than a
 //! panic, as documented per function.
 
-use statrs::distribution::{ChiSquared, ContinuousCDF, StudentsT};
+use statrs::distribution::{ChiSquared, ContinuousCDF, Normal, StudentsT};
 
 /// `x > 0`, false for NaN (used to reject invalid input without panicking).
 #[inline]
@@ -186,6 +186,23 @@ fn t_quantile(dof: f64, level: f64) -> f64 {
     }
     match StudentsT::new(0.0, 1.0, dof) {
         Ok(t) => t.inverse_cdf(0.5 * (1.0 + level)),
+        Err(_) => f64::NAN,
+    }
+}
+
+/// Student-t multiplier with the same two-sided tail probability as `z` normal standard
+/// errors: t_ν⁻¹(Φ(z)) for ν = `dof` degrees of freedom (a mean over R replicas has
+/// ν = R − 1). E.g. z = 4 (two-sided 6.3e-5): 5.48 at ν = 15, → 4 as ν → ∞. NaN for dof < 1 or non-finite z.
+pub fn t_factor(dof: f64, z: f64) -> f64 {
+    if !(dof >= 1.0 && z.is_finite()) {
+        return f64::NAN;
+    }
+    let p = match Normal::new(0.0, 1.0) {
+        Ok(n) => n.cdf(z),
+        Err(_) => return f64::NAN,
+    };
+    match StudentsT::new(0.0, 1.0, dof) {
+        Ok(t) => t.inverse_cdf(p),
         Err(_) => f64::NAN,
     }
 }
@@ -375,6 +392,18 @@ pub fn chi_square_gof_with_dof(counts: &[f64], expected: &[f64], dof: usize) -> 
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn t_factor_matches_tables_and_normal_limit() {
+        // Normal limit (Φ(4) = 1 − 3.167e-5) and t_15 at that probability (5.48).
+        assert!((t_factor(1e7, 4.0) - 4.0).abs() < 1e-4);
+        let f15 = t_factor(15.0, 4.0);
+        assert!(f15 > 5.3 && f15 < 5.7, "{f15}");
+        // t_{∞}(0.975) = 1.96 ↔ z = 1.96; t_{10}(0.975) = 2.228 (standard table).
+        assert!((t_factor(10.0, 1.959964) - 2.228).abs() < 2e-3);
+        assert!(t_factor(0.5, 4.0).is_nan());
+    }
+
     use super::*;
 
     #[test]

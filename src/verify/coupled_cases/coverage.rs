@@ -207,12 +207,12 @@ pub fn poiseuille_velocity(tier: Tier) -> CaseOutcome {
             1.0,
             4.0 / (2.0 * (r as f64 - 1.0)).sqrt(),
         ));
-        // mean over seeds against Waters–King: 4 SE of the seed mean
+        // mean over seeds against Waters–King: Student-t (R − 1 dof) at the 4-SE tail
         out.checks.push(Check::abs(
             format!("t={t}: mean over seeds of u_c vs Waters-King [U]"),
             spread.mean,
             uref,
-            4.0 * spread.se,
+            crate::stats::t_factor(r as f64 - 1.0, 4.0) * spread.se,
         ));
         heads.push(format!(
             "t={t}: WK {uref:.4}, mean u_c {:.4} ± {:.4}; sd over seeds {sd:.4}; RMS SE closed-loop {rms_c:.4} (coverage {c_closed:.2}), conditional {rms_o:.4} (coverage {c_open:.2})",

@@ -99,6 +99,8 @@ struct Sample {
     t: f64,
     u: Vec<f64>,
     tau: f64,
+    /// The run's own SE over fields of τ at the τ probe (conditional on the flow history).
+    tau_se: f64,
 }
 
 fn sample_run(spec: &Spec, times: &[f64], probes: &[f64], probe_tau: f64) -> (Vec<Sample>, f64) {
@@ -109,6 +111,7 @@ fn sample_run(spec: &Spec, times: &[f64], probes: &[f64], probe_tau: f64) -> (Ve
             t: f.t,
             u: probes.iter().map(|&y| probe_u(run, &f, y)).collect(),
             tau: probe_txy(&f, probe_tau),
+            tau_se: qinterp(&f.y, &tau_col(&f, 3), probe_tau),
         });
     });
     (out, secs)
@@ -226,7 +229,9 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
     let ratio = set.model.c_true() / set.scale.c_used(&set.model);
     let all_probes: Vec<f64> = set.probes.iter().cloned().chain([set.probe_tau]).collect();
     let t_from = set.beta * T_FIRST;
-    let e_1d = newtonian_error(
+    // The 1-D discretisation bound is committed (committed_1d_bound); the same Newtonian
+    // error is measured here only to check that it has not grown past the committed ceiling.
+    let e_1d_meas = newtonian_error(
         set.kind,
         "channel_1d",
         st.n,
@@ -235,6 +240,19 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
         st.t_end_1d,
         &all_probes,
     );
+    let e_1d = committed_1d_bound(set.kind, st.n, set.re, t_from);
+    out.checks.push(Check::at_most(
+        format!("{} 1-D Newtonian eps_u (measured) within its committed ceiling", set.tag),
+        e_1d_meas.u,
+        e_1d.u,
+        0.0,
+    ));
+    out.checks.push(Check::at_most(
+        format!("{} 1-D Newtonian eps_kappa at the probes (measured) within its committed ceiling", set.tag),
+        e_1d_meas.kappa_probe,
+        e_1d.kappa_probe,
+        0.0,
+    ));
     let nq = set.probes.len() + 1;
     // `r`: the reference value (velocities: the error bound scales with the velocity
     // magnitude, the equations being linear in u; the Newtonian flows have |u| ≤ U = 1).
@@ -261,7 +279,14 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
                 .map(|q| {
                     let x: Vec<f64> = dev_1d.iter().map(|r| r[i][q]).collect();
                     let m = over(&x);
-                    (m.mean, m.se)
+                    // Never below the per-field SE of the seed mean (τ; u has none).
+                    let floor = if q == nq - 1 {
+                        let r = runs_1d.len() as f64;
+                        runs_1d.iter().map(|run| run[i].tau_se.powi(2)).sum::<f64>().sqrt() / r
+                    } else {
+                        0.0
+                    };
+                    (m.mean, m.se.max(floor))
                 })
                 .collect();
             dev.push(row);
@@ -328,11 +353,15 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
     }
 
     // Checks, tables and figures per solver.
-    let mut solver_list: Vec<(&str, &SolverStats, &DiscError)> = vec![("1-D", &stats_1d, &e_1d)];
+    // SE multiplier: 1-D, Student-t at the replicas' R − 1 degrees of freedom with the tail
+    // probability of 4 normal SE; SPH (control variate, integrator's part): 4.
+    let k_1d = crate::stats::t_factor(st.seeds_1d as f64 - 1.0, 4.0);
+    let mut solver_list: Vec<(&str, &SolverStats, &DiscError, f64)> =
+        vec![("1-D", &stats_1d, &e_1d, k_1d)];
     if let Some(s) = &stats_sph {
-        solver_list.push(("SPH", s, &e_sph));
+        solver_list.push(("SPH", s, &e_sph, 4.0));
     }
-    for (sname, s, e) in solver_list {
+    for (sname, s, e, k_se) in solver_list {
         let mut worst = (0.0f64, String::new());
         for (i, &t) in s.t.iter().enumerate() {
             let nominal = times_1d[i];
@@ -342,7 +371,7 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
             for q in 0..nq {
                 let (m, se) = s.dev[i][q];
                 let r = s.reference[i][q];
-                let tol = tol_disc(e, q, r) + 4.0 * se;
+                let tol = tol_disc(e, q, r) + k_se * se;
                 out.checks.push(Check::abs(
                     format!("{} {sname} t={t:.3}: {}", set.tag, qname(q)),
                     r + m,
@@ -495,17 +524,22 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
         format!("{}_discretisation_bound", set.tag),
         vec![
             col("solver (0 = 1-D, 1 = SPH)", vec![0.0, 1.0]),
-            col("t_from [L/U]", vec![e_1d.t_from, e_sph.t_from]),
-            col("eps_u Newtonian [U]", vec![e_1d.u, e_sph.u]),
+            col("t_from [L/U]", vec![e_1d_meas.t_from, e_sph.t_from]),
+            col("eps_u Newtonian [U]", vec![e_1d_meas.u, e_sph.u]),
             col(
                 "eps_kappa Newtonian, all bins [U/L]",
-                vec![e_1d.kappa, e_sph.kappa],
+                vec![e_1d_meas.kappa, e_sph.kappa],
             ),
             col(
                 "eps_kappa Newtonian, probes [U/L]",
-                vec![e_1d.kappa_probe, e_sph.kappa_probe],
+                vec![e_1d_meas.kappa_probe, e_sph.kappa_probe],
             ),
-            col("eps_wall Newtonian [eta0 U/L]", vec![e_1d.wall, e_sph.wall]),
+            col("eps_wall Newtonian [eta0 U/L]", vec![e_1d_meas.wall, e_sph.wall]),
+            col("committed 1-D eps_u ceiling [U]", vec![e_1d.u, f64::NAN]),
+            col(
+                "committed 1-D eps_kappa(probe) ceiling [U/L]",
+                vec![e_1d.kappa_probe, f64::NAN],
+            ),
             col(
                 "eps_div SPH div(tau_p) [U] (included in eps_u)",
                 vec![0.0, e_div],
@@ -514,12 +548,44 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
     ));
 }
 
+/// Committed Newtonian start-up error bounds of the 1-D solver (η = 1, window t_from·{1 … 20}
+/// up to the set's t_end, probes of the set), the discretisation part of the 1-D tolerances
+/// (issue 10 item 2: never measured by the run under test). Measured once (2026-12-15): quick
+/// tier (12 cells, Re = 0.1) by `newtonian_error` itself — Couette t_from = 0.005: eps_u
+/// 3.313e-3, eps_kappa(probe) 1.288e-2; Couette 0.025: 4.594e-4, 1.506e-3; Poiseuille 0.025
+/// (t ≤ 3): 2.475e-4, 9.09e-4 — and full tier (20 cells) by an independent re-implementation
+/// of the same explicit scheme (Python, which reproduces the quick-tier eps_u and all-bin
+/// eps_kappa to 7 digits): Couette 0.005: 1.215e-3, 4.14e-3; Couette 0.025: 1.657e-4,
+/// 5.22e-4; Poiseuille 0.025 (t ≤ 5): 8.89e-5, 3.53e-4 (probe value ≤ 1.5× uncertain). The
+/// ceilings are ≈ 1.2× (quick, deterministic values) and ≈ 1.3–1.5× (full) those; each run
+/// checks its measured error against them, so a grown 1-D error fails instead of widening.
+fn committed_1d_bound(kind: &str, n: usize, re: f64, t_from: f64) -> DiscError {
+    let key = (kind, n, (re * 1e3).round() as i64, (t_from * 1e4).round() as i64);
+    let (u, kappa_probe) = match key {
+        ("couette", 12, 100, 50) => (4.0e-3, 1.55e-2),
+        ("couette", 12, 100, 250) => (5.5e-4, 1.8e-3),
+        ("poiseuille", 12, 100, 250) => (3.0e-4, 1.1e-3),
+        ("couette", 20, 100, 50) => (1.6e-3, 6.0e-3),
+        ("couette", 20, 100, 250) => (2.2e-4, 8.0e-4),
+        ("poiseuille", 20, 100, 250) => (1.2e-4, 5.5e-4),
+        _ => panic!(
+            "no committed 1-D Newtonian error bound for {kind}, {n} cells, Re = {re}, t_from = {t_from}: measure it once (common::newtonian_error) and add it to committed_1d_bound"
+        ),
+    };
+    DiscError {
+        u,
+        kappa_probe,
+        t_from,
+        ..Default::default()
+    }
+}
+
 fn settings(tier: Tier, kind: &str) -> Settings {
     match (tier, kind) {
         (Tier::Quick, "couette") => Settings {
             n: 12,
             fields: 250,
-            seeds_1d: 16,
+            seeds_1d: 24,
             seeds_sph: 4,
             dt_q: 1.75e-3,
             t_end_1d: 5.0,
@@ -528,7 +594,7 @@ fn settings(tier: Tier, kind: &str) -> Settings {
         (Tier::Quick, _) => Settings {
             n: 12,
             fields: 250,
-            seeds_1d: 24,
+            seeds_1d: 40,
             seeds_sph: 4,
             dt_q: 1.75e-3,
             t_end_1d: 3.0,
@@ -537,7 +603,7 @@ fn settings(tier: Tier, kind: &str) -> Settings {
         (Tier::Full, "couette") => Settings {
             n: 20,
             fields: 1000,
-            seeds_1d: 16,
+            seeds_1d: 24,
             seeds_sph: 4,
             dt_q: 1e-3,
             t_end_1d: 5.0,
@@ -546,7 +612,7 @@ fn settings(tier: Tier, kind: &str) -> Settings {
         (Tier::Full, _) => Settings {
             n: 20,
             fields: 1000,
-            seeds_1d: 24,
+            seeds_1d: 40,
             seeds_sph: 4,
             dt_q: 1e-3,
             t_end_1d: 5.0,
