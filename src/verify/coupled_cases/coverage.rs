@@ -219,7 +219,15 @@ pub fn poiseuille_velocity(tier: Tier) -> CaseOutcome {
             spread.mean, spread.se
         ));
         rows.push(vec![
-            t, uref, spread.mean, spread.se, sd, rms_c, c_closed, rms_o, c_open,
+            t,
+            uref,
+            spread.mean,
+            spread.se,
+            sd,
+            rms_c,
+            c_closed,
+            rms_o,
+            c_open,
         ]);
     }
     out.tables.push(table(
@@ -227,12 +235,21 @@ pub fn poiseuille_velocity(tier: Tier) -> CaseOutcome {
         vec![
             col("t [L/U]", rows.iter().map(|r| r[0]).collect()),
             col("u_c_waters_king [U]", rows.iter().map(|r| r[1]).collect()),
-            col("u_c_mean_over_seeds [U]", rows.iter().map(|r| r[2]).collect()),
+            col(
+                "u_c_mean_over_seeds [U]",
+                rows.iter().map(|r| r[2]).collect(),
+            ),
             col("u_c_mean_se [U]", rows.iter().map(|r| r[3]).collect()),
             col("u_c_sd_over_seeds [U]", rows.iter().map(|r| r[4]).collect()),
-            col("rms_se_closed_loop [U]", rows.iter().map(|r| r[5]).collect()),
+            col(
+                "rms_se_closed_loop [U]",
+                rows.iter().map(|r| r[5]).collect(),
+            ),
             col("coverage_closed_loop", rows.iter().map(|r| r[6]).collect()),
-            col("rms_se_conditional [U]", rows.iter().map(|r| r[7]).collect()),
+            col(
+                "rms_se_conditional [U]",
+                rows.iter().map(|r| r[7]).collect(),
+            ),
             col("coverage_conditional", rows.iter().map(|r| r[8]).collect()),
         ],
     ));

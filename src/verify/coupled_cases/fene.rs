@@ -284,6 +284,16 @@ fn homogeneous_fields(state: &HomogeneousState, sc: &HomogeneousScene) -> Vec<[f
         .collect()
 }
 
+/// Committed bound of the local-rate deviation |Wi·κ_xy − Wi| in the core cells at T/2 and T
+/// (shared-noise stress fluctuations). Measured once (2026-12-15, quick tier, N_f = 250, four
+/// models, both cells): ≤ 4.4e-4 (FENE b = 10 M = 2 at T/2), typically 1e-4.
+const RATE_DEV_MAX: f64 = 6e-4;
+/// Committed ceilings (τ_xy, N1 in nkT) of the paired core-cell difference at T/2, the
+/// start-up memory that decays by exp(−(T/2)/λ₁) until T. Measured once (2026-12-15, quick
+/// tier, four models, both cells): max |d_τ| = 8.3e-5 (± 2.0e-4), max |d_N1| = 7.3e-4
+/// (± 7.4e-4): not resolved from zero; ceilings ≈ 2× the largest.
+const HALF_TIME_DIFF_MAX: (f64, f64) = (2e-4, 1.5e-3);
+
 /// The 1-D solver's stress in the core of steady Couette flow against the homogeneous-shear
 /// driver at the local rate Wi·γ̇ (γ̇ = 1).
 pub fn core_vs_homogeneous(tier: Tier) -> CaseOutcome {
@@ -373,6 +383,9 @@ pub fn core_vs_homogeneous(tier: Tier) -> CaseOutcome {
             wi / (2.0 * s * s)
         };
         // rec: [half-time cell a, half-time cell b, end cell a, end cell b]
+        // The allowances are committed (issue 10 item 2): the start-up memory uses the
+        // committed ceiling of |d(T/2)| (re-measured below and checked against it), the rate
+        // term the committed bound RATE_DEV_MAX that the local-Wi check enforces.
         // Rate allowance: the shared-noise stress fluctuations leave the local rate Wi·κ_xy off
         // Wi by |δ| ~ 1e-6; linear response bounds the stress change by |δ|·Σλₖ/λ_H (τ_xy)
         // and |δ|·4 Wi Σ(λₖ/λ_H)² (N1) (Hookean bounds; FENE shear-thins), ×2.
@@ -382,8 +395,42 @@ pub fn core_vs_homogeneous(tier: Tier) -> CaseOutcome {
         for c in 0..2 {
             let half = &rec[c];
             let end = &rec[2 + c];
-            let delta = (end[9] - wi).abs().max((half[9] - wi).abs());
-            let allowance = half[4].abs() * (-(end[0] - half[0]) / lam1).exp() + 2.0 * delta * s1;
+            let delta = RATE_DEV_MAX;
+            let (d_half_t, d_half_n) = HALF_TIME_DIFF_MAX;
+            let memory = (-(end[0] - half[0]) / lam1).exp();
+            let allowance = d_half_t * memory + 2.0 * delta * s1;
+            out.checks.push(Check::abs(
+                format!(
+                    "{} cell y={:.3} t={:.1}: paired tau_xy difference at T/2 within its committed ceiling [nkT]",
+                    m.label(),
+                    half[1],
+                    half[0]
+                ),
+                half[4],
+                0.0,
+                d_half_t + 4.0 * half[5],
+            ));
+            out.checks.push(Check::abs(
+                format!(
+                    "{} cell y={:.3} t={:.1}: paired N1 difference at T/2 within its committed ceiling [nkT]",
+                    m.label(),
+                    half[1],
+                    half[0]
+                ),
+                half[7],
+                0.0,
+                d_half_n + 4.0 * half[8],
+            ));
+            heads.push(format!(
+                "{} y={:.3}: d(T/2) tau {:+.2e} ± {:.1e}, N1 {:+.2e} ± {:.1e}; |Wi_local - Wi| {:.1e}",
+                m.label(),
+                half[1],
+                half[4],
+                half[5],
+                half[7],
+                half[8],
+                (end[9] - wi).abs().max((half[9] - wi).abs())
+            ));
             let tol = 4.0 * end[5] + allowance;
             out.checks.push(Check::abs(
                 format!(
@@ -396,8 +443,7 @@ pub fn core_vs_homogeneous(tier: Tier) -> CaseOutcome {
                 0.0,
                 tol,
             ));
-            let allowance_n1 =
-                half[7].abs() * (-(end[0] - half[0]) / lam1).exp() + 2.0 * delta * 4.0 * wi * s2;
+            let allowance_n1 = d_half_n * memory + 2.0 * delta * 4.0 * wi * s2;
             out.checks.push(Check::abs(
                 format!(
                     "{} cell y={:.3}: N1/G_p (1-D) - N1 (homogeneous) [nkT]",
@@ -409,10 +455,18 @@ pub fn core_vs_homogeneous(tier: Tier) -> CaseOutcome {
                 4.0 * end[8] + allowance_n1,
             ));
             out.checks.push(Check::abs(
-                format!("{} cell y={:.3}: local Wi = Wi kappa_xy", m.label(), end[1]),
-                end[9],
+                format!(
+                    "{} cell y={:.3}: local Wi = Wi kappa_xy (worse of T/2 and T)",
+                    m.label(),
+                    end[1]
+                ),
+                if (end[9] - wi).abs() >= (half[9] - wi).abs() {
+                    end[9]
+                } else {
+                    half[9]
+                },
                 wi,
-                1e-3,
+                RATE_DEV_MAX,
             ));
             heads.push(format!(
                 "{} y={:.3}: tau/G_p {:.4} vs homogeneous {:.4} (paired diff {:+.1e} ± {:.1e}; unpaired SE {:.1e})",

@@ -242,13 +242,19 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
     );
     let e_1d = committed_1d_bound(set.kind, st.n, set.re, t_from);
     out.checks.push(Check::at_most(
-        format!("{} 1-D Newtonian eps_u (measured) within its committed ceiling", set.tag),
+        format!(
+            "{} 1-D Newtonian eps_u (measured) within its committed ceiling",
+            set.tag
+        ),
         e_1d_meas.u,
         e_1d.u,
         0.0,
     ));
     out.checks.push(Check::at_most(
-        format!("{} 1-D Newtonian eps_kappa at the probes (measured) within its committed ceiling", set.tag),
+        format!(
+            "{} 1-D Newtonian eps_kappa at the probes (measured) within its committed ceiling",
+            set.tag
+        ),
         e_1d_meas.kappa_probe,
         e_1d.kappa_probe,
         0.0,
@@ -282,7 +288,12 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
                     // Never below the per-field SE of the seed mean (τ; u has none).
                     let floor = if q == nq - 1 {
                         let r = runs_1d.len() as f64;
-                        runs_1d.iter().map(|run| run[i].tau_se.powi(2)).sum::<f64>().sqrt() / r
+                        runs_1d
+                            .iter()
+                            .map(|run| run[i].tau_se.powi(2))
+                            .sum::<f64>()
+                            .sqrt()
+                            / r
                     } else {
                         0.0
                     };
@@ -534,7 +545,10 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
                 "eps_kappa Newtonian, probes [U/L]",
                 vec![e_1d_meas.kappa_probe, e_sph.kappa_probe],
             ),
-            col("eps_wall Newtonian [eta0 U/L]", vec![e_1d_meas.wall, e_sph.wall]),
+            col(
+                "eps_wall Newtonian [eta0 U/L]",
+                vec![e_1d_meas.wall, e_sph.wall],
+            ),
             col("committed 1-D eps_u ceiling [U]", vec![e_1d.u, f64::NAN]),
             col(
                 "committed 1-D eps_kappa(probe) ceiling [U/L]",
@@ -560,7 +574,12 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
 /// ceilings are ≈ 1.2× (quick, deterministic values) and ≈ 1.3–1.5× (full) those; each run
 /// checks its measured error against them, so a grown 1-D error fails instead of widening.
 fn committed_1d_bound(kind: &str, n: usize, re: f64, t_from: f64) -> DiscError {
-    let key = (kind, n, (re * 1e3).round() as i64, (t_from * 1e4).round() as i64);
+    let key = (
+        kind,
+        n,
+        (re * 1e3).round() as i64,
+        (t_from * 1e4).round() as i64,
+    );
     let (u, kappa_probe) = match key {
         ("couette", 12, 100, 50) => (4.0e-3, 1.55e-2),
         ("couette", 12, 100, 250) => (5.5e-4, 1.8e-3),

@@ -43,6 +43,31 @@ fn recursion_constants(scheme: Scheme, t: f64, comp: (usize, usize), h: f64) -> 
     ((4.0 * e1 - e2) / (2.0 * h), (e2 - 2.0 * e1) / (2.0 * h * h))
 }
 
+/// Committed ceilings C of the FENE b = 10 Richardson differences |D(Δt)| = |E[X_Δt − X_Δt/2]|
+/// ≤ C Δt^p (p the theory order) at t = 1, Wi = 1, per scheme, M and component (QxQx, QyQy,
+/// QxQy, τ_xy, N1). Measured once (2026-12-15, full tier: 4e4–2e5 fields, six levels):
+/// C_meas = max over Δt of (|D| + 2 SE)/Δt^p; committed 1.5 × C_meas.
+fn fene_error_ceiling(scheme: Scheme, beads: usize, comp: usize) -> f64 {
+    const EM: [[f64; 5]; 2] = [
+        [0.15, 0.081, 0.074, 0.086, 0.26],
+        [0.60, 0.41, 0.26, 1.6, 2.1],
+    ];
+    const SI: [[f64; 5]; 2] = [
+        [0.137, 0.080, 0.042, 0.24, 0.23],
+        [0.55, 0.37, 0.145, 1.08, 0.98],
+    ];
+    const TR: [[f64; 5]; 2] = [
+        [0.065, 0.045, 0.049, 0.22, 0.16],
+        [0.17, 0.12, 0.134, 0.46, 0.54],
+    ];
+    let m = usize::from(beads != 2);
+    match scheme {
+        Scheme::Euler => EM[m][comp],
+        Scheme::SemiImplicit => SI[m][comp],
+        Scheme::Trapezoidal => TR[m][comp],
+    }
+}
+
 /// Weak order of EM, Somasi SI and trapezoidal schemes, Hookean and FENE b = 10, M = 2 and 5.
 #[allow(clippy::approx_constant, clippy::needless_range_loop)]
 pub fn weak_order(tier: Tier) -> CaseOutcome {
@@ -250,8 +275,12 @@ pub fn weak_order(tier: Tier) -> CaseOutcome {
                     let slope_stat_se = {
                         let lx: Vec<f64> = s.dts.iter().map(|d| d.ln()).collect();
                         let ly: Vec<f64> = s.err.iter().map(|e| e.abs().ln()).collect();
-                        let sy: Vec<f64> =
-                            s.err.iter().zip(&s.se).map(|(e, se)| se / e.abs()).collect();
+                        let sy: Vec<f64> = s
+                            .err
+                            .iter()
+                            .zip(&s.se)
+                            .map(|(e, se)| se / e.abs())
+                            .collect();
                         weighted_linear_fit(&lx, &ly, &sy).slope_se
                     };
                     let order_tol = ORDER_TOL + 3.0 * slope_stat_se;
@@ -282,18 +311,24 @@ pub fn weak_order(tier: Tier) -> CaseOutcome {
                             ref_order,
                             order_tol,
                         ));
-                    } else {
-                        // Not resolved above noise at every Δt: the errors must stay inside the
-                        // envelope of order theory − 0.3 anchored at the largest step, plus 4 SE.
-                        let p = theory - ORDER_TOL;
-                        let a0 = s.err[0].abs() + 4.0 * s.se[0];
-                        for i in 1..s.dts.len() {
-                            let env = a0 * (s.dts[i] / s.dts[0]).powf(p) + 4.0 * s.se[i];
+                    }
+                    // Not resolved above noise at every Δt: no order check (the former
+                    // envelope was anchored at this run's own largest-step error).
+                    // Hookean components are checked at every Δt against the exact discrete
+                    // error above; FENE components against a committed error-constant ceiling
+                    // |D(Δt)| ≤ C Δt^theory + 4 SE (fixed threshold: fails if the bias grows).
+                    if s.exact.is_none() {
+                        let comp_i = comps.iter().position(|c| c.1 == s.name).unwrap_or(0);
+                        let c = fene_error_ceiling(scheme, beads, comp_i);
+                        for i in 0..s.dts.len() {
                             out.checks.push(Check::at_most(
-                                format!("{lab}: |e| at dt={} within order-{p} envelope", s.dts[i]),
+                                format!(
+                                    "{lab}: |D| at dt={} within committed ceiling {c} dt^{theory}",
+                                    s.dts[i]
+                                ),
                                 s.err[i].abs(),
-                                env,
-                                0.0,
+                                c * s.dts[i].powf(theory),
+                                4.0 * s.se[i],
                             ));
                         }
                     }
