@@ -49,7 +49,7 @@ pub fn cases() -> Vec<Case> {
             name: "polymer_weak_order",
             requirement: "The weak order in dt of the error of <QQ> (and tau_p) at t = 1 in start-up shear (Wi = 1) shall be 1 for Euler-Maruyama and the Somasi semi-implicit scheme and 2 for the trapezoidal scheme, for Hookean and FENE (b = 10) chains with M = 2 and 5.",
             reference: "Theory (METHOD.md §3.3, §7.7). Hookean: error against the exact Rouse solution (analytic::rouse), measured as coupled differences to the finest level plus that level's exact discrete error; the exact discrete recursion is itself checked against METHOD.md §7.7's EM constants. FENE: Richardson-type successive differences D(dt) = E[X_dt - X_dt/2] = c(1 - 2^-p) dt^p, which need no reference.",
-            tolerance: "Fitted log-log slope over 4 step sizes (dt0/1..dt0/8; full tier 5; dt0 = 0.2, Euler-FENE 0.02, trapezoidal-FENE 0.25): <QxQx> (resolved at > 2 SE) and every other component resolved at > 2 SE at every dt: fitted order within +-(0.3 + 3 sigma_slope) (two-sided; sigma_slope the slope's statistical SE propagated from the errors' SEs) of the reference order, which is the slope of the exact discrete-scheme error over the same dt (Hookean; it exceeds theory where the leading constant vanishes, e.g. EM C_xy ~ 2.3, METHOD.md §7.7) or the theory order (FENE); unresolved components inside the order-(theory - 0.3) envelope plus 4 SE; Hookean errors equal the exact discrete error within 4 SE; components that the scheme reproduces exactly (trapezoidal Hookean <QyQy>) within 4 SE of 0.",
+            tolerance: "Fitted log-log slope over 4 step sizes (dt0/1..dt0/8; full tier 5; dt0 = 0.2, Euler-FENE 0.02, trapezoidal-FENE 0.25): <QxQx> (resolved at > 2 SE) and every other component resolved at > 2 SE at every dt: fitted order within +-(0.3 + 3 sigma_slope) (two-sided; sigma_slope the slope's statistical SE propagated from the errors' SEs) of the reference order, which is the slope of the exact discrete-scheme error over the same dt (Hookean; it exceeds theory where the leading constant vanishes, e.g. EM C_xy ~ 2.3, METHOD.md §7.7) or the theory order (FENE); Hookean errors equal the exact discrete error within 4 SE at every dt; FENE Richardson differences |D(dt)| <= C dt^theory + 4 SE with committed error constants C (1.5x the full-tier measurement of 2026-12-15, per scheme, M and component), for every component, resolved or not; components that the scheme reproduces exactly (trapezoidal Hookean <QyQy>) within 4 SE of 0.",
             run: convergence::weak_order,
         },
         Case {
@@ -91,7 +91,7 @@ pub fn cases() -> Vec<Case> {
             name: "polymer_dt_range",
             requirement: "The semi-implicit scheme shall run without error for dt from 1e-5 to 0.5 lambda_H (Hookean M = 4, FENE b = 10 M = 4 at Wi = 1, FENE b = 50 dumbbell at Wi = 10), with finite stress and |Q| < sqrt(b).",
             reference: "Robustness requirement (no reference value).",
-            tolerance: "Exact: no error, finite stress, max |Q|/sqrt(b) < 1.",
+            tolerance: "Exact: no error, finite stress; two-sided: every accepted step solves its fixed-point equation (METHOD.md §3.1) to a relative residual <= 1e-8 (measured <= 4.1e-10, 2026-12-15; replaces the by-construction max |Q|/sqrt(b) < 1, now only reported).",
             run: extremes::dt_range,
         },
         Case {

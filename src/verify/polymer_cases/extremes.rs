@@ -63,8 +63,16 @@ fn fixed_point_residual(
             let v0 = [x0[i], y0[i], z0[i]];
             let v1 = [x1[i], y1[i], z1[i]];
             let fi = force(x1, y1, z1, i);
-            let fm = if i > 0 { force(x1, y1, z1, i - 1) } else { [0.0; 3] };
-            let fp = if i + 1 < ns { force(x1, y1, z1, i + 1) } else { [0.0; 3] };
+            let fm = if i > 0 {
+                force(x1, y1, z1, i - 1)
+            } else {
+                [0.0; 3]
+            };
+            let fp = if i + 1 < ns {
+                force(x1, y1, z1, i + 1)
+            } else {
+                [0.0; 3]
+            };
             for c in 0..3 {
                 let kq: f64 = (0..3).map(|j| k[c][j] * (v0[j] + v1[j])).sum();
                 let af = 2.0 * fi[c] - fm[c] - fp[c];
@@ -553,6 +561,12 @@ pub fn limits(tier: Tier) -> CaseOutcome {
 }
 
 /// Δt from 1e-5 to 0.5 λ_H runs without error with the semi-implicit scheme.
+/// Ceiling of the relative fixed-point residual over the Δt range (corrector tolerance 1e-10
+/// on the sweep increment). Measured once (2026-12-15, quick tier, 2 threads): max 4.1e-10
+/// (Hookean M = 4), 3.4e-10 (FENE b = 10 M = 4), 8.6e-15 (FENE b = 50 dumbbell); ceiling ≈ 25×
+/// the largest. A clamped or wrong root leaves a residual ≥ 1e-3.
+const DT_RANGE_RESIDUAL_TOL: f64 = 1e-8;
+
 pub fn dt_range(tier: Tier) -> CaseOutcome {
     let nf = match tier {
         Tier::Quick => 500,
@@ -567,6 +581,8 @@ pub fn dt_range(tier: Tier) -> CaseOutcome {
         (Spring::Fene { b: 50.0 }, 2, 10.0),
     ] {
         let mut sweeps = Vec::new();
+        let mut worst_res = 0.0f64;
+        let mut max_ratio_all = 0.0f64;
         for &dt in &dts {
             let steps = 50u64;
             let mut spec = SceneSpec::shear(wi, spring, beads, nf, Scheme::SemiImplicit);
@@ -579,7 +595,14 @@ pub fn dt_range(tier: Tier) -> CaseOutcome {
             let mut st = HomogeneousState::new(&sc);
             let mut err = None;
             let mut worst = 0.0f64;
+            let kappa = sc.flow.kappa(sc.rate);
+            let mut res_dt = 0.0f64;
             while st.step < sc.steps {
+                let q0 = (
+                    st.fields.qx.clone(),
+                    st.fields.qy.clone(),
+                    st.fields.qz.clone(),
+                );
                 if let Err(e) = st.advance(&sc, &integ) {
                     err = Some(e.to_string());
                     break;
@@ -587,6 +610,15 @@ pub fn dt_range(tier: Tier) -> CaseOutcome {
                 if let Spring::Fene { b } = spring {
                     worst = worst.max(max_ratio(&st.fields, b));
                 }
+                res_dt = res_dt.max(fixed_point_residual(
+                    &spring,
+                    beads - 1,
+                    &kappa,
+                    sc.dt,
+                    (&q0.0, &q0.1, &q0.2),
+                    &st.fields,
+                    &st.noise,
+                ));
             }
             let lab = format!("{} M={beads} Wi={wi} dt={dt:e}", spring_label(&spring));
             out.checks.push(ran_ok(
@@ -602,18 +634,22 @@ pub fn dt_range(tier: Tier) -> CaseOutcome {
                 1.0,
                 0.0,
             ));
+            // Two-sided in place of the by-construction |Q| < √b: every accepted step solves
+            // its fixed-point equation.
+            out.checks.push(Check::abs(
+                format!("{lab}: max relative fixed-point residual"),
+                res_dt,
+                0.0,
+                DT_RANGE_RESIDUAL_TOL,
+            ));
+            worst_res = worst_res.max(res_dt);
             if spring.max_extension().is_some() {
-                out.checks.push(Check::at_most(
-                    format!("{lab}: max |Q|/sqrt(b)"),
-                    worst,
-                    1.0,
-                    0.0,
-                ));
+                max_ratio_all = max_ratio_all.max(worst);
             }
             sweeps.push(st.sweeps.mean());
         }
         heads.push(format!(
-            "{} M={beads} Wi={wi}: mean sweeps {}",
+            "{} M={beads} Wi={wi}: max residual {worst_res:.1e}, max |Q|/sqrt(b) {max_ratio_all:.4}, mean sweeps {}",
             spring_label(&spring),
             sweeps
                 .iter()

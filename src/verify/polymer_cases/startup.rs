@@ -309,7 +309,9 @@ pub fn fene(tier: Tier) -> CaseOutcome {
             0.0,
         ));
         out.checks.push(Check::at_most(
-            format!("Wi={wi}: max_t (|2D| - 4 SE) of the N1 dt bias within its committed ceiling [nkT]"),
+            format!(
+                "Wi={wi}: max_t (|2D| - 4 SE) of the N1 dt bias within its committed ceiling [nkT]"
+            ),
             grown_n,
             ceil_n,
             0.0,
