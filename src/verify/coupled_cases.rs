@@ -8,8 +8,10 @@
 
 mod bcf;
 mod common;
+mod coverage;
 mod fene;
 mod molecular;
+mod newtonian;
 mod startup;
 mod steady;
 mod steady_state;
@@ -24,14 +26,14 @@ pub fn cases() -> Vec<Case> {
             name: "coupled_hookean_couette",
             requirement: "Start-up plane Couette flow of Hookean dumbbells shall reproduce the Oldroyd-B series: u at y = 0.25, 0.5, 0.75 and tau_p,xy at y = 0.5 over 0 < t <= 5 at (Re, Wi, beta) = (0.1, 1, 0.1) and (0.1, 1, 0.5), with the velocity overshoot max_t u(0.5, t) - 0.5 positive and equal to the series' overshoot, for both the 1-D channel solver and SPH.",
             reference: "OldroydCouette::single_mode(re, wi, beta) (METHOD.md §7.4; exact per-mode matrix exponentials, 600 terms, checked against an independent FD solution to 1e-6).",
-            tolerance: "2 x (the solver's Newtonian start-up error at the same resolution and Re, measured against analytic::newtonian from t = beta*0.05 on: eps_u*max(1, |u|) for u, (1-beta)*eps_kappa (at the probe) for tau_p; for SPH eps_u also includes the measured velocity error of its div(tau_p) operator on the steady stress shape) + 4 SE, SE over independent replicas (16 seeds 1-D; SPH: 4 seeds with the 1-D runs of the same seeds as a control variate). Quick tier: 12 across, N_f = 250, substeps 20; SPH t <= 1. A wrong G_p (x2) moves tau_p(0.5, t = 5) by ~0.9 and the overshoot by ~0.05, a wrong sign of div tau_p removes the overshoot, a halved noise amplitude lowers steady tau_p to ~0.25: all >> the tolerance (<= ~0.17 for tau_p at t = 5, dominated by 4 SE; <= ~0.03 for u).",
+            tolerance: "2 x (the solver's Newtonian start-up error at the same resolution and Re against analytic::newtonian from t = beta*0.05 on: eps_u*max(1, |u|) for u, (1-beta)*eps_kappa (at the probe) for tau_p; 1-D: committed ceilings (startup::committed_1d_bound, measured once 2026-12-15, each run re-measures and must stay below them); SPH: measured, and eps_u also includes the measured velocity error of its div(tau_p) operator on the steady stress shape) + k SE, SE over independent replicas (1-D: 24 seeds, k = Student-t quantile at 23 dof with the 4-sigma tail probability, SE never below the per-field SE of the seed mean for tau_p; SPH: 4 seeds with the 1-D runs of the same seeds as a control variate, k = 4). Quick tier: 12 across, N_f = 250, substeps 20; SPH t <= 1. A wrong G_p (x2) moves tau_p(0.5, t = 5) by ~0.9 and the overshoot by ~0.05, a wrong sign of div tau_p removes the overshoot, a halved noise amplitude lowers steady tau_p to ~0.25: all >> the tolerance (<= ~0.17 for tau_p at t = 5, dominated by 4 SE; <= ~0.03 for u).",
             run: startup::hookean_couette,
         },
         Case {
             name: "coupled_hookean_poiseuille",
             requirement: "Start-up plane Poiseuille flow of Hookean dumbbells shall reproduce the Waters-King centreline velocity u(0.5, t) (and tau_p,xy at y = 0.25) at (Re, Wi, beta) = (0.1, 1, 0.5) (E = 40), for the 1-D solver and SPH, including the centreline overshoot.",
             reference: "analytic::waters_king::WatersKing::new(re, wi, beta) (METHOD.md §7.5, S5; checked against an FD solution to 1e-5), itself checked here against METHOD.md's E = 1 table.",
-            tolerance: "As coupled_hookean_couette, with the Newtonian Poiseuille error as the discretisation bound. The centreline velocity of a single BCF run has a large statistical error in Poiseuille (the sampled <Qy Qy> acts as a random polymer viscosity; sd ~ (1-beta) sqrt(2/N_f)), hence 24 replicas; the tolerance stays < 0.1 while a wrong G_p (x2) changes steady u_c by ~0.3-0.5 and a halved noise amplitude by > 0.3.",
+            tolerance: "As coupled_hookean_couette, with the Newtonian Poiseuille error as the discretisation bound. The centreline velocity of a single BCF run has a large statistical error in Poiseuille (the sampled <Qy Qy> acts as a random polymer viscosity; sd ~ (1-beta) sqrt(2/N_f)), hence 40 1-D replicas (k = t quantile at 39 dof); the tolerance stays < 0.1 while a wrong G_p (x2) changes steady u_c by ~0.3-0.5 and a halved noise amplitude by > 0.3.",
             run: startup::hookean_poiseuille,
         },
         Case {
@@ -52,7 +54,7 @@ pub fn cases() -> Vec<Case> {
             name: "coupled_fene_core_vs_homogeneous",
             requirement: "In steady start-up Couette flow (Re, Wi, beta) = (0.1, 1, 0.1), the 1-D solver's polymer stress in the core cells shall equal the homogeneous-shear driver's at the local rate Wi*du/dy = Wi (lambda_H units): tau_p,xy/G_p and N1/G_p against the homogeneous tau_xy and N1 in n k T, for the four FENE models.",
             reference: "scene::homogeneous (HomogeneousState of a parsed homogeneous scene: shear at rate Wi, dt = substeps*dt_flow/Wi, same model, N_f and seed), verified separately against Fokker-Planck data (polymer_fene_startup).",
-            tolerance: "4 SE of the per-field paired difference (same seed and polymer step: identical initial fields and Wiener tables, so only the start-up kappa history differs) + a derived bound on the remaining start-up memory, |d(T/2)| exp(-(T/2)/lambda_1) with lambda_1 the Hookean longest relaxation time (FENE chains relax faster). The local rate must be Wi to 1e-3 (shared-noise stress fluctuations leave it off by ~1e-4 at N_f = 250; its linear-response effect, x2, is added to the tolerance). A wrong kappa scaling (Wi factor), dt_hat or G_p gives an O(1) relative difference.",
+            tolerance: "4 SE of the per-field paired difference (same seed and polymer step: identical initial fields and Wiener tables, so only the start-up kappa history differs) + committed allowances (issue 10 item 2, measured once 2026-12-15, quick tier): start-up memory D_half exp(-(T/2)/lambda_1) with D_half = 2e-4 (tau_xy) / 1.5e-3 (N1) nkT, 2x the largest measured |d(T/2)| (8.3e-5 / 7.3e-4, not resolved from 0), re-measured and checked (|d(T/2)| <= D_half + 4 SE); local-rate term 2 delta sum(lambda_k/lambda_H) (tau_xy) and 2 delta 4 Wi sum(lambda_k/lambda_H)^2 (N1) with the committed delta = 6e-4 >= the measured max |Wi kappa_xy - Wi| = 4.4e-4, enforced by its own check. A wrong kappa scaling (Wi factor), dt_hat or G_p gives an O(1) relative difference.",
             run: fene::core_vs_homogeneous,
         },
         Case {
@@ -78,10 +80,24 @@ pub fn cases() -> Vec<Case> {
         },
         Case {
             name: "coupled_molecular_information",
-            requirement: "Channel runs with [observables] molecular = true shall produce stretch, orientation angle and thickness for M = 2, 3, 5, 10 (Hookean and FENE b = 10 chains, start-up Couette (0.1, 1, 0.1)) satisfying the known limits: Hookean thickness stays at sqrt(<Q^2>/3 (M^2-1)/(6M)), steady Hookean dumbbell tan 2 chi = 1/Wi_local, FENE stretch < 1 and |Q_i| < sqrt(b) always, FENE equilibrium stretch and thickness at t = 0, FENE thickness not above equilibrium and (M >= 3) stretch significantly above it in shear, and the angle decreasing with M.",
+            requirement: "Channel runs with [observables] molecular = true shall produce stretch, orientation angle and thickness for M = 2, 3, 5, 10 (Hookean and FENE b = 10 chains, start-up Couette (0.1, 1, 0.1)) equal, paired (same seed), to the homogeneous driver advanced along each replayed point's own local rate history (1-D centre and wall cells; SPH two particles), and satisfying the known limits: Hookean thickness stays at sqrt(<Q^2>/3 (M^2-1)/(6M)), steady Hookean dumbbell tan 2 chi = 1/Wi_local, FENE equilibrium stretch and thickness at t = 0, FENE thickness not above equilibrium and (M >= 3) stretch significantly above it in shear, and the angle decreasing with M.",
             reference: "METHOD.md §5 (Hookean <G_yy> has no flow term; steady dumbbell <QQ> = [[1+2Wi^2, Wi],[Wi, 1]]; equilibrium stretch sqrt(3/((M-1)(b+5)))).",
-            tolerance: "4 SE of each estimate (SEs of the observables module, delta method), + 2e-3 relative SI bias on the Hookean thickness, + 2x the remaining homogeneous start-up transient of the angle; stretch and |Q|/sqrt(b) strictly below 1. 4 SE is <= 20% of the thickness and <= 15% of the equilibrium stretch at the quick N_f = 200, so a factor-2 error in the gyration tensor (thickness x1.41) or the contour length (stretch x2), or an orientation computed from <QQ> without the flow (45 deg instead of 22.5 deg), fails.",
+            tolerance: "Paired replay: |coupled - homogeneous| <= 1e-9 (same initial fields, Wiener tables and step constants, so round-off only; measured 0, bitwise, 2026-12-15; a missing Wi factor in kappa or dt_hat, a stale kappa or observables of the wrong point differ by >= 1e-3); this replaces the by-construction checks stretch < 1 and |Q_i| < sqrt(b). Limits: 4 SE of each estimate (SEs of the observables module, delta method), + 2e-3 relative SI bias on the Hookean thickness, + 2x the remaining homogeneous start-up transient of the angle. 4 SE is <= 20% of the thickness and <= 15% of the equilibrium stretch at the quick N_f = 200, so a factor-2 error in the gyration tensor (thickness x1.41) or the contour length (stretch x2), or an orientation computed from <QQ> without the flow (45 deg instead of 22.5 deg), fails.",
             run: molecular::molecular,
+        },
+        Case {
+            name: "channel_newtonian_parser",
+            requirement: "Newtonian start-up Couette and Poiseuille flow (Re = 1, 20 across), written as scene text and run through the scene parser with solver = \"channel_1d\" and \"sph\", with no polymer (beta = 1) and with a Hookean polymer of vanishing G_p (beta = 0.999999, Wi = 1, N_f = 8), shall match the exact series at t = 0.05, 0.1, 0.2, 0.4, 1 and give the steady wall shear stress (Couette eta = 1; Poiseuille f/2 = 4) within committed ceilings that a 3 % viscosity error exceeds.",
+            reference: "analytic::newtonian (exact Fourier series, eta0 = 1; unit-tested against the PDE); steady wall stress by the force balance.",
+            tolerance: "Committed constants, measured once (2026-12-15, this setting, 2 threads) and set at 1.5-2x: max |u - series| over the sample times and profile points (1-D nodes, SPH row bins) <= 2.0e-3 (1-D Couette, measured 1.22e-3), 3.0e-4 (1-D Poiseuille, 1.57e-4), 2.0e-3 (SPH Couette, 1.17e-3), 5.0e-3 (SPH Poiseuille, 3.21e-3); steady wall stress error <= 2.0e-4 (1-D Couette, 1.04e-4), 3.0e-4 (1-D Poiseuille, 1.69e-4), 2.5e-3 (SPH Couette, 1.46e-3), 0.25 (SPH Poiseuille, 0.159: one-sided bin extrapolation). A 3 % viscosity error (eta_s mapping, Morris or 1-D viscous term) moves u at the same points by 7.1e-3 (Couette transient) / 2.9e-2 (Poiseuille) = 3.6x / 5.8-97x the ceilings (checked: signal >= 2 x ceiling) and the Couette steady wall stress by 0.03 = 12-150x its ceilings; a body force off by 3 % moves Poiseuille u by 0.03.",
+            run: newtonian::parser,
+        },
+        Case {
+            name: "coupled_poiseuille_se_coverage",
+            requirement: "The per-run standard error of the 1-D solver's start-up Poiseuille centreline velocity (Hookean dumbbells, (Re, Wi, beta) = (1, 0.5, 0.5), 16 cells, N_f = 64) shall be calibrated: over 100 seeds the fraction with |u_c - Waters-King| <= 2 SE lies in 0.90-0.99 at t = 0.5 and 1, and the spread over seeds equals the RMS per-run SE.",
+            reference: "analytic::waters_king::WatersKing::new(1, 0.5, 0.5).velocity(0.5, t) (METHOD.md §7.5); the per-run SE is the closed-loop (flow-variability-including) delta-method SE of coverage.rs, computed from the per-field stresses of the run itself.",
+            tolerance: "Coverage fraction in [0.90, 0.99] per time (binomial SD 0.021 around 0.954 for 100 seeds); sd over seeds / RMS per-run SE = 1 within 4/sqrt(2(R-1)) = 0.28; seed mean within 4 SE of Waters-King (covers the O(1/N_f) Jensen bias of the random polymer viscosity, measured +0.012/+0.022 = 1.6/1.7 SE at t = 0.5/1). Measured once (2026-12-15, 100 seeds, 2 threads): closed-loop SE coverage 0.92/0.91, sd/RMS SE 1.07/1.07; the conditional (fixed-flow-history) SE, the analogue of the profile *_se columns, gives coverage 0.94/0.94 but sd/RMS SE 0.98/0.79: it over-states the velocity SE by up to 27 % at t = 1 because the polymer stress responds to the shared velocity fluctuation like an added viscosity and damps it.",
+            run: coverage::poiseuille_velocity,
         },
         Case {
             name: "coupled_substeps_trade",

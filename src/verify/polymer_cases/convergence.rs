@@ -3,7 +3,7 @@
 use super::common::*;
 use crate::polymer::{ChainIntegrator, Scheme, Spring};
 use crate::scene::homogeneous::HomogeneousState;
-use crate::stats::{loglog_fit, MeanSe};
+use crate::stats::{loglog_fit, weighted_linear_fit, MeanSe};
 use crate::verify::{CaseOutcome, Check, Tier};
 
 /// Start-up shear rate and fixed time of the order study (λ_H units).
@@ -41,6 +41,31 @@ fn recursion_constants(scheme: Scheme, t: f64, comp: (usize, usize), h: f64) -> 
     };
     let (e1, e2) = (e(h), e(2.0 * h));
     ((4.0 * e1 - e2) / (2.0 * h), (e2 - 2.0 * e1) / (2.0 * h * h))
+}
+
+/// Committed ceilings C of the FENE b = 10 Richardson differences |D(Δt)| = |E[X_Δt − X_Δt/2]|
+/// ≤ C Δt^p (p the theory order) at t = 1, Wi = 1, per scheme, M and component (QxQx, QyQy,
+/// QxQy, τ_xy, N1). Measured once (2026-12-15, full tier: 4e4–2e5 fields, six levels):
+/// C_meas = max over Δt of (|D| + 2 SE)/Δt^p; committed 1.5 × C_meas.
+fn fene_error_ceiling(scheme: Scheme, beads: usize, comp: usize) -> f64 {
+    const EM: [[f64; 5]; 2] = [
+        [0.15, 0.081, 0.074, 0.086, 0.26],
+        [0.60, 0.41, 0.26, 1.6, 2.1],
+    ];
+    const SI: [[f64; 5]; 2] = [
+        [0.137, 0.080, 0.042, 0.24, 0.23],
+        [0.55, 0.37, 0.145, 1.08, 0.98],
+    ];
+    const TR: [[f64; 5]; 2] = [
+        [0.065, 0.045, 0.049, 0.22, 0.16],
+        [0.17, 0.12, 0.134, 0.46, 0.54],
+    ];
+    let m = usize::from(beads != 2);
+    match scheme {
+        Scheme::Euler => EM[m][comp],
+        Scheme::SemiImplicit => SI[m][comp],
+        Scheme::Trapezoidal => TR[m][comp],
+    }
 }
 
 /// Weak order of EM, Somasi SI and trapezoidal schemes, Hookean and FENE b = 10, M = 2 and 5.
@@ -233,6 +258,32 @@ pub fn weak_order(tier: Tier) -> CaseOutcome {
                         ));
                         continue;
                     }
+                    // Two-sided reference order: the slope of the exact discrete-scheme error
+                    // over the same step sizes (Hookean; it is > theory where the leading
+                    // constant vanishes, e.g. EM C_xy, METHOD.md §7.7), else the theory order.
+                    let ref_order = match &s.exact {
+                        Some(ex) => {
+                            loglog_fit(&s.dts, &ex.iter().map(|e| e.abs()).collect::<Vec<_>>())
+                                .slope
+                        }
+                        None => theory,
+                    };
+                    // Statistical SE of the fitted slope from the errors' own SEs (weighted fit
+                    // of ln|e| with σ = SE/|e|, not rescaled by the residuals): the two-sided
+                    // band is ±(0.3 + 3 σ_slope), so a precisely determined wrong order fails
+                    // and a noisy one is not judged on its noise.
+                    let slope_stat_se = {
+                        let lx: Vec<f64> = s.dts.iter().map(|d| d.ln()).collect();
+                        let ly: Vec<f64> = s.err.iter().map(|e| e.abs().ln()).collect();
+                        let sy: Vec<f64> = s
+                            .err
+                            .iter()
+                            .zip(&s.se)
+                            .map(|(e, se)| se / e.abs())
+                            .collect();
+                        weighted_linear_fit(&lx, &ly, &sy).slope_se
+                    };
+                    let order_tol = ORDER_TOL + 3.0 * slope_stat_se;
                     if s.name == "QxQx" {
                         out.checks.push(Check::at_least(
                             format!("{lab}: error resolved, min |e|/SE"),
@@ -245,32 +296,39 @@ pub fn weak_order(tier: Tier) -> CaseOutcome {
                             0.0,
                         ));
                         out.checks.push(Check::abs(
-                            format!("{lab}: fitted weak order"),
+                            format!("{lab}: fitted weak order (two-sided)"),
                             fit.slope,
-                            theory,
-                            ORDER_TOL,
+                            ref_order,
+                            order_tol,
                         ));
                     } else if resolved {
-                        // "At least theory − 0.3", tested as: the fit's 95 % CI reaches theory − 0.3
-                        // (the data are not significantly below it).
-                        out.checks.push(Check::at_least(
-                            format!("{lab}: fitted weak order, upper 95% CI bound"),
-                            hi,
-                            theory,
-                            ORDER_TOL,
+                        // Two-sided: the fitted order within ±0.3 of the reference order (was
+                        // one-sided "upper 95 % CI ≥ theory − 0.3", which a too-fast or noisy
+                        // slope always passed).
+                        out.checks.push(Check::abs(
+                            format!("{lab}: fitted weak order (two-sided)"),
+                            fit.slope,
+                            ref_order,
+                            order_tol,
                         ));
-                    } else {
-                        // Not resolved above noise at every Δt: the errors must stay inside the
-                        // envelope of order theory − 0.3 anchored at the largest step, plus 4 SE.
-                        let p = theory - ORDER_TOL;
-                        let a0 = s.err[0].abs() + 4.0 * s.se[0];
-                        for i in 1..s.dts.len() {
-                            let env = a0 * (s.dts[i] / s.dts[0]).powf(p) + 4.0 * s.se[i];
+                    }
+                    // Not resolved above noise at every Δt: no order check (the former
+                    // envelope was anchored at this run's own largest-step error).
+                    // Hookean components are checked at every Δt against the exact discrete
+                    // error above; FENE components against a committed error-constant ceiling
+                    // |D(Δt)| ≤ C Δt^theory + 4 SE (fixed threshold: fails if the bias grows).
+                    if s.exact.is_none() {
+                        let comp_i = comps.iter().position(|c| c.1 == s.name).unwrap_or(0);
+                        let c = fene_error_ceiling(scheme, beads, comp_i);
+                        for i in 0..s.dts.len() {
                             out.checks.push(Check::at_most(
-                                format!("{lab}: |e| at dt={} within order-{p} envelope", s.dts[i]),
+                                format!(
+                                    "{lab}: |D| at dt={} within committed ceiling {c} dt^{theory}",
+                                    s.dts[i]
+                                ),
                                 s.err[i].abs(),
-                                env,
-                                0.0,
+                                c * s.dts[i].powf(theory),
+                                4.0 * s.se[i],
                             ));
                         }
                     }
@@ -378,24 +436,39 @@ pub fn weak_order(tier: Tier) -> CaseOutcome {
     out
 }
 
-/// Table of METHOD.md §3.3: equilibrium ⟨Q²⟩ of a FENE chain (M = 4, b = 10), exact 2.000.
-const SOMASI_TABLE: [(f64, f64); 4] = [(0.2, 1.919), (0.1, 1.956), (0.05, 1.974), (0.025, 1.983)];
+/// Corrected table of METHOD.md §3.3 (independent BD, 2·10⁴ chains from exact equilibrium,
+/// 12 λ_H, each chain's ⟨Q²⟩ averaged over the last 6 λ_H, SE over chains 0.0026): equilibrium
+/// ⟨Q²⟩ per spring of a FENE chain (M = 4, b = 10) with the Somasi scheme; exact value 2.
+const SOMASI_TABLE: [(f64, f64); 4] = [
+    (0.2, 1.9276),
+    (0.1, 1.9608),
+    (0.05, 1.9819),
+    (0.025, 1.9904),
+];
+/// Standard error of every entry of [`SOMASI_TABLE`] (METHOD.md §3.3).
+const SOMASI_TABLE_SE: f64 = 0.0026;
+/// Trapezoidal column of METHOD.md §3.3 (from the earlier, time-correlated estimate; the
+/// table states a scatter of ±0.005, not an SE).
 const TRAP_TABLE: [(f64, f64); 3] = [(0.2, 2.002), (0.1, 2.000), (0.05, 1.995)];
+const TRAP_TABLE_SCATTER: f64 = 0.005;
+/// The reference protocol (METHOD.md §3.3): burn-in and averaging window (λ_H).
+const EQ_BURN: f64 = 6.0;
+const EQ_WINDOW: f64 = 6.0;
 
-/// Time-averaged equilibrium ⟨Q²⟩ per spring with a batch-means SE.
-fn equilibrium_q2(
-    scheme: Scheme,
-    dt: f64,
-    nf: usize,
-    burn: f64,
-    window: f64,
-    batches: usize,
-    seed: u64,
-) -> MeanSe {
+/// Time-averaged equilibrium ⟨Q²⟩ per spring, with the protocol of METHOD.md §3.3: each
+/// chain's ⟨Q²⟩ (mean over its springs) averaged over the steps in (burn, burn + window], then
+/// mean and SE over the N_f chains.
+///
+/// Why this SE is honest: with no flow the chains are independent (own initial sample, own
+/// noise stream), so the per-chain time averages are i.i.d. and their sample SE is a true SE
+/// whatever the autocorrelation time; the time average only lowers the variance. (A
+/// batch-means SE of the ensemble mean over time would need batches ≥ 5 λ₁ ≈ 17 λ_H, since
+/// λ₁ ≈ 3.4 λ_H for M = 4; the earlier 2 λ_H batches underestimated the SE.)
+fn equilibrium_q2(scheme: Scheme, dt: f64, nf: usize, seed: u64) -> MeanSe {
     let mut spec = SceneSpec::shear(1.0, Spring::Fene { b: 10.0 }, 4, nf, scheme);
     spec.flow = "none";
-    let n_burn = (burn / dt).round() as u64;
-    let n_win = ((window / dt).round() as u64 / batches as u64) * batches as u64;
+    let n_burn = (EQ_BURN / dt).round() as u64;
+    let n_win = (EQ_WINDOW / dt).round() as u64;
     spec.dt = dt;
     spec.t_end = (n_burn + n_win) as f64 * dt;
     spec.output_interval = spec.t_end;
@@ -403,23 +476,26 @@ fn equilibrium_q2(
     let sc = spec.scene();
     let integ = sc.polymer.integrator();
     let mut st = HomogeneousState::new(&sc);
-    let per_batch = n_win / batches as u64;
-    let mut means = Vec::new();
-    let mut acc = 0.0;
-    let mut cnt = 0u64;
+    let ns = st.fields.springs;
+    let mut acc = vec![0.0; nf];
     while st.step < n_burn + n_win {
         st.advance(&sc, &integ).expect("equilibrium run");
         if st.step > n_burn {
-            acc += stress_of(&sc.polymer.spring, &st.fields).q2;
-            cnt += 1;
-            if cnt == per_batch {
-                means.push(acc / cnt as f64);
-                acc = 0.0;
-                cnt = 0;
+            let (qx, qy, qz) = st.fields.point(0);
+            for (k, a) in acc.iter_mut().enumerate() {
+                let r = k * ns..(k + 1) * ns;
+                let q2: f64 = qx[r.clone()]
+                    .iter()
+                    .zip(&qy[r.clone()])
+                    .zip(&qz[r])
+                    .map(|((x, y), z)| x * x + y * y + z * z)
+                    .sum();
+                *a += q2 / ns as f64;
             }
         }
     }
-    MeanSe::from_samples(&means)
+    let per_chain: Vec<f64> = acc.iter().map(|a| a / n_win as f64).collect();
+    MeanSe::from_samples(&per_chain)
 }
 
 /// Equilibrium Δt bias of ⟨Q²⟩ for a FENE chain, M = 4, b = 10 (METHOD.md §3.3).
@@ -427,10 +503,9 @@ pub fn equilibrium_bias(tier: Tier) -> CaseOutcome {
     let mut out = CaseOutcome::default();
     type Rows<'a> = &'a [(f64, f64)];
     let (nf, som, trap): (usize, Rows, Rows) = match tier {
-        Tier::Quick => (4_000, &SOMASI_TABLE[..3], &TRAP_TABLE[..2]),
+        Tier::Quick => (12_000, &SOMASI_TABLE[..3], &TRAP_TABLE[..2]),
         Tier::Full => (20_000, &SOMASI_TABLE[..], &TRAP_TABLE[..]),
     };
-    let (burn, window, batches) = (8.0, 16.0, 8);
     let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 5];
     let mut heads = Vec::new();
     let mut bias_dt = Vec::new();
@@ -445,17 +520,21 @@ pub fn equilibrium_bias(tier: Tier) -> CaseOutcome {
                 scheme,
                 dt,
                 nf,
-                burn,
-                window,
-                batches,
                 5000 + i as u64 + if scheme == Scheme::Trapezoidal { 50 } else { 0 },
             );
             let lab = format!("{} dt={dt}", scheme_label(scheme));
+            // Somasi: the difference of two independent estimates of the same quantity (same
+            // protocol), within 3 combined SE. Trapezoidal: the table's ±0.005 scatter + 3 SE.
+            let tol = if scheme == Scheme::SemiImplicit {
+                3.0 * (m.se * m.se + SOMASI_TABLE_SE * SOMASI_TABLE_SE).sqrt()
+            } else {
+                TRAP_TABLE_SCATTER + 3.0 * m.se
+            };
             out.checks.push(Check::abs(
                 format!("{lab}: <Q^2> vs METHOD §3.3 table"),
                 m.mean,
                 tv,
-                0.005 + 3.0 * m.se,
+                tol,
             ));
             if scheme == Scheme::SemiImplicit {
                 // The backward-Euler spring bias is negative and resolved.
