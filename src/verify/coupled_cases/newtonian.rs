@@ -51,9 +51,10 @@ fn ceilings(solver: &str, kind: &str) -> (f64, f64) {
     }
 }
 // Measured 2026-12-15 (both variants identical to 3 digits): 1-D Couette u 1.22e-3, wall
-// 1.04e-4; 1-D Poiseuille u 1.57e-4, wall 1.69e-4; SPH Couette u 1.17e-3, wall 1.46e-3; SPH
-// Poiseuille u 3.21e-3, wall 0.159 (the frame's one-sided extrapolation of the bin velocities
-// to the wall, O(Δx) for a curved profile; the body force is checked by u there). 3 % viscosity
+// 1.04e-4; 1-D Poiseuille u 1.57e-4, wall 1.69e-4; SPH Couette u 9.10e-4, wall 1.34e-3; SPH
+// Poiseuille u 4.71e-4, wall 4.9e-6 (with the quadratic wall-velocity extension in the Morris
+// term; with Morris's per-pair linear extension they were 3.21e-3 and 0.159, the first rows
+// then running 2–4 % fast, which the SPH Poiseuille ceilings now exclude). 3 % viscosity
 // signal in u at the same points: Couette 7.1e-3, Poiseuille 2.9e-2; in the Couette steady wall
 // stress 0.03.
 const U_1D_COUETTE: f64 = 2.0e-3;
@@ -62,8 +63,8 @@ const U_1D_POISEUILLE: f64 = 3.0e-4;
 const WALL_1D_POISEUILLE: f64 = 3.0e-4;
 const U_SPH_COUETTE: f64 = 2.0e-3;
 const WALL_SPH_COUETTE: f64 = 2.5e-3;
-const U_SPH_POISEUILLE: f64 = 5.0e-3;
-const WALL_SPH_POISEUILLE: f64 = 0.25;
+const U_SPH_POISEUILLE: f64 = 1.0e-3;
+const WALL_SPH_POISEUILLE: f64 = 1.0e-3;
 
 /// Exact velocity with the viscosity multiplied by `visc` (η₀ = visc): `Re u_t = visc u_yy + f`
 /// ⇔ `(Re/visc) u_t = u_yy + f/visc`.
