@@ -347,7 +347,9 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
             dev,
             reference: ref_s,
         });
-        e_sph = newtonian_error(
+        // The SPH discretisation bound is committed (committed_sph_bound); the Newtonian error
+        // is re-measured only to check that it has not grown past the committed ceiling.
+        let e_sph_meas = newtonian_error(
             set.kind,
             "sph",
             st.n,
@@ -356,21 +358,50 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
             st.t_end_sph,
             &all_probes,
         );
-        // + the SPH ∇·τ_p operator's error on the steady stress shape (not exercised by a
-        // Newtonian run; zero for the uniform Couette stress, O(h²) but ~10× the Newtonian
-        // centreline error in Poiseuille).
-        e_div = sph_divergence_error(set.kind, st.n, set.re, set.beta, ratio, &set.probes);
+        e_sph = committed_sph_bound(set.kind, st.n, set.re, t_from);
+        out.checks.push(Check::at_most(
+            format!(
+                "{} SPH Newtonian eps_u (measured) within its committed ceiling",
+                set.tag
+            ),
+            e_sph_meas.u,
+            e_sph.u,
+            0.0,
+        ));
+        out.checks.push(Check::at_most(
+            format!(
+                "{} SPH Newtonian eps_kappa at the probes (measured) within its committed ceiling",
+                set.tag
+            ),
+            e_sph_meas.kappa_probe,
+            e_sph.kappa_probe,
+            0.0,
+        ));
+        // + the SPH ∇·τ_p operator's error on the steady stress shape, which a Newtonian run
+        // does not exercise: zero for the uniform Couette stress (to round-off), and for the
+        // linear Poiseuille stress at most DIV_REL of ∂τ/∂y on every row by the fixed-threshold
+        // test `verification/sph_wall_stress.rs`, i.e. at most DIV_REL of the polymer's share
+        // of the velocity (the flow is linear in the force).
+        e_div = match set.kind {
+            "couette" => 0.0,
+            _ => {
+                let eta_p = (1.0 - set.beta) * ratio;
+                DIV_REL * eta_p / (set.beta + eta_p)
+            }
+        };
         e_sph.u += e_div;
     }
 
     // Checks, tables and figures per solver.
     // SE multiplier: 1-D, Student-t at the replicas' R − 1 degrees of freedom with the tail
-    // probability of 4 normal SE; SPH (control variate, integrator's part): 4.
+    // probability of 4 normal SE; SPH likewise at R_s − 1.
     let k_1d = crate::stats::t_factor(st.seeds_1d as f64 - 1.0, 4.0);
     let mut solver_list: Vec<(&str, &SolverStats, &DiscError, f64)> =
         vec![("1-D", &stats_1d, &e_1d, k_1d)];
     if let Some(s) = &stats_sph {
-        solver_list.push(("SPH", s, &e_sph, 4.0));
+        // SPH: the control-variate SE has R_s − 1 degrees of freedom (R_s SPH seeds).
+        let k_sph = crate::stats::t_factor(st.seeds_sph as f64 - 1.0, 4.0);
+        solver_list.push(("SPH", s, &e_sph, k_sph));
     }
     for (sname, s, e, k_se) in solver_list {
         let mut worst = (0.0f64, String::new());
@@ -420,7 +451,19 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
                 format!("{} {sname}: overshoot max_t u(y={yo}) - {steady}", set.tag),
                 ov,
                 ovr,
-                tol_disc(e, q, vref) + 4.0 * se,
+                tol_disc(e, q, vref) + k_se * se,
+            ));
+            // Statistical only (issue 10): the overshoot within k SE of the series, without
+            // the discretisation allowance (a first-order SPH error shows here: the mirror
+            // wall rule gave 0.8993 ± 0.0014 against 0.8819 in Poiseuille).
+            out.checks.push(Check::abs(
+                format!(
+                    "{} {sname}: overshoot within k SE of the series (no discretisation allowance)",
+                    set.tag
+                ),
+                ov,
+                ovr,
+                k_se * se,
             ));
             out.checks.push(Check::at_least(
                 format!("{} {sname}: overshoot - 4 SE (must be > 0)", set.tag),
@@ -458,7 +501,7 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
             cols.push(col(
                 format!("{}_tol {unit}", qname(q)),
                 (0..s.t.len())
-                    .map(|i| tol_disc(e, q, s.reference[i][q]) + 4.0 * s.dev[i][q].1)
+                    .map(|i| tol_disc(e, q, s.reference[i][q]) + k_se * s.dev[i][q].1)
                     .collect(),
             ));
         }
@@ -599,13 +642,55 @@ fn committed_1d_bound(kind: &str, n: usize, re: f64, t_from: f64) -> DiscError {
     }
 }
 
+/// Relative force error of the SPH polymer divergence on a linear stress profile, every row:
+/// the threshold that `verification/sph_wall_stress.rs` enforces (measured 7.95e-4 quintic,
+/// 2.6e-3 Wendland C2, 2026-12-15).
+pub const DIV_REL: f64 = 0.01;
+
+/// Committed Newtonian start-up error bounds of the SPH solver (η = 1, window t_from·{1 … 20}
+/// up to the set's SPH t_end, the set's probes), the discretisation part of the SPH
+/// tolerances (issue 10 item 2). Measured once, 2026-12-15, by `newtonian_error` with the
+/// extrapolated wall τ_p, the quadratic wall-velocity extension and the tension-following
+/// background pressure (values in the comments), ceilings ≈ 1.3× those; each run re-measures
+/// and must stay below them.
+fn committed_sph_bound(kind: &str, n: usize, re: f64, t_from: f64) -> DiscError {
+    let key = (
+        kind,
+        n,
+        (re * 1e3).round() as i64,
+        (t_from * 1e4).round() as i64,
+    );
+    // Measured (eps_u, eps_kappa at the probes), Re = 0.1, SPH t_end 1 (quick) / 5 Couette,
+    // 3 Poiseuille (full): Couette 12 across t_from 0.005: 2.108e-3, 1.981e-2; 0.025:
+    // 2.717e-4, 2.329e-3; Poiseuille 12, 0.025: 7.406e-4, 1.264e-3; Couette 20, 0.005:
+    // 9.925e-4, 7.187e-3; 0.025: 1.232e-4, 9.430e-4; Poiseuille 20, 0.025: 7.107e-4,
+    // 1.405e-3 (`measure::measure_sph_bounds`).
+    let (u, kappa_probe) = match key {
+        ("couette", 12, 100, 50) => (2.8e-3, 2.6e-2),
+        ("couette", 12, 100, 250) => (3.6e-4, 3.1e-3),
+        ("poiseuille", 12, 100, 250) => (1.0e-3, 1.7e-3),
+        ("couette", 20, 100, 50) => (1.3e-3, 9.5e-3),
+        ("couette", 20, 100, 250) => (1.6e-4, 1.25e-3),
+        ("poiseuille", 20, 100, 250) => (9.5e-4, 1.85e-3),
+        _ => panic!(
+            "no committed SPH Newtonian error bound for {kind}, {n} across, Re = {re}, t_from = {t_from}: measure it once (common::newtonian_error) and add it to committed_sph_bound"
+        ),
+    };
+    DiscError {
+        u,
+        kappa_probe,
+        t_from,
+        ..Default::default()
+    }
+}
+
 fn settings(tier: Tier, kind: &str) -> Settings {
     match (tier, kind) {
         (Tier::Quick, "couette") => Settings {
             n: 12,
             fields: 250,
             seeds_1d: 24,
-            seeds_sph: 4,
+            seeds_sph: 8,
             dt_q: 1.75e-3,
             t_end_1d: 5.0,
             t_end_sph: 1.0,
@@ -614,7 +699,7 @@ fn settings(tier: Tier, kind: &str) -> Settings {
             n: 12,
             fields: 250,
             seeds_1d: 40,
-            seeds_sph: 4,
+            seeds_sph: 8,
             dt_q: 1.75e-3,
             t_end_1d: 3.0,
             t_end_sph: 1.0,
@@ -623,7 +708,7 @@ fn settings(tier: Tier, kind: &str) -> Settings {
             n: 20,
             fields: 1000,
             seeds_1d: 24,
-            seeds_sph: 4,
+            seeds_sph: 8,
             dt_q: 1e-3,
             t_end_1d: 5.0,
             t_end_sph: 5.0,
@@ -632,7 +717,7 @@ fn settings(tier: Tier, kind: &str) -> Settings {
             n: 20,
             fields: 1000,
             seeds_1d: 40,
-            seeds_sph: 4,
+            seeds_sph: 8,
             dt_q: 1e-3,
             t_end_1d: 5.0,
             t_end_sph: 3.0,
@@ -729,9 +814,9 @@ pub fn rouse_couette(tier: Tier) -> CaseOutcome {
     if tier == Tier::Quick {
         st.seeds_1d = 12;
     }
-    // SPH only to t = 2: with M = 3 on the dumbbell scale the steady N1 ≈ 8 η₀U/L and the SPH
-    // run turns tensile-unstable at t ≈ 3 (density guard), as in Poiseuille (see the report).
-    st.t_end_sph = st.t_end_sph.min(2.0);
+    // (Until 2026-12-15 the SPH run was cut at t = 2 here: with M = 3 on the dumbbell scale the
+    // steady N1 ≈ 8 η₀U/L made it tensile-unstable at t ≈ 3. The tension-following background
+    // pressure, sph::channel::BackgroundPressure, removes that instability.)
     let (re, wi, beta) = (0.1, 1.0, 0.1);
     for (scale, conv) in [
         (Scale::Dumbbell, WeightConvention::Dumbbell),
@@ -756,4 +841,30 @@ pub fn rouse_couette(tier: Tier) -> CaseOutcome {
     }
     out.headline = heads.join("; ");
     out
+}
+
+#[cfg(test)]
+mod measure {
+    use super::*;
+
+    /// Prints the SPH Newtonian start-up errors that `committed_sph_bound` commits
+    /// (`cargo test --release --lib measure_sph_bounds -- --ignored --nocapture`).
+    #[test]
+    #[ignore = "one-time measurement behind committed_sph_bound"]
+    fn measure_sph_bounds() {
+        for (kind, n, t_from, t_end, probes) in [
+            ("couette", 12, 0.005, 1.0, vec![0.25, 0.5, 0.75, 0.5]),
+            ("couette", 12, 0.025, 1.0, vec![0.25, 0.5, 0.75, 0.5]),
+            ("poiseuille", 12, 0.025, 1.0, vec![0.5, 0.25]),
+            ("couette", 20, 0.005, 5.0, vec![0.25, 0.5, 0.75, 0.5]),
+            ("couette", 20, 0.025, 5.0, vec![0.25, 0.5, 0.75, 0.5]),
+            ("poiseuille", 20, 0.025, 3.0, vec![0.5, 0.25]),
+        ] {
+            let e = newtonian_error(kind, "sph", n, 0.1, t_from, t_end, &probes);
+            println!(
+                "SPH {kind} n={n} t_from={t_from} t_end={t_end}: eps_u {:.4e} eps_kappa_probe {:.4e}",
+                e.u, e.kappa_probe
+            );
+        }
+    }
 }
