@@ -93,3 +93,25 @@ impl Chain {
         self.springs() as f64 * b.sqrt()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The noise factor reproduces the Rouse matrix: B·Bᵀ = A for M = 2…12 (entries O(1),
+    /// sums of two products of square roots: round-off ≤ a few ulps, tolerance 1e-14).
+    #[test]
+    fn noise_factor_times_its_transpose_is_the_rouse_matrix() {
+        for beads in 2..=12 {
+            let ch = Chain::new(beads);
+            let (a, bm) = (ch.rouse_matrix(), ch.noise_matrix());
+            let ns = ch.springs();
+            for i in 0..ns {
+                for j in 0..ns {
+                    let bbt: f64 = (0..ns).map(|k| bm[i][k] * bm[j][k]).sum();
+                    assert!((bbt - a[i][j]).abs() < 1e-14, "M {beads} ({i},{j}): {bbt}");
+                }
+            }
+        }
+    }
+}

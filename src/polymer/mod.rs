@@ -5,6 +5,7 @@
 
 pub mod chain;
 pub mod error;
+pub mod fene;
 pub mod fields;
 pub mod integrator;
 pub mod noise;

@@ -15,10 +15,6 @@ pub enum Spring {
     Fene { b: f64 },
 }
 
-/// Relative safety margin below √b used only if round-off lands a root exactly on √b.
-/// The bracketed root solve below never needs it in exact arithmetic (METHOD.md §3.1).
-const FENE_EDGE: f64 = 1.0e-15;
-
 impl Spring {
     /// Force factor f(Q²) such that **F** = f **Q**.
     /// For FENE the caller must guarantee Q² < b; beyond that the value is meaningless
@@ -89,62 +85,72 @@ impl Spring {
     }
 }
 
-/// The root q ∈ [0, √b) of q(1 + c/(1 − q²/b)) = gn, by safeguarded Newton.
-/// Returns a value strictly below √b (clamped to √b(1 − 1e-15) only if round-off would
-/// otherwise reach √b, which a test checks does not happen for |Γ| up to 1e8).
-#[inline]
-pub fn fene_root(gn: f64, c: f64, b: f64, q_guess: f64) -> f64 {
-    let sb = b.sqrt();
-    let inv_b = 1.0 / b;
-    // Bracket: h(0) = −gn < 0, h → +∞ as q → √b; also q ≤ gn since h(gn) ≥ 0 when gn < √b.
-    let mut lo = 0.0_f64;
-    let mut hi = if gn < sb { gn } else { sb };
-    let h = |q: f64| {
-        let e = 1.0 - q * q * inv_b;
-        (q + c * q / e - gn, e)
-    };
-    // Start right of the root if possible: the guess if it is already right of it,
-    // otherwise hi (when hi = gn < √b, h(hi) ≥ 0).
-    let mut q = if q_guess > 0.0 && q_guess < hi {
-        q_guess
-    } else {
-        hi
-    };
-    if q >= sb {
-        q = 0.5 * (lo + sb);
-    }
-    for _ in 0..100 {
-        let (hv, e) = h(q);
-        if hv == 0.0 {
-            return q;
-        }
-        if hv > 0.0 {
-            hi = q;
-        } else {
-            lo = q;
-        }
-        let dh = 1.0 + c * (1.0 + q * q * inv_b) / (e * e);
-        let step = hv / dh;
-        // a Newton step below round-off: converged at q
-        if step.abs() <= 4.0 * f64::EPSILON * q {
-            break;
-        }
-        let mut qn = q - step;
-        let newton = qn > lo && qn < hi;
-        if !newton {
-            qn = 0.5 * (lo + hi);
-        }
-        // Stop on a Newton step below 1e-14·q: near the pole at √b convergence is not yet
-        // quadratic when steps are ~1e-8·q (b = 2, |Γ| = 316 left q wrong by 3e-9).
-        let done = (newton && (qn - q).abs() <= 1e-14 * qn) || hi - lo <= 2.0 * f64::EPSILON * hi;
-        q = qn;
-        if done {
-            break;
+pub use super::fene::fene_root;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// F = ∇φ: central differences of `energy` against `factor`·Q, componentwise, for
+    /// Hookean and FENE (b = 2, 50) springs from Q → 0 to |Q| = 0.95√b. The step
+    /// h = 1e-6·max(1, |Q|) leaves a truncation error ~h²φ''' and a cancellation error
+    /// ~1e-16 φ/h; 1e-6 relative (of |F| + 1) covers both with a margin of ~100
+    /// (measured 2026-12-15: largest 3e-9 at |Q|/√b = 0.95, b = 2).
+    #[test]
+    fn force_is_the_gradient_of_the_energy() {
+        for sp in [
+            Spring::Hookean,
+            Spring::Fene { b: 2.0 },
+            Spring::Fene { b: 50.0 },
+        ] {
+            let qmax = sp.max_extension().unwrap_or(10.0) * 0.95;
+            for &frac in &[1e-3, 0.1, 0.5, 0.8, 0.9, 1.0] {
+                let dir = [0.48, -0.6, 0.64]; // unit vector
+                let q = [
+                    dir[0] * frac * qmax,
+                    dir[1] * frac * qmax,
+                    dir[2] * frac * qmax,
+                ];
+                let q2 = |v: [f64; 3]| v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+                let f = sp.factor(q2(q));
+                let fmag = f * q2(q).sqrt();
+                let h = 1e-6 * q2(q).sqrt().max(1.0);
+                for c in 0..3 {
+                    let (mut qp, mut qm) = (q, q);
+                    qp[c] += h;
+                    qm[c] -= h;
+                    let fd = (sp.energy(q2(qp)) - sp.energy(q2(qm))) / (2.0 * h);
+                    let err = (fd - f * q[c]).abs() / (fmag + 1.0);
+                    assert!(
+                        err < 1e-6,
+                        "{sp:?} |Q| = {} c {c}: fd {fd} vs {}",
+                        frac * qmax,
+                        f * q[c]
+                    );
+                }
+            }
         }
     }
-    if q >= sb {
-        sb * (1.0 - FENE_EDGE)
-    } else {
-        q
+
+    /// The Hookean and FENE own-spring solves satisfy Q + c f(Q) Q = Γ.
+    #[test]
+    fn solve_implicit_solves_the_own_spring_equation() {
+        let g = [3.0, -1.0, 0.5];
+        for sp in [
+            Spring::Hookean,
+            Spring::Fene { b: 2.0 },
+            Spring::Fene { b: 50.0 },
+        ] {
+            for c in [1e-3, 0.05, 1.0] {
+                let q = sp.solve_implicit(g, c, 0.0);
+                let f = sp.factor(q.iter().map(|v| v * v).sum());
+                for k in 0..3 {
+                    assert!(
+                        (q[k] + c * f * q[k] - g[k]).abs() < 1e-12 * 4.0,
+                        "{sp:?} c {c}"
+                    );
+                }
+            }
+        }
     }
 }

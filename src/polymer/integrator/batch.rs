@@ -1,0 +1,151 @@
+//! Batching and the work partition: FENE dumbbells `LANES` at a time, and the split of
+//! `points × fields` chains into thread-count-independent work items.
+
+use super::mat3::{dot, mv};
+use super::{ChainIntegrator, Scratch, StepContext, SweepStats};
+use crate::polymer::error::PolymerError;
+use crate::polymer::fene::{FeneSolve, SafeNewton, S_RULE};
+
+/// Dumbbells per batch in the FENE fast path: independent Newton iterations interleaved so
+/// that their division/dependency latencies overlap.
+pub(crate) const LANES: usize = 4;
+
+impl ChainIntegrator {
+    /// FENE dumbbells (M = 2) with the implicit flow term, `LANES` at a time (the same
+    /// arithmetic as the one-chain path, so results are identical). Returns the lane of a
+    /// non-finite result, if any.
+    #[inline]
+    pub(crate) fn fene_dumbbells(
+        &self,
+        ctx: &StepContext,
+        b: f64,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+    ) -> Option<usize> {
+        let dt = ctx.dt;
+        let a = 0.25 * dt;
+        let theta = self.scheme.theta();
+        let c = 2.0 * a * theta;
+        let mut fs = [FeneSolve {
+            g: [0.0; 3],
+            u: [0.0; 3],
+            w: [0.0; 3],
+        }; LANES];
+        let mut nt = [SafeNewton {
+            x: 0.0,
+            lo: 0.0,
+            hi: 0.0,
+            done: false,
+        }; LANES];
+        for l in 0..LANES {
+            let q = [qx[l], qy[l], qz[l]];
+            let f = 1.0 / (1.0 - dot(q, q) / b);
+            let kq = mv(&ctx.kn, q);
+            let ex = 1.0 - 2.0 * (1.0 - theta) * a * f;
+            let g = [
+                ex * q[0] + 0.5 * dt * kq[0] + db[3 * l],
+                ex * q[1] + 0.5 * dt * kq[1] + db[3 * l + 1],
+                ex * q[2] + 0.5 * dt * kq[2] + db[3 * l + 2],
+            ];
+            fs[l] = FeneSolve::new(&ctx.flow, g);
+            nt[l] = SafeNewton::start_s(1.0 + c * f, c);
+        }
+        for _ in 0..300 {
+            let mut active = false;
+            for l in 0..LANES {
+                if !nt[l].done {
+                    let (pv, pp) = fs[l].p(&ctx.flow, nt[l].x, b, c);
+                    nt[l].update(pv, pp, &S_RULE);
+                    active |= !nt[l].done;
+                }
+            }
+            if !active {
+                break;
+            }
+        }
+        let mut bad = None;
+        for l in 0..LANES {
+            let q = fs[l].q(&ctx.flow, nt[l].x, b, c);
+            if !dot(q, q).is_finite() && bad.is_none() {
+                bad = Some(l);
+            }
+            qx[l] = q[0];
+            qy[l] = q[1];
+            qz[l] = q[2];
+        }
+        bad
+    }
+}
+
+/// Split `points × fields` chains into work items that never cross a point boundary:
+/// whole points when there are many, chunks of at most `max_fields` fields otherwise.
+pub(crate) fn work_ranges(
+    points: usize,
+    fields: usize,
+    max_fields: usize,
+) -> Vec<(usize, usize, usize)> {
+    // Independent of the thread count (the partition must not change results).
+    let per = if points >= 4 {
+        fields
+    } else {
+        max_fields.min(fields).max(1)
+    };
+    let mut out = Vec::new();
+    for p in 0..points {
+        let mut k = 0;
+        while k < fields {
+            let n = per.min(fields - k);
+            out.push((p, k, n));
+            k += n;
+        }
+    }
+    out
+}
+
+impl ChainIntegrator {
+    /// Advance every chain of `fields` by one step with the shared noise table `noise`
+    /// (the BCF rule: the same increments at every point) and per-point contexts `ctx`
+    /// (`ctx.len()` = number of points, or 1 to use the same context everywhere).
+    /// Parallel over points (or field chunks for few points); the result does not depend
+    /// on the thread count, and the reported error is the first in (point, field) order.
+    pub fn advance(
+        &self,
+        fields: &mut crate::polymer::ConfigFields,
+        ctx: &[StepContext],
+        noise: &crate::polymer::NoiseTable,
+        step: u64,
+    ) -> Result<SweepStats, PolymerError> {
+        use rayon::prelude::*;
+        let ns = fields.springs;
+        let nf = fields.fields;
+        let ranges = work_ranges(fields.points, nf, 256);
+        // carve mutable sub-slices in order
+        let mut items = Vec::with_capacity(ranges.len());
+        let (mut rx, mut ry, mut rz) = (&mut fields.qx[..], &mut fields.qy[..], &mut fields.qz[..]);
+        for &(p, k0, n) in &ranges {
+            let len = n * ns;
+            let (ax, bx) = rx.split_at_mut(len);
+            let (ay, by) = ry.split_at_mut(len);
+            let (az, bz) = rz.split_at_mut(len);
+            items.push((p, k0, ax, ay, az));
+            rx = bx;
+            ry = by;
+            rz = bz;
+        }
+        let results: Vec<Result<SweepStats, PolymerError>> = items
+            .into_par_iter()
+            .map_init(Scratch::default, |scratch, (p, k0, qx, qy, qz)| {
+                let c = if ctx.len() == 1 { &ctx[0] } else { &ctx[p] };
+                let nz = &noise.db[k0 * 3 * ns..];
+                self.step_chains(c, qx, qy, qz, nz, k0, step, p, scratch)
+            })
+            .collect();
+        let mut total = SweepStats::default();
+        for r in results {
+            total = total.merge(r?);
+        }
+        Ok(total)
+    }
+}

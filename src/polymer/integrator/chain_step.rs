@@ -1,0 +1,427 @@
+//! The scalar reference path: one chain, one step, spring-by-spring Gauss–Seidel corrector
+//! (the scheme logic of the module docs of [`super`]).
+
+use super::mat3::{dot, mv};
+use super::{ChainIntegrator, Scheme, StepContext};
+use crate::polymer::fene::{fene_flow_solve, fene_root};
+use crate::polymer::spring::Spring;
+
+/// Reusable per-thread work arrays, one entry per spring.
+#[derive(Debug, Clone, Default)]
+pub struct Scratch {
+    qn: Vec<[f64; 3]>,
+    fnn: Vec<[f64; 3]>,
+    base: Vec<[f64; 3]>,
+    qold: Vec<[f64; 3]>,
+    fold: Vec<[f64; 3]>,
+    qnew: Vec<[f64; 3]>,
+    fnew: Vec<[f64; 3]>,
+}
+
+impl Scratch {
+    pub(crate) fn ensure(&mut self, ns: usize) {
+        if self.qn.len() != ns {
+            for v in [
+                &mut self.qn,
+                &mut self.fnn,
+                &mut self.base,
+                &mut self.qold,
+                &mut self.fold,
+                &mut self.qnew,
+                &mut self.fnew,
+            ] {
+                v.clear();
+                v.resize(ns, [0.0; 3]);
+            }
+        }
+    }
+}
+
+/// Where a single chain step failed (the caller adds step/point/field).
+pub(crate) enum ChainFail {
+    NotConverged { sweeps: u32, residual: f64 },
+    OverExtended { spring: usize, ratio: f64 },
+    NonFinite { spring: usize, magnitude: f64 },
+}
+impl ChainIntegrator {
+    /// Solve (sI − K)**Q** = **Γ** with s = 1 + c f(|Q|) for one spring.
+    #[inline(always)]
+    fn solve_spring(&self, ctx: &StepContext, g: [f64; 3], c: f64, q_guess: f64) -> [f64; 3] {
+        match self.spring {
+            Spring::Hookean => {
+                if ctx.k_zero {
+                    let s = 1.0 / (1.0 + c);
+                    [g[0] * s, g[1] * s, g[2] * s]
+                } else {
+                    mv(&ctx.hook_inv, g)
+                }
+            }
+            Spring::Fene { b } => {
+                if ctx.k_zero {
+                    let gn = dot(g, g).sqrt();
+                    if gn == 0.0 {
+                        return [0.0; 3];
+                    }
+                    let q = fene_root(gn, c, b, q_guess);
+                    let s = q / gn;
+                    [g[0] * s, g[1] * s, g[2] * s]
+                } else {
+                    fene_flow_solve(
+                        &ctx.flow,
+                        g,
+                        c,
+                        b,
+                        1.0 + c / (1.0 - (q_guess * q_guess / b).min(1.0 - 1e-16)),
+                    )
+                }
+            }
+        }
+    }
+
+    /// One chain, one step. Returns the number of corrector sweeps (0 for Euler).
+    #[inline]
+    pub(crate) fn step_chain(
+        &self,
+        ctx: &StepContext,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+        s: &mut Scratch,
+    ) -> Result<u32, ChainFail> {
+        let ns = qx.len();
+        let dt = ctx.dt;
+        let a = 0.25 * dt;
+        let sp = self.spring;
+        if ns == 1 && self.implicit_flow && self.scheme != Scheme::Euler {
+            // Dumbbell: Γ has no neighbour terms and the flow term is in the solve, so the
+            // corrector is exact in one sweep and the predictor is not needed.
+            let q = [qx[0], qy[0], qz[0]];
+            let q2 = dot(q, q);
+            let f = sp.factor(q2);
+            let kq = mv(&ctx.kn, q);
+            let theta = self.scheme.theta();
+            let ex = 1.0 - 2.0 * (1.0 - theta) * a * f;
+            let g = [
+                ex * q[0] + 0.5 * dt * kq[0] + db[0],
+                ex * q[1] + 0.5 * dt * kq[1] + db[1],
+                ex * q[2] + 0.5 * dt * kq[2] + db[2],
+            ];
+            let c = 2.0 * a * theta;
+            // FENE: the same s-Newton as the batched path (bitwise-identical results whether
+            // a dumbbell is stepped alone or in a batch).
+            let qn = match sp {
+                Spring::Fene { b } => fene_flow_solve(&ctx.flow, g, c, b, 1.0 + c * f),
+                Spring::Hookean => self.solve_spring(ctx, g, c, q2.sqrt()),
+            };
+            let n2 = dot(qn, qn);
+            if !n2.is_finite() || n2 > 1e200 {
+                return Err(ChainFail::NonFinite {
+                    spring: 0,
+                    magnitude: n2.sqrt(),
+                });
+            }
+            qx[0] = qn[0];
+            qy[0] = qn[1];
+            qz[0] = qn[2];
+            return Ok(1);
+        }
+        let mut qnorm2 = 0.0;
+        // Time-n connectors and forces.
+        for i in 0..ns {
+            let q = [qx[i], qy[i], qz[i]];
+            let f = sp.factor(dot(q, q));
+            qnorm2 += dot(q, q);
+            s.qn[i] = q;
+            s.fnn[i] = [f * q[0], f * q[1], f * q[2]];
+        }
+        let af = |fv: &[[f64; 3]], i: usize, c: usize| -> f64 {
+            let mut v = 2.0 * fv[i][c];
+            if i > 0 {
+                v -= fv[i - 1][c];
+            }
+            if i + 1 < ns {
+                v -= fv[i + 1][c];
+            }
+            v
+        };
+        if self.scheme == Scheme::Euler {
+            for i in 0..ns {
+                let kq = mv(&ctx.kn, s.qn[i]);
+                let mut q = [0.0; 3];
+                for c in 0..3 {
+                    q[c] = s.qn[i][c] + dt * kq[c] - a * af(&s.fnn, i, c) + db[3 * i + c];
+                }
+                s.qnew[i] = q;
+            }
+            for i in 0..ns {
+                let q = s.qnew[i];
+                let q2 = dot(q, q);
+                if !q2.is_finite() || q2 > 1e200 {
+                    return Err(ChainFail::NonFinite {
+                        spring: i,
+                        magnitude: q2.sqrt(),
+                    });
+                }
+                if let Spring::Fene { b } = sp {
+                    if q2 >= b {
+                        return Err(ChainFail::OverExtended {
+                            spring: i,
+                            ratio: (q2 / b).sqrt(),
+                        });
+                    }
+                }
+                qx[i] = q[0];
+                qy[i] = q[1];
+                qz[i] = q[2];
+            }
+            return Ok(0);
+        }
+        let theta = self.scheme.theta();
+        let c_own = 2.0 * a * theta;
+        let c_nb = a * theta;
+        let c_ex = (1.0 - theta) * a;
+        // Step 1: predictor (explicit Euler); base part of Γ.
+        for i in 0..ns {
+            let kq = mv(&ctx.kn, s.qn[i]);
+            let mut qp = [0.0; 3];
+            let mut base = [0.0; 3];
+            for c in 0..3 {
+                let afc = af(&s.fnn, i, c);
+                qp[c] = s.qn[i][c] + dt * kq[c] - a * afc + db[3 * i + c];
+                base[c] = s.qn[i][c] + 0.5 * dt * kq[c] - c_ex * afc + db[3 * i + c];
+            }
+            s.base[i] = base;
+            s.qold[i] = qp;
+            // The predictor's force is used for the not-yet-corrected neighbour on the first
+            // sweep; if Euler over-extended a FENE spring, fall back to the time-n force
+            // ([S2]'s choice), which changes only the iteration count.
+            let q2 = dot(qp, qp);
+            let ok = match sp {
+                Spring::Fene { b } => q2 < b,
+                Spring::Hookean => true,
+            };
+            s.fold[i] = if ok {
+                let f = sp.factor(q2);
+                [f * qp[0], f * qp[1], f * qp[2]]
+            } else {
+                s.fnn[i]
+            };
+        }
+        let scale = qnorm2.sqrt().max(1.0);
+        // A dumbbell's Γ does not depend on the iterate (no neighbours; the flow term is in the
+        // solve, or zero), so one sweep is exact.
+        let single = ns == 1 && (self.implicit_flow || ctx.kn1_zero);
+        let mut sweeps = 0u32;
+        loop {
+            sweeps += 1;
+            let mut eps2 = 0.0;
+            for i in 0..ns {
+                let mut g = s.base[i];
+                if !self.implicit_flow {
+                    let kq = mv(&ctx.kn1, s.qold[i]);
+                    for c in 0..3 {
+                        g[c] += 0.5 * dt * kq[c];
+                    }
+                }
+                if i > 0 {
+                    for c in 0..3 {
+                        g[c] += c_nb * s.fnew[i - 1][c];
+                    }
+                }
+                if i + 1 < ns {
+                    for c in 0..3 {
+                        g[c] += c_nb * s.fold[i + 1][c];
+                    }
+                }
+                let guess = dot(s.qold[i], s.qold[i]).sqrt();
+                let q = self.solve_spring(ctx, g, c_own, guess);
+                let f = sp.factor(dot(q, q));
+                s.fnew[i] = [f * q[0], f * q[1], f * q[2]];
+                let d = [
+                    q[0] - s.qold[i][0],
+                    q[1] - s.qold[i][1],
+                    q[2] - s.qold[i][2],
+                ];
+                eps2 += dot(d, d);
+                s.qnew[i] = q;
+            }
+            if single {
+                break;
+            }
+            let eps = eps2.sqrt();
+            if !eps.is_finite() {
+                return Err(ChainFail::NonFinite {
+                    spring: 0,
+                    magnitude: eps,
+                });
+            }
+            if eps < self.tol * scale {
+                break;
+            }
+            if sweeps >= self.max_sweeps {
+                return Err(ChainFail::NotConverged {
+                    sweeps,
+                    residual: eps / scale,
+                });
+            }
+            std::mem::swap(&mut s.qold, &mut s.qnew);
+            std::mem::swap(&mut s.fold, &mut s.fnew);
+        }
+        for i in 0..ns {
+            let q = s.qnew[i];
+            let q2 = dot(q, q);
+            if !q2.is_finite() || q2 > 1e200 {
+                return Err(ChainFail::NonFinite {
+                    spring: i,
+                    magnitude: q2.sqrt(),
+                });
+            }
+            qx[i] = q[0];
+            qy[i] = q[1];
+            qz[i] = q[2];
+        }
+        Ok(sweeps)
+    }
+}
+
+impl ChainIntegrator {
+    /// Fixed-point residual of one chain's step (not for Euler): with **R**ᵢ =
+    /// **Q**ᵢ − **Q**ᵢⁿ − ½Δt(κⁿ·**Q**ᵢⁿ + κⁿ⁺¹·**Q**ᵢ) + aθ(A**F**)ᵢ + (1−θ)a(A**F**ⁿ)ᵢ − Δ**B**ᵢ
+    /// (module docs), returns (Σᵢ|**R**ᵢ|²)^½ / max(1, ‖**Q**ⁿ‖), the scale of the corrector
+    /// tolerance. `q0` are the time-n connectors (x, y, z slices of one chain), `q1` the
+    /// candidate step result, `db` the increments. ∞ if a FENE spring of `q1` is at or past √b.
+    pub fn fixed_point_residual(
+        &self,
+        ctx: &StepContext,
+        q0: [&[f64]; 3],
+        q1: [&[f64]; 3],
+        db: &[f64],
+    ) -> f64 {
+        let ns = q0[0].len();
+        let dt = ctx.dt;
+        let a = 0.25 * dt;
+        let theta = self.scheme.theta();
+        let get = |q: [&[f64]; 3], i: usize| [q[0][i], q[1][i], q[2][i]];
+        let mut f0 = vec![[0.0; 3]; ns];
+        let mut f1 = vec![[0.0; 3]; ns];
+        let mut n2 = 0.0;
+        for i in 0..ns {
+            let (x, y) = (get(q0, i), get(q1, i));
+            n2 += dot(x, x);
+            if let Spring::Fene { b } = self.spring {
+                if dot(y, y) >= b {
+                    return f64::INFINITY;
+                }
+            }
+            let (fx, fy) = (self.spring.factor(dot(x, x)), self.spring.factor(dot(y, y)));
+            f0[i] = [fx * x[0], fx * x[1], fx * x[2]];
+            f1[i] = [fy * y[0], fy * y[1], fy * y[2]];
+        }
+        let af = |fv: &[[f64; 3]], i: usize, c: usize| -> f64 {
+            let mut v = 2.0 * fv[i][c];
+            if i > 0 {
+                v -= fv[i - 1][c];
+            }
+            if i + 1 < ns {
+                v -= fv[i + 1][c];
+            }
+            v
+        };
+        let mut r2 = 0.0;
+        for i in 0..ns {
+            let (x, y) = (get(q0, i), get(q1, i));
+            let (k0, k1) = (mv(&ctx.kn, x), mv(&ctx.kn1, y));
+            for c in 0..3 {
+                let r = y[c] - x[c] - 0.5 * dt * (k0[c] + k1[c])
+                    + a * theta * af(&f1, i, c)
+                    + (1.0 - theta) * a * af(&f0, i, c)
+                    - db[3 * i + c];
+                r2 += r * r;
+            }
+        }
+        r2.sqrt() / n2.sqrt().max(1.0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::mat3::ZERO3;
+    use super::*;
+
+    fn flows() -> Vec<super::super::Mat3> {
+        let mut shear = ZERO3;
+        shear[0][1] = 50.0;
+        let mut ext = ZERO3;
+        ext[0][0] = 20.0;
+        ext[1][1] = -10.0;
+        ext[2][2] = -10.0;
+        vec![ZERO3, shear, ext]
+    }
+
+    /// A dumbbell's corrector is exact after one sweep (the flow term is in the solve and
+    /// there are no neighbours): the returned state satisfies the fixed point to round-off
+    /// (residual ≤ 1e-12; Γ and F are O(10²) at most here, ε·10² ≈ 2e-14), Hookean and FENE,
+    /// both implicit schemes, no flow, shear and extension.
+    #[test]
+    fn dumbbell_step_is_exact_after_one_sweep() {
+        let db = [0.03, -0.02, 0.01];
+        for sp in [
+            Spring::Hookean,
+            Spring::Fene { b: 2.0 },
+            Spring::Fene { b: 50.0 },
+        ] {
+            for scheme in [Scheme::SemiImplicit, Scheme::Trapezoidal] {
+                let integ = ChainIntegrator::new(sp, 2, scheme);
+                for k in flows() {
+                    let ctx = integ.context(&k, &k, 0.01, 0, 0).expect("context");
+                    let q0 = [0.7, 0.5, -0.2];
+                    let (mut x, mut y, mut z) = ([q0[0]], [q0[1]], [q0[2]]);
+                    let mut s = Scratch::default();
+                    s.ensure(1);
+                    let sw = integ
+                        .step_chain(&ctx, &mut x, &mut y, &mut z, &db, &mut s)
+                        .ok()
+                        .expect("step");
+                    assert_eq!(sw, 1);
+                    let r = integ.fixed_point_residual(
+                        &ctx,
+                        [&[q0[0]], &[q0[1]], &[q0[2]]],
+                        [&x, &y, &z],
+                        &db,
+                    );
+                    assert!(r <= 1e-12, "{sp:?} {scheme:?} {k:?}: residual {r:e}");
+                }
+            }
+        }
+    }
+
+    /// A chain's converged corrector satisfies the fixed point to the sweep tolerance: the
+    /// residual after the stopping sweep is ≤ 10·tol (the stopping test bounds the last
+    /// change, and the sweep contracts by ≥ 2 per sweep at these settings; measured
+    /// 2026-12-15: ≤ 0.3·tol).
+    #[test]
+    fn chain_step_satisfies_the_fixed_point_to_tolerance() {
+        for sp in [Spring::Hookean, Spring::Fene { b: 10.0 }] {
+            for scheme in [Scheme::SemiImplicit, Scheme::Trapezoidal] {
+                let integ = ChainIntegrator::new(sp, 5, scheme);
+                for k in flows() {
+                    let ctx = integ.context(&k, &k, 0.01, 0, 0).expect("context");
+                    let x0 = [0.3, -0.5, 0.9, 0.1];
+                    let y0 = [0.2, 0.4, -0.3, 0.8];
+                    let z0 = [-0.6, 0.1, 0.2, -0.4];
+                    let db: Vec<f64> = (0..12).map(|i| 0.01 * ((i * 7 % 5) as f64 - 2.0)).collect();
+                    let (mut x, mut y, mut z) = (x0, y0, z0);
+                    let mut s = Scratch::default();
+                    s.ensure(4);
+                    integ
+                        .step_chain(&ctx, &mut x, &mut y, &mut z, &db, &mut s)
+                        .ok()
+                        .expect("step");
+                    let r = integ.fixed_point_residual(&ctx, [&x0, &y0, &z0], [&x, &y, &z], &db);
+                    assert!(r <= 10.0 * integ.tol, "{sp:?} {scheme:?}: residual {r:e}");
+                }
+            }
+        }
+    }
+}
