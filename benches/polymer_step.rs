@@ -2,8 +2,9 @@
 //!
 //! (a) one material point, 10 000 fields, noise generated every step (homogeneous scene);
 //! (b) 1000 points × 100 fields sharing one noise table per step (the SPH coupling).
-//! Hookean/Euler and FENE(b = 50)/semi-implicit, M = 2 and M = 10, simple shear Wi = 1,
-//! Δt = 1e-3 λ_H.
+//! Hookean Euler / semi-implicit / trapezoidal and FENE(b = 50) semi-implicit / trapezoidal,
+//! M = 2 and M = 10, simple shear Wi = 1, Δt = 1e-3 λ_H. Run with `RAYON_NUM_THREADS=1` for
+//! per-core numbers; `benches/stream.rs` gives the memory bound (48 bytes per update).
 
 use chainsph::polymer::{ChainIntegrator, ConfigFields, Mat3, NoiseTable, Scheme, Spring, ZERO3};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
@@ -17,10 +18,17 @@ fn shear() -> Mat3 {
 fn setups() -> Vec<(&'static str, Spring, Scheme)> {
     vec![
         ("hookean_euler", Spring::Hookean, Scheme::Euler),
+        ("hookean_semi_implicit", Spring::Hookean, Scheme::SemiImplicit),
+        ("hookean_trapezoidal", Spring::Hookean, Scheme::Trapezoidal),
         (
             "fene_semi_implicit",
             Spring::Fene { b: 50.0 },
             Scheme::SemiImplicit,
+        ),
+        (
+            "fene_trapezoidal",
+            Spring::Fene { b: 50.0 },
+            Scheme::Trapezoidal,
         ),
     ]
 }
