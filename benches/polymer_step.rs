@@ -18,7 +18,11 @@ fn shear() -> Mat3 {
 fn setups() -> Vec<(&'static str, Spring, Scheme)> {
     vec![
         ("hookean_euler", Spring::Hookean, Scheme::Euler),
-        ("hookean_semi_implicit", Spring::Hookean, Scheme::SemiImplicit),
+        (
+            "hookean_semi_implicit",
+            Spring::Hookean,
+            Scheme::SemiImplicit,
+        ),
         ("hookean_trapezoidal", Spring::Hookean, Scheme::Trapezoidal),
         (
             "fene_semi_implicit",

@@ -16,6 +16,7 @@ pub struct Scratch {
     fold: Vec<[f64; 3]>,
     qnew: Vec<[f64; 3]>,
     fnew: Vec<[f64; 3]>,
+    pub(crate) lanes: super::lanes::LaneScratch,
 }
 
 impl Scratch {

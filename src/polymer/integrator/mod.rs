@@ -34,6 +34,7 @@
 
 pub(crate) mod batch;
 pub(crate) mod chain_step;
+pub(crate) mod lanes;
 pub(crate) mod mat3;
 
 pub use chain_step::Scratch;
@@ -45,6 +46,7 @@ use super::fene::FlowPoly;
 use super::spring::Spring;
 use batch::LANES;
 use chain_step::ChainFail;
+use lanes::W;
 use mat3::mm;
 
 /// The integration scheme.
@@ -123,6 +125,9 @@ pub struct StepContext {
     pub(crate) hook_inv: Mat3,
     /// The implicit flow operator sI − K (FENE solves).
     pub(crate) flow: FlowPoly,
+    /// Hookean chains (M ≥ 3) with the implicit flow term: block-elimination factors Pᵢ of
+    /// the linear corrector system (see `lanes`); empty otherwise.
+    pub(crate) hook_factors: Vec<Mat3>,
 }
 
 /// Integrator for chains of one spring law and bead count.
@@ -193,6 +198,7 @@ impl ChainIntegrator {
             kn1_zero: kn1.iter().all(|r| r.iter().all(|&v| v == 0.0)),
             hook_inv: ZERO3,
             flow: FlowPoly::default(),
+            hook_factors: Vec::new(),
         };
         if self.scheme == Scheme::Euler {
             return Ok(ctx);
@@ -248,6 +254,10 @@ impl ChainIntegrator {
             }
         }
         ctx.hook_inv = hook_inv;
+        let ns = self.chain.springs();
+        if self.spring.is_hookean() && self.implicit_flow && ns >= 2 {
+            ctx.hook_factors = lanes::hookean_factors(&hook_inv, 0.5 * c, ns);
+        }
         ctx.flow = FlowPoly {
             adj1,
             adj2,
@@ -275,6 +285,64 @@ impl ChainIntegrator {
         step: u64,
         point: usize,
         scratch: &mut Scratch,
+    ) -> Result<SweepStats, PolymerError> {
+        self.step_chains_impl(
+            ctx,
+            qx,
+            qy,
+            qz,
+            noise,
+            first_field,
+            step,
+            point,
+            scratch,
+            true,
+        )
+    }
+
+    /// [`Self::step_chains`] on the scalar reference path only (no lane batching; the FENE
+    /// dumbbell batch is bitwise identical to its scalar form and stays). For tests that
+    /// compare the lane-batched kernel against the reference.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_chains_scalar(
+        &self,
+        ctx: &StepContext,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        noise: &[f64],
+        first_field: usize,
+        step: u64,
+        point: usize,
+        scratch: &mut Scratch,
+    ) -> Result<SweepStats, PolymerError> {
+        self.step_chains_impl(
+            ctx,
+            qx,
+            qy,
+            qz,
+            noise,
+            first_field,
+            step,
+            point,
+            scratch,
+            false,
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn step_chains_impl(
+        &self,
+        ctx: &StepContext,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        noise: &[f64],
+        first_field: usize,
+        step: u64,
+        point: usize,
+        scratch: &mut Scratch,
+        use_lanes: bool,
     ) -> Result<SweepStats, PolymerError> {
         let ns = self.chain.springs();
         scratch.ensure(ns);
@@ -312,7 +380,67 @@ impl ChainIntegrator {
             stats.max_sweeps = stats.max_sweeps.max(u32::from(full > 0));
             first = full;
         }
-        for ch in first..nchains {
+        if use_lanes && self.lanes_apply() && (ns >= 2 || self.scheme == Scheme::Euler) {
+            let full = (nchains - first) / W * W + first;
+            for ch in (first..full).step_by(W) {
+                let r = ch * ns..(ch + W) * ns;
+                let nz = &noise[ch * 3 * ns..(ch + W) * 3 * ns];
+                match self.step_lanes(
+                    ctx,
+                    &mut qx[r.clone()],
+                    &mut qy[r.clone()],
+                    &mut qz[r],
+                    nz,
+                    &mut scratch.lanes,
+                ) {
+                    Some(sw) => {
+                        for v in sw {
+                            stats.chains += 1;
+                            stats.sweeps += v as u64;
+                            stats.max_sweeps = stats.max_sweeps.max(v);
+                        }
+                    }
+                    // a lane failed: the scalar path redoes these chains and names the error
+                    None => self.scalar_range(
+                        ctx,
+                        [&mut qx[..], &mut qy[..], &mut qz[..]],
+                        noise,
+                        (first_field, step, point),
+                        ch..ch + W,
+                        scratch,
+                        &mut stats,
+                    )?,
+                }
+            }
+            first = full;
+        }
+        self.scalar_range(
+            ctx,
+            [qx, qy, qz],
+            noise,
+            (first_field, step, point),
+            first..nchains,
+            scratch,
+            &mut stats,
+        )?;
+        Ok(stats)
+    }
+
+    /// Chains `range` of a slice on the scalar path, counted into `stats`.
+    #[allow(clippy::too_many_arguments)]
+    fn scalar_range(
+        &self,
+        ctx: &StepContext,
+        q: [&mut [f64]; 3],
+        noise: &[f64],
+        (first_field, step, point): (usize, u64, usize),
+        range: std::ops::Range<usize>,
+        scratch: &mut Scratch,
+        stats: &mut SweepStats,
+    ) -> Result<(), PolymerError> {
+        let ns = self.chain.springs();
+        let [qx, qy, qz] = q;
+        for ch in range {
             let r = ch * ns..(ch + 1) * ns;
             let db = &noise[ch * 3 * ns..(ch + 1) * 3 * ns];
             let res = self.step_chain(
@@ -360,6 +488,6 @@ impl ChainIntegrator {
                 }
             }
         }
-        Ok(stats)
+        Ok(())
     }
 }

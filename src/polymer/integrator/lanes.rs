@@ -1,0 +1,628 @@
+//! Lane-batched chain steps: `W` chains advanced together through the predictor and every
+//! Gauss–Seidel sweep, each arithmetic statement written over the `W` lanes so that it
+//! compiles to vector code (`W` = 4 f64 = one AVX2 register; an AVX2 copy of the kernel is
+//! selected at run time). The arithmetic per lane is that of the scalar reference path
+//! ([`ChainIntegrator::step_chain`]) in the same order, with a per-lane convergence mask: a
+//! lane that has converged is frozen while the others sweep on, so each lane stops after
+//! exactly the sweeps its chain would take alone.
+//!
+//! Hookean springs with the implicit schemes are linear: the corrector's fixed point is one
+//! block-tridiagonal system per chain with the same 3×3 blocks for every chain of a point,
+//!
+//!   D**Q**ᵢ − e(**Q**ᵢ₋₁ + **Q**ᵢ₊₁) = **b**ᵢ,  D = (1 + 2aθ)I − ½Δtκⁿ⁺¹, e = aθ,
+//!
+//! (the sweep's Γ with the neighbour forces moved left), solved exactly by block elimination
+//! with the factors Pᵢ = (D − e²Pᵢ₋₁)⁻¹, P₀ = D⁻¹, precomputed per step context
+//! ([`StepContext`]): forward **y**ᵢ = Pᵢ(**b**ᵢ + e**y**ᵢ₋₁), back **Q**ᵢ = **y**ᵢ + ePᵢ**Q**ᵢ₊₁.
+//! Two 3×3 products per spring and no sweeps; the Gauss–Seidel iteration converges to the
+//! same solution (to its tolerance), counted as one sweep.
+//!
+//! On any failure (non-convergence, over-extension, non-finite) the batch returns `None`
+//! without writing; the caller reruns its chains on the scalar path, which reports the error.
+
+use super::mat3::Mat3;
+use super::{ChainIntegrator, Scheme, StepContext};
+use crate::polymer::fene::{fene_root, FeneSolve, FlowPoly, SafeNewton, S_RULE};
+use crate::polymer::spring::Spring;
+
+/// Lanes (chains) per batch.
+pub(crate) const W: usize = 4;
+type Lane = [f64; W];
+type V3 = [Lane; 3];
+const Z: V3 = [[0.0; W]; 3];
+
+/// m·v in every lane (the operation order of `mat3::mv`).
+#[inline(always)]
+fn mv_l(m: &Mat3, v: &V3) -> V3 {
+    let mut r = Z;
+    for a in 0..3 {
+        for l in 0..W {
+            r[a][l] = m[a][0] * v[0][l] + m[a][1] * v[1][l] + m[a][2] * v[2][l];
+        }
+    }
+    r
+}
+
+#[inline(always)]
+fn dot_l(u: &V3, v: &V3) -> Lane {
+    let mut r = [0.0; W];
+    for l in 0..W {
+        r[l] = u[0][l] * v[0][l] + u[1][l] * v[1][l] + u[2][l] * v[2][l];
+    }
+    r
+}
+
+/// (A**F**)ᵢ in every lane: 2**F**ᵢ − **F**ᵢ₋₁ − **F**ᵢ₊₁ (order of the scalar `af`).
+#[inline(always)]
+fn af_l(f: &[V3], i: usize) -> V3 {
+    let ns = f.len();
+    let mut r = Z;
+    for c in 0..3 {
+        for l in 0..W {
+            let mut v = 2.0 * f[i][c][l];
+            if i > 0 {
+                v -= f[i - 1][c][l];
+            }
+            if i + 1 < ns {
+                v -= f[i + 1][c][l];
+            }
+            r[c][l] = v;
+        }
+    }
+    r
+}
+
+/// Per-thread work arrays of the lane path, one entry per spring.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct LaneScratch {
+    qn: Vec<V3>,
+    fnn: Vec<V3>,
+    base: Vec<V3>,
+    qold: Vec<V3>,
+    fold: Vec<V3>,
+    qnew: Vec<V3>,
+    fnew: Vec<V3>,
+}
+
+impl LaneScratch {
+    fn ensure(&mut self, ns: usize) {
+        if self.qn.len() != ns {
+            for v in [
+                &mut self.qn,
+                &mut self.fnn,
+                &mut self.base,
+                &mut self.qold,
+                &mut self.fold,
+                &mut self.qnew,
+                &mut self.fnew,
+            ] {
+                v.clear();
+                v.resize(ns, Z);
+            }
+        }
+    }
+}
+
+/// Hookean block-elimination factors Pᵢ (module docs) for `ns` springs.
+pub(crate) fn hookean_factors(d_inv: &Mat3, e: f64, ns: usize) -> Vec<Mat3> {
+    use super::mat3::inv;
+    let d = inv(d_inv);
+    let mut p = Vec::with_capacity(ns);
+    p.push(*d_inv);
+    for i in 1..ns {
+        let mut m = d;
+        for (a, row) in m.iter_mut().enumerate() {
+            for (b, v) in row.iter_mut().enumerate() {
+                *v -= e * e * p[i - 1][a][b];
+            }
+        }
+        p.push(inv(&m));
+    }
+    p
+}
+
+/// The q-form FENE root in every unmasked lane (the scalar [`fene_root`] per lane).
+#[inline(always)]
+fn fene_root_lanes(gn: &Lane, c: f64, b: f64, guess: &Lane, skip: &[bool; W]) -> Lane {
+    let mut q = [0.0; W];
+    for l in 0..W {
+        if !skip[l] && gn[l] != 0.0 {
+            q[l] = fene_root(gn[l], c, b, guess[l]);
+        }
+    }
+    q
+}
+
+/// The s-form FENE flow solve in every unmasked lane, iterations interleaved over the lanes
+/// (the scalar `fene_flow_solve` per lane: same start, updates and stopping rule).
+#[inline(always)]
+fn fene_flow_lanes(op: &FlowPoly, g: &V3, c: f64, b: f64, s_guess: &Lane, skip: &[bool; W]) -> V3 {
+    let mut fs = [FeneSolve {
+        g: [0.0; 3],
+        u: [0.0; 3],
+        w: [0.0; 3],
+    }; W];
+    let mut nt = [SafeNewton {
+        x: 0.0,
+        lo: 0.0,
+        hi: 0.0,
+        done: true,
+    }; W];
+    for l in 0..W {
+        if !skip[l] {
+            fs[l] = FeneSolve::new(op, [g[0][l], g[1][l], g[2][l]]);
+            nt[l] = SafeNewton::start_s(s_guess[l], c);
+        }
+    }
+    for _ in 0..300 {
+        let mut active = false;
+        for l in 0..W {
+            if !nt[l].done {
+                let (pv, pp) = fs[l].p(op, nt[l].x, b, c);
+                nt[l].update(pv, pp, &S_RULE);
+                active |= !nt[l].done;
+            }
+        }
+        if !active {
+            break;
+        }
+    }
+    let mut r = Z;
+    for l in 0..W {
+        if !skip[l] {
+            let q = fs[l].q(op, nt[l].x, b, c);
+            for a in 0..3 {
+                r[a][l] = q[a];
+            }
+        }
+    }
+    r
+}
+
+impl ChainIntegrator {
+    /// Whether [`Self::step_lanes`] handles chains of this integrator (every scheme with the
+    /// implicit flow term, Euler always; the plain sweep `implicit_flow = false` is scalar).
+    pub(crate) fn lanes_apply(&self) -> bool {
+        self.scheme == Scheme::Euler || self.implicit_flow
+    }
+
+    /// Advance `W` consecutive chains (slices of `W·(M−1)` connectors, increments
+    /// `W·3(M−1)`) by one step. Returns the sweeps per lane, or `None` (nothing written) if
+    /// any lane failed.
+    pub(crate) fn step_lanes(
+        &self,
+        ctx: &StepContext,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+        s: &mut LaneScratch,
+    ) -> Option<[u32; W]> {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                return unsafe { self.step_lanes_avx2(ctx, qx, qy, qz, db, s) };
+            }
+        }
+        self.lanes_body(ctx, qx, qy, qz, db, s)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn step_lanes_avx2(
+        &self,
+        ctx: &StepContext,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+        s: &mut LaneScratch,
+    ) -> Option<[u32; W]> {
+        self.lanes_body(ctx, qx, qy, qz, db, s)
+    }
+
+    #[inline(always)]
+    fn lanes_body(
+        &self,
+        ctx: &StepContext,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+        s: &mut LaneScratch,
+    ) -> Option<[u32; W]> {
+        let ns = qx.len() / W;
+        s.ensure(ns);
+        let dt = ctx.dt;
+        let a = 0.25 * dt;
+        let (hook, b) = match self.spring {
+            Spring::Hookean => (true, 1.0),
+            Spring::Fene { b } => (false, b),
+        };
+        let fac = |q2: f64| if hook { 1.0 } else { 1.0 / (1.0 - q2 / b) };
+        let dbi = |l: usize, i: usize, c: usize| db[l * 3 * ns + 3 * i + c];
+        // Time-n connectors and forces.
+        let mut qnorm2 = [0.0; W];
+        for i in 0..ns {
+            let mut q = Z;
+            for l in 0..W {
+                let idx = l * ns + i;
+                q[0][l] = qx[idx];
+                q[1][l] = qy[idx];
+                q[2][l] = qz[idx];
+            }
+            let q2 = dot_l(&q, &q);
+            let mut f = Z;
+            for l in 0..W {
+                qnorm2[l] += q2[l];
+                let fl = fac(q2[l]);
+                for c in 0..3 {
+                    f[c][l] = fl * q[c][l];
+                }
+            }
+            s.qn[i] = q;
+            s.fnn[i] = f;
+        }
+        if self.scheme == Scheme::Euler {
+            for i in 0..ns {
+                let kq = mv_l(&ctx.kn, &s.qn[i]);
+                let afv = af_l(&s.fnn, i);
+                let mut q = Z;
+                for c in 0..3 {
+                    for l in 0..W {
+                        q[c][l] = s.qn[i][c][l] + dt * kq[c][l] - a * afv[c][l] + dbi(l, i, c);
+                    }
+                }
+                let q2 = dot_l(&q, &q);
+                let mut bad = false;
+                for &v in &q2 {
+                    bad |= !v.is_finite() || v > 1e200 || (!hook && v >= b);
+                }
+                if bad {
+                    return None;
+                }
+                s.qnew[i] = q;
+            }
+            self.scatter(qx, qy, qz, s);
+            return Some([0; W]);
+        }
+        let theta = self.scheme.theta();
+        let c_own = 2.0 * a * theta;
+        let c_nb = a * theta;
+        let c_ex = (1.0 - theta) * a;
+        // Step 1: predictor (explicit Euler) and the base part of Γ.
+        for i in 0..ns {
+            let kq = mv_l(&ctx.kn, &s.qn[i]);
+            let afv = af_l(&s.fnn, i);
+            let mut qp = Z;
+            let mut base = Z;
+            for c in 0..3 {
+                for l in 0..W {
+                    let (q, d, f) = (s.qn[i][c][l], dbi(l, i, c), afv[c][l]);
+                    qp[c][l] = q + dt * kq[c][l] - a * f + d;
+                    base[c][l] = q + 0.5 * dt * kq[c][l] - c_ex * f + d;
+                }
+            }
+            s.base[i] = base;
+            if hook {
+                continue;
+            }
+            let q2 = dot_l(&qp, &qp);
+            let mut fo = Z;
+            for l in 0..W {
+                // over-extended predictor: the time-n force (as on the scalar path)
+                let ok = q2[l] < b;
+                let fl = fac(q2[l]);
+                for c in 0..3 {
+                    fo[c][l] = if ok { fl * qp[c][l] } else { s.fnn[i][c][l] };
+                }
+            }
+            s.qold[i] = qp;
+            s.fold[i] = fo;
+        }
+        if hook && !ctx.hook_factors.is_empty() {
+            // Exact block elimination (module docs); y into qold, Q into qnew.
+            let e = c_nb;
+            let p = &ctx.hook_factors;
+            for i in 0..ns {
+                let mut r = s.base[i];
+                if i > 0 {
+                    for c in 0..3 {
+                        for l in 0..W {
+                            r[c][l] += e * s.qold[i - 1][c][l];
+                        }
+                    }
+                }
+                s.qold[i] = mv_l(&p[i], &r);
+            }
+            s.qnew[ns - 1] = s.qold[ns - 1];
+            for i in (0..ns - 1).rev() {
+                let pq = mv_l(&p[i], &s.qnew[i + 1]);
+                let mut q = Z;
+                for c in 0..3 {
+                    for l in 0..W {
+                        q[c][l] = s.qold[i][c][l] + e * pq[c][l];
+                    }
+                }
+                s.qnew[i] = q;
+            }
+            for i in 0..ns {
+                let q2 = dot_l(&s.qnew[i], &s.qnew[i]);
+                let mut bad = false;
+                for &v in &q2 {
+                    bad |= !v.is_finite() || v > 1e200;
+                }
+                if bad {
+                    return None;
+                }
+            }
+            self.scatter(qx, qy, qz, s);
+            return Some([1; W]);
+        }
+        if hook {
+            // Hookean without factors (not produced by `context`, kept for safety): predictor.
+            for i in 0..ns {
+                let kq = mv_l(&ctx.kn, &s.qn[i]);
+                let afv = af_l(&s.fnn, i);
+                let mut qp = Z;
+                for c in 0..3 {
+                    for l in 0..W {
+                        qp[c][l] = s.qn[i][c][l] + dt * kq[c][l] - a * afv[c][l] + dbi(l, i, c);
+                    }
+                }
+                s.qold[i] = qp;
+                s.fold[i] = qp;
+            }
+        }
+        let mut scale = [0.0; W];
+        for l in 0..W {
+            scale[l] = qnorm2[l].sqrt().max(1.0);
+        }
+        let mut done = [false; W];
+        let mut sweeps = [0u32; W];
+        loop {
+            let mut eps2 = [0.0; W];
+            for i in 0..ns {
+                let mut g = s.base[i];
+                if i > 0 {
+                    for c in 0..3 {
+                        for l in 0..W {
+                            g[c][l] += c_nb * s.fnew[i - 1][c][l];
+                        }
+                    }
+                }
+                if i + 1 < ns {
+                    for c in 0..3 {
+                        for l in 0..W {
+                            g[c][l] += c_nb * s.fold[i + 1][c][l];
+                        }
+                    }
+                }
+                let q = if hook {
+                    if ctx.k_zero {
+                        let sc = 1.0 / (1.0 + c_own);
+                        let mut q = g;
+                        for v in q.iter_mut().flatten() {
+                            *v *= sc;
+                        }
+                        q
+                    } else {
+                        mv_l(&ctx.hook_inv, &g)
+                    }
+                } else {
+                    let qo2 = dot_l(&s.qold[i], &s.qold[i]);
+                    let mut guess = [0.0; W];
+                    for l in 0..W {
+                        guess[l] = qo2[l].sqrt();
+                    }
+                    if ctx.k_zero {
+                        let gn2 = dot_l(&g, &g);
+                        let mut gn = [0.0; W];
+                        for l in 0..W {
+                            gn[l] = gn2[l].sqrt();
+                        }
+                        let qr = fene_root_lanes(&gn, c_own, b, &guess, &done);
+                        let mut q = Z;
+                        for l in 0..W {
+                            let sc = if gn[l] == 0.0 { 0.0 } else { qr[l] / gn[l] };
+                            for c in 0..3 {
+                                q[c][l] = g[c][l] * sc;
+                            }
+                        }
+                        q
+                    } else {
+                        let mut sg = [0.0; W];
+                        for l in 0..W {
+                            sg[l] =
+                                1.0 + c_own / (1.0 - (guess[l] * guess[l] / b).min(1.0 - 1e-16));
+                        }
+                        fene_flow_lanes(&ctx.flow, &g, c_own, b, &sg, &done)
+                    }
+                };
+                let q2 = dot_l(&q, &q);
+                let mut fnew = Z;
+                let mut qnew = Z;
+                for l in 0..W {
+                    let fl = fac(q2[l]);
+                    let mut d2 = 0.0;
+                    for c in 0..3 {
+                        let d = q[c][l] - s.qold[i][c][l];
+                        d2 += d * d;
+                    }
+                    if done[l] {
+                        for c in 0..3 {
+                            qnew[c][l] = s.qold[i][c][l];
+                            fnew[c][l] = s.fold[i][c][l];
+                        }
+                    } else {
+                        eps2[l] += d2;
+                        for c in 0..3 {
+                            qnew[c][l] = q[c][l];
+                            fnew[c][l] = fl * q[c][l];
+                        }
+                    }
+                }
+                s.qnew[i] = qnew;
+                s.fnew[i] = fnew;
+            }
+            let mut all = true;
+            for l in 0..W {
+                if done[l] {
+                    continue;
+                }
+                sweeps[l] += 1;
+                let eps = eps2[l].sqrt();
+                if !eps.is_finite() {
+                    return None;
+                }
+                if eps < self.tol * scale[l] {
+                    done[l] = true;
+                } else if sweeps[l] >= self.max_sweeps {
+                    return None;
+                } else {
+                    all = false;
+                }
+            }
+            if all {
+                break;
+            }
+            std::mem::swap(&mut s.qold, &mut s.qnew);
+            std::mem::swap(&mut s.fold, &mut s.fnew);
+        }
+        for i in 0..ns {
+            let q2 = dot_l(&s.qnew[i], &s.qnew[i]);
+            for &v in &q2 {
+                if !v.is_finite() || v > 1e200 {
+                    return None;
+                }
+            }
+        }
+        self.scatter(qx, qy, qz, s);
+        Some(sweeps)
+    }
+
+    #[inline(always)]
+    fn scatter(&self, qx: &mut [f64], qy: &mut [f64], qz: &mut [f64], s: &LaneScratch) {
+        let ns = s.qnew.len();
+        for i in 0..ns {
+            for l in 0..W {
+                let idx = l * ns + i;
+                qx[idx] = s.qnew[i][0][l];
+                qy[idx] = s.qnew[i][1][l];
+                qz[idx] = s.qnew[i][2][l];
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::mat3::ZERO3;
+    use super::super::Scratch;
+    use super::*;
+    use crate::polymer::{ConfigFields, NoiseTable};
+
+    fn flows() -> Vec<Mat3> {
+        let mut shear = ZERO3;
+        shear[0][1] = 20.0;
+        let mut ext = ZERO3;
+        ext[0][0] = 5.0;
+        ext[1][1] = -2.5;
+        ext[2][2] = -2.5;
+        vec![ZERO3, shear, ext]
+    }
+
+    /// Lane-batched and scalar reference paths agree to 1e-12 relative (of max(1, |Q|)) on the
+    /// same fields and noise over 5 steps, for every spring law, scheme and M = 2, 3, 5, 10,
+    /// with 13 fields (three full batches and a scalar remainder). The corrector tolerance is
+    /// lowered to 1e-13 here because the Hookean lane path solves its linear system exactly
+    /// while the scalar sweep stops within the tolerance.
+    #[test]
+    fn lanes_agree_with_the_scalar_reference() {
+        let nf = 13;
+        for sp in [Spring::Hookean, Spring::Fene { b: 10.0 }, Spring::Fene { b: 50.0 }] {
+            for scheme in [Scheme::Euler, Scheme::SemiImplicit, Scheme::Trapezoidal] {
+                for beads in [2usize, 3, 5, 10] {
+                    let mut integ = ChainIntegrator::new(sp, beads, scheme);
+                    integ.tol = 1e-13;
+                    let ns = beads - 1;
+                    for k in flows() {
+                        let dt = if scheme == Scheme::Euler { 1e-3 } else { 0.01 };
+                        let ctx = integ.context(&k, &k, dt, 0, 0).expect("context");
+                        let mut fa = ConfigFields::equilibrium(1, nf, &integ.chain, &sp, 3);
+                        let mut fb = fa.clone();
+                        let mut noise = NoiseTable::new(nf, &integ.chain);
+                        let (mut sa, mut sb) = (Scratch::default(), Scratch::default());
+                        for step in 0..5 {
+                            noise.fill(9, step, dt, &integ.chain);
+                            let ra = integ.step_chains(
+                                &ctx, &mut fa.qx, &mut fa.qy, &mut fa.qz, &noise.db, 0, step, 0,
+                                &mut sa,
+                            );
+                            let rb = integ.step_chains_scalar(
+                                &ctx, &mut fb.qx, &mut fb.qy, &mut fb.qz, &noise.db, 0, step, 0,
+                                &mut sb,
+                            );
+                            let (ra, rb) = (ra.expect("lanes"), rb.expect("scalar"));
+                            assert_eq!(ra.chains, rb.chains);
+                            if !sp.is_hookean() {
+                                assert_eq!(ra.sweeps, rb.sweeps, "{sp:?} {scheme:?} M {beads}");
+                            }
+                        }
+                        for j in 0..nf * ns {
+                            let (a, b) = (
+                                [fa.qx[j], fa.qy[j], fa.qz[j]],
+                                [fb.qx[j], fb.qy[j], fb.qz[j]],
+                            );
+                            let n = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt().max(1.0);
+                            for c in 0..3 {
+                                assert!(
+                                    (a[c] - b[c]).abs() <= 1e-12 * n,
+                                    "{sp:?} {scheme:?} M {beads} κ {k:?} j {j}: {} vs {}",
+                                    a[c],
+                                    b[c]
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The Hookean block elimination satisfies the corrector's fixed point to round-off
+    /// (residual ≤ 1e-13; entries O(1), ~30 operations per spring), M = 3 and 10, both
+    /// implicit schemes, with and without flow.
+    #[test]
+    fn hookean_block_elimination_is_exact() {
+        for scheme in [Scheme::SemiImplicit, Scheme::Trapezoidal] {
+            for beads in [3usize, 10] {
+                let integ = ChainIntegrator::new(Spring::Hookean, beads, scheme);
+                let ns = beads - 1;
+                for k in flows() {
+                    let ctx = integ.context(&k, &k, 0.05, 0, 0).expect("context");
+                    let f0 = ConfigFields::equilibrium(1, W, &integ.chain, &Spring::Hookean, 5);
+                    let mut f1 = f0.clone();
+                    let mut noise = NoiseTable::new(W, &integ.chain);
+                    noise.fill(2, 0, 0.05, &integ.chain);
+                    let mut s = LaneScratch::default();
+                    let sw = integ
+                        .step_lanes(&ctx, &mut f1.qx, &mut f1.qy, &mut f1.qz, &noise.db, &mut s)
+                        .expect("lanes");
+                    assert_eq!(sw, [1; W]);
+                    for l in 0..W {
+                        let r = l * ns..(l + 1) * ns;
+                        let res = integ.fixed_point_residual(
+                            &ctx,
+                            [&f0.qx[r.clone()], &f0.qy[r.clone()], &f0.qz[r.clone()]],
+                            [&f1.qx[r.clone()], &f1.qy[r.clone()], &f1.qz[r.clone()]],
+                            &noise.db[3 * l * ns..3 * (l + 1) * ns],
+                        );
+                        assert!(res <= 1e-13, "{scheme:?} M {beads} lane {l}: {res:e}");
+                    }
+                }
+            }
+        }
+    }
+}
