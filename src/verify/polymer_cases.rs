@@ -68,7 +68,7 @@ pub fn cases() -> Vec<Case> {
         },
         Case {
             name: "polymer_extreme_strong_flow",
-            requirement: "For FENE b = 2 at Wi = 1000 and dt = 0.1, the semi-implicit scheme shall keep every |Q| < sqrt(b) with finite stress at every step (dumbbells for 300 steps; 4-bead chains up to completion or a clean corrector non-convergence stop, a known limitation of the Gauss-Seidel sweep at this stiffness), and explicit Euler shall either stay valid or stop with the over-extension diagnosis naming step, field, spring and |Q|/sqrt(b), never writing NaN.",
+            requirement: "For FENE b = 2 at Wi = 1000 and dt = 0.1, the semi-implicit scheme shall keep every |Q| < sqrt(b) with finite stress at every step with every completed step's fixed-point residual within the corrector tolerance plus its round-off floor (dumbbells for 300 steps; 4-bead chains up to completion or a clean corrector non-convergence stop: a known limitation of the Gauss-Seidel sweep at this stiffness that the block-tridiagonal Newton fallback does not remove), and explicit Euler shall either stay valid or stop with the over-extension diagnosis naming step, field, spring and |Q|/sqrt(b), never writing NaN.",
             reference: "The FENE bound |Q| < sqrt(b) (METHOD.md §3.1, §7.6); PolymerError::OverExtended.",
             tolerance: "Exact: max |Q|/sqrt(b) < 1, all stresses finite, Display text contains the four items, history.csv free of NaN/inf.",
             run: extremes::strong_flow,

@@ -17,6 +17,7 @@ pub struct Scratch {
     qnew: Vec<[f64; 3]>,
     fnew: Vec<[f64; 3]>,
     pub(crate) lanes: super::lanes::LaneScratch,
+    newton: super::newton::NewtonWork,
 }
 
 impl Scratch {
@@ -257,10 +258,46 @@ impl ChainIntegrator {
                     magnitude: eps,
                 });
             }
+            let mut stiff = false;
             if eps < self.tol * scale {
-                break;
+                let res = self.sweep_residual(ctx, s);
+                if res < self.tol * scale {
+                    break;
+                }
+                // converged in ε but not in the residual: stiff neighbours (aθ‖J‖ ≳ 1) — accept
+                // within the round-off floor of the residual, else go to Newton
+                let fl = self.residual_floor(dt, &s.qnew);
+                if res < self.tol * scale + fl {
+                    break;
+                }
+                stiff = true;
             }
-            if sweeps >= self.max_sweeps {
+            if stiff || sweeps >= self.max_sweeps {
+                // the sweep stopped contracting: Newton on the whole chain (FENE)
+                if let Spring::Fene { b } = sp {
+                    let inside = |q: &[[f64; 3]]| q.iter().all(|v| dot(*v, *v) < b);
+                    let from_sweep = inside(&s.qnew);
+                    for start in [from_sweep, false] {
+                        let mut q: Vec<[f64; 3]> =
+                            if start { s.qnew.clone() } else { s.qn.clone() };
+                        if let Some(it) = self.chain_newton(
+                            dt,
+                            &ctx.kn1,
+                            b,
+                            &s.base,
+                            &mut q,
+                            scale,
+                            &mut s.newton,
+                        ) {
+                            s.qnew.copy_from_slice(&q);
+                            sweeps += it;
+                            return self.write_chain(qx, qy, qz, s, sweeps);
+                        }
+                        if !start {
+                            break;
+                        }
+                    }
+                }
                 return Err(ChainFail::NotConverged {
                     sweeps,
                     residual: eps / scale,
@@ -269,8 +306,19 @@ impl ChainIntegrator {
             std::mem::swap(&mut s.qold, &mut s.qnew);
             std::mem::swap(&mut s.fold, &mut s.fnew);
         }
-        for i in 0..ns {
-            let q = s.qnew[i];
+        self.write_chain(qx, qy, qz, s, sweeps)
+    }
+
+    /// Check and write the corrected chain `s.qnew`.
+    fn write_chain(
+        &self,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        s: &Scratch,
+        sweeps: u32,
+    ) -> Result<u32, ChainFail> {
+        for (i, &q) in s.qnew.iter().enumerate() {
             let q2 = dot(q, q);
             if !q2.is_finite() || q2 > 1e200 {
                 return Err(ChainFail::NonFinite {
@@ -284,9 +332,80 @@ impl ChainIntegrator {
         }
         Ok(sweeps)
     }
+
+    /// Fixed-point residual of the sweep just finished, ‖**R**(**Q**^new)‖: spring i was solved
+    /// with spring i + 1's previous force (and, for the plain sweep, κⁿ⁺¹ on its previous
+    /// iterate), so **R**ᵢ = aθ(**F**ᵢ₊₁^old − **F**ᵢ₊₁^new) + ½Δtκⁿ⁺¹(**Q**ᵢ^old − **Q**ᵢ^new).
+    /// Below the change ε by the factor ~aθ f ≪ 1 unless the springs are very stiff; the sweep
+    /// stops only when both are below tolerance.
+    #[inline]
+    fn sweep_residual(&self, ctx: &StepContext, s: &Scratch) -> f64 {
+        let ns = s.qnew.len();
+        let c_nb = 0.25 * ctx.dt * self.scheme.theta();
+        let mut r2 = 0.0;
+        for i in 0..ns {
+            let mut r = [0.0; 3];
+            if i + 1 < ns {
+                for c in 0..3 {
+                    r[c] = c_nb * (s.fold[i + 1][c] - s.fnew[i + 1][c]);
+                }
+            }
+            if !self.implicit_flow {
+                let d = [
+                    s.qold[i][0] - s.qnew[i][0],
+                    s.qold[i][1] - s.qnew[i][1],
+                    s.qold[i][2] - s.qnew[i][2],
+                ];
+                let kd = mv(&ctx.kn1, d);
+                for c in 0..3 {
+                    r[c] += 0.5 * ctx.dt * kd[c];
+                }
+            }
+            r2 += dot(r, r);
+        }
+        r2.sqrt()
+    }
 }
 
 impl ChainIntegrator {
+    /// Round-off floor of the fixed-point residual of FENE connectors `q` (0 for Hookean):
+    /// evaluating 1 − Q²/b loses ~2ε absolute, so **F** = f**Q** carries a relative error
+    /// ~2εf and **R**ᵢ (coefficients 2aθ, aθ, aθ) ~8εaθ fᵢ|**F**ᵢ|; no f64 state does better
+    /// (one ulp of **Q** moves **R** by aθ‖J‖ε|Q| ≈ 2εaθ f²Q²/b · |Q|). Returns
+    /// 8εaθ(Σᵢ(fᵢ²|**Q**ᵢ|)²)^½ — negligible unless f ≳ 10³ (e.g. b = 2, Wi = 1000).
+    pub(crate) fn residual_floor(&self, dt: f64, q: &[[f64; 3]]) -> f64 {
+        let Spring::Fene { b } = self.spring else {
+            return 0.0;
+        };
+        let a_th = 0.25 * dt * self.scheme.theta();
+        let mut s2 = 0.0;
+        for v in q {
+            let q2 = dot(*v, *v);
+            let f = 1.0 / (1.0 - q2 / b);
+            let t = f * f * q2.sqrt();
+            s2 += t * t;
+        }
+        8.0 * f64::EPSILON * a_th * s2.sqrt()
+    }
+
+    /// [`Self::fixed_point_residual`]'s round-off floor on the same scale: the tolerance a
+    /// step can be held to is `tol + fixed_point_residual_floor` (see `residual_floor`).
+    pub fn fixed_point_residual_floor(
+        &self,
+        ctx: &StepContext,
+        q0: [&[f64]; 3],
+        q1: [&[f64]; 3],
+    ) -> f64 {
+        let ns = q0[0].len();
+        let mut n2 = 0.0;
+        let mut q = Vec::with_capacity(ns);
+        for i in 0..ns {
+            n2 += q0[0][i] * q0[0][i] + q0[1][i] * q0[1][i] + q0[2][i] * q0[2][i];
+            q.push([q1[0][i], q1[1][i], q1[2][i]]);
+        }
+        self.residual_floor(ctx.dt, &q) / n2.sqrt().max(1.0)
+    }
+
     /// Fixed-point residual of one chain's step (not for Euler): with **R**ᵢ =
     /// **Q**ᵢ − **Q**ᵢⁿ − ½Δt(κⁿ·**Q**ᵢⁿ + κⁿ⁺¹·**Q**ᵢ) + aθ(A**F**)ᵢ + (1−θ)a(A**F**ⁿ)ᵢ − Δ**B**ᵢ
     /// (module docs), returns (Σᵢ|**R**ᵢ|²)^½ / max(1, ‖**Q**ⁿ‖), the scale of the corrector

@@ -466,6 +466,16 @@ impl ChainIntegrator {
                 s.qnew[i] = qnew;
                 s.fnew[i] = fnew;
             }
+            // fixed-point residual of this sweep (as `sweep_residual` on the scalar path)
+            let mut res2 = [0.0; W];
+            for i in 1..ns {
+                for c in 0..3 {
+                    for l in 0..W {
+                        let d = c_nb * (s.fold[i][c][l] - s.fnew[i][c][l]);
+                        res2[l] += d * d;
+                    }
+                }
+            }
             let mut all = true;
             for l in 0..W {
                 if done[l] {
@@ -474,6 +484,11 @@ impl ChainIntegrator {
                 sweeps[l] += 1;
                 let eps = eps2[l].sqrt();
                 if !eps.is_finite() {
+                    return None;
+                }
+                if eps < self.tol * scale[l] && res2[l].sqrt() >= self.tol * scale[l] {
+                    // converged in ε, not in the residual (stiff neighbours): the scalar path
+                    // decides (round-off floor, or Newton on the chain)
                     return None;
                 }
                 if eps < self.tol * scale[l] {
@@ -541,7 +556,11 @@ mod tests {
     #[test]
     fn lanes_agree_with_the_scalar_reference() {
         let nf = 13;
-        for sp in [Spring::Hookean, Spring::Fene { b: 10.0 }, Spring::Fene { b: 50.0 }] {
+        for sp in [
+            Spring::Hookean,
+            Spring::Fene { b: 10.0 },
+            Spring::Fene { b: 50.0 },
+        ] {
             for scheme in [Scheme::Euler, Scheme::SemiImplicit, Scheme::Trapezoidal] {
                 for beads in [2usize, 3, 5, 10] {
                     let mut integ = ChainIntegrator::new(sp, beads, scheme);

@@ -36,6 +36,7 @@ pub(crate) mod batch;
 pub(crate) mod chain_step;
 pub(crate) mod lanes;
 pub(crate) mod mat3;
+pub(crate) mod newton;
 
 pub use chain_step::Scratch;
 pub use mat3::{Mat3, ZERO3};
@@ -125,7 +126,7 @@ pub struct StepContext {
     pub(crate) hook_inv: Mat3,
     /// The implicit flow operator sI − K (FENE solves).
     pub(crate) flow: FlowPoly,
-    /// Hookean chains (M ≥ 3) with the implicit flow term: block-elimination factors Pᵢ of
+    /// Hookean springs with the implicit flow term: block-elimination factors Pᵢ of
     /// the linear corrector system (see `lanes`); empty otherwise.
     pub(crate) hook_factors: Vec<Mat3>,
 }
@@ -255,7 +256,7 @@ impl ChainIntegrator {
         }
         ctx.hook_inv = hook_inv;
         let ns = self.chain.springs();
-        if self.spring.is_hookean() && self.implicit_flow && ns >= 2 {
+        if self.spring.is_hookean() && self.implicit_flow {
             ctx.hook_factors = lanes::hookean_factors(&hook_inv, 0.5 * c, ns);
         }
         ctx.flow = FlowPoly {
@@ -380,7 +381,10 @@ impl ChainIntegrator {
             stats.max_sweeps = stats.max_sweeps.max(u32::from(full > 0));
             first = full;
         }
-        if use_lanes && self.lanes_apply() && (ns >= 2 || self.scheme == Scheme::Euler) {
+        if use_lanes
+            && self.lanes_apply()
+            && (ns >= 2 || !ctx.hook_factors.is_empty() || self.scheme == Scheme::Euler)
+        {
             let full = (nchains - first) / W * W + first;
             for ch in (first..full).step_by(W) {
                 let r = ch * ns..(ch + W) * ns;

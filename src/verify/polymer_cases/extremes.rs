@@ -47,10 +47,50 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
         let mut ts = Vec::new();
         let mut ratios = Vec::new();
         let mut txy = Vec::new();
+        let mut worst_res = 0.0f64;
+        let ns = beads - 1;
         while st.step < sc.steps {
+            let before = st.fields.clone();
+            let step = st.step;
             if let Err(e) = st.advance(&sc, &integ) {
                 err = Some(e.to_string());
                 break;
+            }
+            // the fixed-point residual of every field's step, on the same fields and noise
+            let k = crate::scene::homogeneous::kappa_on_step(&sc, step as f64 * sc.dt);
+            let ctx = integ
+                .context(&k, &k, sc.dt, step, 0)
+                .expect("context of a step that ran");
+            for f in 0..nf {
+                let r = f * ns..(f + 1) * ns;
+                let res = integ.fixed_point_residual(
+                    &ctx,
+                    [
+                        &before.qx[r.clone()],
+                        &before.qy[r.clone()],
+                        &before.qz[r.clone()],
+                    ],
+                    [
+                        &st.fields.qx[r.clone()],
+                        &st.fields.qy[r.clone()],
+                        &st.fields.qz[r.clone()],
+                    ],
+                    st.noise.field(f),
+                );
+                let floor = integ.fixed_point_residual_floor(
+                    &ctx,
+                    [
+                        &before.qx[r.clone()],
+                        &before.qy[r.clone()],
+                        &before.qz[r.clone()],
+                    ],
+                    [
+                        &st.fields.qx[r.clone()],
+                        &st.fields.qy[r.clone()],
+                        &st.fields.qz[r.clone()],
+                    ],
+                );
+                worst_res = worst_res.max(res / (integ.tol + floor));
             }
             let r = max_ratio(&st.fields, b);
             worst = worst.max(r);
@@ -68,8 +108,11 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
             ));
         } else {
             // Known limitation (reported): for chains the Gauss–Seidel sweep over springs stops
-            // contracting when neighbouring springs are this stiff (f ~ 1e3, a·F_neighbour ≫ √b);
-            // the scheme must then stop cleanly with the non-convergence diagnosis.
+            // contracting when neighbouring springs are this stiff (f ~ 1e3, a·F_neighbour ≫ √b),
+            // and the block-tridiagonal Newton fallback (polymer/integrator/newton.rs) does not
+            // rescue every chain either (its line search stalls at ‖R‖ ~ 1e-2: the Jacobian
+            // (I − K)∂Q/∂F + 2aθ can be singular at K = ½Δtκ = 50); the run must then stop
+            // cleanly with the non-convergence diagnosis.
             let clean = err
                 .as_ref()
                 .is_none_or(|e| e.contains("did not converge") && e.contains("max_sweeps"));
@@ -83,6 +126,17 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
                 heads.push(format!("{lab}: STOPPED after {} steps: {e}", st.step));
             }
         }
+        // Every completed step: the bound is the corrector's own tolerance (1e-10, scaled by
+        // max(1, ‖Qⁿ‖)) plus the
+        // round-off floor of evaluating the residual of an f64 state (8εaθ f²|Q|, ~1e-10 at
+        // f ~ 3e3 here; `ChainIntegrator::fixed_point_residual_floor`), which both the sweep's
+        // and the Newton's stopping tests guarantee. Reported as residual / (tol + floor).
+        out.checks.push(Check::at_most(
+            format!("{lab}: max over steps and fields of residual / (tol + round-off floor)"),
+            worst_res,
+            1.0,
+            0.0,
+        ));
         out.checks.push(Check::at_most(
             format!("{lab}: max over steps, fields, springs of |Q|/sqrt(b)"),
             worst,
