@@ -22,7 +22,7 @@
 
 use super::mat3::Mat3;
 use super::{ChainIntegrator, Scheme, StepContext};
-use crate::polymer::fene::{fene_root, FeneSolve, FlowPoly, SafeNewton, S_RULE};
+use crate::polymer::fene::{fene_root, FlowPoly, S_RULE};
 use crate::polymer::spring::Spring;
 
 /// Lanes (chains) per batch.
@@ -133,35 +133,89 @@ fn fene_root_lanes(gn: &Lane, c: f64, b: f64, guess: &Lane, skip: &[bool; W]) ->
     q
 }
 
-/// The s-form FENE flow solve in every unmasked lane, iterations interleaved over the lanes
-/// (the scalar `fene_flow_solve` per lane: same start, updates and stopping rule).
+/// The s-form FENE flow solve in every unmasked lane, in lock step over the lanes: each
+/// iteration evaluates P(s), P'(s) for all lanes as vector arithmetic and applies the
+/// safeguarded update of [`SafeNewton`] (rule [`S_RULE`]) as per-lane selects; a finished
+/// lane keeps its s. Per lane the same operations as the scalar `fene_flow_solve` (same
+/// start, bracket, bisection and stopping tests), so the results are identical.
 #[inline(always)]
-fn fene_flow_lanes(op: &FlowPoly, g: &V3, c: f64, b: f64, s_guess: &Lane, skip: &[bool; W]) -> V3 {
-    let mut fs = [FeneSolve {
-        g: [0.0; 3],
-        u: [0.0; 3],
-        w: [0.0; 3],
-    }; W];
-    let mut nt = [SafeNewton {
-        x: 0.0,
-        lo: 0.0,
-        hi: 0.0,
-        done: true,
-    }; W];
+pub(crate) fn fene_flow_lanes(
+    op: &FlowPoly,
+    g: &V3,
+    c: f64,
+    b: f64,
+    s_guess: &Lane,
+    skip: &[bool; W],
+) -> V3 {
+    let u = mv_l(&op.adj1, g);
+    let w = mv_l(&op.adj2, g);
+    let (t1, t2, t3) = (op.t1, op.t2, op.t3);
+    let lo0 = 1.0 + c;
+    let mut sv = [0.0; W];
+    let mut lo = [lo0; W];
+    let mut hi = [f64::INFINITY; W];
+    let mut done = *skip;
     for l in 0..W {
-        if !skip[l] {
-            fs[l] = FeneSolve::new(op, [g[0][l], g[1][l], g[2][l]]);
-            nt[l] = SafeNewton::start_s(s_guess[l], c);
-        }
+        let sg = s_guess[l];
+        sv[l] = if sg > lo0 && sg.is_finite() {
+            sg
+        } else {
+            lo0 * (1.0 + 1e-3)
+        };
     }
+    let eps4 = 4.0 * f64::EPSILON;
     for _ in 0..300 {
+        let mut pv = [0.0; W];
+        let mut pp = [0.0; W];
+        for l in 0..W {
+            let s = sv[l];
+            let s2 = s * s;
+            let v = [
+                s2 * g[0][l] + s * u[0][l] + w[0][l],
+                s2 * g[1][l] + s * u[1][l] + w[1][l],
+                s2 * g[2][l] + s * u[2][l] + w[2][l],
+            ];
+            let d = ((s - t1) * s + t2) * s - t3;
+            let vp = [
+                2.0 * s * g[0][l] + u[0][l],
+                2.0 * s * g[1][l] + u[1][l],
+                2.0 * s * g[2][l] + u[2][l],
+            ];
+            let dp = (3.0 * s - 2.0 * t1) * s + t2;
+            let e = s - 1.0 - c;
+            let vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
+            let vvp = v[0] * vp[0] + v[1] * vp[1] + v[2] * vp[2];
+            pv[l] = b * e * d * d - (s - 1.0) * vv;
+            pp[l] = b * d * d + 2.0 * b * e * d * dp - vv - 2.0 * (s - 1.0) * vvp;
+        }
         let mut active = false;
         for l in 0..W {
-            if !nt[l].done {
-                let (pv, pp) = fs[l].p(op, nt[l].x, b, c);
-                nt[l].update(pv, pp, &S_RULE);
-                active |= !nt[l].done;
-            }
+            let (s, p, dpv) = (sv[l], pv[l], pp[l]);
+            let run = !done[l];
+            let zero = p == 0.0;
+            let (nlo, nhi) = if p > 0.0 { (lo[l], s) } else { (s, hi[l]) };
+            let step = if dpv > 0.0 { p / dpv } else { f64::NAN };
+            let tiny = step.abs() <= eps4 * s;
+            let sn = s - step;
+            let newton = sn > nlo && sn < nhi;
+            let sn = if newton {
+                sn
+            } else if nhi.is_finite() {
+                0.5 * (nlo + nhi)
+            } else {
+                2.0 * nlo
+            };
+            let conv = (newton && (sn - s).abs() <= S_RULE.step_tol * (sn - S_RULE.shift))
+                || (nhi.is_finite() && (nhi - nlo) <= S_RULE.bracket_tol * nhi);
+            // state update only for running lanes that have not just stopped at s
+            let stop_here = zero || tiny;
+            let upd = run && !zero;
+            lo[l] = if upd { nlo } else { lo[l] };
+            hi[l] = if upd { nhi } else { hi[l] };
+            sv[l] = if run && !stop_here { sn } else { s };
+            let d = done[l] || stop_here || conv;
+            done[l] = d;
+            active |= !d;
         }
         if !active {
             break;
@@ -169,11 +223,24 @@ fn fene_flow_lanes(op: &FlowPoly, g: &V3, c: f64, b: f64, s_guess: &Lane, skip: 
     }
     let mut r = Z;
     for l in 0..W {
-        if !skip[l] {
-            let q = fs[l].q(op, nt[l].x, b, c);
-            for a in 0..3 {
-                r[a][l] = q[a];
-            }
+        let s = sv[l];
+        let s2 = s * s;
+        let v = [
+            s2 * g[0][l] + s * u[0][l] + w[0][l],
+            s2 * g[1][l] + s * u[1][l] + w[1][l],
+            s2 * g[2][l] + s * u[2][l] + w[2][l],
+        ];
+        let d = ((s - t1) * s + t2) * s - t3;
+        let id = 1.0 / d;
+        let mut q = [v[0] * id, v[1] * id, v[2] * id];
+        let rn2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
+        if rn2 >= b {
+            let x = b * (1.0 - c / (s - 1.0));
+            let sc = (x.min(b * (1.0 - 2e-15)) / rn2).sqrt();
+            q = [q[0] * sc, q[1] * sc, q[2] * sc];
+        }
+        for a in 0..3 {
+            r[a][l] = if skip[l] { 0.0 } else { q[a] };
         }
     }
     r
@@ -571,6 +638,7 @@ mod tests {
                         let ctx = integ.context(&k, &k, dt, 0, 0).expect("context");
                         let mut fa = ConfigFields::equilibrium(1, nf, &integ.chain, &sp, 3);
                         let mut fb = fa.clone();
+                        let mut fc = fa.clone();
                         let mut noise = NoiseTable::new(nf, &integ.chain);
                         let (mut sa, mut sb) = (Scratch::default(), Scratch::default());
                         for step in 0..5 {
@@ -583,16 +651,37 @@ mod tests {
                                 &ctx, &mut fb.qx, &mut fb.qy, &mut fb.qz, &noise.db, 0, step, 0,
                                 &mut sb,
                             );
+                            // one chain at a time: the single-chain scalar path throughout
+                            for f in 0..nf {
+                                let r = f * ns..(f + 1) * ns;
+                                integ
+                                    .step_chains_scalar(
+                                        &ctx,
+                                        &mut fc.qx[r.clone()],
+                                        &mut fc.qy[r.clone()],
+                                        &mut fc.qz[r],
+                                        noise.field(f),
+                                        f,
+                                        step,
+                                        0,
+                                        &mut sb,
+                                    )
+                                    .expect("single");
+                            }
                             let (ra, rb) = (ra.expect("lanes"), rb.expect("scalar"));
                             assert_eq!(ra.chains, rb.chains);
                             if !sp.is_hookean() {
                                 assert_eq!(ra.sweeps, rb.sweeps, "{sp:?} {scheme:?} M {beads}");
                             }
                         }
+                        // the FENE dumbbell batch is bitwise identical to the one-chain path
+                        if beads == 2 && !sp.is_hookean() && scheme != Scheme::Euler {
+                            assert_eq!(fb, fc);
+                        }
                         for j in 0..nf * ns {
                             let (a, b) = (
                                 [fa.qx[j], fa.qy[j], fa.qz[j]],
-                                [fb.qx[j], fb.qy[j], fb.qz[j]],
+                                [fc.qx[j], fc.qy[j], fc.qz[j]],
                             );
                             let n = (b[0] * b[0] + b[1] * b[1] + b[2] * b[2]).sqrt().max(1.0);
                             for c in 0..3 {
