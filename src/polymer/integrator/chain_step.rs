@@ -264,12 +264,8 @@ impl ChainIntegrator {
                 if res < self.tol * scale {
                     break;
                 }
-                // converged in ε but not in the residual: stiff neighbours (aθ‖J‖ ≳ 1) — accept
-                // within the round-off floor of the residual, else go to Newton
-                let fl = self.residual_floor(dt, &s.qnew);
-                if res < self.tol * scale + fl {
-                    break;
-                }
+                // converged in ε but not in the residual: stiff neighbours (aθ‖J‖ ≳ 1), where
+                // the sweep contracts slowly: Newton on the chain
                 stiff = true;
             }
             if stiff || sweeps >= self.max_sweeps {
@@ -295,6 +291,23 @@ impl ChainIntegrator {
                         }
                         if !start {
                             break;
+                        }
+                    }
+                    if self.implicit_flow {
+                        let mut q = s.qn.clone();
+                        if let Some(it) = self.chain_homotopy(
+                            dt,
+                            &ctx.kn1,
+                            &ctx.flow,
+                            b,
+                            &s.base,
+                            &mut q,
+                            scale,
+                            &mut s.newton,
+                        ) {
+                            s.qnew.copy_from_slice(&q);
+                            sweeps += it;
+                            return self.write_chain(qx, qy, qz, s, sweeps);
                         }
                     }
                 }

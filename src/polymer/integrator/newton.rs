@@ -32,10 +32,12 @@ pub(crate) struct NewtonWork {
     rtrial: Vec<[f64; 3]>,
 }
 
-/// **R** from forces `f` and connectors `q` = Q(f) into `r`; returns ‖**R**‖².
+/// **R** from forces `f` and connectors `q` = Q(f) into `r`, the neighbour coupling scaled
+/// by `lam` (1 for the real equations, < 1 on the homotopy path); returns ‖**R**‖².
 fn force_residual(
     k: &Mat3,
     a_th: f64,
+    lam: f64,
     base: &[[f64; 3]],
     f: &[[f64; 3]],
     q: &[[f64; 3]],
@@ -46,19 +48,22 @@ fn force_residual(
     for i in 0..ns {
         let kq = mv(k, q[i]);
         for c in 0..3 {
-            let mut af = 2.0 * f[i][c];
+            let mut nb = 0.0;
             if i > 0 {
-                af -= f[i - 1][c];
+                nb += f[i - 1][c];
             }
             if i + 1 < ns {
-                af -= f[i + 1][c];
+                nb += f[i + 1][c];
             }
-            r[i][c] = q[i][c] - kq[c] + a_th * af - base[i][c];
+            r[i][c] = q[i][c] - kq[c] + a_th * (2.0 * f[i][c] - lam * nb) - base[i][c];
         }
         n2 += dot(r[i], r[i]);
     }
     n2
 }
+
+/// Steps of λ on the homotopy path of [`ChainIntegrator::chain_homotopy`].
+const HOMOTOPY_STEPS: u32 = 8;
 
 /// Newton iteration cap (each iteration is one block solve plus a short line search).
 const MAX_NEWTON: u32 = 100;
@@ -115,16 +120,42 @@ impl ChainIntegrator {
             w.v[i] = [f * q[0], f * q[1], f * q[2]];
             w.q[i] = q_of(w.v[i]);
         }
-        let mut r2 = force_residual(&k, a_th, base, &w.v, &w.q, &mut w.r);
+        let it = self.newton_core(&k, a_th, 1.0, b, base, self.tol * scale, w)?;
+        q0.copy_from_slice(&w.q);
+        Some(it)
+    }
+
+    /// Newton iterations on the chain equations with coupling `lam`, from the forces in `w.v`
+    /// (connectors `w.q`), to ‖**R**‖ ≤ `tol_abs` + round-off floor. Leaves the solution in
+    /// `w.v`, `w.q`; returns the iteration count.
+    #[allow(clippy::too_many_arguments)]
+    fn newton_core(
+        &self,
+        k: &Mat3,
+        a_th: f64,
+        lam: f64,
+        b: f64,
+        base: &[[f64; 3]],
+        tol_abs: f64,
+        w: &mut NewtonWork,
+    ) -> Option<u32> {
+        let ns = w.q.len();
+        let k = *k;
+        let q_of = |f: [f64; 3]| {
+            let g = 2.0 / (1.0 + (1.0 + 4.0 * dot(f, f) / b).sqrt());
+            [g * f[0], g * f[1], g * f[2]]
+        };
+        let e_nb = lam * a_th;
+        let mut r2 = force_residual(&k, a_th, lam, base, &w.v, &w.q, &mut w.r);
         if !r2.is_finite() {
             return None;
         }
         let inside = |q: &[[f64; 3]]| q.iter().all(|v| dot(*v, *v) < b);
         for it in 0..MAX_NEWTON {
-            // the tolerance, plus the round-off floor of R at the current iterate
-            let target = (self.tol * scale + self.residual_floor(dt, &w.q)).powi(2);
+            // half the tolerance: R in the force unknowns has no pole round-off, and the
+            // re-evaluation from the stored Q (fixed_point_residual) adds up to its floor
+            let target = (0.5 * tol_abs).powi(2);
             if r2 <= target && inside(&w.q) {
-                q0.copy_from_slice(&w.q);
                 return Some(it);
             }
             // Jacobian in F: diagonal (I − K)Gᵢ + 2aθI, off-diagonal −aθI, with
@@ -160,23 +191,23 @@ impl ChainIntegrator {
                 let mut d = w.jac[i];
                 for a in 0..3 {
                     for c in 0..3 {
-                        d[a][c] -= a_th * a_th * w.dinv[i - 1][a][c];
+                        d[a][c] -= e_nb * e_nb * w.dinv[i - 1][a][c];
                     }
                 }
                 let x = mv(&w.dinv[i - 1], w.rp[i - 1]);
                 w.dinv[i] = inv(&d);
                 w.rp[i] = [
-                    -w.r[i][0] + a_th * x[0],
-                    -w.r[i][1] + a_th * x[1],
-                    -w.r[i][2] + a_th * x[2],
+                    -w.r[i][0] + e_nb * x[0],
+                    -w.r[i][1] + e_nb * x[1],
+                    -w.r[i][2] + e_nb * x[2],
                 ];
             }
             w.step[ns - 1] = mv(&w.dinv[ns - 1], w.rp[ns - 1]);
             for i in (0..ns - 1).rev() {
                 let v = [
-                    w.rp[i][0] + a_th * w.step[i + 1][0],
-                    w.rp[i][1] + a_th * w.step[i + 1][1],
-                    w.rp[i][2] + a_th * w.step[i + 1][2],
+                    w.rp[i][0] + e_nb * w.step[i + 1][0],
+                    w.rp[i][1] + e_nb * w.step[i + 1][1],
+                    w.rp[i][2] + e_nb * w.step[i + 1][2],
                 ];
                 w.step[i] = mv(&w.dinv[i], v);
             }
@@ -192,8 +223,8 @@ impl ChainIntegrator {
                     w.vtrial[i] = f;
                     w.trial[i] = q_of(f);
                 }
-                let rt2 = force_residual(&k, a_th, base, &w.vtrial, &w.trial, &mut w.rtrial);
-                let target = (self.tol * scale + self.residual_floor(dt, &w.trial)).powi(2);
+                let rt2 = force_residual(&k, a_th, lam, base, &w.vtrial, &w.trial, &mut w.rtrial);
+                let target = (0.5 * tol_abs).powi(2);
                 if rt2.is_finite()
                     && (rt2 <= target || rt2.sqrt() <= (1.0 - 1e-4 * alpha) * r2.sqrt())
                 {
@@ -207,25 +238,65 @@ impl ChainIntegrator {
                 alpha *= 0.5;
             }
             if !accepted {
-                eprintln!(
-                    "NEWTON-DBG line search failed at it {it}, r {:e}, target {:e}",
-                    r2.sqrt(),
-                    (self.tol * scale + self.residual_floor(dt, &w.q))
-                );
                 return None;
             }
         }
-        let target = (self.tol * scale + self.residual_floor(dt, &w.q)).powi(2);
+        let target = (0.5 * tol_abs).powi(2);
         if r2 <= target && inside(&w.q) {
-            q0.copy_from_slice(&w.q);
             return Some(MAX_NEWTON);
         }
-        eprintln!(
-            "NEWTON-DBG cap, r {:e}, target {:e}",
-            r2.sqrt(),
-            target.sqrt()
-        );
         None
+    }
+
+    /// Homotopy in the neighbour coupling: λ = 0 decouples the springs (each solves
+    /// (I − K)**Q** + 2aθ**F** = **b**ᵢ, the dumbbell equation, uniquely, by the s-form solve
+    /// `fene_flow_solve` with Γ = **b**ᵢ, c = 2aθ); λ then rises to 1 in `HOMOTOPY_STEPS`
+    /// steps, each a Newton solve from the previous one (loose tolerance 1e-6 on the way, the
+    /// corrector's at λ = 1). The last resort when Newton from the sweep's iterate and from
+    /// **Q**ⁿ both stall. Writes the solution into `q0`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn chain_homotopy(
+        &self,
+        dt: f64,
+        kn1: &Mat3,
+        op: &crate::polymer::fene::FlowPoly,
+        b: f64,
+        base: &[[f64; 3]],
+        q0: &mut [[f64; 3]],
+        scale: f64,
+        w: &mut NewtonWork,
+    ) -> Option<u32> {
+        let ns = q0.len();
+        let a_th = 0.25 * dt * self.scheme.theta();
+        let mut k = ZERO3;
+        for i in 0..3 {
+            for j in 0..3 {
+                k[i][j] = 0.5 * dt * kn1[i][j];
+            }
+        }
+        for i in 0..ns {
+            let q =
+                crate::polymer::fene::fene_flow_solve(op, base[i], 2.0 * a_th, b, 1.0 + 2.0 * a_th);
+            let f = 1.0 / (1.0 - dot(q, q) / b);
+            if !f.is_finite() || f <= 0.0 {
+                return None;
+            }
+            w.v[i] = [f * q[0], f * q[1], f * q[2]];
+            let g = 2.0 / (1.0 + (1.0 + 4.0 * dot(w.v[i], w.v[i]) / b).sqrt());
+            w.q[i] = [g * w.v[i][0], g * w.v[i][1], g * w.v[i][2]];
+        }
+        let mut total = 0;
+        for j in 1..=HOMOTOPY_STEPS {
+            let lam = j as f64 / HOMOTOPY_STEPS as f64;
+            let tol_abs = if j == HOMOTOPY_STEPS {
+                self.tol * scale
+            } else {
+                1e-6 * scale
+            };
+            total += self.newton_core(&k, a_th, lam, b, base, tol_abs, w)?;
+        }
+        q0.copy_from_slice(&w.q);
+        Some(total)
     }
 }
 

@@ -109,10 +109,12 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
         } else {
             // Known limitation (reported): for chains the Gauss–Seidel sweep over springs stops
             // contracting when neighbouring springs are this stiff (f ~ 1e3, a·F_neighbour ≫ √b),
-            // and the block-tridiagonal Newton fallback (polymer/integrator/newton.rs) does not
-            // rescue every chain either (its line search stalls at ‖R‖ ~ 1e-2: the Jacobian
-            // (I − K)∂Q/∂F + 2aθ can be singular at K = ½Δtκ = 50); the run must then stop
-            // cleanly with the non-convergence diagnosis.
+            // and the block-tridiagonal Newton fallback (polymer/integrator/newton.rs: from the
+            // sweep's iterate, from Qⁿ, then a homotopy in the neighbour coupling) rescues most
+            // chains (the quick tier now stops at step 54 of 300 instead of step 17) but not
+            // all (its line search stalls at ‖R‖ ~ 1e-2; the Jacobian (I − K)∂Q/∂F + 2aθ can be
+            // singular at K = ½Δtκ = 50); the run must then stop cleanly with the
+            // non-convergence diagnosis.
             let clean = err
                 .as_ref()
                 .is_none_or(|e| e.contains("did not converge") && e.contains("max_sweeps"));
