@@ -1,10 +1,10 @@
 //! Batching and the work partition: FENE dumbbells `LANES` at a time, and the split of
 //! `points × fields` chains into thread-count-independent work items.
 
-use super::lanes::fene_flow_lanes;
 use super::mat3::{dot, mv};
 use super::{ChainIntegrator, Scratch, StepContext, SweepStats};
 use crate::polymer::error::PolymerError;
+use crate::polymer::fene::{FeneSolve, SafeNewton, S_RULE};
 
 /// Dumbbells per batch in the FENE fast path: independent Newton iterations interleaved so
 /// that their division/dependency latencies overlap.
@@ -12,44 +12,10 @@ pub(crate) const LANES: usize = super::lanes::W;
 
 impl ChainIntegrator {
     /// FENE dumbbells (M = 2) with the implicit flow term, `LANES` at a time (the same
-    /// arithmetic as the one-chain path, so results are identical; the lock-step s-Newton of
-    /// `lanes`, AVX2 copy selected at run time). Returns the lane of a non-finite result.
+    /// arithmetic as the one-chain path, so results are identical). Returns the lane of a
+    /// non-finite result, if any.
     #[inline]
     pub(crate) fn fene_dumbbells(
-        &self,
-        ctx: &StepContext,
-        b: f64,
-        qx: &mut [f64],
-        qy: &mut [f64],
-        qz: &mut [f64],
-        db: &[f64],
-    ) -> Option<usize> {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked just above).
-                return unsafe { self.fene_dumbbells_avx2(ctx, b, qx, qy, qz, db) };
-            }
-        }
-        self.fene_dumbbells_body(ctx, b, qx, qy, qz, db)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn fene_dumbbells_avx2(
-        &self,
-        ctx: &StepContext,
-        b: f64,
-        qx: &mut [f64],
-        qy: &mut [f64],
-        qz: &mut [f64],
-        db: &[f64],
-    ) -> Option<usize> {
-        self.fene_dumbbells_body(ctx, b, qx, qy, qz, db)
-    }
-
-    #[inline(always)]
-    fn fene_dumbbells_body(
         &self,
         ctx: &StepContext,
         b: f64,
@@ -62,22 +28,46 @@ impl ChainIntegrator {
         let a = 0.25 * dt;
         let theta = self.scheme.theta();
         let c = 2.0 * a * theta;
-        let mut g = [[0.0; LANES]; 3];
-        let mut sg = [0.0; LANES];
+        let mut fs = [FeneSolve {
+            g: [0.0; 3],
+            u: [0.0; 3],
+            w: [0.0; 3],
+        }; LANES];
+        let mut nt = [SafeNewton {
+            x: 0.0,
+            lo: 0.0,
+            hi: 0.0,
+            done: false,
+        }; LANES];
         for l in 0..LANES {
             let q = [qx[l], qy[l], qz[l]];
             let f = 1.0 / (1.0 - dot(q, q) / b);
             let kq = mv(&ctx.kn, q);
             let ex = 1.0 - 2.0 * (1.0 - theta) * a * f;
-            for k in 0..3 {
-                g[k][l] = ex * q[k] + 0.5 * dt * kq[k] + db[3 * l + k];
-            }
-            sg[l] = 1.0 + c * f;
+            let g = [
+                ex * q[0] + 0.5 * dt * kq[0] + db[3 * l],
+                ex * q[1] + 0.5 * dt * kq[1] + db[3 * l + 1],
+                ex * q[2] + 0.5 * dt * kq[2] + db[3 * l + 2],
+            ];
+            fs[l] = FeneSolve::new(&ctx.flow, g);
+            nt[l] = SafeNewton::start_s(1.0 + c * f, c);
         }
-        let r = fene_flow_lanes(&ctx.flow, &g, c, b, &sg, &[false; LANES]);
+        for _ in 0..300 {
+            let mut active = false;
+            for l in 0..LANES {
+                if !nt[l].done {
+                    let (pv, pp) = fs[l].p(&ctx.flow, nt[l].x, b, c);
+                    nt[l].update(pv, pp, &S_RULE);
+                    active |= !nt[l].done;
+                }
+            }
+            if !active {
+                break;
+            }
+        }
         let mut bad = None;
         for l in 0..LANES {
-            let q = [r[0][l], r[1][l], r[2][l]];
+            let q = fs[l].q(&ctx.flow, nt[l].x, b, c);
             if !dot(q, q).is_finite() && bad.is_none() {
                 bad = Some(l);
             }

@@ -22,7 +22,7 @@
 
 use super::mat3::Mat3;
 use super::{ChainIntegrator, Scheme, StepContext};
-use crate::polymer::fene::{fene_root, FlowPoly, S_RULE};
+use crate::polymer::fene::{fene_root, FeneSolve, FlowPoly, SafeNewton, S_RULE};
 use crate::polymer::spring::Spring;
 
 /// Lanes (chains) per batch.
@@ -133,89 +133,37 @@ fn fene_root_lanes(gn: &Lane, c: f64, b: f64, guess: &Lane, skip: &[bool; W]) ->
     q
 }
 
-/// The s-form FENE flow solve in every unmasked lane, in lock step over the lanes: each
-/// iteration evaluates P(s), P'(s) for all lanes as vector arithmetic and applies the
-/// safeguarded update of [`SafeNewton`] (rule [`S_RULE`]) as per-lane selects; a finished
-/// lane keeps its s. Per lane the same operations as the scalar `fene_flow_solve` (same
-/// start, bracket, bisection and stopping tests), so the results are identical.
+/// The s-form FENE flow solve in every unmasked lane, iterations interleaved over the lanes
+/// (the scalar `fene_flow_solve` per lane: same start, updates and stopping rule; a lane
+/// that has converged is skipped). Measured 2026-12-15: a lock-step variant with per-lane
+/// selects was not vectorised by LLVM and ran 1.5–2× slower, so the interleaved form stays.
 #[inline(always)]
-pub(crate) fn fene_flow_lanes(
-    op: &FlowPoly,
-    g: &V3,
-    c: f64,
-    b: f64,
-    s_guess: &Lane,
-    skip: &[bool; W],
-) -> V3 {
-    let u = mv_l(&op.adj1, g);
-    let w = mv_l(&op.adj2, g);
-    let (t1, t2, t3) = (op.t1, op.t2, op.t3);
-    let lo0 = 1.0 + c;
-    let mut sv = [0.0; W];
-    let mut lo = [lo0; W];
-    let mut hi = [f64::INFINITY; W];
-    let mut done = *skip;
+fn fene_flow_lanes(op: &FlowPoly, g: &V3, c: f64, b: f64, s_guess: &Lane, skip: &[bool; W]) -> V3 {
+    let mut fs = [FeneSolve {
+        g: [0.0; 3],
+        u: [0.0; 3],
+        w: [0.0; 3],
+    }; W];
+    let mut nt = [SafeNewton {
+        x: 0.0,
+        lo: 0.0,
+        hi: 0.0,
+        done: true,
+    }; W];
     for l in 0..W {
-        let sg = s_guess[l];
-        sv[l] = if sg > lo0 && sg.is_finite() {
-            sg
-        } else {
-            lo0 * (1.0 + 1e-3)
-        };
-    }
-    let eps4 = 4.0 * f64::EPSILON;
-    for _ in 0..300 {
-        let mut pv = [0.0; W];
-        let mut pp = [0.0; W];
-        for l in 0..W {
-            let s = sv[l];
-            let s2 = s * s;
-            let v = [
-                s2 * g[0][l] + s * u[0][l] + w[0][l],
-                s2 * g[1][l] + s * u[1][l] + w[1][l],
-                s2 * g[2][l] + s * u[2][l] + w[2][l],
-            ];
-            let d = ((s - t1) * s + t2) * s - t3;
-            let vp = [
-                2.0 * s * g[0][l] + u[0][l],
-                2.0 * s * g[1][l] + u[1][l],
-                2.0 * s * g[2][l] + u[2][l],
-            ];
-            let dp = (3.0 * s - 2.0 * t1) * s + t2;
-            let e = s - 1.0 - c;
-            let vv = v[0] * v[0] + v[1] * v[1] + v[2] * v[2];
-            let vvp = v[0] * vp[0] + v[1] * vp[1] + v[2] * vp[2];
-            pv[l] = b * e * d * d - (s - 1.0) * vv;
-            pp[l] = b * d * d + 2.0 * b * e * d * dp - vv - 2.0 * (s - 1.0) * vvp;
+        if !skip[l] {
+            fs[l] = FeneSolve::new(op, [g[0][l], g[1][l], g[2][l]]);
+            nt[l] = SafeNewton::start_s(s_guess[l], c);
         }
+    }
+    for _ in 0..300 {
         let mut active = false;
         for l in 0..W {
-            let (s, p, dpv) = (sv[l], pv[l], pp[l]);
-            let run = !done[l];
-            let zero = p == 0.0;
-            let (nlo, nhi) = if p > 0.0 { (lo[l], s) } else { (s, hi[l]) };
-            let step = if dpv > 0.0 { p / dpv } else { f64::NAN };
-            let tiny = step.abs() <= eps4 * s;
-            let sn = s - step;
-            let newton = sn > nlo && sn < nhi;
-            let sn = if newton {
-                sn
-            } else if nhi.is_finite() {
-                0.5 * (nlo + nhi)
-            } else {
-                2.0 * nlo
-            };
-            let conv = (newton && (sn - s).abs() <= S_RULE.step_tol * (sn - S_RULE.shift))
-                || (nhi.is_finite() && (nhi - nlo) <= S_RULE.bracket_tol * nhi);
-            // state update only for running lanes that have not just stopped at s
-            let stop_here = zero || tiny;
-            let upd = run && !zero;
-            lo[l] = if upd { nlo } else { lo[l] };
-            hi[l] = if upd { nhi } else { hi[l] };
-            sv[l] = if run && !stop_here { sn } else { s };
-            let d = done[l] || stop_here || conv;
-            done[l] = d;
-            active |= !d;
+            if !nt[l].done {
+                let (pv, pp) = fs[l].p(op, nt[l].x, b, c);
+                nt[l].update(pv, pp, &S_RULE);
+                active |= !nt[l].done;
+            }
         }
         if !active {
             break;
@@ -223,24 +171,11 @@ pub(crate) fn fene_flow_lanes(
     }
     let mut r = Z;
     for l in 0..W {
-        let s = sv[l];
-        let s2 = s * s;
-        let v = [
-            s2 * g[0][l] + s * u[0][l] + w[0][l],
-            s2 * g[1][l] + s * u[1][l] + w[1][l],
-            s2 * g[2][l] + s * u[2][l] + w[2][l],
-        ];
-        let d = ((s - t1) * s + t2) * s - t3;
-        let id = 1.0 / d;
-        let mut q = [v[0] * id, v[1] * id, v[2] * id];
-        let rn2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2];
-        if rn2 >= b {
-            let x = b * (1.0 - c / (s - 1.0));
-            let sc = (x.min(b * (1.0 - 2e-15)) / rn2).sqrt();
-            q = [q[0] * sc, q[1] * sc, q[2] * sc];
-        }
-        for a in 0..3 {
-            r[a][l] = if skip[l] { 0.0 } else { q[a] };
+        if !skip[l] {
+            let q = fs[l].q(op, nt[l].x, b, c);
+            for a in 0..3 {
+                r[a][l] = q[a];
+            }
         }
     }
     r

@@ -126,7 +126,8 @@ pub struct StepContext {
     pub(crate) hook_inv: Mat3,
     /// The implicit flow operator sI − K (FENE solves).
     pub(crate) flow: FlowPoly,
-    /// Hookean springs with the implicit flow term: block-elimination factors Pᵢ of
+    /// Hookean chains (M ≥ 3; dumbbells keep their exact one-chain path, faster for one
+    /// spring) with the implicit flow term: block-elimination factors Pᵢ of
     /// the linear corrector system (see `lanes`); empty otherwise.
     pub(crate) hook_factors: Vec<Mat3>,
 }
@@ -256,7 +257,7 @@ impl ChainIntegrator {
         }
         ctx.hook_inv = hook_inv;
         let ns = self.chain.springs();
-        if self.spring.is_hookean() && self.implicit_flow {
+        if self.spring.is_hookean() && self.implicit_flow && ns >= 2 {
             ctx.hook_factors = lanes::hookean_factors(&hook_inv, 0.5 * c, ns);
         }
         ctx.flow = FlowPoly {
