@@ -20,20 +20,6 @@ fn max_ratio(fields: &ConfigFields, b: f64) -> f64 {
         / b.sqrt()
 }
 
-/// Ceilings of the relative fixed-point residual of an accepted semi-implicit step at
-/// Wi = 1000, Δt = 0.1, FENE b = 2 (corrector tolerance 1e-10 on the sweep increment |ΔQ|).
-/// Measured once (2026-12-15, quick tier, 2 threads): dumbbells 1.1e-12 (the own-spring solve
-/// is exact); 4-bead chains 4.4e-7 on the steps accepted before the known Gauss–Seidel stall
-/// (the sweep contracts slowly at this stiffness, so a small increment leaves a larger
-/// residual; the FENE chain solver is being reworked, hence the wide margin). A root clamped
-/// below √b instead of solved leaves a residual of O(1e-2) or more.
-fn fixed_point_tol(beads: usize) -> f64 {
-    if beads == 2 {
-        1e-8
-    } else {
-        1e-5
-    }
-}
 
 /// Largest relative residual, over fields, springs and components, of the semi-implicit
 /// fixed point (METHOD.md §3.1, θ = 1, a = Δt/4, κ in λ_H units, constant over the step):
@@ -114,26 +100,50 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
         let mut ratios = Vec::new();
         let mut txy = Vec::new();
         let mut worst_res = 0.0f64;
-        let kappa = sc.flow.kappa(sc.rate);
+        let ns = beads - 1;
         while st.step < sc.steps {
-            let q0 = (
-                st.fields.qx.clone(),
-                st.fields.qy.clone(),
-                st.fields.qz.clone(),
-            );
+            let before = st.fields.clone();
+            let step = st.step;
             if let Err(e) = st.advance(&sc, &integ) {
                 err = Some(e.to_string());
                 break;
             }
-            worst_res = worst_res.max(fixed_point_residual(
-                &spring,
-                beads - 1,
-                &kappa,
-                sc.dt,
-                (&q0.0, &q0.1, &q0.2),
-                &st.fields,
-                &st.noise,
-            ));
+            // the fixed-point residual of every field's step, on the same fields and noise
+            let k = crate::scene::homogeneous::kappa_on_step(&sc, step as f64 * sc.dt);
+            let ctx = integ
+                .context(&k, &k, sc.dt, step, 0)
+                .expect("context of a step that ran");
+            for f in 0..nf {
+                let r = f * ns..(f + 1) * ns;
+                let res = integ.fixed_point_residual(
+                    &ctx,
+                    [
+                        &before.qx[r.clone()],
+                        &before.qy[r.clone()],
+                        &before.qz[r.clone()],
+                    ],
+                    [
+                        &st.fields.qx[r.clone()],
+                        &st.fields.qy[r.clone()],
+                        &st.fields.qz[r.clone()],
+                    ],
+                    st.noise.field(f),
+                );
+                let floor = integ.fixed_point_residual_floor(
+                    &ctx,
+                    [
+                        &before.qx[r.clone()],
+                        &before.qy[r.clone()],
+                        &before.qz[r.clone()],
+                    ],
+                    [
+                        &st.fields.qx[r.clone()],
+                        &st.fields.qy[r.clone()],
+                        &st.fields.qz[r.clone()],
+                    ],
+                );
+                worst_res = worst_res.max(res / (integ.tol + floor));
+            }
             let r = max_ratio(&st.fields, b);
             worst = worst.max(r);
             let s = stress_of(&spring, &st.fields);
@@ -150,8 +160,13 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
             ));
         } else {
             // Known limitation (reported): for chains the Gauss–Seidel sweep over springs stops
-            // contracting when neighbouring springs are this stiff (f ~ 1e3, a·F_neighbour ≫ √b);
-            // the scheme must then stop cleanly with the non-convergence diagnosis.
+            // contracting when neighbouring springs are this stiff (f ~ 1e3, a·F_neighbour ≫ √b),
+            // and the block-tridiagonal Newton fallback (polymer/integrator/newton.rs: from the
+            // sweep's iterate, from Qⁿ, then a homotopy in the neighbour coupling) rescues most
+            // chains (the quick tier now stops at step 54 of 300 instead of step 17) but not
+            // all (its line search stalls at ‖R‖ ~ 1e-2; the Jacobian (I − K)∂Q/∂F + 2aθ can be
+            // singular at K = ½Δtκ = 50); the run must then stop cleanly with the
+            // non-convergence diagnosis.
             let clean = err
                 .as_ref()
                 .is_none_or(|e| e.contains("did not converge") && e.contains("max_sweeps"));
@@ -165,14 +180,18 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
                 heads.push(format!("{lab}: STOPPED after {} steps: {e}", st.step));
             }
         }
-        // Two-sided: the accepted root must solve the step's fixed-point equation (a clamp
-        // below √b at a wrong root would keep |Q| < √b but leave an O(1) residual).
-        out.checks.push(Check::abs(
-            format!("{lab}: max over steps, fields, springs of the relative fixed-point residual"),
+        // Every completed step: the bound is the corrector's own tolerance (1e-10, scaled by
+        // max(1, ‖Qⁿ‖)) plus the
+        // round-off floor of evaluating the residual of an f64 state (8εaθ f²|Q|, ~1e-10 at
+        // f ~ 3e3 here; `ChainIntegrator::fixed_point_residual_floor`), which both the sweep's
+        // and the Newton's stopping tests guarantee. Reported as residual / (tol + floor).
+        out.checks.push(Check::at_most(
+            format!("{lab}: max over steps and fields of residual / (tol + round-off floor)"),
             worst_res,
+            1.0,
             0.0,
-            fixed_point_tol(beads),
         ));
+        // (|Q| < √b holds by construction of the solves; reported in the headline only.)
         out.checks.push(Check::abs(
             format!("{lab}: stress finite at every step (1 = yes)"),
             if all_finite { 1.0 } else { 0.0 },
