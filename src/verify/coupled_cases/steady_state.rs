@@ -22,10 +22,19 @@ use crate::verify::{CaseOutcome, Check, Tier};
 
 /// Output interval of the samples (L/U).
 const OUTPUT: f64 = 0.25;
-/// Bound on the bin-averaged transverse velocity (U) at every output: stable runs measured
-/// 2026-12-15 (Hookean Poiseuille (1, 1, 0.5), 16 and 24 across, N_f = 2000, to t = 20)
-/// stay ≤ 3.9·10⁻⁴ U; the unstable code reached 6·10⁻² U by t = 7.
+/// Bound on the bin-averaged transverse velocity (U) at every output for N_f = 2000 fields:
+/// stable runs measured 2026-12-15 (Hookean Poiseuille (1, 1, 0.5), 16 and 24 across,
+/// N_f = 2000, to t = 20) stay ≤ 3.9·10⁻⁴ U; the unstable code reached 6·10⁻² U by t = 7.
 pub const V_LIMIT: f64 = 1e-3;
+
+/// The |v| bound at `fields` fields: in a stable run |v| is driven by the stress noise, which
+/// falls as N_f^{−1/2}, so the bound is `V_LIMIT √(2000/N_f)` (the 10⁻³ U at 2000
+/// fields). Measured 2026-12-15, 12 across: max over 8 seeds and all outputs 4.5·10⁻⁴ U
+/// (Hookean, N_f = 500) and 1.35·10⁻³ U (FENE b = 50, N_f = 250, bound 2.8·10⁻³); the
+/// instability grows through 10⁻² U, far above it.
+pub fn v_limit(fields: usize) -> f64 {
+    V_LIMIT * (2000.0 / fields as f64).sqrt().max(1.0)
+}
 /// Allowed discretisation error of the SPH centreline velocity and wall stress (relative):
 /// the 1 %. Measured 2026-12-15 at 16 across (N_f = 2000, seed 21, t = 6…20): wall
 /// stress 4.003 and −3.996 against 4; centreline 1.0151 against the 1-D run's 1.0149 of the
@@ -155,7 +164,7 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
         format!("{lab}: SPH largest bin-averaged |v| over all outputs and seeds (U)"),
         v_max,
         0.0,
-        V_LIMIT,
+        v_limit(st.fields),
     ));
 
     // 2. Centreline velocity and wall stress.
@@ -288,7 +297,11 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
         false,
         vec![
             line("SPH", t, floor),
-            dashed("limit", vec![0.0, st.t_end], vec![V_LIMIT, V_LIMIT]),
+            dashed(
+                "limit",
+                vec![0.0, st.t_end],
+                vec![v_limit(st.fields), v_limit(st.fields)],
+            ),
         ],
     ));
     let _ = (rs.iter().map(|r| r.secs).sum::<f64>(), r1.len());
@@ -330,9 +343,8 @@ pub fn to_steady_state(tier: Tier) -> CaseOutcome {
                 t_end: 14.0,
             };
             run_set(&pois(hookean, 1.0, true), &st, &mut out, &mut heads);
-            // FENE: N_f = 250 left the noise-driven |v| at 1.35e-3 U (2026-12-15); 500 fields.
             let st_f = Settings {
-                fields: 500,
+                fields: 400,
                 seeds_1d: 8,
                 substeps: 10,
                 ..st
