@@ -20,7 +20,6 @@ fn max_ratio(fields: &ConfigFields, b: f64) -> f64 {
         / b.sqrt()
 }
 
-
 /// Largest relative residual, over fields, springs and components, of the semi-implicit
 /// fixed point (METHOD.md §3.1, θ = 1, a = Δt/4, κ in λ_H units, constant over the step):
 /// r = Q¹ − Q⁰ − ½Δt κ(Q⁰ + Q¹) + a(2F¹ᵢ − F¹ᵢ₋₁ − F¹ᵢ₊₁) − ΔBᵢ, F = f(Q)Q, divided by the
