@@ -32,8 +32,8 @@ fn forces(
     let y: Vec<f64> = sim.particles().y()[..n].to_vec();
     {
         let t = sim.tau_mut();
-        for i in 0..n {
-            let v = tau(y[i]);
+        for (i, &yi) in y.iter().enumerate() {
+            let v = tau(yi);
             t.xx[i] = v[0];
             t.xy[i] = v[1];
             t.yy[i] = v[2];

@@ -483,7 +483,7 @@ impl SphSystem {
     /// (it never decreases), and recompute every particle's pressure. Returns whether it
     /// changed.
     pub fn raise_background_pressure(&mut self, p_b: f64) -> bool {
-        if !(p_b > self.params.background_pressure) {
+        if p_b.is_nan() || p_b <= self.params.background_pressure {
             return false;
         }
         self.params.background_pressure = p_b;

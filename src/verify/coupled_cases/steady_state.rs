@@ -87,7 +87,8 @@ struct RunStats {
 fn run_one(spec: &Spec, times: &[f64], t_avg: f64) -> RunStats {
     let mut r = RunStats::default();
     let (mut su, mut sw, mut n) = (0.0, 0.0, 0usize);
-    let probe = if spec.kind == "couette" { 0.5 } else { 0.5 };
+    // Centreline: u = ½ in steady Couette (symmetry), the maximum in Poiseuille.
+    let probe = 0.5;
     r.secs = run_sampled(spec, times, |run, sc, _| {
         let f = run.frame(sc, spec.n);
         let v = f.v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
@@ -176,8 +177,8 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
     let (md_w, sed_w) = mean_se(&d_w);
     let (ks, k1) = (t_factor(rs.len()), t_factor(r1.len()));
     let avg = format!("time average t = {}…{} L/U", st.t_avg, st.t_end);
-    match set.u_c {
-        Some(exact) => {
+    if let Some(exact) = set.u_c {
+        {
             out.checks.push(Check::abs(
                 format!(
                     "{lab}: 1-D centreline velocity, {avg}, {} seeds (U)",
@@ -197,7 +198,6 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
                 SPH_REL * exact + ks * se_s,
             ));
         }
-        None => {}
     }
     out.checks.push(Check::abs(
         format!(
