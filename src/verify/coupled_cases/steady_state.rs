@@ -178,26 +178,24 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
     let (ks, k1) = (t_factor(rs.len()), t_factor(r1.len()));
     let avg = format!("time average t = {}…{} L/U", st.t_avg, st.t_end);
     if let Some(exact) = set.u_c {
-        {
-            out.checks.push(Check::abs(
-                format!(
-                    "{lab}: 1-D centreline velocity, {avg}, {} seeds (U)",
-                    r1.len()
-                ),
-                mu_1,
-                exact,
-                ONE_D_REL * exact + k1 * se_1,
-            ));
-            out.checks.push(Check::abs(
-                format!(
-                    "{lab}: SPH centreline velocity, {avg}, {} seeds (U)",
-                    rs.len()
-                ),
-                mu_s,
-                exact,
-                SPH_REL * exact + ks * se_s,
-            ));
-        }
+        out.checks.push(Check::abs(
+            format!(
+                "{lab}: 1-D centreline velocity, {avg}, {} seeds (U)",
+                r1.len()
+            ),
+            mu_1,
+            exact,
+            ONE_D_REL * exact + k1 * se_1,
+        ));
+        out.checks.push(Check::abs(
+            format!(
+                "{lab}: SPH centreline velocity, {avg}, {} seeds (U)",
+                rs.len()
+            ),
+            mu_s,
+            exact,
+            SPH_REL * exact + ks * se_s,
+        ));
     }
     out.checks.push(Check::abs(
         format!(
