@@ -4,6 +4,7 @@
 //! λ_H = ζ/4H, connector lengths in √(kT/H), stress in n k T, velocity gradient κ̂ = λ_H κ.
 
 pub mod chain;
+pub mod control;
 pub mod error;
 pub mod fields;
 pub mod integrator;
@@ -12,6 +13,7 @@ pub mod observables;
 pub mod spring;
 
 pub use chain::Chain;
+pub use control::{Coefficient, ControlVariate, RouseMoments, VarianceReduction};
 pub use error::PolymerError;
 pub use fields::ConfigFields;
 pub use integrator::{ChainIntegrator, Mat3, Scheme, Scratch, StepContext, SweepStats, ZERO3};

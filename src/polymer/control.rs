@@ -1,0 +1,485 @@
+//! Control variates for the configuration-field stress (variance reduction, issue 13).
+//!
+//! A second set of fields (the *control*) is advanced with the same Wiener increments as the
+//! main fields; its stress has an exactly known mean m_c, so the per-field samples
+//!
+//!   τ̃ₖ = τₖ − c (τₖ^ctrl − m_c)
+//!
+//! have the mean of τₖ and, when τ and τ^ctrl are strongly correlated, a much smaller variance.
+//! SEs are computed from the τ̃ₖ, so they stay true SEs (the fields are independent).
+//!
+//! * [`VarianceReduction::Hookean`] (Bonvin & Picasso 2001 type): Hookean control fields
+//!   started from the main fields' own initial configurations (copied), advanced with the
+//!   same κ history and scheme. Their exact mean comes from the Rouse-mode second-moment
+//!   recursion [`RouseMoments`].
+//! * [`VarianceReduction::Equilibrium`] (Öttinger, van den Brule & Hulsen 1997): control
+//!   fields of the main spring law advanced with κ = 0. Hookean: exact mean from
+//!   [`RouseMoments`] with κ = 0 (the discrete scheme's own mean, so no Δt bias is added);
+//!   FENE: the continuous equilibrium mean ⟨Σ f**QQ**⟩ = (M − 1)**I** (τ = 0), exact up to the
+//!   scheme's O(Δt) equilibrium bias (METHOD.md §3.3; 0 for trapezoidal at O(Δt)).
+//!
+//! **Discrete Rouse moments.** For a Hookean chain every scheme of
+//! [`integrator`](super::integrator) is linear: with the connector matrix X = [**Q**₁ … **Q**_{M−1}],
+//! Rouse matrix A = UΛUᵀ (Λ = diag aₖ, aₖ = 4 sin²(kπ/2M), `analytic::rouse`) and modes
+//! Y = XU, mode k obeys (a = Δt/4, θ = 1 Somasi, ½ trapezoidal)
+//!
+//!   Lₖ Yₖⁿ⁺¹ = Rₖ Yₖⁿ + **ξ**ₖ,  Lₖ = (1 + θ a aₖ)I − ½Δt κⁿ⁺¹,  Rₖ = (1 − (1 − θ) a aₖ)I + ½Δt κⁿ,
+//!
+//! (Euler: Lₖ = I, Rₖ = (1 − a aₖ)I + Δt κⁿ), with ⟨**ξ**ₖ**ξ**ₖᵀ⟩ = ½aₖΔt I independent of Yⁿ
+//! (connector noise covariance ½Δt A, METHOD.md §2.1). Hence the exact recursion of the
+//! second moment Cₖ = ⟨YₖYₖᵀ⟩
+//!
+//!   Cₖⁿ⁺¹ = Lₖ⁻¹ (Rₖ Cₖⁿ Rₖᵀ + ½aₖΔt I) Lₖ⁻ᵀ,
+//!
+//! and Σᵢ⟨**Q**ᵢ**Q**ᵢ⟩ = Σₖ Cₖ (U orthogonal), τ/(nkT) = Σₖ Cₖ − (M − 1)**I** (METHOD.md §1.2–1.3).
+//! Initial springs are independent and isotropic with ⟨**QQ**⟩ = c₀**I** (c₀ = 1 Hookean,
+//! b/(b + 5) FENE), so Cₖ(0) = c₀**I** and the modes stay uncorrelated. This is the same
+//! fixed point the corrector converges to, so for a Hookean main spring with the Hookean
+//! control the corrected estimate equals Σₖ Cₖ − (M − 1)**I** to round-off.
+//!
+//! **Coefficient.** [`Coefficient::Fixed`] (c = 1: unbiased) or [`Coefficient::Optimal`]
+//! (c* = Cov(τ, τ^ctrl)/Var(τ^ctrl) per component and output from the same samples; this
+//! has an O(1/N_f) bias, measured in the verification case `polymer_control_variates`).
+//!
+//! Molecular observables (stretch, angle, thickness) are not corrected.
+
+use nalgebra::Matrix3;
+
+use super::error::PolymerError;
+use super::fields::ConfigFields;
+use super::integrator::{ChainIntegrator, Mat3, Scheme, StepContext, SweepStats, ZERO3};
+use super::noise::NoiseTable;
+use super::observables::StressEstimate;
+use super::spring::Spring;
+
+/// Which control variate (scene key `polymer.variance_reduction`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum VarianceReduction {
+    /// No control variate (default).
+    #[default]
+    None,
+    /// κ = 0 twin fields of the same spring law (Öttinger, van den Brule & Hulsen 1997).
+    Equilibrium,
+    /// Hookean fields with the same κ history, exact mean from the Rouse moments.
+    Hookean,
+}
+
+impl VarianceReduction {
+    /// The scene-file spelling.
+    pub fn key(&self) -> &'static str {
+        match self {
+            VarianceReduction::None => "none",
+            VarianceReduction::Equilibrium => "equilibrium",
+            VarianceReduction::Hookean => "hookean",
+        }
+    }
+}
+
+/// Control-variate coefficient.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Coefficient {
+    /// A fixed c (1 is the unbiased standard choice).
+    Fixed(f64),
+    /// c* = Cov/Var from the same samples, per component and output (O(1/N_f) bias).
+    Optimal,
+}
+
+fn to_na(k: &Mat3) -> Matrix3<f64> {
+    Matrix3::from_fn(|i, j| k[i][j])
+}
+
+/// Exact discrete second moments Cₖ of every Rouse mode at every point (see the module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RouseMoments {
+    scheme: Scheme,
+    /// Rouse eigenvalues aₖ.
+    ak: Vec<f64>,
+    /// Cₖ per (point, mode), point-major.
+    c: Vec<Matrix3<f64>>,
+    points: usize,
+}
+
+impl RouseMoments {
+    /// Moments of `beads`-bead chains at `points` points, Cₖ(0) = `c0`·I for every mode.
+    pub fn new(points: usize, beads: usize, scheme: Scheme, c0: f64) -> Self {
+        let ak = crate::analytic::rouse::rouse_eigenvalues(beads);
+        let c = vec![Matrix3::identity() * c0; points * ak.len()];
+        RouseMoments {
+            scheme,
+            ak,
+            c,
+            points,
+        }
+    }
+
+    /// Number of points.
+    pub fn points(&self) -> usize {
+        self.points
+    }
+
+    /// One step of length `dt` (λ_H) with κⁿ = `kn[p]`, κⁿ⁺¹ = `kn1[p]` (λ_H units; slices of
+    /// length 1 apply to every point).
+    pub fn step(&mut self, kn: &[Mat3], kn1: &[Mat3], dt: f64) {
+        let nm = self.ak.len();
+        let id = Matrix3::<f64>::identity();
+        let a = 0.25 * dt;
+        for p in 0..self.points {
+            let k0 = to_na(if kn.len() == 1 { &kn[0] } else { &kn[p] });
+            let k1 = to_na(if kn1.len() == 1 { &kn1[0] } else { &kn1[p] });
+            for (m, &ak) in self.ak.iter().enumerate() {
+                let (l, r) = match self.scheme {
+                    Scheme::Euler => (id, id * (1.0 - a * ak) + k0 * dt),
+                    Scheme::SemiImplicit => {
+                        (id * (1.0 + a * ak) - k1 * (0.5 * dt), id + k0 * (0.5 * dt))
+                    }
+                    Scheme::Trapezoidal => (
+                        id * (1.0 + 0.5 * a * ak) - k1 * (0.5 * dt),
+                        id * (1.0 - 0.5 * a * ak) + k0 * (0.5 * dt),
+                    ),
+                };
+                // L is invertible whenever the field step is (ChainIntegrator::context checks it).
+                let li = l
+                    .try_inverse()
+                    .unwrap_or_else(|| Matrix3::from_element(f64::NAN));
+                let c = &mut self.c[p * nm + m];
+                let inner = r * *c * r.transpose() + id * (0.5 * ak * dt);
+                let next = li * inner * li.transpose();
+                // keep exact symmetry against round-off
+                *c = (next + next.transpose()) * 0.5;
+            }
+        }
+    }
+
+    /// Σₖ Cₖ = Σᵢ ⟨**Q**ᵢ**Q**ᵢ⟩ at point `p`.
+    pub fn sum(&self, p: usize) -> Matrix3<f64> {
+        let nm = self.ak.len();
+        self.c[p * nm..(p + 1) * nm]
+            .iter()
+            .fold(Matrix3::zeros(), |s, c| s + c)
+    }
+
+    /// Exact mean stress Σₖ Cₖ − (M − 1)**I** at point `p`, components (xx, yy, zz, xy, xz, yz).
+    pub fn mean_stress(&self, p: usize) -> [f64; 6] {
+        let s = self.sum(p);
+        let n = self.ak.len() as f64;
+        [
+            s[(0, 0)] - n,
+            s[(1, 1)] - n,
+            s[(2, 2)] - n,
+            s[(0, 1)],
+            s[(0, 2)],
+            s[(1, 2)],
+        ]
+    }
+
+    /// Flat state for checkpoints (9 values per point and mode).
+    pub fn to_flat(&self) -> Vec<f64> {
+        self.c.iter().flat_map(|m| m.iter().copied()).collect()
+    }
+
+    /// Restore from [`RouseMoments::to_flat`]; false if the length does not match.
+    pub fn set_flat(&mut self, v: &[f64]) -> bool {
+        if v.len() != 9 * self.c.len() {
+            return false;
+        }
+        for (m, ch) in self.c.iter_mut().zip(v.chunks_exact(9)) {
+            *m = Matrix3::from_column_slice(ch);
+        }
+        true
+    }
+}
+
+/// Per-field sample vector: Σ f**QQ** (xx, yy, zz, xy, xz, yz) and Σ Q²/(M − 1).
+const NS: usize = 7;
+
+#[inline]
+fn field_samples(spring: &Spring, qx: &[f64], qy: &[f64], qz: &[f64], out: &mut [f64; NS]) {
+    *out = [0.0; NS];
+    let ns = qx.len();
+    for i in 0..ns {
+        let (x, y, z) = (qx[i], qy[i], qz[i]);
+        let q2 = x * x + y * y + z * z;
+        let f = spring.factor(q2);
+        out[0] += f * x * x;
+        out[1] += f * y * y;
+        out[2] += f * z * z;
+        out[3] += f * x * y;
+        out[4] += f * x * z;
+        out[5] += f * y * z;
+        out[6] += q2;
+    }
+    out[6] /= ns as f64;
+}
+
+/// Control fields, their integrator and their exact mean.
+#[derive(Debug, Clone)]
+pub struct ControlVariate {
+    /// Which control variate.
+    pub kind: VarianceReduction,
+    /// Coefficient rule.
+    pub coefficient: Coefficient,
+    /// Integrator of the control fields (Hookean, or the main spring for `Equilibrium`).
+    pub integ: ChainIntegrator,
+    /// The control fields (same layout as the main fields).
+    pub fields: ConfigFields,
+    /// Exact Rouse moments (None: FENE equilibrium control, mean (M − 1)**I**).
+    pub moments: Option<RouseMoments>,
+    /// ⟨**QQ**⟩ per spring of the initial configurations (c₀).
+    c0: f64,
+}
+
+impl ControlVariate {
+    /// The control for main fields `main` (at their initial state) advanced by `main_integ`;
+    /// None for [`VarianceReduction::None`]. The control fields are a copy of `main`.
+    pub fn new(
+        kind: VarianceReduction,
+        main_integ: &ChainIntegrator,
+        main: &ConfigFields,
+    ) -> Option<Self> {
+        let c0 = main_integ.spring.equilibrium_q2() / 3.0;
+        let mut integ = main_integ.clone();
+        let moments = match kind {
+            VarianceReduction::None => return None,
+            VarianceReduction::Hookean => {
+                integ.spring = Spring::Hookean;
+                Some(RouseMoments::new(
+                    main.points,
+                    main_integ.chain.beads,
+                    main_integ.scheme,
+                    c0,
+                ))
+            }
+            VarianceReduction::Equilibrium => match main_integ.spring {
+                // κ = 0 everywhere: one point's moments serve all points.
+                Spring::Hookean => Some(RouseMoments::new(
+                    1,
+                    main_integ.chain.beads,
+                    main_integ.scheme,
+                    c0,
+                )),
+                Spring::Fene { .. } => None,
+            },
+        };
+        Some(ControlVariate {
+            kind,
+            coefficient: Coefficient::Fixed(1.0),
+            integ,
+            fields: main.clone(),
+            moments,
+            c0,
+        })
+    }
+
+    /// Advance the control fields and their mean by one step: `kn`, `kn1` are the main fields'
+    /// κⁿ, κⁿ⁺¹ per point (λ_H units, length 1 = every point), `noise` the main fields' table.
+    pub fn advance(
+        &mut self,
+        kn: &[Mat3],
+        kn1: &[Mat3],
+        dt: f64,
+        noise: &NoiseTable,
+        step: u64,
+    ) -> Result<SweepStats, PolymerError> {
+        let ctx: Vec<StepContext> = match self.kind {
+            VarianceReduction::Equilibrium => {
+                vec![self.integ.context(&ZERO3, &ZERO3, dt, step, 0)?]
+            }
+            _ => (0..kn.len())
+                .map(|p| self.integ.context(&kn[p], &kn1[p], dt, step, p))
+                .collect::<Result<_, _>>()?,
+        };
+        if let Some(m) = self.moments.as_mut() {
+            match self.kind {
+                VarianceReduction::Equilibrium => m.step(&[ZERO3], &[ZERO3], dt),
+                _ => m.step(kn, kn1, dt),
+            }
+        }
+        self.integ.advance(&mut self.fields, &ctx, noise, step)
+    }
+
+    /// Exact mean of the control's per-field samples at point `p`: Σ f**QQ** (6) and Σ Q²/(M−1).
+    pub fn exact_mean(&self, p: usize) -> [f64; NS] {
+        let ns = self.fields.springs as f64;
+        match &self.moments {
+            Some(m) => {
+                let s = m.sum(if m.points() == 1 { 0 } else { p });
+                [
+                    s[(0, 0)],
+                    s[(1, 1)],
+                    s[(2, 2)],
+                    s[(0, 1)],
+                    s[(0, 2)],
+                    s[(1, 2)],
+                    s.trace() / ns,
+                ]
+            }
+            // FENE at equilibrium: equipartition ⟨f QQ⟩ = I per spring, ⟨Q²⟩ = 3b/(b+5).
+            None => [ns, ns, ns, 0.0, 0.0, 0.0, 3.0 * self.c0],
+        }
+    }
+
+    /// Corrected stress estimate at point `p` of the main fields `main` (spring `spring`),
+    /// SEs from the per-field corrected samples (see the module doc).
+    pub fn corrected_stress(
+        &self,
+        spring: &Spring,
+        main: &ConfigFields,
+        p: usize,
+    ) -> StressEstimate {
+        let ns = main.springs;
+        let nf = main.fields;
+        let (mx, my, mz) = main.point(p);
+        let (cx, cy, cz) = self.fields.point(p);
+        let mut sm = vec![[0.0; NS]; nf];
+        let mut sc = vec![[0.0; NS]; nf];
+        for k in 0..nf {
+            let r = k * ns..(k + 1) * ns;
+            field_samples(
+                spring,
+                &mx[r.clone()],
+                &my[r.clone()],
+                &mz[r.clone()],
+                &mut sm[k],
+            );
+            field_samples(
+                &self.integ.spring,
+                &cx[r.clone()],
+                &cy[r.clone()],
+                &cz[r],
+                &mut sc[k],
+            );
+        }
+        let mean_c = self.exact_mean(p);
+        corrected_estimate(&sm, &sc, &mean_c, ns, self.coefficient)
+    }
+}
+
+/// Mean and SE of the corrected samples xₖ − c(yₖ − μ) (two-pass, centred).
+fn corrected_mean_se(x: &[f64], y: &[f64], mu: f64, coef: Coefficient) -> (f64, f64) {
+    let n = x.len() as f64;
+    let c = match coef {
+        Coefficient::Fixed(c) => c,
+        Coefficient::Optimal => {
+            let mx = x.iter().sum::<f64>() / n;
+            let my = y.iter().sum::<f64>() / n;
+            let (mut sxy, mut syy) = (0.0, 0.0);
+            for (a, b) in x.iter().zip(y) {
+                sxy += (a - mx) * (b - my);
+                syy += (b - my) * (b - my);
+            }
+            if syy > 0.0 {
+                sxy / syy
+            } else {
+                0.0
+            }
+        }
+    };
+    let v: Vec<f64> = x.iter().zip(y).map(|(a, b)| a - c * (b - mu)).collect();
+    let m = v.iter().sum::<f64>() / n;
+    if n < 2.0 {
+        return (m, f64::NAN);
+    }
+    let var = v.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / (n - 1.0);
+    (m, (var / n).sqrt())
+}
+
+/// The corrected [`StressEstimate`] from per-field samples of main (`sm`) and control (`sc`)
+/// fields and the control's exact mean `mean_c` (layout of [`NS`] samples).
+fn corrected_estimate(
+    sm: &[[f64; NS]],
+    sc: &[[f64; NS]],
+    mean_c: &[f64; NS],
+    springs: usize,
+    coef: Coefficient,
+) -> StressEstimate {
+    let col =
+        |s: &[[f64; NS]], f: &dyn Fn(&[f64; NS]) -> f64| -> Vec<f64> { s.iter().map(f).collect() };
+    let mut out = StressEstimate::default();
+    for c in 0..6 {
+        let (m, se) = corrected_mean_se(&col(sm, &|v| v[c]), &col(sc, &|v| v[c]), mean_c[c], coef);
+        out.tau[c] = if c < 3 { m - springs as f64 } else { m };
+        out.tau_se[c] = se;
+    }
+    (out.n1, out.n1_se) = corrected_mean_se(
+        &col(sm, &|v| v[0] - v[1]),
+        &col(sc, &|v| v[0] - v[1]),
+        mean_c[0] - mean_c[1],
+        coef,
+    );
+    (out.n2, out.n2_se) = corrected_mean_se(
+        &col(sm, &|v| v[1] - v[2]),
+        &col(sc, &|v| v[1] - v[2]),
+        mean_c[1] - mean_c[2],
+        coef,
+    );
+    (out.q2, out.q2_se) =
+        corrected_mean_se(&col(sm, &|v| v[6]), &col(sc, &|v| v[6]), mean_c[6], coef);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::polymer::Chain;
+
+    fn shear(wi: f64) -> Mat3 {
+        let mut k = ZERO3;
+        k[0][1] = wi;
+        k
+    }
+
+    /// Hookean main fields with the Hookean control: corrected = Rouse moments to round-off,
+    /// with every scheme and M = 2, 4.
+    #[test]
+    fn hookean_control_is_exact() {
+        for scheme in [Scheme::Euler, Scheme::SemiImplicit, Scheme::Trapezoidal] {
+            for beads in [2, 4] {
+                let integ = ChainIntegrator::new(Spring::Hookean, beads, scheme);
+                let chain = Chain::new(beads);
+                let mut f = ConfigFields::equilibrium(1, 64, &chain, &Spring::Hookean, 3);
+                let mut cv = ControlVariate::new(VarianceReduction::Hookean, &integ, &f).unwrap();
+                let mut noise = NoiseTable::new(64, &chain);
+                let (k, dt) = (shear(2.0), 0.05);
+                for step in 0..40 {
+                    noise.fill(3, step, dt, &chain);
+                    let ctx = integ.context(&k, &k, dt, step, 0).unwrap();
+                    integ.advance(&mut f, &[ctx], &noise, step).unwrap();
+                    cv.advance(&[k], &[k], dt, &noise, step).unwrap();
+                }
+                let e = cv.corrected_stress(&Spring::Hookean, &f, 0);
+                let m = cv.moments.as_ref().unwrap().mean_stress(0);
+                for c in 0..6 {
+                    assert!(
+                        (e.tau[c] - m[c]).abs() < 1e-9 * (1.0 + m[c].abs()),
+                        "{scheme:?} M={beads} c={c}: {} vs {}",
+                        e.tau[c],
+                        m[c]
+                    );
+                    assert!(e.tau_se[c] < 1e-9 * (1.0 + m[c].abs()));
+                }
+            }
+        }
+    }
+
+    /// The Rouse moments at κ = 0 with the trapezoidal scheme stay at I (it preserves N(0, I)).
+    #[test]
+    fn trapezoidal_equilibrium_is_stationary() {
+        let mut m = RouseMoments::new(1, 5, Scheme::Trapezoidal, 1.0);
+        for _ in 0..100 {
+            m.step(&[ZERO3], &[ZERO3], 0.1);
+        }
+        let s = m.mean_stress(0);
+        assert!(s.iter().all(|v| v.abs() < 1e-12), "{s:?}");
+    }
+
+    /// Optimal coefficient with perfectly correlated samples removes all variance.
+    #[test]
+    fn optimal_coefficient_on_linear_samples() {
+        let x: Vec<f64> = (0..100).map(|i| 2.0 * (i as f64).sin() + 1.0).collect();
+        let y: Vec<f64> = (0..100).map(|i| (i as f64).sin()).collect();
+        let mu = 0.0;
+        let (m, se) = corrected_mean_se(&x, &y, mu, Coefficient::Optimal);
+        assert!(se < 1e-12);
+        assert!((m - 1.0).abs() < 1e-12);
+    }
+}
