@@ -18,7 +18,8 @@
 
 use crate::polymer::observables::{self, MolecularEstimate, StressEstimate};
 use crate::polymer::{
-    ChainIntegrator, ConfigFields, Mat3, NoiseTable, PolymerError, SweepStats, ZERO3,
+    ChainIntegrator, ConfigFields, ControlVariate, Mat3, NoiseTable, PolymerError, SweepStats,
+    ZERO3,
 };
 use crate::scene::{PolymerParams, StressScale};
 
@@ -44,6 +45,9 @@ pub struct PolymerCoupling {
     /// Polymer steps taken (the noise-stream step index).
     pub poly_steps: u64,
     pub sweeps: SweepStats,
+    /// Control variate (`polymer.variance_reduction`): advanced with the same κ and noise,
+    /// used by [`PolymerCoupling::estimate`].
+    pub control: Option<ControlVariate>,
 }
 
 /// G_p for parameters, Wi and β.
@@ -86,7 +90,9 @@ impl PolymerCoupling {
             params.seed,
         );
         let noise = NoiseTable::new(params.fields, &integ.chain);
+        let control = ControlVariate::new(params.variance_reduction, &integ, &fields);
         PolymerCoupling {
+            control,
             params: params.clone(),
             integ,
             fields,
@@ -130,15 +136,20 @@ impl PolymerCoupling {
         let dt_hat = self.dt_acc / self.wi;
         self.dt_acc = 0.0;
         let wi = self.wi;
-        let ctx: Result<Vec<_>, _> = (0..self.points())
+        let (kn, kn1): (Vec<Mat3>, Vec<Mat3>) = (0..self.points())
             .map(|p| {
-                let (kn, kn1) = if n == 1 {
+                if n == 1 {
                     (scaled(&self.kappa_begin[p], wi), scaled(&kappa_new[p], wi))
                 } else {
                     let avg = scaled(&self.kappa_sum[p], wi / n as f64);
                     (avg, avg)
-                };
-                self.integ.context(&kn, &kn1, dt_hat, self.poly_steps, p)
+                }
+            })
+            .unzip();
+        let ctx: Result<Vec<_>, _> = (0..self.points())
+            .map(|p| {
+                self.integ
+                    .context(&kn[p], &kn1[p], dt_hat, self.poly_steps, p)
             })
             .collect();
         let ctx = ctx?;
@@ -147,6 +158,9 @@ impl PolymerCoupling {
         let st = self
             .integ
             .advance(&mut self.fields, &ctx, &self.noise, self.poly_steps)?;
+        if let Some(cv) = self.control.as_mut() {
+            cv.advance(&kn, &kn1, dt_hat, &self.noise, self.poly_steps)?;
+        }
         self.sweeps = self.sweeps.merge(st);
         self.poly_steps += 1;
         self.pending = 0;
@@ -174,7 +188,11 @@ impl PolymerCoupling {
     }
 
     /// Kramers estimate at point `p` in n k T units (multiply by `g_p` for η₀U/L).
+    /// With a control variate this is the corrected estimate (SEs from corrected samples).
     pub fn estimate(&self, p: usize) -> StressEstimate {
+        if let Some(cv) = &self.control {
+            return cv.corrected_stress(&self.params.spring, &self.fields, p);
+        }
         let (qx, qy, qz) = self.fields.point(p);
         observables::stress(&self.params.spring, self.fields.springs, qx, qy, qz)
     }
@@ -221,6 +239,14 @@ impl PolymerCoupling {
         w.u64(self.sweeps.chains);
         w.u64(self.sweeps.sweeps);
         w.u64(self.sweeps.max_sweeps as u64);
+        if let Some(cv) = &self.control {
+            w.f64s(&cv.fields.qx);
+            w.f64s(&cv.fields.qy);
+            w.f64s(&cv.fields.qz);
+            if let Some(m) = &cv.moments {
+                w.f64s(&m.to_flat());
+            }
+        }
     }
 
     /// Restore the state written by [`PolymerCoupling::save`] for the same scene.
@@ -242,6 +268,15 @@ impl PolymerCoupling {
         self.sweeps.chains = r.u64()?;
         self.sweeps.sweeps = r.u64()?;
         self.sweeps.max_sweeps = r.u64()? as u32;
+        if let Some(cv) = self.control.as_mut() {
+            cv.fields.qx = r.f64s(Some(n), "control x components")?;
+            cv.fields.qy = r.f64s(Some(n), "control y components")?;
+            cv.fields.qz = r.f64s(Some(n), "control z components")?;
+            if let Some(m) = cv.moments.as_mut() {
+                let v = r.f64s(Some(m.to_flat().len()), "control Rouse moments")?;
+                m.set_flat(&v);
+            }
+        }
         Ok(())
     }
 }

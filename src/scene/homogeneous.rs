@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use super::validate::{FlowType, HomogeneousScene};
 use crate::output::CsvOut;
-use crate::polymer::{observables, ConfigFields, Mat3, NoiseTable, ZERO3};
+use crate::polymer::{observables, ConfigFields, ControlVariate, Mat3, NoiseTable, ZERO3};
 use crate::run::{
     stop_requested, Monitor, RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE,
 };
@@ -58,9 +58,25 @@ pub fn history_row(
     t: f64,
     mean_sweeps: f64,
 ) -> Vec<f64> {
+    history_row_cv(scene, fields, None, t, mean_sweeps)
+}
+
+/// One `history.csv` row; with a control variate the stress columns (and their SEs) are the
+/// corrected estimates of [`ControlVariate::corrected_stress`]; molecular columns are not
+/// corrected.
+pub fn history_row_cv(
+    scene: &HomogeneousScene,
+    fields: &ConfigFields,
+    control: Option<&ControlVariate>,
+    t: f64,
+    mean_sweeps: f64,
+) -> Vec<f64> {
     let p = &scene.polymer;
     let (qx, qy, qz) = fields.point(0);
-    let s = observables::stress(&p.spring, fields.springs, qx, qy, qz);
+    let s = match control {
+        Some(cv) => cv.corrected_stress(&p.spring, fields, 0),
+        None => observables::stress(&p.spring, fields.springs, qx, qy, qz),
+    };
     let mut row = vec![
         t,
         s.tau[0],
@@ -109,6 +125,8 @@ pub struct HomogeneousState {
     pub noise: NoiseTable,
     pub step: u64,
     pub sweeps: crate::polymer::SweepStats,
+    /// Control variate (`polymer.variance_reduction`), if any.
+    pub control: Option<ControlVariate>,
 }
 
 impl HomogeneousState {
@@ -118,11 +136,13 @@ impl HomogeneousState {
         let integ = p.integrator();
         let fields = ConfigFields::equilibrium(1, p.fields, &integ.chain, &p.spring, p.seed);
         let noise = NoiseTable::new(p.fields, &integ.chain);
+        let control = ControlVariate::new(p.variance_reduction, &integ, &fields);
         HomogeneousState {
             fields,
             noise,
             step: 0,
             sweeps: Default::default(),
+            control,
         }
     }
 
@@ -150,6 +170,10 @@ impl HomogeneousState {
                 self.step,
             )
             .map_err(err)?;
+        if let Some(cv) = self.control.as_mut() {
+            cv.advance(&[k], &[k], scene.dt, &self.noise, self.step)
+                .map_err(err)?;
+        }
         self.sweeps = self.sweeps.merge(st);
         self.step += 1;
         Ok(())
@@ -176,6 +200,14 @@ fn save_checkpoint(
     w.f64s(&state.fields.qx);
     w.f64s(&state.fields.qy);
     w.f64s(&state.fields.qz);
+    if let Some(cv) = &state.control {
+        w.f64s(&cv.fields.qx);
+        w.f64s(&cv.fields.qy);
+        w.f64s(&cv.fields.qz);
+        if let Some(m) = &cv.moments {
+            w.f64s(&m.to_flat());
+        }
+    }
     w.save(path).map_err(|e| RunError::io(path, e))
 }
 
@@ -198,6 +230,15 @@ fn load_checkpoint(
     state.fields.qx = r.f64s(Some(n), "connector x components")?;
     state.fields.qy = r.f64s(Some(n), "connector y components")?;
     state.fields.qz = r.f64s(Some(n), "connector z components")?;
+    if let Some(cv) = state.control.as_mut() {
+        cv.fields.qx = r.f64s(Some(n), "control x components")?;
+        cv.fields.qy = r.f64s(Some(n), "control y components")?;
+        cv.fields.qz = r.f64s(Some(n), "control z components")?;
+        if let Some(m) = cv.moments.as_mut() {
+            let v = r.f64s(Some(m.to_flat().len()), "control Rouse moments")?;
+            m.set_flat(&v);
+        }
+    }
     Ok((st[1], hist_len))
 }
 
@@ -238,6 +279,19 @@ pub fn run_with(
     {
         monitor.message("warning: Hookean chains are unbounded in extension above rate·λ₁ = 0.5 (coil-stretch); expect the run to diverge");
     }
+    if p.variance_reduction != crate::polymer::VarianceReduction::None {
+        monitor.message(&format!(
+            "variance reduction: {} control variate (stress columns corrected, molecular columns not)",
+            p.variance_reduction.key()
+        ));
+        if p.variance_reduction == crate::polymer::VarianceReduction::Hookean
+            && scene.flow != FlowType::Shear
+            && scene.flow != FlowType::None
+            && scene.rate.abs() > 0.5 / p.longest_relaxation()
+        {
+            monitor.message("warning: the Hookean control fields are unbounded in extension above rate·λ₁ = 0.5; the control variate will diverge (use \"equilibrium\" or \"none\")");
+        }
+    }
     std::fs::create_dir_all(out_dir).map_err(|e| RunError::io(out_dir, e))?;
     let path = out_dir.join("history.csv");
     let ckpt = out_dir.join(CHECKPOINT_FILE);
@@ -265,8 +319,14 @@ pub fn run_with(
             scene.significant_figures,
         )
         .map_err(|e| RunError::io(&path, e))?;
-        c.row(&history_row(scene, &state.fields, 0.0, 0.0))
-            .map_err(|e| RunError::io(&path, e))?;
+        c.row(&history_row_cv(
+            scene,
+            &state.fields,
+            state.control.as_ref(),
+            0.0,
+            0.0,
+        ))
+        .map_err(|e| RunError::io(&path, e))?;
         c
     };
     let mut next_ckpt = opts
@@ -283,8 +343,14 @@ pub fn run_with(
         });
         if state.step.is_multiple_of(scene.output_every) || state.step == scene.steps {
             let t = state.step as f64 * scene.dt;
-            csv.row(&history_row(scene, &state.fields, t, window.mean()))
-                .map_err(|e| RunError::io(&path, e))?;
+            csv.row(&history_row_cv(
+                scene,
+                &state.fields,
+                state.control.as_ref(),
+                t,
+                window.mean(),
+            ))
+            .map_err(|e| RunError::io(&path, e))?;
             window = Default::default();
             monitor.progress(state.step, scene.steps);
             if let (Some(nc), Some(every)) = (next_ckpt, opts.checkpoint_every) {

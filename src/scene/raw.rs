@@ -54,6 +54,7 @@ pub struct RawPolymer {
     pub max_sweeps: Option<i64>,
     pub stress_scale: Option<String>,
     pub substeps: Option<i64>,
+    pub variance_reduction: Option<String>,
 }
 
 /// `[observables]`.

@@ -61,6 +61,8 @@ pub struct PolymerParams {
     pub max_sweeps: u32,
     pub stress_scale: StressScale,
     pub substeps: usize,
+    /// Control variate (`polymer.variance_reduction`, default none).
+    pub variance_reduction: crate::polymer::VarianceReduction,
 }
 
 impl PolymerParams {
@@ -368,6 +370,18 @@ fn polymer(p: &RawPolymer, channel: bool) -> Result<PolymerParams, SceneError> {
         )?;
     }
     let substeps = check_int(p.substeps.unwrap_or(1), "polymer.substeps", 1, 10_000)? as usize;
+    let variance_reduction = match p.variance_reduction.as_deref() {
+        None | Some("none") => crate::polymer::VarianceReduction::None,
+        Some("equilibrium") => crate::polymer::VarianceReduction::Equilibrium,
+        Some("hookean") => crate::polymer::VarianceReduction::Hookean,
+        Some(o) => {
+            return Err(SceneError::range(
+                "polymer.variance_reduction",
+                format!("\"{o}\""),
+                "\"none\" | \"equilibrium\" | \"hookean\"",
+            ))
+        }
+    };
     Ok(PolymerParams {
         spring,
         beads,
@@ -378,6 +392,7 @@ fn polymer(p: &RawPolymer, channel: bool) -> Result<PolymerParams, SceneError> {
         max_sweeps,
         stress_scale,
         substeps,
+        variance_reduction,
     })
 }
 
