@@ -326,6 +326,17 @@ impl ControlVariate {
         main: &ConfigFields,
         p: usize,
     ) -> StressEstimate {
+        self.corrected_stress_with(spring, main, p, self.coefficient)
+    }
+
+    /// [`ControlVariate::corrected_stress`] with an explicit coefficient rule.
+    pub fn corrected_stress_with(
+        &self,
+        spring: &Spring,
+        main: &ConfigFields,
+        p: usize,
+        coef: Coefficient,
+    ) -> StressEstimate {
         let ns = main.springs;
         let nf = main.fields;
         let (mx, my, mz) = main.point(p);
@@ -350,7 +361,7 @@ impl ControlVariate {
             );
         }
         let mean_c = self.exact_mean(p);
-        corrected_estimate(&sm, &sc, &mean_c, ns, self.coefficient)
+        corrected_estimate(&sm, &sc, &mean_c, ns, coef)
     }
 }
 

@@ -11,6 +11,7 @@ mod equilibrium;
 mod extremes;
 mod reproducibility;
 mod startup;
+mod variance;
 
 use super::Case;
 
@@ -65,6 +66,13 @@ pub fn cases() -> Vec<Case> {
             reference: "Exact mean of the semi-implicit scheme for a Hookean dumbbell in start-up shear (Wi = 1, dt = 0.05, t = 1) from the Rouse-mode recursion (common::hookean_discrete_moments), so the dt bias is not counted as statistical error; quantities tau_xy and <Q^2>.",
             tolerance: "Slope in [-0.6, -0.4] over 4 sizes (100..6400; full 5 sizes to 25600); coverage fraction in [0.90, 0.99] per size with 400 replicas (binomial SD 0.011 around 0.954); RMS/mean SE = 1 within 4/sqrt(2R) + 5 %.",
             run: ensemble::scaling_and_coverage,
+        },
+        Case {
+            name: "polymer_control_variates",
+            requirement: "With polymer.variance_reduction the stress estimate shall stay unbiased with a true SE and a smaller variance: Hookean chains with the Hookean control equal the exact discrete Rouse moments to round-off (M = 2, 4, all schemes); FENE b = 50 dumbbells with the Hookean control match the Fokker-Planck references at Wi = 1 and 10 within 4 SE; FENE M = 5 chains with and without the control agree within 4 combined SE; the tau_xy variance at equal N_f falls >= 20x (FENE b = 50, Wi = 1, 0.5 <= t <= 3), >= 10x at steady state (10 <= t <= 12) and >= 10x for Hookean dumbbells with the equilibrium control at Wi = 0.1; the +-2 SE coverage over 400 replicas stays in 0.90-0.99 with each control variate and with the optimal coefficient, whose O(1/N_f) bias is below the SE.",
+            reference: "Exact discrete Rouse-mode moments (polymer::control::RouseMoments, cross-checked against the independent common::hookean_discrete_moments); reference_data/fene_dumbbell_startup_b50_wi{1,10}.csv (Fokker-Planck); exact discrete Hookean mean (coverage, equilibrium control); an independent 100 000-field run (coverage, Hookean control).",
+            tolerance: "Exactness: 1e-9 relative (corrector tolerance 1e-10; measured < 1e-13). Fokker-Planck: 4 corrected SE + 1e-3 for the trapezoidal O(dt^2) bias at dt = 0.01 / 0.002. Factors: the issue's thresholds on the mean over 8 seeds (CI reported). Coverage: [0.90, 0.99] (binomial SD 0.011 at 400 replicas). Optimal-c bias: |mean| + 2 SE below the mean reported SE at N_f = 100.",
+            run: variance::control_variates,
         },
         Case {
             name: "polymer_extreme_strong_flow",

@@ -6,6 +6,7 @@ use rayon::prelude::*;
 use super::common::*;
 use crate::polymer::{Scheme, Spring};
 use crate::scene::homogeneous::HomogeneousState;
+use crate::scene::HomogeneousScene;
 use crate::stats::{loglog_fit, MeanSe};
 use crate::verify::{CaseOutcome, Check, Tier};
 
@@ -13,6 +14,49 @@ use crate::verify::{CaseOutcome, Check, Tier};
 const WI: f64 = 1.0;
 const DT: f64 = 0.05;
 const T_OBS: f64 = 1.0;
+
+/// `spec` as parsed by the real scene layer, with `polymer_extra` (TOML lines) added to its
+/// `[polymer]` table (e.g. `variance_reduction = "hookean"`).
+pub(super) fn scene_with(spec: &SceneSpec, polymer_extra: &str) -> HomogeneousScene {
+    let text = spec
+        .text()
+        .replace("[polymer]\n", &format!("[polymer]\n{polymer_extra}"));
+    match crate::scene::parse_scene(&text) {
+        Ok(crate::scene::Scene::Homogeneous(h)) => h,
+        Ok(_) => panic!("not a homogeneous scene:\n{text}"),
+        Err(e) => panic!("scene rejected: {e}\n{text}"),
+    }
+}
+
+/// `observe` applied to the end states of `replicas` independent runs of `spec` (plus
+/// `polymer_extra`) with seeds `seed0 + r`, in parallel over replicas (order preserved).
+pub(super) fn replica_states<T: Send>(
+    spec: &SceneSpec,
+    polymer_extra: &str,
+    replicas: usize,
+    seed0: u64,
+    observe: impl Fn(&HomogeneousState) -> T + Sync,
+) -> Vec<T> {
+    (0..replicas)
+        .into_par_iter()
+        .map(|r| {
+            let mut sp = spec.clone();
+            sp.seed = seed0 + r as u64;
+            let sc = scene_with(&sp, polymer_extra);
+            let integ = sc.polymer.integrator();
+            let mut st = HomogeneousState::new(&sc);
+            while st.step < sc.steps {
+                st.advance(&sc, &integ).expect("replica run");
+            }
+            observe(&st)
+        })
+        .collect()
+}
+
+/// Fraction of (error, SE) pairs with |error| < 2 SE.
+pub(super) fn fraction_within_2se(res: &[(f64, f64)]) -> f64 {
+    res.iter().filter(|(e, s)| e.abs() < 2.0 * s).count() as f64 / res.len() as f64
+}
 
 /// Replicas × sizes; each replica a different seed, run through the real scene layer.
 pub fn scaling_and_coverage(tier: Tier) -> CaseOutcome {
@@ -38,37 +82,26 @@ pub fn scaling_and_coverage(tier: Tier) -> CaseOutcome {
         let mut covs = Vec::new();
         let mut zs_all = Vec::new();
         for (si, &nf) in sizes.iter().enumerate() {
-            let res: Vec<(f64, f64)> = (0..replicas)
-                .into_par_iter()
-                .map(|r| {
-                    let mut spec =
-                        SceneSpec::shear(WI, Spring::Hookean, 2, nf, Scheme::SemiImplicit);
-                    spec.dt = DT;
-                    spec.t_end = T_OBS;
-                    spec.output_interval = T_OBS;
-                    spec.seed = 1_000_000 * (si as u64 + 1) + r as u64;
-                    let sc = spec.scene();
-                    let integ = sc.polymer.integrator();
-                    let mut st = HomogeneousState::new(&sc);
-                    while st.step < sc.steps {
-                        st.advance(&sc, &integ).expect("replica run");
-                    }
+            let mut spec = SceneSpec::shear(WI, Spring::Hookean, 2, nf, Scheme::SemiImplicit);
+            spec.dt = DT;
+            spec.t_end = T_OBS;
+            spec.output_interval = T_OBS;
+            let res: Vec<(f64, f64)> =
+                replica_states(&spec, "", replicas, 1_000_000 * (si as u64 + 1), |st| {
                     let s = stress_of(&Spring::Hookean, &st.fields);
                     if qi == 0 {
                         (s.tau[3] - reference, s.tau_se[3])
                     } else {
                         (s.q2 - reference, s.q2_se)
                     }
-                })
-                .collect();
+                });
             let e2: Vec<f64> = res.iter().map(|(e, _)| e * e).collect();
             let m2 = MeanSe::from_samples(&e2);
             let r = m2.mean.sqrt();
             rms.push(r);
             rms_se.push(m2.se / (2.0 * r));
             mean_se.push(res.iter().map(|(_, s)| s).sum::<f64>() / replicas as f64);
-            let inside =
-                res.iter().filter(|(e, s)| e.abs() < 2.0 * s).count() as f64 / replicas as f64;
+            let inside = fraction_within_2se(&res);
             covs.push(inside);
             zs_all.extend(res.iter().map(|(e, s)| e / s));
             out.checks.push(Check::abs(

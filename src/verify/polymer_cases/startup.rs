@@ -154,14 +154,14 @@ pub fn hookean(tier: Tier) -> CaseOutcome {
 }
 
 /// Reference rows of a FENE start-up CSV, looked up by time.
-struct FeneRef(CsvData);
+pub(super) struct FeneRef(pub(super) CsvData);
 
 impl FeneRef {
-    fn load(name: &str) -> Self {
+    pub(super) fn load(name: &str) -> Self {
         FeneRef(CsvData::read(&reference_path(name)))
     }
     /// (τ_xy, N1) at time t (exact row match to 1e-9).
-    fn at(&self, t: f64) -> (f64, f64) {
+    pub(super) fn at(&self, t: f64) -> (f64, f64) {
         let ti = self
             .0
             .header

@@ -1,0 +1,12 @@
+//! Polymer core: variance reduction by control variates (`polymer.variance_reduction`).
+//! The test runs one `chainsph::verify` case at the quick tier (see `src/verify/polymer_cases`).
+
+/// Requirement: Hookean + Hookean control equals the exact Rouse moments to round-off; FENE
+/// b = 50 with the Hookean control matches Fokker–Planck within 4 (corrected) SE; variance
+/// reduced ≥ 20× (FENE, Wi = 1, 0.5 ≤ t ≤ 3), ≥ 10× (steady state), ≥ 10× (equilibrium control,
+/// Hookean, Wi = 0.1); ±2 SE coverage in 0.90–0.99 over 400 replicas with each control.
+/// Reference and tolerances: see the case definition.
+#[test]
+fn polymer_control_variates() {
+    chainsph::verify::assert_case("polymer_control_variates");
+}
