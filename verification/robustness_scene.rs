@@ -1130,6 +1130,15 @@ fn channel_range_checks() {
             ],
         ),
         case(
+            "variance_reduction",
+            chan("polymer", "variance_reduction", "\"rouse\""),
+            &[
+                "`polymer.variance_reduction`",
+                "\"rouse\"",
+                "\"none\" | \"equilibrium\" | \"hookean\"",
+            ],
+        ),
+        case(
             "substeps 0",
             chan("polymer", "substeps", "0"),
             &["`polymer.substeps`", ": 0 ", "1 ≤ substeps ≤ 10000"],
