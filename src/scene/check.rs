@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
 use super::channel::ChannelRun;
-use super::homogeneous::{history_row, HomogeneousState};
+use super::homogeneous::{history_row_cv, HomogeneousState};
 use super::{ChannelKind, ChannelScene, ChannelSolver, FlowType, HomogeneousScene, PolymerParams};
 use crate::coupling::stress_prefactor;
 use crate::polymer::Spring;
@@ -76,12 +76,17 @@ fn spring_name(p: &PolymerParams) -> String {
 }
 
 /// Memory of the configuration fields (Q: 3 f64 per spring per chain) and of the shared noise
-/// table (3 f64 per spring per field), in bytes.
+/// table (3 f64 per spring per field), in bytes; a control variate doubles the fields.
 fn field_bytes(p: &PolymerParams, points: usize) -> (f64, f64) {
     let springs = (p.beads - 1) as f64;
     let f = p.fields as f64;
+    let sets = if p.variance_reduction == crate::polymer::VarianceReduction::None {
+        1.0
+    } else {
+        2.0
+    };
     (
-        3.0 * F64 * springs * f * points as f64,
+        sets * 3.0 * F64 * springs * f * points as f64,
         3.0 * F64 * springs * f,
     )
 }
@@ -424,7 +429,13 @@ pub fn check_homogeneous(
     let integ = p.integrator();
     let (timed, took) = calibrate(1, scene.steps, budget, || state.advance(scene, &integ))?;
     let t_row = Instant::now();
-    std::hint::black_box(history_row(scene, &state.fields, 0.0, 0.0));
+    std::hint::black_box(history_row_cv(
+        scene,
+        &state.fields,
+        state.control.as_ref(),
+        0.0,
+        0.0,
+    ));
     let per_row = t_row.elapsed().as_secs_f64();
     let per_step = took.as_secs_f64() / timed.max(1) as f64;
     let est = setup.as_secs_f64() + per_step * scene.steps as f64 + per_row * rows as f64;
