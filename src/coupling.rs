@@ -269,9 +269,10 @@ impl PolymerCoupling {
         self.sweeps.sweeps = r.u64()?;
         self.sweeps.max_sweeps = r.u64()? as u32;
         if let Some(cv) = self.control.as_mut() {
-            cv.fields.qx = r.f64s(Some(n), "control x components")?;
-            cv.fields.qy = r.f64s(Some(n), "control y components")?;
-            cv.fields.qz = r.f64s(Some(n), "control z components")?;
+            let nc = cv.fields.qx.len();
+            cv.fields.qx = r.f64s(Some(nc), "control x components")?;
+            cv.fields.qy = r.f64s(Some(nc), "control y components")?;
+            cv.fields.qz = r.f64s(Some(nc), "control z components")?;
             if let Some(m) = cv.moments.as_mut() {
                 let v = r.f64s(Some(m.to_flat().len()), "control Rouse moments")?;
                 m.set_flat(&v);

@@ -189,12 +189,13 @@ impl RouseMoments {
     }
 }
 
-/// Per-field sample vector: Σ f**QQ** (xx, yy, zz, xy, xz, yz) and Σ Q²/(M − 1).
-const NS: usize = 7;
+/// Per-field sample vector: Σ f**QQ** (xx, yy, zz, xy, xz, yz), N1 and N2 of it, and
+/// Σ Q²/(M − 1).
+const NQ: usize = 9;
 
 #[inline]
-fn field_samples(spring: &Spring, qx: &[f64], qy: &[f64], qz: &[f64], out: &mut [f64; NS]) {
-    *out = [0.0; NS];
+fn field_samples(spring: &Spring, qx: &[f64], qy: &[f64], qz: &[f64], out: &mut [f64; NQ]) {
+    *out = [0.0; NQ];
     let ns = qx.len();
     for i in 0..ns {
         let (x, y, z) = (qx[i], qy[i], qz[i]);
@@ -206,9 +207,11 @@ fn field_samples(spring: &Spring, qx: &[f64], qy: &[f64], qz: &[f64], out: &mut 
         out[3] += f * x * y;
         out[4] += f * x * z;
         out[5] += f * y * z;
-        out[6] += q2;
+        out[8] += q2;
     }
-    out[6] /= ns as f64;
+    out[6] = out[0] - out[1];
+    out[7] = out[1] - out[2];
+    out[8] /= ns as f64;
 }
 
 /// Control fields, their integrator and their exact mean.
@@ -220,7 +223,7 @@ pub struct ControlVariate {
     pub coefficient: Coefficient,
     /// Integrator of the control fields (Hookean, or the main spring for `Equilibrium`).
     pub integ: ChainIntegrator,
-    /// The control fields (same layout as the main fields).
+    /// The control fields (same layout as the main fields; one point for `Equilibrium`).
     pub fields: ConfigFields,
     /// Exact Rouse moments (None: FENE equilibrium control, mean (M − 1)**I**).
     pub moments: Option<RouseMoments>,
@@ -260,11 +263,26 @@ impl ControlVariate {
                 Spring::Fene { .. } => None,
             },
         };
+        // The equilibrium control sees κ = 0 everywhere and all points start from the same
+        // fields (METHOD.md §2.2 rule 3), so one point's control fields serve every point.
+        let fields = if kind == VarianceReduction::Equilibrium {
+            let (qx, qy, qz) = main.point(0);
+            ConfigFields {
+                points: 1,
+                fields: main.fields,
+                springs: main.springs,
+                qx: qx.to_vec(),
+                qy: qy.to_vec(),
+                qz: qz.to_vec(),
+            }
+        } else {
+            main.clone()
+        };
         Some(ControlVariate {
             kind,
             coefficient: Coefficient::Fixed(1.0),
             integ,
-            fields: main.clone(),
+            fields,
             moments,
             c0,
         })
@@ -297,8 +315,9 @@ impl ControlVariate {
         self.integ.advance(&mut self.fields, &ctx, noise, step)
     }
 
-    /// Exact mean of the control's per-field samples at point `p`: Σ f**QQ** (6) and Σ Q²/(M−1).
-    pub fn exact_mean(&self, p: usize) -> [f64; NS] {
+    /// Exact mean of the control's per-field samples at point `p`: Σ f**QQ** (6), N1, N2 and
+    /// Σ Q²/(M−1).
+    pub fn exact_mean(&self, p: usize) -> [f64; NQ] {
         let ns = self.fields.springs as f64;
         match &self.moments {
             Some(m) => {
@@ -310,11 +329,13 @@ impl ControlVariate {
                     s[(0, 1)],
                     s[(0, 2)],
                     s[(1, 2)],
+                    s[(0, 0)] - s[(1, 1)],
+                    s[(1, 1)] - s[(2, 2)],
                     s.trace() / ns,
                 ]
             }
             // FENE at equilibrium: equipartition ⟨f QQ⟩ = I per spring, ⟨Q²⟩ = 3b/(b+5).
-            None => [ns, ns, ns, 0.0, 0.0, 0.0, 3.0 * self.c0],
+            None => [ns, ns, ns, 0.0, 0.0, 0.0, 0.0, 0.0, 3.0 * self.c0],
         }
     }
 
@@ -340,9 +361,11 @@ impl ControlVariate {
         let ns = main.springs;
         let nf = main.fields;
         let (mx, my, mz) = main.point(p);
-        let (cx, cy, cz) = self.fields.point(p);
-        let mut sm = vec![[0.0; NS]; nf];
-        let mut sc = vec![[0.0; NS]; nf];
+        let (cx, cy, cz) = self
+            .fields
+            .point(if self.fields.points == 1 { 0 } else { p });
+        let mut sm = vec![[0.0; NQ]; nf];
+        let mut sc = vec![[0.0; NQ]; nf];
         for k in 0..nf {
             let r = k * ns..(k + 1) * ns;
             field_samples(
@@ -365,66 +388,82 @@ impl ControlVariate {
     }
 }
 
-/// Mean and SE of the corrected samples xₖ − c(yₖ − μ) (two-pass, centred).
-fn corrected_mean_se(x: &[f64], y: &[f64], mu: f64, coef: Coefficient) -> (f64, f64) {
+/// Means and SEs of the corrected samples xₖ[q] − c_q(yₖ[q] − μ_q) for every quantity q
+/// (centred passes over the fields, no per-quantity allocation).
+fn corrected_mean_se(
+    x: &[[f64; NQ]],
+    y: &[[f64; NQ]],
+    mu: &[f64; NQ],
+    coef: Coefficient,
+) -> ([f64; NQ], [f64; NQ]) {
     let n = x.len() as f64;
+    let (mut mx, mut my) = ([0.0; NQ], [0.0; NQ]);
+    for (a, b) in x.iter().zip(y) {
+        for q in 0..NQ {
+            mx[q] += a[q];
+            my[q] += b[q];
+        }
+    }
+    for q in 0..NQ {
+        mx[q] /= n;
+        my[q] /= n;
+    }
     let c = match coef {
-        Coefficient::Fixed(c) => c,
+        Coefficient::Fixed(c) => [c; NQ],
         Coefficient::Optimal => {
-            let mx = x.iter().sum::<f64>() / n;
-            let my = y.iter().sum::<f64>() / n;
-            let (mut sxy, mut syy) = (0.0, 0.0);
+            let (mut sxy, mut syy) = ([0.0; NQ], [0.0; NQ]);
             for (a, b) in x.iter().zip(y) {
-                sxy += (a - mx) * (b - my);
-                syy += (b - my) * (b - my);
+                for q in 0..NQ {
+                    let (dx, dy) = (a[q] - mx[q], b[q] - my[q]);
+                    sxy[q] += dx * dy;
+                    syy[q] += dy * dy;
+                }
             }
-            if syy > 0.0 {
-                sxy / syy
-            } else {
-                0.0
+            let mut c = [0.0; NQ];
+            for q in 0..NQ {
+                c[q] = if syy[q] > 0.0 { sxy[q] / syy[q] } else { 0.0 };
             }
+            c
         }
     };
-    let v: Vec<f64> = x.iter().zip(y).map(|(a, b)| a - c * (b - mu)).collect();
-    let m = v.iter().sum::<f64>() / n;
-    if n < 2.0 {
-        return (m, f64::NAN);
+    let mut m = [0.0; NQ];
+    for q in 0..NQ {
+        m[q] = mx[q] - c[q] * (my[q] - mu[q]);
     }
-    let var = v.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / (n - 1.0);
-    (m, (var / n).sqrt())
+    let mut ss = [0.0; NQ];
+    for (a, b) in x.iter().zip(y) {
+        for q in 0..NQ {
+            let d = (a[q] - mx[q]) - c[q] * (b[q] - my[q]);
+            ss[q] += d * d;
+        }
+    }
+    let mut se = [f64::NAN; NQ];
+    if n >= 2.0 {
+        for q in 0..NQ {
+            se[q] = (ss[q] / (n - 1.0) / n).sqrt();
+        }
+    }
+    (m, se)
 }
 
 /// The corrected [`StressEstimate`] from per-field samples of main (`sm`) and control (`sc`)
-/// fields and the control's exact mean `mean_c` (layout of [`NS`] samples).
+/// fields and the control's exact mean `mean_c` (layout of [`NQ`] samples).
 fn corrected_estimate(
-    sm: &[[f64; NS]],
-    sc: &[[f64; NS]],
-    mean_c: &[f64; NS],
+    sm: &[[f64; NQ]],
+    sc: &[[f64; NQ]],
+    mean_c: &[f64; NQ],
     springs: usize,
     coef: Coefficient,
 ) -> StressEstimate {
-    let col =
-        |s: &[[f64; NS]], f: &dyn Fn(&[f64; NS]) -> f64| -> Vec<f64> { s.iter().map(f).collect() };
+    let (m, se) = corrected_mean_se(sm, sc, mean_c, coef);
     let mut out = StressEstimate::default();
     for c in 0..6 {
-        let (m, se) = corrected_mean_se(&col(sm, &|v| v[c]), &col(sc, &|v| v[c]), mean_c[c], coef);
-        out.tau[c] = if c < 3 { m - springs as f64 } else { m };
-        out.tau_se[c] = se;
+        out.tau[c] = if c < 3 { m[c] - springs as f64 } else { m[c] };
+        out.tau_se[c] = se[c];
     }
-    (out.n1, out.n1_se) = corrected_mean_se(
-        &col(sm, &|v| v[0] - v[1]),
-        &col(sc, &|v| v[0] - v[1]),
-        mean_c[0] - mean_c[1],
-        coef,
-    );
-    (out.n2, out.n2_se) = corrected_mean_se(
-        &col(sm, &|v| v[1] - v[2]),
-        &col(sc, &|v| v[1] - v[2]),
-        mean_c[1] - mean_c[2],
-        coef,
-    );
-    (out.q2, out.q2_se) =
-        corrected_mean_se(&col(sm, &|v| v[6]), &col(sc, &|v| v[6]), mean_c[6], coef);
+    (out.n1, out.n1_se) = (m[6], se[6]);
+    (out.n2, out.n2_se) = (m[7], se[7]);
+    (out.q2, out.q2_se) = (m[8], se[8]);
     out
 }
 
@@ -483,14 +522,22 @@ mod tests {
         assert!(s.iter().all(|v| v.abs() < 1e-12), "{s:?}");
     }
 
-    /// Optimal coefficient with perfectly correlated samples removes all variance.
+    /// Optimal coefficient with perfectly correlated samples removes all variance; c = 1
+    /// leaves the variance of x − y.
     #[test]
     fn optimal_coefficient_on_linear_samples() {
-        let x: Vec<f64> = (0..100).map(|i| 2.0 * (i as f64).sin() + 1.0).collect();
-        let y: Vec<f64> = (0..100).map(|i| (i as f64).sin()).collect();
-        let mu = 0.0;
-        let (m, se) = corrected_mean_se(&x, &y, mu, Coefficient::Optimal);
-        assert!(se < 1e-12);
-        assert!((m - 1.0).abs() < 1e-12);
+        let x: Vec<[f64; NQ]> = (0..100)
+            .map(|i| [2.0 * (i as f64).sin() + 1.0; NQ])
+            .collect();
+        let y: Vec<[f64; NQ]> = (0..100).map(|i| [(i as f64).sin(); NQ]).collect();
+        let mu = [0.0; NQ];
+        let (m, se) = corrected_mean_se(&x, &y, &mu, Coefficient::Optimal);
+        assert!(se.iter().all(|s| *s < 1e-12), "{se:?}");
+        assert!(m.iter().all(|v| (v - 1.0).abs() < 1e-12), "{m:?}");
+        let (m1, se1) = corrected_mean_se(&x, &y, &mu, Coefficient::Fixed(1.0));
+        let d: Vec<f64> = x.iter().zip(&y).map(|(a, b)| a[0] - b[0]).collect();
+        let md = d.iter().sum::<f64>() / 100.0;
+        let sd = (d.iter().map(|v| (v - md).powi(2)).sum::<f64>() / 99.0 / 100.0).sqrt();
+        assert!((m1[0] - md).abs() < 1e-12 && (se1[0] - sd).abs() < 1e-12);
     }
 }

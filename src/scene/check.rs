@@ -76,17 +76,18 @@ fn spring_name(p: &PolymerParams) -> String {
 }
 
 /// Memory of the configuration fields (Q: 3 f64 per spring per chain) and of the shared noise
-/// table (3 f64 per spring per field), in bytes; a control variate doubles the fields.
+/// table (3 f64 per spring per field), in bytes; with the control fields (`hookean`: at every
+/// point, `equilibrium`: one point).
 fn field_bytes(p: &PolymerParams, points: usize) -> (f64, f64) {
     let springs = (p.beads - 1) as f64;
     let f = p.fields as f64;
-    let sets = if p.variance_reduction == crate::polymer::VarianceReduction::None {
-        1.0
-    } else {
-        2.0
+    let control = match p.variance_reduction {
+        crate::polymer::VarianceReduction::None => 0.0,
+        crate::polymer::VarianceReduction::Equilibrium => 1.0,
+        crate::polymer::VarianceReduction::Hookean => points as f64,
     };
     (
-        sets * 3.0 * F64 * springs * f * points as f64,
+        3.0 * F64 * springs * f * (points as f64 + control),
         3.0 * F64 * springs * f,
     )
 }

@@ -233,6 +233,36 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
         }
         heads.push(format!("FENE Wi={wi} vs Fokker-Planck: max |z| {max_z:.2}"));
     }
+    for wi in [1.0, 10.0] {
+        let sel: Vec<usize> = (0..rows_b[0].len())
+            .filter(|&i| rows_b[0][i] == wi)
+            .collect();
+        let col = |c: usize| sel.iter().map(|&i| rows_b[c][i]).collect::<Vec<f64>>();
+        out.figures.push(figure(
+            format!("cv_fene_b50_wi{wi}_tau_xy"),
+            format!("FENE b = 50 dumbbells, start-up shear Wi = {wi}, N_f = {nf_b}: Hookean control variate (±2 corrected SE) vs Fokker-Planck"),
+            "t [lambda_H]",
+            "tau_xy [nkT]",
+            false,
+            vec![
+                points("BCF with Hookean control (±2 SE)", col(1), col(2), col(3)),
+                line("Fokker-Planck reference", col(1), col(5)),
+            ],
+        ));
+        let mut f = figure(
+            format!("cv_fene_b50_wi{wi}_se"),
+            format!("FENE b = 50 dumbbells, Wi = {wi}, N_f = {nf_b}: SE of tau_xy with and without the Hookean control (same fields)"),
+            "t [lambda_H]",
+            "SE of tau_xy [nkT]",
+            true,
+            vec![
+                line("without control", col(1), col(4)),
+                line("with Hookean control (c = 1)", col(1), col(3)),
+            ],
+        );
+        f.log_x = false;
+        out.figures.push(f);
+    }
     out.tables.push(table(
         "cv_fene_b50_vs_fokker_planck",
         vec![
