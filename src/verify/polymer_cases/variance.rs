@@ -608,6 +608,107 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
             ),
         ],
     ));
+    if full {
+        coupled(&mut out, &mut heads);
+    }
     out.headline = heads.join("; ");
     out
+}
+
+/// Centreline velocity u(y = 0.5) at every output of a 1-D channel scene `text` (real scene
+/// layer and driver).
+fn centreline(text: &str) -> (Vec<f64>, Vec<f64>) {
+    let sc = match crate::scene::parse_scene(text) {
+        Ok(crate::scene::Scene::Channel(c)) => c,
+        Ok(_) => panic!("not a channel scene:\n{text}"),
+        Err(e) => panic!("scene rejected: {e}\n{text}"),
+    };
+    let dir = TempDir::new("cv_channel");
+    crate::scene::channel::run(&sc, dir.path(), &mut crate::run::Silent).expect("channel run");
+    let h = CsvData::read(&dir.path().join("history.csv"));
+    (h.col("t"), h.col("u_y0.5"))
+}
+
+/// Full tier: coupled start-up flows (1-D solver), SD of the centreline velocity over 8 seeds
+/// with and without the control variate at equal N_f.
+fn coupled(out: &mut CaseOutcome, heads: &mut Vec<String>) {
+    use rayon::prelude::*;
+    let seeds = 8u64;
+    let settings = [
+        (
+            "Poiseuille (1, 0.5, 0.5) Hookean, equilibrium control, N_f = 2000",
+            "kind = \"poiseuille\"\nsolver = \"channel_1d\"\nt_end = 3.0\noutput_interval = 0.1\n\n[flow]\nre = 1.0\nwi = 0.5\nbeta = 0.5\n\n[sph]\nparticles_across = 20\n\n[polymer]\nspring = \"hookean\"\nbeads = 2\nfields = 2000\n",
+            "equilibrium",
+        ),
+        (
+            "Couette (0.1, 1, 0.1) FENE b = 50, Hookean control, N_f = 1000",
+            "kind = \"couette\"\nsolver = \"channel_1d\"\nt_end = 2.0\noutput_interval = 0.1\n\n[flow]\nre = 0.1\nwi = 1.0\nbeta = 0.1\n\n[sph]\nparticles_across = 20\n\n[polymer]\nspring = \"fene\"\nb = 50.0\nbeads = 2\nfields = 1000\nsubsteps = 10\n",
+            "hookean",
+        ),
+    ];
+    let mut rows: Vec<Vec<f64>> = vec![Vec::new(); 4];
+    for (i, (label, body, vr)) in settings.iter().enumerate() {
+        let run = |v: &str| -> (Vec<f64>, Vec<Vec<f64>>) {
+            let r: Vec<(Vec<f64>, Vec<f64>)> = (1..=seeds)
+                .into_par_iter()
+                .map(|s| {
+                    centreline(&format!(
+                        "[scene]\n{body}seed = {s}\nvariance_reduction = \"{v}\"\n"
+                    ))
+                })
+                .collect();
+            (r[0].0.clone(), r.into_iter().map(|x| x.1).collect())
+        };
+        let (t, without) = run("none");
+        let (_, with) = run(vr);
+        let sd = |runs: &Vec<Vec<f64>>, k: usize| {
+            let v: Vec<f64> = runs.iter().map(|r| r[k]).collect();
+            MeanSe::from_samples(&v).se * (seeds as f64).sqrt()
+        };
+        let mut ratios = Vec::new();
+        for k in 0..t.len() {
+            if t[k] >= 0.5 - 1e-9 {
+                let (a, b) = (sd(&without, k), sd(&with, k));
+                ratios.push((a / b).powi(2));
+                for (c, v) in [i as f64, t[k], a, b].into_iter().enumerate() {
+                    rows[c].push(v);
+                }
+            }
+        }
+        let mean_ratio = ratios.iter().sum::<f64>() / ratios.len() as f64;
+        heads.push(format!(
+            "{label}: centreline-velocity variance without/with over {seeds} seeds, mean over t >= 0.5: {mean_ratio:.2}"
+        ));
+        if *vr == "equilibrium" {
+            // The κ = 0 control is the same at every point, so its correction is uniform in
+            // space and has no divergence: the velocity is unchanged (to round-off).
+            out.checks.push(Check::abs(
+                format!("{label}: velocity variance ratio (uniform correction, no effect)"),
+                mean_ratio,
+                1.0,
+                1e-6,
+            ));
+        } else {
+            // Measured 2026-12-15 (same setting, 8 seeds): ratios 20-28 for t <= 1.5, 6 at t = 2;
+            // the 95 % range of a (7, 7)-dof variance ratio is a factor ~5 either way.
+            out.checks.push(Check::at_least(
+                format!("{label}: mean velocity variance ratio"),
+                mean_ratio,
+                3.0,
+                0.0,
+            ));
+        }
+    }
+    out.tables.push(table(
+        "cv_coupled_centreline_sd",
+        vec![
+            (
+                "setting (0 Poiseuille/equilibrium, 1 Couette/hookean)",
+                rows[0].clone(),
+            ),
+            ("t [L/U]", rows[1].clone()),
+            ("sd_u_centre_without [U]", rows[2].clone()),
+            ("sd_u_centre_with [U]", rows[3].clone()),
+        ],
+    ));
 }
