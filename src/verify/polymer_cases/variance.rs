@@ -62,6 +62,17 @@ fn wall(spec: &SceneSpec, vr: &str) -> f64 {
     t0.elapsed().as_secs_f64()
 }
 
+/// Cost factor (wall time with / without), each the minimum of 3 alternating runs (the
+/// machine is shared; the minimum is the least disturbed timing). Reported, never asserted.
+fn cost_factor(spec: &SceneSpec, vr: &str) -> f64 {
+    let (mut w0, mut w1) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..3 {
+        w0 = w0.min(wall(spec, "none"));
+        w1 = w1.min(wall(spec, vr));
+    }
+    w1 / w0
+}
+
 /// Variance-reduction factor of τ_xy (Var without / Var with, same fields, same N_f),
 /// averaged over outputs with t_lo ≤ t ≤ t_hi, over `replicas` seeds: (mean, SE) for c = 1
 /// and for the optimal coefficient. Var = N_f·SE² of the per-field samples (independent
@@ -419,8 +430,7 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
         spec.t_end = s.t_hi;
         spec.output_interval = if s.dt < 0.005 { 0.1 } else { 0.5 };
         let (f1, fo) = factor(&spec, s.vr, s.t_lo, s.t_hi, reps, 7000 + 100 * i as u64);
-        let w0 = wall(&spec, "none");
-        let w1 = wall(&spec, s.vr);
+        let cost = cost_factor(&spec, s.vr);
         if let Some(req) = s.required {
             out.checks.push(Check::at_least(
                 format!(
@@ -439,7 +449,7 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
             f1.mean - t7 * f1.se,
             f1.mean + t7 * f1.se,
             fo.mean,
-            w1 / w0
+            cost
         ));
         for (c, v) in [
             i as f64,
@@ -450,8 +460,8 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
             f1.mean + t7 * f1.se,
             fo.mean,
             fo.se,
-            w1 / w0,
-            f1.mean * w0 / w1,
+            cost,
+            f1.mean / cost,
         ]
         .into_iter()
         .enumerate()
