@@ -163,10 +163,7 @@ fn quadratic_profile_exact_next_to_walls() {
             if exact {
                 assert!(worst < 1e-10 * 4.0, "{kernel:?} {rule:?}: {worst}");
             } else {
-                assert!(
-                    worst > 1e-2,
-                    "{kernel:?} {rule:?} unexpectedly exact: {worst}"
-                );
+                assert!(worst > 1e-2, "{kernel:?} {rule:?} unexpectedly exact: {worst}");
             }
         }
     }

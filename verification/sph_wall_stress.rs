@@ -74,10 +74,9 @@ const KERNELS: [Kernel; 2] = [Kernel::Quintic, Kernel::WendlandC2];
 fn uniform_stress_gives_no_force() {
     for k in KERNELS {
         for n in [20, 40] {
-            for (i, &(y, fx, fy)) in
-                forces(k, n, WallTauRule::Extrapolate, false, |_| [5.0, 0.7, -0.3])
-                    .iter()
-                    .enumerate()
+            for (i, &(y, fx, fy)) in forces(k, n, WallTauRule::Extrapolate, false, |_| [5.0, 0.7, -0.3])
+                .iter()
+                .enumerate()
             {
                 // Round-off of sums of ~100 terms of size |τ| |∇W| ~ 5·n².
                 let tol = 1e-11 * (n * n) as f64;
@@ -93,9 +92,7 @@ fn uniform_stress_gives_no_force() {
 /// Worst relative error of the linear profile's force over all fluid particles.
 fn linear_error(k: Kernel, n: usize, rule: WallTauRule) -> (f64, f64) {
     let (b, d) = (0.8, -0.5);
-    let f = forces(k, n, rule, false, |y| {
-        [2.0 + 3.0 * y, 0.3 + b * y, 1.0 + d * y]
-    });
+    let f = forces(k, n, rule, false, |y| [2.0 + 3.0 * y, 0.3 + b * y, 1.0 + d * y]);
     let mut worst: (f64, f64) = (0.0, 0.0);
     for &(y, fx, fy) in &f {
         let e = ((fx - b).abs() / b.abs()).max((fy - d).abs() / d.abs());
@@ -127,7 +124,10 @@ fn mirror_rule_fails_the_linear_check() {
     for k in KERNELS {
         let (e, y) = linear_error(k, 20, WallTauRule::Mirror);
         eprintln!("{k:?} 20 across: mirror rule, worst relative error {e:.3e} at y = {y}");
-        assert!(e > 0.1, "{k:?}: mirror rule error only {e:.4} (at y = {y})");
+        assert!(
+            e > 0.1,
+            "{k:?}: mirror rule error only {e:.4} (at y = {y})"
+        );
     }
 }
 
@@ -200,11 +200,7 @@ fn scratch_kappa_quadratic() {
         let mut rows: Vec<(f64, f64)> = (0..nf).map(|i| (y[i], k.xy[i])).collect();
         rows.sort_by(|a, b| a.0.total_cmp(&b.0));
         rows.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
-        let s: Vec<String> = rows
-            .iter()
-            .take(4)
-            .map(|(y, kk)| format!("{:.4}:{:+.3e}", y, kk / (4.0 * (1.0 - 2.0 * y)) - 1.0))
-            .collect();
+        let s: Vec<String> = rows.iter().take(4).map(|(y, kk)| format!("{:.4}:{:+.3e}", y, kk / (4.0 * (1.0 - 2.0 * y)) - 1.0)).collect();
         eprintln!("{n}: {}", s.join(" "));
     }
 }

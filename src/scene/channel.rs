@@ -744,11 +744,12 @@ pub fn run_with(
         if let ChannelRun::Sph { sim, .. } = run {
             let rec = &mut record.borrow_mut();
             rec.max_density_deviation = rec.max_density_deviation.max(sim.max_density_deviation());
-            let worst =
-                f.v.iter()
-                    .enumerate()
-                    .map(|(k, v)| (k, v.abs()))
-                    .max_by(|a, b| a.1.total_cmp(&b.1));
+            let worst = f
+                .v
+                .iter()
+                .enumerate()
+                .map(|(k, v)| (k, v.abs()))
+                .max_by(|a, b| a.1.total_cmp(&b.1));
             if let Some((k, v)) = worst {
                 rec.max_transverse_velocity = rec.max_transverse_velocity.max(v);
                 if v > scene.transverse_velocity_limit {

@@ -470,10 +470,7 @@ pub fn extrapolate_wall_velocity(
         let mut v = vw;
         for c in 0..2 {
             let (a, q) = if s2 > 0.0 && det > 1e-8 * s2 * s4 {
-                (
-                    (r1[c] * s4 - r2[c] * s3) / det,
-                    (s2 * r2[c] - s3 * r1[c]) / det,
-                )
+                ((r1[c] * s4 - r2[c] * s3) / det, (s2 * r2[c] - s3 * r1[c]) / det)
             } else if s2 > 0.0 {
                 (r1[c] / s2, 0.0)
             } else {

@@ -111,7 +111,14 @@ fn t_factor(n: usize) -> f64 {
 
 fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<String>) {
     let mut base = Spec::polymer(
-        set.kind, "sph", st.n, set.re, set.wi, set.beta, set.model, st.fields,
+        set.kind,
+        "sph",
+        st.n,
+        set.re,
+        set.wi,
+        set.beta,
+        set.model,
+        st.fields,
     );
     base.substeps = st.substeps;
     base.t_end = st.t_end;
@@ -170,19 +177,13 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
     match set.u_c {
         Some(exact) => {
             out.checks.push(Check::abs(
-                format!(
-                    "{lab}: 1-D centreline velocity, {avg}, {} seeds (U)",
-                    r1.len()
-                ),
+                format!("{lab}: 1-D centreline velocity, {avg}, {} seeds (U)", r1.len()),
                 mu_1,
                 exact,
                 ONE_D_REL * exact + k1 * se_1,
             ));
             out.checks.push(Check::abs(
-                format!(
-                    "{lab}: SPH centreline velocity, {avg}, {} seeds (U)",
-                    rs.len()
-                ),
+                format!("{lab}: SPH centreline velocity, {avg}, {} seeds (U)", rs.len()),
                 mu_s,
                 exact,
                 SPH_REL * exact + ks * se_s,
@@ -191,10 +192,7 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
         None => {}
     }
     out.checks.push(Check::abs(
-        format!(
-            "{lab}: SPH - 1-D centreline velocity, paired over {} seeds (U)",
-            rs.len()
-        ),
+        format!("{lab}: SPH - 1-D centreline velocity, paired over {} seeds (U)", rs.len()),
         md_u,
         0.0,
         SPH_REL * mu_1.abs() + ks * sed_u,
@@ -356,7 +354,10 @@ pub fn to_steady_state(tier: Tier) -> CaseOutcome {
             run_set(&pois(fene50, 1.0, false), &st8, &mut out, &mut heads);
             // FENE chains M = 5 (λ₁ = 5.24 λ_H): Wi = 0.2 puts 10 λ₁ inside t = 12.
             let chain = Model::fene(50.0, 5);
-            let st_c = Settings { fields: 500, ..st8 };
+            let st_c = Settings {
+                fields: 500,
+                ..st8
+            };
             run_set(&pois(chain, 0.2, false), &st_c, &mut out, &mut heads);
             run_set(&couette(hookean, 1.0), &st, &mut out, &mut heads);
             run_set(&couette(fene50, 1.0), &st8, &mut out, &mut heads);
