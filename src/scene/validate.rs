@@ -1,10 +1,10 @@
 //! Typed, validated scene parameters. Every check names the key, the value and the range.
 
+use crate::sph::channel::BackgroundPressure;
+use crate::sph::walls::WallTauRule;
 use super::error::SceneError;
 use super::raw::*;
 use crate::polymer::{Scheme, Spring};
-use crate::sph::channel::BackgroundPressure;
-use crate::sph::walls::WallTauRule;
 
 /// Homogeneous flow type; κ̂ = rate × the shape matrix (λ_H units, κ_{αβ} = ∂v_α/∂x_β).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
