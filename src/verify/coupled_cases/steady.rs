@@ -17,6 +17,10 @@ use crate::scene::channel::ChannelRun;
 use crate::stats::MeanSe;
 use crate::verify::{CaseOutcome, Check, Tier};
 
+/// Committed allowance for the SPH bin-to-bin spread of τ_p,xy in steady Couette, relative to
+/// η_p (see the check).
+const SPH_UNIFORMITY_REL: f64 = 0.01;
+
 /// A rest-state twin of a run's polymer (one point, κ = 0), advanced with the same flow steps.
 struct RestTwin {
     pc: PolymerCoupling,
@@ -284,7 +288,12 @@ pub fn convention(tier: Tier) -> CaseOutcome {
                 tol_w(w),
             ));
         }
-        let tol_s = 4.0 * r.spread_se + SAFETY * (1.0 - beta) * m.c_true() * e.kappa;
+        // τ uniformity: 4 paired SE + a committed 1 % of η_p. Bins differ only through their κ
+        // histories, i.e. the feedback of the shared-noise stress fluctuations on u, which the
+        // quadratic wall-velocity extension passes into the near-wall κ (measured 2026-12-15,
+        // quick tier: max spread 6.9e-3 = 0.29 % of η_p = 2.4); a bin left out of the update or
+        // a stale κ gives O(10 %). (Was 2 × the Newtonian κ error of the same run.)
+        let tol_s = 4.0 * r.spread_se + SPH_UNIFORMITY_REL * (1.0 - beta) * m.c_true();
         out.checks.push(Check::abs(
             "SPH Hookean M=3 dumbbell Wi=0.05: max_bins |tau_p,xy - tau_p,xy(mid)|",
             r.spread,
