@@ -107,7 +107,7 @@ pub enum RunError {
     #[error("{0}")]
     Checkpoint(#[from] crate::output::checkpoint::CheckpointError),
     #[error(
-        "unstable run stopped at step {step}, t = {t:.6} (L/U): the bin-averaged transverse velocity |v| = {value:.3e} U at y = {y:.5} (bin {bin}) exceeds sph.transverse_velocity_limit = {limit:e} U (zero in the exact channel flow; raise the limit in the scene to run on); the output up to and including this time is kept"
+        "unstable run stopped at step {step}, t = {t:.6} (L/U): the bin-averaged transverse velocity |v| = {value:.3e} U at y = {y:.5} (bin {bin}) exceeds sph.transverse_velocity_limit = {limit:e} U (zero in the exact channel flow; raise the limit in the scene to run on); fastest particle in the bin: particle {particle} at (x, y) = ({px:.5}, {py:.5}) with v_y = {pv:.3e} U; the output up to and including this time is kept"
     )]
     Unstable {
         step: u64,
@@ -116,6 +116,10 @@ pub enum RunError {
         y: f64,
         value: f64,
         limit: f64,
+        particle: usize,
+        px: f64,
+        py: f64,
+        pv: f64,
     },
     #[error("{0}")]
     Other(String),

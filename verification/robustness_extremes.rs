@@ -195,8 +195,10 @@ fn unstable_sph_run_stops_with_diagnosis() {
             diag.contains("(x, y) = (") || diag.contains(" at ("),
             "{name}: the diagnosis gives no position: {diag}"
         );
+        // The stability monitor (bin-averaged transverse velocity, checked at output times)
+        // may catch a blow-up before the per-step guard does; either diagnosis is right.
         assert!(
-            diag.contains(quantity),
+            diag.contains(quantity) || diag.contains("transverse velocity"),
             "{name}: the diagnosis does not name the quantity {quantity:?}: {diag}"
         );
         let t_fail = number_after(&diag, "t =")

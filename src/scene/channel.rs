@@ -752,6 +752,17 @@ pub fn run_with(
             if let Some((k, v)) = worst {
                 rec.max_transverse_velocity = rec.max_transverse_velocity.max(v);
                 if v > scene.transverse_velocity_limit {
+                    // The fluid particle of that bin with the largest |v_y|.
+                    let p = sim.particles();
+                    let nb = f.y.len();
+                    let (mut best, mut best_v) = (0usize, -1.0f64);
+                    for i in 0..sim.fluid_count() {
+                        let b = ((p.y()[i] * nb as f64).floor().max(0.0) as usize).min(nb - 1);
+                        if b == k && p.vy()[i].abs() > best_v {
+                            best = i;
+                            best_v = p.vy()[i].abs();
+                        }
+                    }
                     return Err(RunError::Unstable {
                         step: run.steps(),
                         t: f.t,
@@ -759,6 +770,10 @@ pub fn run_with(
                         y: f.y[k],
                         value: v,
                         limit: scene.transverse_velocity_limit,
+                        particle: best,
+                        px: p.x()[best],
+                        py: p.y()[best],
+                        pv: p.vy()[best],
                     });
                 }
             }
