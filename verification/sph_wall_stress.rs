@@ -179,32 +179,3 @@ fn quadratic_stress_converges_near_the_walls() {
         }
     }
 }
-
-#[test]
-#[ignore]
-fn scratch_kappa_quadratic() {
-    for n in [16usize, 24, 48] {
-        let cfg = ChannelConfig::poiseuille(1.0, n);
-        let mut sim = ChannelSim::new(&cfg).expect("channel");
-        let nf = sim.fluid_count();
-        {
-            let p = sim.particles_mut();
-            for i in 0..nf {
-                let y = p.y()[i];
-                p.vx_mut()[i] = 4.0 * y * (1.0 - y);
-            }
-        }
-        sim.refresh().unwrap();
-        let k = sim.kappa();
-        let y = sim.particles().y();
-        let mut rows: Vec<(f64, f64)> = (0..nf).map(|i| (y[i], k.xy[i])).collect();
-        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
-        rows.dedup_by(|a, b| (a.0 - b.0).abs() < 1e-9);
-        let s: Vec<String> = rows
-            .iter()
-            .take(4)
-            .map(|(y, kk)| format!("{:.4}:{:+.3e}", y, kk / (4.0 * (1.0 - 2.0 * y)) - 1.0))
-            .collect();
-        eprintln!("{n}: {}", s.join(" "));
-    }
-}

@@ -296,6 +296,46 @@ pub fn mirror_wall_tau(
     Ok(())
 }
 
+/// The fluid particles within the cell list's radius of wall particle `w`'s mirror image, as
+/// `(index, r²)` in ascending index (minimum image in `x`); the shared neighbourhood of the
+/// wall extrapolations. Fails with [`SphError::NoMirrorParticle`] if there are none.
+fn mirror_candidates(
+    particles: &Particles,
+    cells: &CellList,
+    walls: &WallSet,
+    w: usize,
+    cand: &mut Vec<(usize, f64)>,
+) -> Result<(), SphError> {
+    let radius = cells.radius();
+    let r2max = radius * radius;
+    let mx = particles.x[w];
+    let my = walls.mirror_y(particles.kind[w], particles.y[w]);
+    cand.clear();
+    cells.for_each_candidate(mx, my, |b| {
+        if particles.kind[b] != ParticleKind::Fluid {
+            return;
+        }
+        let dx = cells.min_image(particles.x[b] - mx);
+        let dy = particles.y[b] - my;
+        let r2 = dx * dx + dy * dy;
+        if r2 < r2max {
+            cand.push((b, r2));
+        }
+    });
+    if cand.is_empty() {
+        return Err(SphError::NoMirrorParticle {
+            index: w,
+            x: particles.x[w],
+            y: particles.y[w],
+            mx,
+            my,
+            radius,
+        });
+    }
+    cand.sort_unstable_by_key(|c| c.0);
+    Ok(())
+}
+
 /// Set every wall particle's `τ_p` by linear extrapolation (METHOD.md §4.6 option (a′)).
 ///
 /// For wall particle `w` with mirror image `x̃_w`, the fluid particles `b` with
@@ -317,37 +357,11 @@ pub fn extrapolate_wall_tau(
     kernel: &super::kernel::KernelEval,
 ) -> Result<(), SphError> {
     let radius = cells.radius();
-    let r2max = radius * radius;
     let n_fluid = particles.fluid_count();
     let mut cand: Vec<(usize, f64)> = Vec::new();
     for w in n_fluid..particles.len() {
-        let kind = particles.kind[w];
-        let (s, yw) = walls.side(kind);
-        let mx = particles.x[w];
-        let my = walls.mirror_y(kind, particles.y[w]);
-        cand.clear();
-        cells.for_each_candidate(mx, my, |b| {
-            if particles.kind[b] != ParticleKind::Fluid {
-                return;
-            }
-            let dx = cells.min_image(particles.x[b] - mx);
-            let dy = particles.y[b] - my;
-            let r2 = dx * dx + dy * dy;
-            if r2 < r2max {
-                cand.push((b, r2));
-            }
-        });
-        if cand.is_empty() {
-            return Err(SphError::NoMirrorParticle {
-                index: w,
-                x: particles.x[w],
-                y: particles.y[w],
-                mx,
-                my,
-                radius,
-            });
-        }
-        cand.sort_unstable_by_key(|c| c.0);
+        let (s, yw) = walls.side(particles.kind[w]);
+        mirror_candidates(particles, cells, walls, w, &mut cand)?;
         let (mut sw, mut sn) = (0.0, 0.0);
         let mut st = [0.0; 3];
         for &(b, r2) in &cand {
@@ -414,41 +428,14 @@ pub fn extrapolate_wall_velocity(
     kernel: &super::kernel::KernelEval,
     out: &mut Vec<[f64; 2]>,
 ) -> Result<(), SphError> {
-    let radius = cells.radius();
-    let r2max = radius * radius;
     let n_fluid = particles.fluid_count();
     out.clear();
     let mut cand: Vec<(usize, f64)> = Vec::new();
     for w in n_fluid..particles.len() {
-        let kind = particles.kind[w];
-        let (s, yw) = walls.side(kind);
+        let (s, yw) = walls.side(particles.kind[w]);
         // The wall's velocity is the wall particle's own (rigid) velocity.
         let vw = [particles.vx[w], particles.vy[w]];
-        let mx = particles.x[w];
-        let my = walls.mirror_y(kind, particles.y[w]);
-        cand.clear();
-        cells.for_each_candidate(mx, my, |b| {
-            if particles.kind[b] != ParticleKind::Fluid {
-                return;
-            }
-            let dx = cells.min_image(particles.x[b] - mx);
-            let dy = particles.y[b] - my;
-            let r2 = dx * dx + dy * dy;
-            if r2 < r2max {
-                cand.push((b, r2));
-            }
-        });
-        if cand.is_empty() {
-            return Err(SphError::NoMirrorParticle {
-                index: w,
-                x: particles.x[w],
-                y: particles.y[w],
-                mx,
-                my,
-                radius,
-            });
-        }
-        cand.sort_unstable_by_key(|c| c.0);
+        mirror_candidates(particles, cells, walls, w, &mut cand)?;
         let (mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0);
         let (mut r1, mut r2) = ([0.0; 2], [0.0; 2]);
         for &(b, rr) in &cand {
