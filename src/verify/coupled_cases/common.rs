@@ -447,6 +447,29 @@ pub struct DiscError {
     pub seconds: f64,
 }
 
+/// The two checks that a re-measured Newtonian error (`measured`) has not grown past its
+/// committed ceiling (`committed`): the committed value is what the tolerances use, the
+/// measurement only guards it (issue 10 item 2).
+pub fn ceiling_checks(
+    out: &mut crate::verify::CaseOutcome,
+    what: &str,
+    measured: &DiscError,
+    committed: &DiscError,
+) {
+    out.checks.push(crate::verify::Check::at_most(
+        format!("{what} Newtonian eps_u (measured) within its committed ceiling"),
+        measured.u,
+        committed.u,
+        0.0,
+    ));
+    out.checks.push(crate::verify::Check::at_most(
+        format!("{what} Newtonian eps_kappa at the probes (measured) within its committed ceiling"),
+        measured.kappa_probe,
+        committed.kappa_probe,
+        0.0,
+    ));
+}
+
 /// Newtonian (η = 1) start-up error of `solver` at `n` across and `re`, over the sample times
 /// t_from·{1, 1.5, 2, 3, 5, 10, 20} (and at most `t_to`).
 ///
@@ -641,89 +664,4 @@ pub fn sample_times(fine: f64, t_fine: f64, coarse: f64, t_end: f64) -> Vec<f64>
 /// Whether `t` is (to 1e-9) one of `marks`.
 pub fn is_mark(t: f64, marks: &[f64]) -> bool {
     marks.iter().any(|m| (m - t).abs() < 1e-9)
-}
-
-// ---------------------------------------------------------------------------------------
-// SPH polymer-stress divergence error (the operator a Newtonian run does not exercise).
-// ---------------------------------------------------------------------------------------
-
-/// Velocity error bound from SPH's ∇·τ_p operator (symmetric SPH sum, wall particles by the
-/// mirror rule) on the steady polymer stress of a channel flow, at `n` across.
-///
-/// Measured deterministically: on the initial lattice (v = 0, ρ = ρ₀, p = 0, so the only
-/// acceleration besides the body force is ∇·τ_p/ρ₀) the fluid particles get the steady
-/// linear-viscosity stress τ_xy(y) = (η_p/η_tot)·u_N'(y) of the flow (Poiseuille:
-/// u_N' = 4 − 8y; Couette: uniform 1), the walls their mirror values, and `compute_rates`
-/// gives the force density; its error δf(y) against the exact ∂τ_xy/∂y is turned into a
-/// steady velocity error through η_tot δu'' = −δf, δu(0) = δu(1) = 0 (Green's function,
-/// midpoint sums over the rows). Returns max over `probes` of |δu|, for |u| ≤ U = 1.
-pub fn sph_divergence_error(
-    kind: &'static str,
-    n: usize,
-    re: f64,
-    beta: f64,
-    ratio: f64,
-    probes: &[f64],
-) -> f64 {
-    use crate::sph::equations::{compute_rates, Rates};
-    // Walls at rest (the Poiseuille set-up) whatever the flow, so that no viscous force acts
-    // on the lattice at rest; the body force is subtracted.
-    let mut spec = Spec::newtonian("poiseuille", "sph", n, re);
-    spec.t_end = 1.0;
-    let sc = spec.scene();
-    let mut sim =
-        crate::sph::ChannelSim::new(&crate::scene::channel::sph_config(&sc)).expect("SPH set-up");
-    let eta_p = (1.0 - beta) * ratio;
-    let eta_t = beta + eta_p;
-    let (tau, slope): (Box<dyn Fn(f64) -> f64>, f64) = match kind {
-        "couette" => (Box::new(move |_y| eta_p / eta_t), 0.0),
-        _ => (
-            Box::new(move |y| eta_p / eta_t * (4.0 - 8.0 * y)),
-            -8.0 * eta_p / eta_t,
-        ),
-    };
-    let ys: Vec<f64> = sim.particles().y()[..sim.fluid_count()].to_vec();
-    {
-        let t = sim.tau_mut();
-        for (i, &y) in ys.iter().enumerate() {
-            t.xy[i] = tau(y);
-            t.xx[i] = 0.0;
-            t.yy[i] = 0.0;
-        }
-    }
-    sim.sync_wall_tau().expect("mirror");
-    let sys = sim.system();
-    let mut rates = Rates::new();
-    compute_rates(
-        sys.particles(),
-        sys.neighbors(),
-        sys.walls(),
-        sys.params(),
-        None,
-        &mut rates,
-    );
-    let rho0 = sys.params().rho0;
-    let g = sys.params().body_force[0];
-    let mut df = vec![0.0; n];
-    let mut cnt = vec![0usize; n];
-    for (i, &y) in ys.iter().enumerate() {
-        let b = ((y * n as f64).floor().max(0.0) as usize).min(n - 1);
-        df[b] += rho0 * (rates.rows[i].ax - g) - slope;
-        cnt[b] += 1;
-    }
-    for b in 0..n {
-        df[b] /= cnt[b].max(1) as f64;
-    }
-    let h = 1.0 / n as f64;
-    let green = |y: f64, s: f64| if s < y { s * (1.0 - y) } else { y * (1.0 - s) };
-    probes
-        .iter()
-        .map(|&yp| {
-            let du: f64 = (0..n)
-                .map(|b| green(yp, (b as f64 + 0.5) * h) * df[b] * h)
-                .sum::<f64>()
-                / eta_t;
-            du.abs()
-        })
-        .fold(0.0, f64::max)
 }

@@ -8,13 +8,16 @@
 //! (worst case) describes the difference. We estimate the error of the difference itself:
 //! for τ_p from the per-field paired differences X_k(SPH) − X_k(1-D) (SE = sd_k/√N_f, the
 //! fields being independent chains), for u (no per-field form) from the spread over seeds
-//! of the per-seed differences. What remains is the discretisation difference, bounded by
-//! 2 × (ε_SPH + ε_div + ε_1D) × max(1, |u|): the two solvers' measured Newtonian start-up
-//! errors plus the measured error of SPH's ∇·τ_p operator on the steady stress shape
-//! (`common::sph_divergence_error`), scaled by the velocity magnitude (Newtonian |u| ≤ 1).
-
+//! of the per-seed differences (8 seeds, Student-t factor at 7 degrees of freedom for the
+//! two-sided level of ±4 normal SE). What remains is the discretisation difference, bounded by
+//! 2 × (ε_SPH + ε_div + ε_1D) × max(1, |u|): the two solvers' committed Newtonian start-up
+//! error bounds (`startup::committed_sph_bound`, `startup::committed_1d_bound`, measured once;
+//! each run re-measures them and fails if they have grown past the committed ceiling), plus
+//! the SPH ∇·τ_p operator's error on the stress shape, ≤ `startup::DIV_REL` of the polymer's
+//! share of the velocity (the fixed threshold `verification/sph_wall_stress.rs` enforces; zero
+//! for the uniform Couette stress). No tolerance is computed from the run under test.
 use super::common::*;
-use super::startup::SAFETY;
+use super::startup::{committed_1d_bound, committed_sph_bound, DIV_REL, SAFETY};
 use crate::polymer::Mat3;
 use crate::scene::homogeneous::HomogeneousState;
 use crate::scene::HomogeneousScene;
@@ -88,11 +91,13 @@ fn record(spec: &Spec, times: &[f64], flow: &Flow) -> Vec<Rec> {
 pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
     let mut out = CaseOutcome::default();
     let (n, nf, seeds, sub, t_end): (usize, usize, u64, usize, f64) = match tier {
-        Tier::Quick => (12, 100, 3, 40, 0.5),
-        Tier::Full => (16, 250, 3, 20, 2.0),
+        Tier::Quick => (12, 100, 8, 40, 0.5),
+        Tier::Full => (16, 250, 8, 20, 2.0),
     };
     let times: Vec<f64> = sample_times(0.025, 0.5, 0.25, t_end);
     let marks = [0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 1.0, 1.5, 2.0];
+    // SE multiplier: Student-t at the seeds' degrees of freedom, tail of 4 normal SE.
+    let k = crate::stats::t_factor(seeds as f64 - 1.0, 4.0);
     let mut heads = Vec::new();
     for flow in flows() {
         let probes: Vec<f64> = flow
@@ -102,8 +107,18 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
             .chain([flow.tau_probe])
             .collect();
         let t_from = flow.beta * marks[0];
-        let e_s = newtonian_error(flow.kind, "sph", n, flow.re, t_from, t_end, &probes);
-        let e_d = newtonian_error(flow.kind, "channel_1d", n, flow.re, t_from, t_end, &probes);
+        // The Newtonian window t_from·{1 … 20} lies inside t_end, as in the start-up cases
+        // whose committed bounds are reused.
+        assert!(
+            20.0 * t_from <= t_end + 1e-12,
+            "Newtonian window inside t_end"
+        );
+        let e_s = committed_sph_bound(flow.kind, n, flow.re, t_from);
+        let e_d = committed_1d_bound(flow.kind, n, flow.re, t_from);
+        let e_s_meas = newtonian_error(flow.kind, "sph", n, flow.re, t_from, t_end, &probes);
+        let e_d_meas = newtonian_error(flow.kind, "channel_1d", n, flow.re, t_from, t_end, &probes);
+        ceiling_checks(&mut out, &format!("{} SPH", flow.kind), &e_s_meas, &e_s);
+        ceiling_checks(&mut out, &format!("{} 1-D", flow.kind), &e_d_meas, &e_d);
         let mut worst = (0.0f64, String::new());
         let mut last_div = 0.0;
         for m in models() {
@@ -114,9 +129,15 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
             base.dt = Some(dt);
             let g_p = base.g_p();
             let ratio = m.c_true() / base.scale.c_used(&m);
-            // SPH ∇·τ_p operator error on the steady stress shape (see common).
-            let e_div =
-                sph_divergence_error(flow.kind, n, flow.re, flow.beta, ratio, &flow.u_probes);
+            // SPH ∇·τ_p operator error: zero for the uniform Couette stress, at most DIV_REL
+            // of the polymer's share of the velocity otherwise (see the module doc).
+            let e_div = match flow.kind {
+                "couette" => 0.0,
+                _ => {
+                    let eta_p = (1.0 - flow.beta) * ratio;
+                    DIV_REL * eta_p / (flow.beta + eta_p)
+                }
+            };
             last_div = e_div;
             let seed_list: Vec<u64> = (1..=seeds).collect();
             let recs: Vec<(Vec<Rec>, Vec<Rec>)> = replicas(&seed_list, |s| {
@@ -126,7 +147,7 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
                 (record(&ss, &times, &flow), record(&sd, &times, &flow))
             });
             let tag = format!("{}_{}", flow.kind, m.tag());
-            let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 1 + 4 * (flow.u_probes.len() + 1)];
+            let mut cols: Vec<Vec<f64>> = vec![Vec::new(); 1 + 5 * (flow.u_probes.len() + 1)];
             for (i, &nominal) in times.iter().enumerate() {
                 let t = recs[0].0[i].t;
                 assert!(
@@ -141,8 +162,8 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
                     let md = MeanSe::from_samples(&d);
                     let us = recs.iter().map(|r| r.0[i].u[q]).sum::<f64>() / seeds as f64;
                     // the bound scales with the velocity magnitude (linear momentum equation)
-                    let tol = SAFETY * (e_s.u + e_div + e_d.u) * us.abs().max(1.0) + 4.0 * md.se;
-                    for v in [us, us - md.mean, md.mean, tol] {
+                    let tol = SAFETY * (e_s.u + e_div + e_d.u) * us.abs().max(1.0) + k * md.se;
+                    for v in [us, us - md.mean, md.mean, md.se, tol] {
                         cols[c].push(v);
                         c += 1;
                     }
@@ -177,8 +198,8 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
                         .sum::<f64>()
                     / seeds as f64;
                 let tol = SAFETY * (1.0 - flow.beta) * ratio * (e_s.kappa_probe + e_d.kappa_probe)
-                    + 4.0 * se;
-                for v in [ts, ts - d, d, tol] {
+                    + k * se;
+                for v in [ts, ts - d, d, se, tol] {
                     cols[c].push(v);
                     c += 1;
                 }
@@ -203,7 +224,7 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
                 .chain([format!("tau_p_xy(y={}) [eta0 U/L]", flow.tau_probe)])
                 .collect();
             for q in &qn {
-                for what in ["SPH", "1D", "SPH-1D", "tol"] {
+                for what in ["SPH", "1D", "SPH-1D", "SE(SPH-1D)", "tol"] {
                     named.push(col(format!("{q} {what}"), cols[c].clone()));
                     c += 1;
                 }
@@ -213,7 +234,6 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
             // Figure: SPH and 1-D τ_p,xy(t) at the probe, and u at the first probe.
             let tcol = cols[0].clone();
             let nu = flow.u_probes.len();
-            let se_of = |k: usize| -> Vec<f64> { cols[k].iter().map(|tol| tol / 4.0).collect() };
             out.figures.push(figure(
                 format!("fene_sph_vs_1d_{tag}"),
                 format!("{} {}: SPH vs 1-D (same N_f = {nf}, seeds, dt); bars: ±2 SE of the paired difference", flow.kind, m.label()),
@@ -221,16 +241,16 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
                 "tau_p,xy [eta0 U/L] / u [U]",
                 false,
                 vec![
-                    points(format!("SPH tau_p,xy(y={})", flow.tau_probe), tcol.clone(), cols[1 + 4 * nu].clone(), se_of(4 + 4 * nu)),
-                    line(format!("1-D tau_p,xy(y={})", flow.tau_probe), tcol.clone(), cols[2 + 4 * nu].clone()),
-                    points(format!("SPH u(y={})", flow.u_probes[0]), tcol.clone(), cols[1].clone(), se_of(4)),
+                    points(format!("SPH tau_p,xy(y={})", flow.tau_probe), tcol.clone(), cols[1 + 5 * nu].clone(), cols[4 + 5 * nu].clone()),
+                    line(format!("1-D tau_p,xy(y={})", flow.tau_probe), tcol.clone(), cols[2 + 5 * nu].clone()),
+                    points(format!("SPH u(y={})", flow.u_probes[0]), tcol.clone(), cols[1].clone(), cols[4].clone()),
                     line(format!("1-D u(y={})", flow.u_probes[0]), tcol.clone(), cols[2].clone()),
                 ],
             ));
         }
         heads.push(format!(
-            "{}: eps_div SPH (last model) {:.1e}; worst |SPH-1D|/tol {:.2} ({}); eps_u SPH {:.1e} 1D {:.1e}, eps_kappa(probe) SPH {:.1e} 1D {:.1e}",
-            flow.kind, last_div, worst.0, worst.1, e_s.u, e_d.u, e_s.kappa_probe, e_d.kappa_probe
+            "{}: eps_div SPH (last model) {:.1e}; worst |SPH-1D|/tol {:.2} ({}); measured eps_u SPH {:.1e} 1D {:.1e}, eps_kappa(probe) SPH {:.1e} 1D {:.1e} (committed {:.1e} {:.1e} {:.1e} {:.1e})",
+            flow.kind, last_div, worst.0, worst.1, e_s_meas.u, e_d_meas.u, e_s_meas.kappa_probe, e_d_meas.kappa_probe, e_s.u, e_d.u, e_s.kappa_probe, e_d.kappa_probe
         ));
     }
     out.headline = heads.join("; ");

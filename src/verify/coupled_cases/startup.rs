@@ -11,12 +11,15 @@
 //! variance of `common::control_variate`.
 //!
 //! Discretisation bound. Each solver's Newtonian start-up error at the same resolution and
-//! Re (`common::newtonian_error`, window from β·t_first, see there), times a safety factor
+//! Re (`common::newtonian_error`, window from β·t_first, see there), committed once as a
+//! ceiling (`committed_1d_bound`, `committed_sph_bound`; each run re-measures it and fails if
+//! it has grown past the ceiling, so a worse solver cannot widen its tolerance), times a safety factor
 //! 2: ε_u·max(1, |u|) for velocities (the momentum equation is linear in u, so the error
 //! scales with the velocity magnitude; the Newtonian flows have |u| ≤ U = 1), and (1 − β)(C_true/C_used)·ε_κ for τ_p,xy (τ_p is a relaxation
 //! integral of (1 − β)(C_true/C_used)κ, so a κ error bounds it; ε_κ at the probe heights).
-//! For SPH, ε_u also includes the velocity error of the ∇·τ_p operator on the steady stress
-//! shape (`common::sph_divergence_error`), which a Newtonian run does not exercise.
+//! For SPH, ε_u also includes the velocity error of the ∇·τ_p operator on the stress shape,
+//! which a Newtonian run does not exercise: ≤ `DIV_REL` of the polymer's share of the
+//! velocity (the fixed threshold of `verification/sph_wall_stress.rs`), zero in Couette.
 //! Probes: the 1-D solver's nodal velocities and both solvers' cell/bin values, with
 //! quadratic interpolation (`common::probe_u`).
 
@@ -241,24 +244,7 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
         &all_probes,
     );
     let e_1d = committed_1d_bound(set.kind, st.n, set.re, t_from);
-    out.checks.push(Check::at_most(
-        format!(
-            "{} 1-D Newtonian eps_u (measured) within its committed ceiling",
-            set.tag
-        ),
-        e_1d_meas.u,
-        e_1d.u,
-        0.0,
-    ));
-    out.checks.push(Check::at_most(
-        format!(
-            "{} 1-D Newtonian eps_kappa at the probes (measured) within its committed ceiling",
-            set.tag
-        ),
-        e_1d_meas.kappa_probe,
-        e_1d.kappa_probe,
-        0.0,
-    ));
+    ceiling_checks(out, &format!("{} 1-D", set.tag), &e_1d_meas, &e_1d);
     let nq = set.probes.len() + 1;
     // `r`: the reference value (velocities: the error bound scales with the velocity
     // magnitude, the equations being linear in u; the Newtonian flows have |u| ≤ U = 1).
@@ -359,24 +345,7 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
             &all_probes,
         );
         e_sph = committed_sph_bound(set.kind, st.n, set.re, t_from);
-        out.checks.push(Check::at_most(
-            format!(
-                "{} SPH Newtonian eps_u (measured) within its committed ceiling",
-                set.tag
-            ),
-            e_sph_meas.u,
-            e_sph.u,
-            0.0,
-        ));
-        out.checks.push(Check::at_most(
-            format!(
-                "{} SPH Newtonian eps_kappa at the probes (measured) within its committed ceiling",
-                set.tag
-            ),
-            e_sph_meas.kappa_probe,
-            e_sph.kappa_probe,
-            0.0,
-        ));
+        ceiling_checks(out, &format!("{} SPH", set.tag), &e_sph_meas, &e_sph);
         // + the SPH ∇·τ_p operator's error on the steady stress shape, which a Newtonian run
         // does not exercise: zero for the uniform Couette stress (to round-off), and for the
         // linear Poiseuille stress at most DIV_REL of ∂τ/∂y on every row by the fixed-threshold
@@ -616,7 +585,7 @@ fn run_set(set: &StartupSet, st: &Settings, out: &mut CaseOutcome, heads: &mut V
 /// 5.22e-4; Poiseuille 0.025 (t ≤ 5): 8.89e-5, 3.53e-4 (probe value ≤ 1.5× uncertain). The
 /// ceilings are ≈ 1.2× (quick, deterministic values) and ≈ 1.3–1.5× (full) those; each run
 /// checks its measured error against them, so a grown 1-D error fails instead of widening.
-fn committed_1d_bound(kind: &str, n: usize, re: f64, t_from: f64) -> DiscError {
+pub(super) fn committed_1d_bound(kind: &str, n: usize, re: f64, t_from: f64) -> DiscError {
     let key = (
         kind,
         n,
@@ -630,6 +599,11 @@ fn committed_1d_bound(kind: &str, n: usize, re: f64, t_from: f64) -> DiscError {
         ("couette", 20, 100, 50) => (1.6e-3, 6.0e-3),
         ("couette", 20, 100, 250) => (2.2e-4, 8.0e-4),
         ("poiseuille", 20, 100, 250) => (1.2e-4, 5.5e-4),
+        // full tier of `fene::sph_vs_1d` (16 cells), measured 2026-12-15 by
+        // `measure::measure_sph_bounds`: Couette 0.005: 1.891e-3, 6.441e-3; Poiseuille 0.025:
+        // 1.390e-4, 5.360e-4.
+        ("couette", 16, 100, 50) => (2.3e-3, 7.8e-3),
+        ("poiseuille", 16, 100, 250) => (1.7e-4, 6.5e-4),
         _ => panic!(
             "no committed 1-D Newtonian error bound for {kind}, {n} cells, Re = {re}, t_from = {t_from}: measure it once (common::newtonian_error) and add it to committed_1d_bound"
         ),
@@ -653,7 +627,7 @@ pub const DIV_REL: f64 = 0.01;
 /// extrapolated wall τ_p, the quadratic wall-velocity extension and the tension-following
 /// background pressure (values in the comments), ceilings ≈ 1.3× those; each run re-measures
 /// and must stay below them.
-fn committed_sph_bound(kind: &str, n: usize, re: f64, t_from: f64) -> DiscError {
+pub(super) fn committed_sph_bound(kind: &str, n: usize, re: f64, t_from: f64) -> DiscError {
     let key = (
         kind,
         n,
@@ -672,6 +646,10 @@ fn committed_sph_bound(kind: &str, n: usize, re: f64, t_from: f64) -> DiscError 
         ("couette", 20, 100, 50) => (1.3e-3, 9.5e-3),
         ("couette", 20, 100, 250) => (1.6e-4, 1.25e-3),
         ("poiseuille", 20, 100, 250) => (9.5e-4, 1.85e-3),
+        // full tier of `fene::sph_vs_1d` (16 across), measured 2026-12-15: Couette 0.005:
+        // 1.424e-3, 1.074e-2; Poiseuille 0.025: 7.408e-4, 1.369e-3.
+        ("couette", 16, 100, 50) => (1.85e-3, 1.4e-2),
+        ("poiseuille", 16, 100, 250) => (9.6e-4, 1.8e-3),
         _ => panic!(
             "no committed SPH Newtonian error bound for {kind}, {n} across, Re = {re}, t_from = {t_from}: measure it once (common::newtonian_error) and add it to committed_sph_bound"
         ),
@@ -847,6 +825,21 @@ pub fn rouse_couette(tier: Tier) -> CaseOutcome {
 mod measure {
     use super::*;
 
+    /// Prints the SPH steady Couette wall-stress errors behind `steady::SPH_WALL_REL`
+    /// (`cargo test --release --lib measure_sph_wall -- --ignored --nocapture`).
+    #[test]
+    #[ignore = "one-time measurement behind steady::SPH_WALL_REL"]
+    fn measure_sph_wall() {
+        for (n, t_end) in [(10, 0.8), (20, 1.5)] {
+            let e = newtonian_error("couette", "sph", n, 0.1, 0.5 * t_end, t_end, &[0.5]);
+            println!(
+                "SPH couette n={n} t = {}..{t_end}: eps_wall {:.4e}",
+                0.5 * t_end,
+                e.wall
+            );
+        }
+    }
+
     /// Prints the SPH Newtonian start-up errors that `committed_sph_bound` commits
     /// (`cargo test --release --lib measure_sph_bounds -- --ignored --nocapture`).
     #[test]
@@ -859,12 +852,17 @@ mod measure {
             ("couette", 20, 0.005, 5.0, vec![0.25, 0.5, 0.75, 0.5]),
             ("couette", 20, 0.025, 5.0, vec![0.25, 0.5, 0.75, 0.5]),
             ("poiseuille", 20, 0.025, 3.0, vec![0.5, 0.25]),
+            // the full tier of `fene::sph_vs_1d`
+            ("couette", 16, 0.005, 2.0, vec![0.25, 0.5, 0.75, 0.5]),
+            ("poiseuille", 16, 0.025, 2.0, vec![0.5, 0.25]),
         ] {
-            let e = newtonian_error(kind, "sph", n, 0.1, t_from, t_end, &probes);
-            println!(
-                "SPH {kind} n={n} t_from={t_from} t_end={t_end}: eps_u {:.4e} eps_kappa_probe {:.4e}",
-                e.u, e.kappa_probe
-            );
+            for solver in ["sph", "channel_1d"] {
+                let e = newtonian_error(kind, solver, n, 0.1, t_from, t_end, &probes);
+                println!(
+                    "{solver} {kind} n={n} t_from={t_from} t_end={t_end}: eps_u {:.4e} eps_kappa_probe {:.4e}",
+                    e.u, e.kappa_probe
+                );
+            }
         }
     }
 }

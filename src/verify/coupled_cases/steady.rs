@@ -21,6 +21,14 @@ use crate::verify::{CaseOutcome, Check, Tier};
 /// η_p (see the check).
 const SPH_UNIFORMITY_REL: f64 = 0.01;
 
+/// Committed bound on the SPH steady Couette wall-shear-stress discretisation error, relative
+/// to the wall stress (the part of the wall-stress tolerance that is not statistical).
+/// Measured once, 2026-12-15, Newtonian (η = 1) Couette at Re = 0.1 over t = ½t_end…t_end
+/// (`startup::measure::measure_sph_wall`): 1.103·10⁻³ at 10 across (quick tier) and
+/// 1.104·10⁻³ at 20 across (full tier). Each run re-measures it and fails if it has grown
+/// past this ceiling. (Was 2 × the error measured by the run itself.)
+pub const SPH_WALL_REL: f64 = 1.5e-3;
+
 /// A rest-state twin of a run's polymer (one point, κ = 0), advanced with the same flow steps.
 struct RestTwin {
     pc: PolymerCoupling,
@@ -273,12 +281,18 @@ pub fn convention(tier: Tier) -> CaseOutcome {
         s.t_end = t_end;
         let r = steady(&s);
         let e = newtonian_error("couette", "sph", ns, re, 0.5 * t_end, t_end, &[0.5]);
+        out.checks.push(Check::at_most(
+            "SPH Newtonian steady Couette wall stress error (measured) within its committed ceiling SPH_WALL_REL",
+            e.wall,
+            SPH_WALL_REL,
+            0.0,
+        ));
         let expected = beta + (1.0 - beta) * m.c_true();
         let dt_hat = subs as f64 * new_run(&s.scene(), &s).dt() / wi_s;
-        // SPH wall-stress discretisation: the Newtonian steady wall-stress error scaled by the
-        // total viscosity, ×2; τ uniformity: the κ error bound ×(1 − β)C_true, ×2.
+        // SPH wall-stress discretisation: the committed Newtonian bound scaled by the total
+        // viscosity, ×2, plus the O(Δt_Q) coupling lag of the polymer share.
         let tol_w = |w: usize| {
-            4.0 * r.wall_se[w] + SAFETY * e.wall * expected + (expected - beta) * 0.5 * dt_hat
+            4.0 * r.wall_se[w] + SAFETY * SPH_WALL_REL * expected + (expected - beta) * 0.5 * dt_hat
         };
         for (w, wname) in [(0, "bottom"), (1, "top")] {
             out.checks.push(Check::abs(

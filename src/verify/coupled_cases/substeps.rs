@@ -22,6 +22,23 @@ const WINDOW: f64 = 0.1;
 const DT_SAMPLE: f64 = 0.002;
 const PROBES: [f64; 3] = [0.25, 0.5, 0.75];
 
+/// Committed lag coefficient D_n/Δt_Q of the substep coupling in this window (U per L/U).
+/// Measured once, 2026-12-15, quick tier (1-D, 12 cells, N_f = 1000, 12 seeds): −0.402,
+/// −0.438, −0.477, −0.515, −0.527 (± 0.017) at n = 5, 10, 20, 50, 100 (Δt_Q = 6.9·10⁻⁴ …
+/// 1.39·10⁻²); SPH at 10 across, n = 20, 8 seeds × 400 fields: −0.49 ± 0.07. Committed at the
+/// n = 100 value with the allowance `LAG_REL`, so a coupling whose lag grows or shrinks by
+/// more than that fails instead of moving its own reference (the order check alone would not
+/// see a lag twice as large).
+const LAG_COEFF: f64 = -0.527;
+/// Allowed relative deviation from `LAG_COEFF` (besides the statistical allowance): covers
+/// the measured drift of D_n/Δt_Q from n = 50 to 100 (2 %) and the other tier's Δt (the full
+/// tier's cells give a 2.8× smaller Δt; not measured).
+const LAG_REL: f64 = 0.25;
+/// Student-t factor at `dof` for the two-sided level of ±4 normal SE.
+fn k4(dof: f64) -> f64 {
+    crate::stats::t_factor(dof, 4.0)
+}
+
 /// Probe-averaged velocity at the window's sample times for one run, and its wall time.
 fn window_run(spec: &Spec, times: &[f64]) -> (Vec<f64>, f64) {
     let mut v = Vec::with_capacity(times.len());
@@ -48,8 +65,8 @@ pub fn trade(tier: Tier) -> CaseOutcome {
     let (re, wi, beta) = (0.1, 1.0, 0.1);
     let m = Model::hookean(2);
     let (n, nf, seeds, t_wall): (usize, usize, u64, f64) = match tier {
-        Tier::Quick => (12, 1000, 12, 0.5),
-        Tier::Full => (20, 2000, 16, 1.0),
+        Tier::Quick => (12, 1000, 24, 0.5),
+        Tier::Full => (20, 2000, 24, 1.0),
     };
     let subs = [1usize, 5, 10, 20, 50, 100];
     let times: Vec<f64> = (1..=((WINDOW / DT_SAMPLE).round() as usize))
@@ -123,11 +140,25 @@ pub fn trade(tier: Tier) -> CaseOutcome {
             0.0,
         ));
     }
-    // One SPH point: n = 20 against n = 1 at 10 across, against the 1-D law at the same Δt_Q.
+    // The lag coefficient of the largest n (best resolved) against the committed value.
+    {
+        let last = subs.len() - 1;
+        let dtq = subs[last] as f64 * dt;
+        out.checks.push(Check::abs(
+            format!(
+                "1-D lag coefficient D_n/dt_Q at n = {} (U per L/U) vs committed LAG_COEFF",
+                subs[last]
+            ),
+            errs[last].mean / dtq,
+            LAG_COEFF,
+            LAG_REL * LAG_COEFF.abs() + k4(seeds as f64 - 1.0) * errs[last].se / dtq,
+        ));
+    }
+    // One SPH point: n = 20 against n = 1 at 10 across, against the committed lag law.
     let sph = {
         let (ns, nfs, sseeds) = match tier {
-            Tier::Quick => (10, 100, 2u64),
-            Tier::Full => (12, 500, 4u64),
+            Tier::Quick => (10, 400, 16u64),
+            Tier::Full => (12, 1000, 16u64),
         };
         let mut s = Spec::polymer("couette", "sph", ns, re, wi, beta, m, nfs);
         s.t_end = WINDOW;
@@ -149,7 +180,7 @@ pub fn trade(tier: Tier) -> CaseOutcome {
         let w20 = start.elapsed().as_secs_f64();
         let e = window_error(&r20, &r1);
         let dtq = 20.0 * dts;
-        let predicted = (fit.intercept + fit.slope * dtq.ln()).exp();
+        let predicted = LAG_COEFF * dtq;
         (
             e,
             dtq,
@@ -159,14 +190,16 @@ pub fn trade(tier: Tier) -> CaseOutcome {
         )
     };
     let (e_s, dtq_s, pred_s, w1_s, w20_s) = sph;
-    let pred_abs = pred_s;
+    // SPH: same sign and size as the committed law within a factor 2 (+ the statistical
+    // allowance in log space). SPH's D is a difference of two noisy runs, so this point is a
+    // coarse check (a missing or reversed lag fails it); the 1-D check above is the sharp one.
     out.checks.push(Check::abs(
         format!(
-            "SPH n=20 (dt_Q = {dtq_s:.2e}): |D| vs 1-D fit at the same dt_Q (ratio within 1/3..3)"
+            "SPH n=20 (dt_Q = {dtq_s:.2e}): ln(D / (LAG_COEFF dt_Q)) (ratio within 1/2..2 + t SE)"
         ),
-        (e_s.mean.abs() / pred_abs).ln(),
+        (e_s.mean / pred_s).max(1e-300).ln(),
         0.0,
-        3f64.ln() + 4.0 * e_s.se / e_s.mean.abs(),
+        2f64.ln() + k4(e_s.n as f64 - 1.0) * e_s.se / e_s.mean.abs(),
     ));
     // Tables and figure.
     let dtq: Vec<f64> = subs.iter().map(|&s| s as f64 * dt).collect();
@@ -193,7 +226,7 @@ pub fn trade(tier: Tier) -> CaseOutcome {
             col("dt_Q [L/U]", vec![dtq_s]),
             col("D_20 SPH [U]", vec![e_s.mean]),
             col("SE [U]", vec![e_s.se]),
-            col("1-D fit at dt_Q [U]", vec![pred_s]),
+            col("committed lag law LAG_COEFF dt_Q [U]", vec![pred_s]),
             col("SPH wall per unit time n=1 [s/(L/U)]", vec![w1_s]),
             col("SPH wall per unit time n=20 [s/(L/U)]", vec![w20_s]),
         ],
@@ -216,7 +249,7 @@ pub fn trade(tier: Tier) -> CaseOutcome {
         ],
     ));
     out.headline = format!(
-        "order {:.2} (95% CI {:.2}..{:.2}); D_n [U] / speed-up: {}; SPH n=20: D {:.1e} ± {:.0e} (1-D fit {:.1e}), speed-up {:.1}x",
+        "order {:.2} (95% CI {:.2}..{:.2}); D_n [U] / speed-up: {}; SPH n=20: D {:.1e} ± {:.0e} (committed law {:.1e}), speed-up {:.1}x",
         fit.slope,
         lo,
         hi,
