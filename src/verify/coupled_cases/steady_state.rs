@@ -230,18 +230,23 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
             ));
         }
     }
+    let secs: f64 = rs.iter().chain(&r1).map(|r| r.secs).sum();
     heads.push(format!(
-        "{} {}: |v| <= {:.1e} U, u_c SPH {:.4} ± {:.4} / 1-D {:.4} ± {:.4}, wall SPH {:.4} ± {:.4}",
+        "{} {}, {} across: |v| <= {:.1e} U, u_c SPH {:.4} ± {:.4} / 1-D {:.4} ± {:.4}, wall SPH {:.4} ± {:.4} ({:.0} s of runs)",
         set.kind,
         set.model.label(),
+        st.n,
         v_max,
         mu_s,
         se_s,
         mu_1,
         se_1,
         mw_s,
-        sew_s
+        sew_s,
+        secs
     ));
+    // A set of the full tier takes tens of minutes: say what it found as it finishes.
+    eprintln!("  {}", heads.last().map(String::as_str).unwrap_or(""));
 
     // Table and figures: per-time means over seeds.
     let nt = rs[0].t.len();
@@ -304,7 +309,6 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
             ),
         ],
     ));
-    let _ = (rs.iter().map(|r| r.secs).sum::<f64>(), r1.len());
 }
 
 /// The case: start-up channel flows to steady state.
@@ -352,25 +356,45 @@ pub fn to_steady_state(tier: Tier) -> CaseOutcome {
             run_set(&pois(fene50, 1.0, false), &st_f, &mut out, &mut heads);
         }
         Tier::Full => {
-            let st = Settings {
-                n: 24,
-                fields: 1000,
+            // The case at 40 across (N_f = 200 so that 8 seeds fit in ≈ 25 min on 2
+            // cores; Δt_Q = 1.6·10⁻³ with substeps 20 is below the quick tier's 4.3·10⁻³).
+            let fine = Settings {
+                n: 40,
+                fields: 200,
                 seeds_sph: 8,
                 seeds_1d: 32,
-                substeps: 5,
+                substeps: 20,
                 t_avg: 6.0,
                 t_end: 20.0,
             };
-            run_set(&pois(hookean, 1.0, true), &st, &mut out, &mut heads);
-            let st8 = Settings { seeds_1d: 8, ..st };
-            run_set(&pois(fene50, 1.0, false), &st8, &mut out, &mut heads);
-            // FENE chains M = 5 (λ₁ = 5.24 λ_H): Wi = 0.2 puts 10 λ₁ inside t = 12.
+            run_set(&pois(hookean, 1.0, true), &fine, &mut out, &mut heads);
+            // Every model in both flows at 16 across. FENE chains M = 5 (λ₁ = 5.24 λ_H):
+            // Wi = 0.2 gives λ₁ = 1.05 L/U, so t_end = 12 ≥ 10 λ₁ with averages over 6…12.
             let chain = Model::fene(50.0, 5);
-            let st_c = Settings { fields: 500, ..st8 };
+            let st_c = Settings {
+                n: 16,
+                fields: 100,
+                seeds_sph: 8,
+                seeds_1d: 8,
+                substeps: 5,
+                t_avg: 6.0,
+                t_end: 12.0,
+            };
             run_set(&pois(chain, 0.2, false), &st_c, &mut out, &mut heads);
-            run_set(&couette(hookean, 1.0), &st, &mut out, &mut heads);
-            run_set(&couette(fene50, 1.0), &st8, &mut out, &mut heads);
             run_set(&couette(chain, 0.2), &st_c, &mut out, &mut heads);
+            let st = Settings {
+                fields: 500,
+                t_end: 20.0,
+                ..st_c
+            };
+            run_set(&pois(fene50, 1.0, false), &st, &mut out, &mut heads);
+            run_set(&couette(fene50, 1.0), &st, &mut out, &mut heads);
+            run_set(
+                &couette(hookean, 1.0),
+                &Settings { seeds_1d: 32, ..st },
+                &mut out,
+                &mut heads,
+            );
         }
     }
     out.headline = heads.join("; ");
