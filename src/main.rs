@@ -57,6 +57,17 @@ enum Cmd {
         #[arg(long)]
         list: bool,
     },
+    /// Re-render a report (index.md and every PNG) from the data an earlier `verify` stored
+    /// in its folder (report.toml, <case>/outcome.toml), without running any case. Edit an
+    /// outcome.toml to restyle a figure, then re-render.
+    Report {
+        /// The report folder written by `chainsph verify`.
+        #[arg(long, value_name = "DIR")]
+        from: PathBuf,
+        /// Where to write the re-rendered report (default: DIR itself).
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+    },
 }
 
 /// `chainsph verify --tier`.
@@ -234,6 +245,20 @@ fn real_main() -> Result<()> {
             cases,
             list,
         } => verify(tier, &out, &cases, list)?,
+        Cmd::Report { from, out } => {
+            let out = out.unwrap_or_else(|| from.clone());
+            let summary = chainsph::report::rerender(&from, &out)?;
+            for w in &summary.warnings {
+                eprintln!("warning: {w}");
+            }
+            println!(
+                "{} of {} cases pass, {} fail; report re-rendered into {} (nothing was run)",
+                summary.passed,
+                summary.passed + summary.failed,
+                summary.failed,
+                summary.index.display()
+            );
+        }
         Cmd::Run {
             scene: path,
             out,

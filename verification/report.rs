@@ -272,3 +272,111 @@ fn failing_and_unrenderable_cases_are_reported_not_fatal() {
     assert!(index.contains("could not be rendered"));
     check_png(&dir.0.join("synthetic_decay").join("decay.png"));
 }
+
+/// Every file of a report folder, by path relative to it, with its bytes.
+fn tree(dir: &Path) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                out.insert(
+                    p.strip_prefix(dir).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    out
+}
+
+/// Requirement (issue: `chainsph report --from DIR`): a stored report re-renders to the same
+/// bytes (index.md, every CSV and PNG) without running anything, through the library and
+/// through the CLI, with non-finite values kept; an edited figure spec restyles the figure;
+/// a folder that is not a report, or of another stored format, is refused by name.
+#[test]
+fn report_rerenders_from_its_stored_data() {
+    let a = TempDir::new("rerender_a");
+    let b = TempDir::new("rerender_b");
+    let c = TempDir::new("rerender_c");
+    let (case, mut out) = synthetic();
+    // Non-finite values must survive the round trip.
+    out.checks
+        .push(Check::at_most("a NaN measurement", f64::NAN, 0.0, 1.0));
+    out.checks.push(Check::at_least(
+        "an unbounded tolerance",
+        1.0,
+        0.0,
+        f64::INFINITY,
+    ));
+    out.tables[0].rows[1][2] = f64::NEG_INFINITY;
+    let info = RunInfo {
+        unix_seconds: 1_700_000_000,
+        git: Some("0123abcd".into()),
+        cpus: 2,
+        cpu_model: Some("test CPU".into()),
+    };
+    write_report_with(&[(case, out.clone())], Tier::Full, &a.0, &info).expect("report written");
+    let first = tree(&a.0);
+    assert!(first.contains_key(Path::new("report.toml")));
+    assert!(first.contains_key(Path::new("synthetic_decay/outcome.toml")));
+    assert!(first.contains_key(Path::new("synthetic_decay/decay.png")));
+
+    // Library: load gives back the same outcome; re-render gives the same bytes.
+    let loaded = chainsph::report::stored::load(&a.0).expect("stored report loads");
+    assert_eq!(loaded.tier, Tier::Full);
+    assert_eq!(loaded.info, info);
+    let (lc, lo) = &loaded.outcomes[0];
+    assert_eq!(lc.name, "synthetic_decay");
+    assert!(lo.checks[3].measured.is_nan());
+    assert_eq!(lo.checks[4].tolerance, f64::INFINITY);
+    assert_eq!(lo.tables[0].rows[1][2], f64::NEG_INFINITY);
+    assert_eq!(lo.figures, out.figures);
+    chainsph::report::rerender(&a.0, &b.0).expect("re-rendered");
+    assert_eq!(tree(&b.0), first, "library re-render is byte-identical");
+
+    // CLI, in place into another folder.
+    let st = std::process::Command::new(env!("CARGO_BIN_EXE_chainsph"))
+        .args(["report", "--from"])
+        .arg(&a.0)
+        .arg("--out")
+        .arg(&c.0)
+        .output()
+        .expect("chainsph runs");
+    assert!(
+        st.status.success(),
+        "{}",
+        String::from_utf8_lossy(&st.stderr)
+    );
+    assert!(String::from_utf8_lossy(&st.stdout).contains("nothing was run"));
+    assert_eq!(tree(&c.0), first, "CLI re-render is byte-identical");
+
+    // Restyle: edit the stored title, re-render, the markdown and the PNG change.
+    let p = a.0.join("synthetic_decay").join("outcome.toml");
+    let text = std::fs::read_to_string(&p).unwrap();
+    assert!(text.contains("Synthetic decay: measured vs exact"));
+    std::fs::write(
+        &p,
+        text.replace("Synthetic decay: measured vs exact", "Restyled title"),
+    )
+    .unwrap();
+    chainsph::report::rerender(&a.0, &a.0).expect("re-rendered in place");
+    let index = std::fs::read_to_string(a.0.join("index.md")).unwrap();
+    assert!(index.contains("Restyled title"));
+    assert_ne!(
+        std::fs::read(a.0.join("synthetic_decay").join("decay.png")).unwrap(),
+        first[Path::new("synthetic_decay/decay.png")]
+    );
+
+    // Refusals: not a report folder; another stored format.
+    let e = chainsph::report::rerender(&a.0.join("synthetic_decay"), &b.0).unwrap_err();
+    assert!(e.to_string().contains("report.toml"), "{e}");
+    let rp = a.0.join("report.toml");
+    let text = std::fs::read_to_string(&rp).unwrap();
+    std::fs::write(&rp, text.replace("format = 1", "format = 99")).unwrap();
+    let e = chainsph::report::rerender(&a.0, &b.0).unwrap_err();
+    assert!(e.to_string().contains("format 99"), "{e}");
+}

@@ -13,7 +13,12 @@
 //!                            kind, pass (numbers at 7 significant figures)
 //!   <case>/<table>.csv       one per `Table` (7 significant figures, `output::CsvOut`)
 //!   <case>/<figure>.png      one per `Figure` (900×600, `output::figures::render_png`)
+//!   <case>/outcome.toml      the case's whole outcome (texts, checks, tables, figure specs)
+//!   report.toml              tier, date, commit, machine, case order
 //! ```
+//!
+//! The two TOML files are what `chainsph report --from DIR` re-renders `index.md` and every
+//! PNG from, without running a simulation ([`stored`], [`rerender`]).
 //!
 //! A figure that cannot be rendered (e.g. no positive data on a log axis) does not stop the
 //! report: the failure is written into `index.md` in place of the image and returned in
@@ -23,7 +28,10 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::{Instant, SystemTime, UNIX_EPOCH};
 
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
+
+pub mod stored;
 
 use crate::output::figures::render_png;
 use crate::output::{fmt_sig, CsvOut};
@@ -42,6 +50,30 @@ pub enum ReportError {
     },
     #[error("cannot write {path}: {source}")]
     Csv { path: PathBuf, source: csv::Error },
+    #[error("cannot store the report data in {path}")]
+    Store {
+        path: PathBuf,
+        #[source]
+        source: toml::ser::Error,
+    },
+    #[error("cannot read {path} (is it a report folder written by `chainsph verify`?)")]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot load the stored report data {path}")]
+    Load {
+        path: PathBuf,
+        #[source]
+        source: Box<toml::de::Error>,
+    },
+    #[error("{path} is stored format {found}; this chainsph reads format {expected}: re-run `chainsph verify`")]
+    Format {
+        path: PathBuf,
+        found: u32,
+        expected: u32,
+    },
 }
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> ReportError + '_ {
@@ -63,7 +95,7 @@ pub struct ReportSummary {
 }
 
 /// The machine and version a report was produced on.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RunInfo {
     /// Seconds since the Unix epoch.
     pub unix_seconds: u64,
@@ -635,12 +667,22 @@ pub fn write_report_with(
     }
     let index = dir.join("index.md");
     std::fs::write(&index, md).map_err(io_err(&index))?;
+    let stems: Vec<String> = files.iter().map(|f| f.dir.clone()).collect();
+    stored::save(dir, &stems, outcomes, tier, info)?;
     Ok(ReportSummary {
         index,
         passed,
         failed,
         warnings,
     })
+}
+
+/// Re-render the report stored in `from` (by an earlier `chainsph verify`) into `out`
+/// (`from` itself to restyle in place): the same `index.md` and PNGs from the stored outcomes,
+/// with the original run's date, commit and machine; nothing is run.
+pub fn rerender(from: &Path, out: &Path) -> Result<ReportSummary, ReportError> {
+    let loaded = stored::load(from)?;
+    write_report_with(&loaded.outcomes, loaded.tier, out, &loaded.info)
 }
 
 /// The HTML anchor of a case section.

@@ -8,6 +8,8 @@
 
 use std::time::Instant;
 
+use serde::{Deserialize, Serialize};
+
 pub mod coupled_cases;
 pub mod polymer_cases;
 pub mod sph_cases;
@@ -15,14 +17,15 @@ pub mod tradeoff;
 
 /// Which tier to run: `Quick` is what `cargo test --release` runs; `Full` uses higher
 /// resolution, more fields and more step sizes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Tier {
     Quick,
     Full,
 }
 
 /// One comparison of a measured number with its reference.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Check {
     /// What is compared, e.g. `tau_xy(t=1.0)`.
     pub quantity: String,
@@ -34,7 +37,7 @@ pub struct Check {
 }
 
 /// How a check passes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum CheckKind {
     /// |measured − reference| ≤ tolerance.
     Abs,
@@ -104,7 +107,7 @@ impl Check {
 }
 
 /// A data table (written as CSV at fixed significant figures).
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Table {
     /// File stem, e.g. `tau_xy_vs_t`.
     pub name: String,
@@ -114,7 +117,7 @@ pub struct Table {
 }
 
 /// How a series is drawn.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Style {
     /// A line (references, theory).
     Line,
@@ -125,18 +128,19 @@ pub enum Style {
 }
 
 /// One series of a figure.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Series {
     pub label: String,
     pub x: Vec<f64>,
     pub y: Vec<f64>,
     /// One standard error per point (drawn as ±2 SE bars), if stochastic.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub yerr: Option<Vec<f64>>,
     pub style: Style,
 }
 
 /// A figure specification, rendered to PNG by the report.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct Figure {
     /// File stem.
     pub name: String,
@@ -150,7 +154,7 @@ pub struct Figure {
 }
 
 /// Everything a case run produced.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct CaseOutcome {
     pub checks: Vec<Check>,
     pub tables: Vec<Table>,
