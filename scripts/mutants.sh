@@ -40,6 +40,7 @@ mutations=(
 "fene_factor_wrong_above_0.9|src/polymer/spring.rs|s/Spring::Fene \{ b \} => 1\.0 \/ \(1\.0 - q2 \/ b\),/Spring::Fene { b } => if q2 \/ b > 0.9 { 1.2 \/ (1.0 - q2 \/ b) } else { 1.0 \/ (1.0 - q2 \/ b) },/|polymer_startup polymer_extremes polymer_equilibrium"
 "wall_tau_zero|src/sph/walls.rs|s/        particles\.tau_xx\[w\] = value\(0\);\n        particles\.tau_xy\[w\] = value\(1\);\n        particles\.tau_yy\[w\] = value\(2\);/        particles.tau_xx[w] = 0.0 * value(0);\n        particles.tau_xy[w] = 0.0 * value(1);\n        particles.tau_yy[w] = 0.0 * value(2);/|sph_wall_stress coupled_steady coupled_oldroyd"
 "wall_tau_mirror_rule|src/scene/validate.rs|s/sph\.wall_stress\.as_deref\(\)\.unwrap_or\(\"extrapolate\"\)/sph.wall_stress.as_deref().unwrap_or(\"mirror\")/|coupled_steady coupled_oldroyd"
+"substeps_kappa_stale|src/coupling.rs|s/let avg = scaled\(&self\.kappa_sum\[p\], wi \/ n as f64\);/let avg = scaled(&self.kappa_begin[p], wi);/|coupled_substeps"
 "no_background_pressure|src/sph/channel.rs|s/BackgroundPressure::Tension \{\n            factor: TENSION_SAFETY,\n        \}/BackgroundPressure::Fixed(0.0)/|coupled_steady"
 )
 

@@ -488,13 +488,14 @@ impl ChainIntegrator {
                 if !eps.is_finite() {
                     return None;
                 }
-                if eps < self.tol * scale[l] && res2[l].sqrt() >= self.tol * scale[l] {
-                    // converged in ε, not in the residual (stiff neighbours): the scalar path
-                    // decides (round-off floor, or Newton on the chain)
-                    return None;
-                }
-                if eps < self.tol * scale[l] {
+                // the scalar path's test: converged when this iterate's fixed-point residual
+                // is within tolerance
+                if res2[l].sqrt() < self.tol * scale[l] {
                     done[l] = true;
+                } else if eps < self.tol * scale[l] {
+                    // stopped moving, residual not within tolerance (stiff neighbours): the
+                    // scalar path decides (round-off floor, or Newton on the chain)
+                    return None;
                 } else if sweeps[l] >= self.max_sweeps {
                     return None;
                 } else {

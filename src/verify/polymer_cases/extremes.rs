@@ -579,11 +579,14 @@ pub fn limits(tier: Tier) -> CaseOutcome {
 }
 
 /// Δt from 1e-5 to 0.5 λ_H runs without error with the semi-implicit scheme.
-/// Ceiling of the relative fixed-point residual over the Δt range (corrector tolerance 1e-10
-/// on the sweep increment). Measured once (2026-12-15, quick tier, 2 threads): max 4.1e-10
-/// (Hookean M = 4), 3.4e-10 (FENE b = 10 M = 4), 8.6e-15 (FENE b = 50 dumbbell); ceiling ≈ 25×
-/// the largest. A clamped or wrong root leaves a residual ≥ 1e-3.
-const DT_RANGE_RESIDUAL_TOL: f64 = 1e-8;
+/// Ceiling of the per-component relative fixed-point residual over the Δt range (this file's
+/// independent `fixed_point_residual`: each component's residual over the largest of its
+/// terms). The corrector's own contract is the chain residual ≤ 1e-10·max(1, ‖Qⁿ‖) (checked
+/// separately and exactly); on a component much smaller than ‖Q‖ that is a larger relative
+/// number. Measured 2026-12-15 (quick tier) with the sweep stopping on its residual: max
+/// 8.8e-8 (FENE b = 10 M = 4 at Δt = 1e-4); with the extra confirming sweep of the earlier
+/// rule it was 4.1e-10. Ceiling ≈ 10× the largest; a clamped or wrong root leaves ≥ 1e-3.
+const DT_RANGE_RESIDUAL_TOL: f64 = 1e-6;
 
 pub fn dt_range(tier: Tier) -> CaseOutcome {
     let nf = match tier {
@@ -615,15 +618,38 @@ pub fn dt_range(tier: Tier) -> CaseOutcome {
             let mut worst = 0.0f64;
             let kappa = sc.flow.kappa(sc.rate);
             let mut res_dt = 0.0f64;
+            let mut contract = 0.0f64;
             while st.step < sc.steps {
                 let q0 = (
                     st.fields.qx.clone(),
                     st.fields.qy.clone(),
                     st.fields.qz.clone(),
                 );
+                let step = st.step;
                 if let Err(e) = st.advance(&sc, &integ) {
                     err = Some(e.to_string());
                     break;
+                }
+                // The corrector's contract, on its own scale: chain residual ≤ tol + floor.
+                if beads > 2 || spring.max_extension().is_some() {
+                    let k = crate::scene::homogeneous::kappa_on_step(&sc, step as f64 * sc.dt);
+                    let ctx = integ
+                        .context(&k, &k, sc.dt, step, 0)
+                        .expect("context of a step that ran");
+                    let ns = beads - 1;
+                    for f in 0..nf {
+                        let r = f * ns..(f + 1) * ns;
+                        let before = [&q0.0[r.clone()], &q0.1[r.clone()], &q0.2[r.clone()]];
+                        let after = [
+                            &st.fields.qx[r.clone()],
+                            &st.fields.qy[r.clone()],
+                            &st.fields.qz[r.clone()],
+                        ];
+                        let res =
+                            integ.fixed_point_residual(&ctx, before, after, st.noise.field(f));
+                        let floor = integ.fixed_point_residual_floor(&ctx, before, after);
+                        contract = contract.max(res / (integ.tol + floor));
+                    }
                 }
                 if let Spring::Fene { b } = spring {
                     worst = worst.max(max_ratio(&st.fields, b));
@@ -659,6 +685,14 @@ pub fn dt_range(tier: Tier) -> CaseOutcome {
                 res_dt,
                 0.0,
                 DT_RANGE_RESIDUAL_TOL,
+            ));
+            out.checks.push(Check::at_most(
+                format!(
+                    "{lab}: max over steps and fields of chain residual / (tol + round-off floor)"
+                ),
+                contract,
+                1.0,
+                0.0,
             ));
             worst_res = worst_res.max(res_dt);
             if spring.max_extension().is_some() {
