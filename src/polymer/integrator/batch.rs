@@ -11,6 +11,83 @@ use crate::polymer::fene::{FeneSolve, SafeNewton, S_RULE};
 pub(crate) const LANES: usize = super::lanes::W;
 
 impl ChainIntegrator {
+    /// Whether [`Self::dumbbells_direct`] handles this step: dumbbells (one spring) with
+    /// explicit Euler (any spring law), or Hookean dumbbells with the exact implicit factor.
+    pub(crate) fn dumbbells_direct_apply(&self, ctx: &StepContext) -> bool {
+        self.chain.springs() == 1
+            && (self.scheme == super::Scheme::Euler
+                || (matches!(self.spring, crate::polymer::spring::Spring::Hookean)
+                    && !ctx.hook_factors.is_empty()))
+    }
+
+    /// Dumbbells in one straight loop over the connectors (no gather into lanes: a dumbbell's
+    /// update is a handful of flops, so the lane path's transposition cost more than the
+    /// update). The arithmetic is the lane path's, element by element:
+    /// - Euler: **Q** ← **Q** + Δt κⁿ·**Q** − 2a f(Q²)**Q** + Δ**B** (a = Δt/4, METHOD §3.1);
+    /// - Hookean, semi-implicit / trapezoidal: **Q** ← P₀(**Q** + ½Δt κⁿ·**Q** −
+    ///   2(1 − θ)a**Q** + Δ**B**), P₀ = (I(1 + 2aθ) − ½Δtκⁿ⁺¹)⁻¹ (the exact one-spring solve).
+    ///
+    /// Processes chains in order and stops before the first one whose result is not finite
+    /// (or, FENE Euler, over-extended), returning its index unwritten: the scalar path then
+    /// redoes it and names the error. Returns `chains` if all were advanced.
+    #[inline]
+    pub(crate) fn dumbbells_direct(
+        &self,
+        ctx: &StepContext,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+    ) -> usize {
+        let dt = ctx.dt;
+        let a = 0.25 * dt;
+        let n = qx.len();
+        let k = &ctx.kn;
+        if self.scheme == super::Scheme::Euler {
+            let sp = self.spring;
+            for i in 0..n {
+                let q = [qx[i], qy[i], qz[i]];
+                let f = sp.factor(dot(q, q));
+                let kq = mv(k, q);
+                let mut r = [0.0; 3];
+                for c in 0..3 {
+                    r[c] = q[c] + dt * kq[c] - a * (2.0 * (f * q[c])) + db[3 * i + c];
+                }
+                let r2 = dot(r, r);
+                let over = match sp {
+                    crate::polymer::spring::Spring::Fene { b } => r2 >= b,
+                    crate::polymer::spring::Spring::Hookean => false,
+                };
+                if !r2.is_finite() || r2 > 1e200 || over {
+                    return i;
+                }
+                qx[i] = r[0];
+                qy[i] = r[1];
+                qz[i] = r[2];
+            }
+            return n;
+        }
+        let c_ex = (1.0 - self.scheme.theta()) * a;
+        let p = &ctx.hook_factors[0];
+        for i in 0..n {
+            let q = [qx[i], qy[i], qz[i]];
+            let kq = mv(k, q);
+            let mut base = [0.0; 3];
+            for c in 0..3 {
+                base[c] = q[c] + 0.5 * dt * kq[c] - c_ex * (2.0 * q[c]) + db[3 * i + c];
+            }
+            let r = mv(p, base);
+            let r2 = dot(r, r);
+            if !r2.is_finite() || r2 > 1e200 {
+                return i;
+            }
+            qx[i] = r[0];
+            qy[i] = r[1];
+            qz[i] = r[2];
+        }
+        n
+    }
+
     /// FENE dumbbells (M = 2) with the implicit flow term, `LANES` at a time (the same
     /// arithmetic as the one-chain path, so results are identical). Returns the lane of a
     /// non-finite result, if any.

@@ -382,7 +382,24 @@ impl ChainIntegrator {
             stats.max_sweeps = stats.max_sweeps.max(u32::from(full > 0));
             first = full;
         }
-        if use_lanes
+        if use_lanes && self.dumbbells_direct_apply(ctx) {
+            let done = first
+                + self.dumbbells_direct(
+                    ctx,
+                    &mut qx[first..],
+                    &mut qy[first..],
+                    &mut qz[first..],
+                    &noise[3 * first..],
+                );
+            let sweeps = u32::from(self.scheme != Scheme::Euler);
+            stats.chains += (done - first) as u64;
+            stats.sweeps += (done - first) as u64 * sweeps as u64;
+            if done > first {
+                stats.max_sweeps = stats.max_sweeps.max(sweeps);
+            }
+            // the first chain that failed (if any) and the rest: the scalar path names the error
+            first = done;
+        } else if use_lanes
             && self.lanes_apply()
             && (ns >= 2 || !ctx.hook_factors.is_empty() || self.scheme == Scheme::Euler)
         {
