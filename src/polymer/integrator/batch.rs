@@ -12,20 +12,21 @@ pub(crate) const LANES: usize = super::lanes::W;
 
 impl ChainIntegrator {
     /// Whether [`Self::dumbbells_direct`] handles this step: dumbbells (one spring) with
-    /// explicit Euler (any spring law), or Hookean dumbbells with the exact implicit factor.
-    pub(crate) fn dumbbells_direct_apply(&self, ctx: &StepContext) -> bool {
+    /// explicit Euler (any spring law), or Hookean dumbbells with the implicit flow term.
+    pub(crate) fn dumbbells_direct_apply(&self) -> bool {
         self.chain.springs() == 1
             && (self.scheme == super::Scheme::Euler
                 || (matches!(self.spring, crate::polymer::spring::Spring::Hookean)
-                    && !ctx.hook_factors.is_empty()))
+                    && self.implicit_flow))
     }
 
     /// Dumbbells in one straight loop over the connectors (no gather into lanes: a dumbbell's
     /// update is a handful of flops, so the lane path's transposition cost more than the
     /// update). The arithmetic is the lane path's, element by element:
     /// - Euler: **Q** ← **Q** + Δt κⁿ·**Q** − 2a f(Q²)**Q** + Δ**B** (a = Δt/4, METHOD §3.1);
-    /// - Hookean, semi-implicit / trapezoidal: **Q** ← P₀(**Q** + ½Δt κⁿ·**Q** −
-    ///   2(1 − θ)a**Q** + Δ**B**), P₀ = (I(1 + 2aθ) − ½Δtκⁿ⁺¹)⁻¹ (the exact one-spring solve).
+    /// - Hookean, semi-implicit / trapezoidal: **Q** ← P(**Γ**), **Γ** = (1 − 2(1 − θ)a)**Q** +
+    ///   ½Δt κⁿ·**Q** + Δ**B**, P = ((1 + 2aθ)I − ½Δtκⁿ⁺¹)⁻¹ (the exact one-spring solve; the
+    ///   arithmetic of the one-chain path `step_chain`, so results are bitwise identical).
     ///
     /// Processes chains in order and stops before the first one whose result is not finite
     /// (or, FENE Euler, over-extended), returning its index unwritten: the scalar path then
@@ -67,16 +68,21 @@ impl ChainIntegrator {
             }
             return n;
         }
-        let c_ex = (1.0 - self.scheme.theta()) * a;
-        let p = &ctx.hook_factors[0];
+        let theta = self.scheme.theta();
+        let ex = 1.0 - 2.0 * (1.0 - theta) * a;
+        let inv = 1.0 / (1.0 + 2.0 * a * theta);
         for i in 0..n {
             let q = [qx[i], qy[i], qz[i]];
             let kq = mv(k, q);
-            let mut base = [0.0; 3];
+            let mut g = [0.0; 3];
             for c in 0..3 {
-                base[c] = q[c] + 0.5 * dt * kq[c] - c_ex * (2.0 * q[c]) + db[3 * i + c];
+                g[c] = ex * q[c] + 0.5 * dt * kq[c] + db[3 * i + c];
             }
-            let r = mv(p, base);
+            let r = if ctx.k_zero {
+                [g[0] * inv, g[1] * inv, g[2] * inv]
+            } else {
+                mv(&ctx.hook_inv, g)
+            };
             let r2 = dot(r, r);
             if !r2.is_finite() || r2 > 1e200 {
                 return i;

@@ -382,7 +382,7 @@ impl ChainIntegrator {
             stats.max_sweeps = stats.max_sweeps.max(u32::from(full > 0));
             first = full;
         }
-        if use_lanes && self.dumbbells_direct_apply(ctx) {
+        if use_lanes && self.dumbbells_direct_apply() {
             let done = first
                 + self.dumbbells_direct(
                     ctx,
