@@ -240,12 +240,7 @@ impl PolymerCoupling {
         w.u64(self.sweeps.sweeps);
         w.u64(self.sweeps.max_sweeps as u64);
         if let Some(cv) = &self.control {
-            w.f64s(&cv.fields.qx);
-            w.f64s(&cv.fields.qy);
-            w.f64s(&cv.fields.qz);
-            if let Some(m) = &cv.moments {
-                w.f64s(&m.to_flat());
-            }
+            cv.save(w);
         }
     }
 
@@ -269,14 +264,7 @@ impl PolymerCoupling {
         self.sweeps.sweeps = r.u64()?;
         self.sweeps.max_sweeps = r.u64()? as u32;
         if let Some(cv) = self.control.as_mut() {
-            let nc = cv.fields.qx.len();
-            cv.fields.qx = r.f64s(Some(nc), "control x components")?;
-            cv.fields.qy = r.f64s(Some(nc), "control y components")?;
-            cv.fields.qz = r.f64s(Some(nc), "control z components")?;
-            if let Some(m) = cv.moments.as_mut() {
-                let v = r.f64s(Some(m.to_flat().len()), "control Rouse moments")?;
-                m.set_flat(&v);
-            }
+            cv.load(r)?;
         }
         Ok(())
     }

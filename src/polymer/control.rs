@@ -315,6 +315,56 @@ impl ControlVariate {
         self.integ.advance(&mut self.fields, &ctx, noise, step)
     }
 
+    /// Checkpoint tag of this control: kind (1 equilibrium, 2 hookean) + 16 × whether Rouse
+    /// moments are carried, so that a checkpoint written with one control variate is refused
+    /// by a scene with another (the field arrays alone can have the same length).
+    fn checkpoint_tag(&self) -> u64 {
+        let kind = match self.kind {
+            VarianceReduction::None => 0,
+            VarianceReduction::Equilibrium => 1,
+            VarianceReduction::Hookean => 2,
+        };
+        kind + 16 * u64::from(self.moments.is_some())
+    }
+
+    /// Append the control state (tag, control fields, Rouse moments) to a checkpoint.
+    pub fn save(&self, w: &mut crate::output::checkpoint::Writer) {
+        w.u64(self.checkpoint_tag());
+        w.f64s(&self.fields.qx);
+        w.f64s(&self.fields.qy);
+        w.f64s(&self.fields.qz);
+        if let Some(m) = &self.moments {
+            w.f64s(&m.to_flat());
+        }
+    }
+
+    /// Restore the state written by [`ControlVariate::save`]; a checkpoint of another
+    /// control variate (or of the same one with other dimensions) is refused.
+    pub fn load(
+        &mut self,
+        r: &mut crate::output::checkpoint::Reader,
+    ) -> Result<(), crate::output::checkpoint::CheckpointError> {
+        let tag = r.u64()?;
+        if tag != self.checkpoint_tag() {
+            return Err(r.mismatch(&format!(
+                "polymer.variance_reduction (checkpoint tag {tag}, scene \"{}\" needs {})",
+                self.kind.key(),
+                self.checkpoint_tag()
+            )));
+        }
+        let nc = self.fields.qx.len();
+        self.fields.qx = r.f64s(Some(nc), "control x components")?;
+        self.fields.qy = r.f64s(Some(nc), "control y components")?;
+        self.fields.qz = r.f64s(Some(nc), "control z components")?;
+        if let Some(m) = self.moments.as_mut() {
+            let v = r.f64s(Some(m.to_flat().len()), "control Rouse moments")?;
+            if !m.set_flat(&v) {
+                return Err(r.mismatch("control Rouse moments"));
+            }
+        }
+        Ok(())
+    }
+
     /// Exact mean of the control's per-field samples at point `p`: Σ f**QQ** (6), N1, N2 and
     /// Σ Q²/(M−1).
     pub fn exact_mean(&self, p: usize) -> [f64; NQ] {

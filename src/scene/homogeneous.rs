@@ -201,12 +201,7 @@ fn save_checkpoint(
     w.f64s(&state.fields.qy);
     w.f64s(&state.fields.qz);
     if let Some(cv) = &state.control {
-        w.f64s(&cv.fields.qx);
-        w.f64s(&cv.fields.qy);
-        w.f64s(&cv.fields.qz);
-        if let Some(m) = &cv.moments {
-            w.f64s(&m.to_flat());
-        }
+        cv.save(&mut w);
     }
     w.save(path).map_err(|e| RunError::io(path, e))
 }
@@ -231,14 +226,7 @@ fn load_checkpoint(
     state.fields.qy = r.f64s(Some(n), "connector y components")?;
     state.fields.qz = r.f64s(Some(n), "connector z components")?;
     if let Some(cv) = state.control.as_mut() {
-        let nc = cv.fields.qx.len();
-        cv.fields.qx = r.f64s(Some(nc), "control x components")?;
-        cv.fields.qy = r.f64s(Some(nc), "control y components")?;
-        cv.fields.qz = r.f64s(Some(nc), "control z components")?;
-        if let Some(m) = cv.moments.as_mut() {
-            let v = r.f64s(Some(m.to_flat().len()), "control Rouse moments")?;
-            m.set_flat(&v);
-        }
+        cv.load(&mut r)?;
     }
     Ok((st[1], hist_len))
 }
