@@ -10,3 +10,12 @@
 fn polymer_control_variates() {
     chainsph::verify::assert_case("polymer_control_variates");
 }
+
+/// Requirement: in coupled SPH start-up flows (Poiseuille, Hookean, equilibrium control;
+/// Couette, FENE b = 50, Hookean control) the seed-to-seed variance of the centreline velocity
+/// at equal N_f over 8 seeds is unchanged by the uniform equilibrium correction and reduced
+/// ≥ 3× by the Hookean control. Reference and tolerances: see the case definition.
+#[test]
+fn polymer_control_variates_sph() {
+    chainsph::verify::assert_case("polymer_control_variates_sph");
+}

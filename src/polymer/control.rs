@@ -438,6 +438,51 @@ impl ControlVariate {
     }
 }
 
+impl ControlVariate {
+    /// Per-field corrected samples xₖ − c (yₖ − μ) of sample quantity `q` at point `p` with a
+    /// fixed coefficient `c`, for batch (jackknife) statistics. Layout of `q`: 0–5 Σ f**QQ**
+    /// (xx, yy, zz, xy, xz, yz; τ = mean − (M − 1) on the diagonal), 6 N1, 7 N2,
+    /// 8 Σ Q²/(M − 1). Their mean is [`ControlVariate::corrected_stress_with`] with
+    /// [`Coefficient::Fixed`]`(c)`.
+    pub fn corrected_field_samples(
+        &self,
+        spring: &Spring,
+        main: &ConfigFields,
+        p: usize,
+        q: usize,
+        c: f64,
+    ) -> Vec<f64> {
+        assert!(q < NQ, "sample quantity {q} out of range 0..{NQ}");
+        let ns = main.springs;
+        let (mx, my, mz) = main.point(p);
+        let (cx, cy, cz) = self
+            .fields
+            .point(if self.fields.points == 1 { 0 } else { p });
+        let mu = self.exact_mean(p)[q];
+        let (mut a, mut b) = ([0.0; NQ], [0.0; NQ]);
+        (0..main.fields)
+            .map(|k| {
+                let r = k * ns..(k + 1) * ns;
+                field_samples(
+                    spring,
+                    &mx[r.clone()],
+                    &my[r.clone()],
+                    &mz[r.clone()],
+                    &mut a,
+                );
+                field_samples(
+                    &self.integ.spring,
+                    &cx[r.clone()],
+                    &cy[r.clone()],
+                    &cz[r],
+                    &mut b,
+                );
+                a[q] - c * (b[q] - mu)
+            })
+            .collect()
+    }
+}
+
 /// Means and SEs of the corrected samples xₖ[q] − c_q(yₖ[q] − μ_q) for every quantity q
 /// (centred passes over the fields, no per-quantity allocation).
 fn corrected_mean_se(

@@ -12,6 +12,7 @@ mod extremes;
 mod reproducibility;
 mod startup;
 mod variance;
+mod variance_sph;
 
 use super::Case;
 
@@ -73,6 +74,13 @@ pub fn cases() -> Vec<Case> {
             reference: "Exact discrete Rouse-mode moments (polymer::control::RouseMoments, cross-checked against the independent common::hookean_discrete_moments); reference_data/fene_dumbbell_startup_b50_wi{1,10}.csv (Fokker-Planck); exact discrete Hookean mean (coverage, equilibrium control); an independent 100 000-field run (coverage, Hookean control).",
             tolerance: "Exactness: 1e-9 relative (corrector tolerance 1e-10; measured < 1e-13). Fokker-Planck: 4 corrected SE + 1e-3 for the trapezoidal O(dt^2) bias at dt = 0.01 / 0.002. Factors: the issue's thresholds on the mean over 8 seeds (CI reported). Coverage: [0.90, 0.99] (binomial SD 0.011 at 400 replicas). Optimal-c bias: |mean| + 2 SE below the mean reported SE at N_f = 100.",
             run: variance::control_variates,
+        },
+        Case {
+            name: "polymer_control_variates_sph",
+            requirement: "In coupled SPH start-up flows the control variates shall be measured at equal N_f by the seed-to-seed SD of the centreline velocity (8 seeds, with and without, same seeds): Poiseuille (Re, Wi, beta) = (1, 0.5, 0.5) Hookean with the equilibrium control (expected: no effect, the correction is uniform in space), Couette (0.1, 1, 0.1) FENE b = 50 with the Hookean control (variance reduced); full tier 12 across, N_f = 500, t = 3 / 2; quick tier 10 across, N_f = 50 / 100, t = 0.6 / 0.8.",
+            reference: "The same runs without a control variate (paired seeds); the derivation that a uniform stress correction has no continuum divergence.",
+            tolerance: "Couette/Hookean: mean over t >= 0.5 of Var(without)/Var(with) >= 3 (a (7, 7)-dof variance ratio scatters by ~5x; measured well above, see the headline). Poiseuille/equilibrium: |mean ratio - 1| <= 1e-3 (SPH discretisation of the divergence of a uniform stress only; measured 2.5e-5). Wall-time cost factor reported, never asserted.",
+            run: variance_sph::control_variates_sph,
         },
         Case {
             name: "polymer_extreme_strong_flow",

@@ -344,6 +344,107 @@ fn pareto_figure(
     }
 }
 
+/// Variance-reduction axis: for every usable setting with a control variate and its usable
+/// partner without (`partner`, same other settings and seed), the noise-floor variance factor
+/// (noise without / noise with)², the cost factor (wall with / without), the variance gain at
+/// equal wall time (factor / cost) and both errors. Returns the table and a headline part
+/// (median and range over the pairs, and the cheapest setting reaching 1 % without any
+/// control variate, for comparison with the overall cheapest).
+fn variance_reduction_pairs<'a>(
+    points: &'a [GridPoint],
+    partner: impl Fn(&GridPoint) -> Option<&'a GridPoint>,
+) -> (Table, String) {
+    let mut rows = Vec::new();
+    let (mut fs, mut cs, mut gs) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, p) in points.iter().enumerate() {
+        let Some(q) = partner(p) else { continue };
+        if !(p.usable() && q.usable() && p.noise > 0.0) {
+            continue;
+        }
+        let j = points
+            .iter()
+            .position(|x| std::ptr::eq(x, q))
+            .unwrap_or(usize::MAX);
+        let f = (q.noise / p.noise).powi(2);
+        let c = p.wall / q.wall;
+        fs.push(f);
+        cs.push(c);
+        gs.push(f / c);
+        rows.push(vec![
+            i as f64,
+            j as f64,
+            f,
+            c,
+            f / c,
+            q.error,
+            q.error_se,
+            p.error,
+            p.error_se,
+            // error of the setting without at the wall time of the one with (statistical
+            // part scaled as wall^-1/2), next to the error with
+            q.noise * (q.wall / p.wall).sqrt(),
+            p.noise,
+        ]);
+    }
+    let table = Table {
+        name: "variance_reduction_pairs".into(),
+        header: [
+            "row with control (index into tradeoff_grid)",
+            "row without (index into tradeoff_grid)",
+            "variance_factor (noise without / with)^2 [-]",
+            "cost_factor (wall with / without) [-]",
+            "variance_gain_at_equal_wall_time [-]",
+            "error_without [-]",
+            "error_without_se [-]",
+            "error_with [-]",
+            "error_with_se [-]",
+            "noise_without_at_wall_of_with [-]",
+            "noise_with [-]",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect(),
+        rows,
+    };
+    let med = |v: &mut Vec<f64>| {
+        v.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+        if v.is_empty() {
+            f64::NAN
+        } else {
+            v[v.len() / 2]
+        }
+    };
+    let range = |v: &[f64]| {
+        v.iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            })
+    };
+    let (f0, f1) = range(&fs);
+    let (c0, c1) = range(&cs);
+    let (g0, g1) = range(&gs);
+    let n = fs.len();
+    let mut h = format!(
+        "control variate vs none over {n} paired settings (same seed, same N_f): variance factor median {:.1} (range {f0:.1}-{f1:.1}), cost factor median {:.2} ({c0:.2}-{c1:.2}), variance gain at equal wall time median {:.1} ({g0:.1}-{g1:.1})",
+        med(&mut fs.clone()),
+        med(&mut cs.clone()),
+        med(&mut gs.clone()),
+    );
+    let plain: Vec<GridPoint> = points
+        .iter()
+        .filter(|p| p.settings.last() == Some(&0.0))
+        .cloned()
+        .collect();
+    match cheapest_reaching_2se(&plain, 0.01) {
+        Some(i) => h.push_str(&format!(
+            "; without any control variate the cheapest to reach 1 % (error + 2 SE) is {}",
+            describe(&plain[i])
+        )),
+        None => h.push_str("; without any control variate no setting reaches 1 % (error + 2 SE)"),
+    }
+    (table, h)
+}
+
 static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
 
 /// A fresh temporary directory, removed on drop.
@@ -506,8 +607,13 @@ fn run_homogeneous(
     fields: usize,
     integrator: &str,
     seed: u64,
+    vr: &str,
 ) -> Result<HomogRun, String> {
-    let text = homogeneous_scene_text(dt, fields, integrator, seed);
+    let mut text = homogeneous_scene_text(dt, fields, integrator, seed);
+    if vr != "none" {
+        // the [polymer] table is the last one of the text
+        text.push_str(&format!("variance_reduction = \"{vr}\"\n"));
+    }
     let sc = match scene::parse_scene(&text).map_err(|e| format!("scene rejected: {e}"))? {
         Scene::Homogeneous(h) => h,
         Scene::Channel(_) => return Err("not a homogeneous scene".into()),
@@ -530,16 +636,39 @@ fn run_homogeneous(
         st.advance(&sc, &integ).map_err(|e| e.to_string())?;
         if st.step.is_multiple_of(sc.output_every) || st.step == sc.steps {
             let (qx, qy, qz) = st.fields.point(0);
-            let s = observables::stress(&p.spring, springs, qx, qy, qz);
-            wall += clock.elapsed();
-            // batch means for the jackknife (not part of the timed cost)
-            let b: Vec<f64> = (0..JACKKNIFE_BATCHES)
-                .map(|k| {
-                    let r = k * per_batch..(k + 1) * per_batch;
-                    observables::stress(&p.spring, springs, &qx[r.clone()], &qy[r.clone()], &qz[r])
-                        .tau[3]
-                })
-                .collect();
+            let (s, b) = match &st.control {
+                None => {
+                    let s = observables::stress(&p.spring, springs, qx, qy, qz);
+                    wall += clock.elapsed();
+                    // batch means for the jackknife (not part of the timed cost)
+                    let b: Vec<f64> = (0..JACKKNIFE_BATCHES)
+                        .map(|k| {
+                            let r = k * per_batch..(k + 1) * per_batch;
+                            observables::stress(
+                                &p.spring,
+                                springs,
+                                &qx[r.clone()],
+                                &qy[r.clone()],
+                                &qz[r],
+                            )
+                            .tau[3]
+                        })
+                        .collect();
+                    (s, b)
+                }
+                Some(cv) => {
+                    // corrected estimate (c = 1) as the driver writes it
+                    let s = cv.corrected_stress(&p.spring, &st.fields, 0);
+                    wall += clock.elapsed();
+                    // batch means of the per-field corrected samples (untimed)
+                    let x = cv.corrected_field_samples(&p.spring, &st.fields, 0, 3, 1.0);
+                    let pb = fields / JACKKNIFE_BATCHES;
+                    let b: Vec<f64> = (0..JACKKNIFE_BATCHES)
+                        .map(|k| x[k * pb..(k + 1) * pb].iter().sum::<f64>() / pb as f64)
+                        .collect();
+                    (s, b)
+                }
+            };
             out.t.push(st.step as f64 * sc.dt);
             out.tau.push(s.tau[3]);
             out.se.push(s.tau_se[3]);
@@ -609,17 +738,63 @@ fn homogeneous_fene(tier: Tier) -> CaseOutcome {
             vec!["euler", "semi_implicit", "trapezoidal"],
         ),
     };
+    // The variance-reduction axis: the Hookean control variate (issue 13) at the smaller N_f
+    // (with it, N_f = 1000 already has the noise of ~20 000 plain fields).
+    let nfs_cv: Vec<usize> = match tier {
+        Tier::Quick => vec![1_000, 4_000],
+        Tier::Full => vec![1_000, 4_000, 16_000],
+    };
     let mut points = Vec::new();
     let mut seed = 7_000u64;
+    let mut seeds: Vec<((usize, u64, usize), u64)> = Vec::new();
+    let mut runs: Vec<(&str, f64, usize, &str, u64)> = Vec::new();
     for integ in &integrators {
         for &dt in &dts {
             for &nf in &nfs {
                 seed += 1;
-                let label = format!("dt={dt} N_f={nf} {integ}");
-                let settings = vec![dt, nf as f64, scheme_code(integ)];
+                runs.push((integ, dt, nf, "none", seed));
+                seeds.push(((scheme_code(integ) as usize, dt.to_bits(), nf), seed));
+            }
+        }
+    }
+    // the control-variate runs use the seed of the same setting without (paired: the same
+    // main fields), or fresh seeds where there is none
+    let mut fresh = 7_500u64;
+    for integ in &integrators {
+        for &dt in &dts {
+            for &nf in &nfs_cv {
+                let key = (scheme_code(integ) as usize, dt.to_bits(), nf);
+                let sd = seeds.iter().find(|(k, _)| *k == key).map(|x| x.1);
+                let sd = sd.unwrap_or_else(|| {
+                    fresh += 1;
+                    fresh
+                });
+                runs.push((integ, dt, nf, "hookean", sd));
+            }
+        }
+    }
+    {
+        for &(integ, dt, nf, vr, seed) in &runs {
+            {
+                let cv = vr != "none";
+                let label = if cv {
+                    format!("dt={dt} N_f={nf} {integ} + Hookean control")
+                } else {
+                    format!("dt={dt} N_f={nf} {integ}")
+                };
+                let settings = vec![
+                    dt,
+                    nf as f64,
+                    scheme_code(integ),
+                    if cv { 2.0 } else { 0.0 },
+                ];
                 let mut gp = GridPoint {
                     label,
-                    group: integ.to_string(),
+                    group: if cv {
+                        format!("{integ} + Hookean control")
+                    } else {
+                        integ.to_string()
+                    },
                     settings,
                     error: f64::NAN,
                     error_se: f64::NAN,
@@ -630,7 +805,7 @@ fn homogeneous_fene(tier: Tier) -> CaseOutcome {
                     runs: 0,
                     note: String::new(),
                 };
-                match run_homogeneous(dt, nf, integ, seed)
+                match run_homogeneous(dt, nf, integ, seed, vr)
                     .and_then(|r| homogeneous_error(&r, &reference).map(|e| (r.wall, e)))
                 {
                     Ok((wall, (e, se, noise))) => {
@@ -648,11 +823,13 @@ fn homogeneous_fene(tier: Tier) -> CaseOutcome {
         }
     }
     let front = pareto_front(&points);
+    // (without a control variate: the group is the integrator's name)
     let find = |integ: &str, dt: f64, nf: usize| {
         points
             .iter()
             .find(|p| p.group == integ && p.settings[0] == dt && p.settings[1] == nf as f64)
     };
+
     let dt_min = dts[dts.len() - 1];
     let (nf_min, nf_max) = (nfs[0], nfs[nfs.len() - 1]);
 
@@ -704,11 +881,24 @@ fn homogeneous_fene(tier: Tier) -> CaseOutcome {
             "dt [lambda_H]",
             "N_f [-]",
             "integrator [0=euler 1=semi_implicit 2=trapezoidal]",
+            "variance_reduction [0=none 2=hookean]",
         ],
         &[],
         &points,
         &front,
     ));
+    let (vt, vh) = variance_reduction_pairs(&points, |p| {
+        if p.settings[3] != 2.0 {
+            return None;
+        }
+        let integ = match p.settings[2] as usize {
+            0 => "euler",
+            1 => "semi_implicit",
+            _ => "trapezoidal",
+        };
+        find(integ, p.settings[0], p.settings[1] as usize)
+    });
+    out.tables.push(vt);
     out.figures.push(pareto_figure(
         "error_vs_cost",
         &format!(
@@ -790,7 +980,7 @@ fn homogeneous_fene(tier: Tier) -> CaseOutcome {
         log_y: true,
         series: s_dt,
     });
-    out.headline = headline(&points, &front, 1);
+    out.headline = format!("{}; {vh}", headline(&points, &front, 1));
     out
 }
 
@@ -820,6 +1010,40 @@ pub fn couette_scene_text(
          [polymer]\nspring = \"hookean\"\nbeads = 2\nfields = {fields}\nintegrator = \"semi_implicit\"\nseed = {seed}\n\
          stress_scale = \"dumbbell\"\nsubsteps = {substeps}\n"
     )
+}
+
+/// [`couette_scene_text`] with `polymer.variance_reduction = vr` (nothing added for "none").
+pub fn couette_scene_text_vr(
+    solver: &str,
+    t_end: f64,
+    across: usize,
+    fields: usize,
+    substeps: usize,
+    seed: u64,
+    vr: &str,
+) -> String {
+    let mut t = couette_scene_text(solver, t_end, across, fields, substeps, seed);
+    if vr != "none" {
+        // the [polymer] table is the last one of the text
+        t.push_str(&format!("variance_reduction = \"{vr}\"\n"));
+    }
+    t
+}
+
+fn couette_label(solver: &str, across: usize, nf: usize, ss: usize, vr: &str) -> String {
+    if vr == "none" {
+        format!("{solver} N={across} N_f={nf} substeps={ss}")
+    } else {
+        format!("{solver} N={across} N_f={nf} substeps={ss} + {vr} control")
+    }
+}
+
+fn vr_code(vr: &str) -> f64 {
+    match vr {
+        "none" => 0.0,
+        "equilibrium" => 1.0,
+        _ => 2.0,
+    }
 }
 
 /// Predicted wall time [s] of one run, from the flow step count and polymer work the scene
@@ -874,8 +1098,8 @@ pub struct CouettePlan {
     pub replicas: usize,
     /// Settings whose predicted time per run exceeds this [s] are skipped (listed as such).
     pub budget: f64,
-    /// (solver, particles_across, N_f, substeps).
-    pub grid: Vec<(&'static str, usize, usize, usize)>,
+    /// (solver, particles_across, N_f, substeps, variance_reduction).
+    pub grid: Vec<(&'static str, usize, usize, usize, &'static str)>,
 }
 
 /// The Couette grid of a tier.
@@ -886,11 +1110,17 @@ pub fn couette_plan(tier: Tier) -> CouettePlan {
             for across in [10, 20] {
                 for nf in [250, 1000, 4000] {
                     for ss in [1, 10, 50] {
-                        grid.push(("channel_1d", across, nf, ss));
+                        grid.push(("channel_1d", across, nf, ss, "none"));
                     }
                 }
             }
-            grid.push(("sph", 10, 250, 10));
+            grid.push(("sph", 10, 250, 10, "none"));
+            // variance-reduction axis: the equilibrium control (the one that applies to
+            // Hookean dumbbells; the Hookean control would replace the fields by the exact
+            // Oldroyd-B moments)
+            for nf in [250, 1000, 4000] {
+                grid.push(("channel_1d", 20, nf, 10, "equilibrium"));
+            }
             CouettePlan {
                 t_end: 1.0,
                 replicas: 4,
@@ -903,7 +1133,16 @@ pub fn couette_plan(tier: Tier) -> CouettePlan {
                 for across in [10, 20, 40] {
                     for nf in [250, 1000, 4000] {
                         for ss in [1, 10, 50] {
-                            grid.push((solver, across, nf, ss));
+                            grid.push((solver, across, nf, ss, "none"));
+                        }
+                    }
+                }
+            }
+            for solver in ["sph", "channel_1d"] {
+                for across in [10, 20, 40] {
+                    for nf in [250, 1000, 4000] {
+                        for ss in [1, 10, 50] {
+                            grid.push((solver, across, nf, ss, "equilibrium"));
                         }
                     }
                 }
@@ -923,10 +1162,10 @@ pub fn couette_predictions(tier: Tier) -> Vec<(String, f64)> {
     let plan = couette_plan(tier);
     plan.grid
         .iter()
-        .map(|&(solver, across, nf, ss)| {
-            let label = format!("{solver} N={across} N_f={nf} substeps={ss}");
-            let p = match scene::parse_scene(&couette_scene_text(
-                solver, plan.t_end, across, nf, ss, 1,
+        .map(|&(solver, across, nf, ss, vr)| {
+            let label = couette_label(solver, across, nf, ss, vr);
+            let p = match scene::parse_scene(&couette_scene_text_vr(
+                solver, plan.t_end, across, nf, ss, 1, vr,
             )) {
                 Ok(Scene::Channel(c)) => couette_predicted_seconds(&c).unwrap_or(f64::NAN),
                 _ => f64::NAN,
@@ -947,13 +1186,27 @@ fn couette_hookean(tier: Tier) -> CaseOutcome {
     } = couette_plan(tier);
     let mut points = Vec::new();
     let mut seed = 9_000u64;
-    for &(solver, across, nf, ss) in &grid {
-        let label = format!("{solver} N={across} N_f={nf} substeps={ss}");
+    // seeds of the runs without a control variate, so that the same setting with one reuses
+    // them (paired: the same main fields)
+    let mut used: Vec<((&str, usize, usize, usize), Vec<u64>)> = Vec::new();
+    let mut fresh = 9_500u64;
+    for &(solver, across, nf, ss, vr) in &grid {
+        let label = couette_label(solver, across, nf, ss, vr);
         let solver_code = if solver == "sph" { 0.0 } else { 1.0 };
         let mut gp = GridPoint {
             label,
-            group: solver.to_string(),
-            settings: vec![solver_code, across as f64, nf as f64, ss as f64],
+            group: if vr == "none" {
+                solver.to_string()
+            } else {
+                format!("{solver} + {vr} control")
+            },
+            settings: vec![
+                solver_code,
+                across as f64,
+                nf as f64,
+                ss as f64,
+                vr_code(vr),
+            ],
             error: f64::NAN,
             error_se: f64::NAN,
             noise: f64::NAN,
@@ -963,7 +1216,7 @@ fn couette_hookean(tier: Tier) -> CaseOutcome {
             runs: 0,
             note: String::new(),
         };
-        let text0 = couette_scene_text(solver, t_end, across, nf, ss, 1);
+        let text0 = couette_scene_text_vr(solver, t_end, across, nf, ss, 1, vr);
         let sc0 = match scene::parse_scene(&text0) {
             Ok(Scene::Channel(c)) => c,
             Ok(_) => {
@@ -998,9 +1251,23 @@ fn couette_hookean(tier: Tier) -> CaseOutcome {
         let mut noises = Vec::new();
         let mut walls = Vec::new();
         let mut failure = None;
-        for _ in 0..replicas {
-            seed += 1;
-            let text = couette_scene_text(solver, t_end, across, nf, ss, seed);
+        let partner_seeds = used
+            .iter()
+            .find(|(k, _)| *k == (solver, across, nf, ss))
+            .map(|x| x.1.clone());
+        let mut my_seeds = Vec::new();
+        for r in 0..replicas {
+            let seed = if vr == "none" {
+                seed += 1;
+                seed
+            } else if let Some(s) = partner_seeds.as_ref().and_then(|v| v.get(r)) {
+                *s
+            } else {
+                fresh += 1;
+                fresh
+            };
+            my_seeds.push(seed);
+            let text = couette_scene_text_vr(solver, t_end, across, nf, ss, seed, vr);
             let res = (|| -> Result<(f64, f64, f64, f64), String> {
                 let sc = match scene::parse_scene(&text).map_err(|e| e.to_string())? {
                     Scene::Channel(c) => c,
@@ -1031,6 +1298,9 @@ fn couette_hookean(tier: Tier) -> CaseOutcome {
                 }
             }
         }
+        if vr == "none" {
+            used.push(((solver, across, nf, ss), my_seeds));
+        }
         if let Some(e) = failure {
             gp.note = format!("failed: {e}");
             points.push(gp);
@@ -1050,16 +1320,17 @@ fn couette_hookean(tier: Tier) -> CaseOutcome {
         points.push(gp);
     }
     let front = pareto_front(&points);
+    // (without a control variate)
     let find = |solver: f64, across: usize, nf: usize, ss: usize| {
         points
             .iter()
-            .find(|p| p.settings == [solver, across as f64, nf as f64, ss as f64])
+            .find(|p| p.settings == [solver, across as f64, nf as f64, ss as f64, 0.0])
     };
 
     // (i) the a-priori best channel_1d setting that ran
     let best = points
         .iter()
-        .filter(|p| p.usable() && p.settings[0] == 1.0)
+        .filter(|p| p.usable() && p.settings[0] == 1.0 && p.settings[4] == 0.0)
         .max_by(|a, b| {
             (a.settings[1], a.settings[2], -a.settings[3])
                 .partial_cmp(&(b.settings[1], b.settings[2], -b.settings[3]))
@@ -1099,7 +1370,10 @@ fn couette_hookean(tier: Tier) -> CaseOutcome {
     };
     let (nf_min, nf_max) = (nf_levels[0], nf_levels[nf_levels.len() - 1]);
     let mut pairs = Vec::new();
-    for p in points.iter().filter(|p| p.settings[2] == nf_min as f64) {
+    for p in points
+        .iter()
+        .filter(|p| p.settings[2] == nf_min as f64 && p.settings[4] == 0.0)
+    {
         let (s, a, ss) = (
             p.settings[0],
             p.settings[1] as usize,
@@ -1130,6 +1404,7 @@ fn couette_hookean(tier: Tier) -> CaseOutcome {
             "particles_across [-]",
             "N_f [-]",
             "substeps [-]",
+            "variance_reduction [0=none 1=equilibrium 2=hookean]",
         ],
         &[
             "replicas [-]",
@@ -1150,7 +1425,7 @@ fn couette_hookean(tier: Tier) -> CaseOutcome {
     // error vs N_f per (solver, N) at the substeps that ran most often
     let mut s_nf = Vec::new();
     let mut keys: Vec<(f64, usize, usize)> = Vec::new();
-    for p in points.iter().filter(|p| p.usable()) {
+    for p in points.iter().filter(|p| p.usable() && p.settings[4] == 0.0) {
         let k = (
             p.settings[0],
             p.settings[1] as usize,
@@ -1190,7 +1465,19 @@ fn couette_hookean(tier: Tier) -> CaseOutcome {
         log_y: true,
         series: s_nf,
     });
-    out.headline = headline(&points, &front, 2);
+    let (vt, vh) = variance_reduction_pairs(&points, |p| {
+        if p.settings[4] == 0.0 {
+            return None;
+        }
+        find(
+            p.settings[0],
+            p.settings[1] as usize,
+            p.settings[2] as usize,
+            p.settings[3] as usize,
+        )
+    });
+    out.tables.push(vt);
+    out.headline = format!("{}; {vh}", headline(&points, &front, 2));
     out
 }
 

@@ -322,9 +322,8 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
         heads.push(format!("FENE M=5 with vs without: max |z| {max_z:.2}"));
     }
 
-    // (c) Variance-reduction factors at equal N_f (8 seeds each; CI = mean ± t₇ SE).
-    let reps = 8;
-    let t7 = t_quantile((reps - 1) as f64, 0.95);
+    // (c) Variance-reduction factors at equal N_f (8 seeds each, full tier 32 for the
+    // steady-state setting; CI = mean ± t SE).
     let mut frows: Vec<Vec<f64>> = vec![Vec::new(); 10];
     struct F {
         label: &'static str,
@@ -337,6 +336,11 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
         t_hi: f64,
         nf: usize,
         required: Option<f64>,
+        /// Full tier: seeds, and whether the lower 95 % CI bound must clear `required`
+        /// (measured 2026-12-15, 32 seeds 7101–7132 of this setting: 11.15, CI [10.73, 11.57];
+        /// 8 seeds: 10.5 [9.7, 11.3], so 8 cannot make the statement definite).
+        full_reps: usize,
+        ci_check: bool,
     }
     let settings = [
         F {
@@ -350,6 +354,8 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
             t_hi: 3.0,
             nf: 1000,
             required: Some(20.0),
+            full_reps: 8,
+            ci_check: false,
         },
         F {
             label: "FENE b=50 M=2 Wi=1, hookean, 10<=t<=12",
@@ -362,6 +368,8 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
             t_hi: 12.0,
             nf: 1000,
             required: Some(10.0),
+            full_reps: 32,
+            ci_check: true,
         },
         F {
             label: "Hookean M=2 Wi=0.1, equilibrium, 0.5<=t<=3",
@@ -374,6 +382,8 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
             t_hi: 3.0,
             nf: 1000,
             required: Some(10.0),
+            full_reps: 8,
+            ci_check: false,
         },
         F {
             label: "Hookean M=2 Wi=1, equilibrium, 0.5<=t<=3",
@@ -386,6 +396,8 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
             t_hi: 3.0,
             nf: 1000,
             required: None,
+            full_reps: 8,
+            ci_check: false,
         },
         F {
             label: "FENE b=50 M=2 Wi=10, hookean, 0.5<=t<=3",
@@ -398,6 +410,8 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
             t_hi: 3.0,
             nf: 1000,
             required: None,
+            full_reps: 8,
+            ci_check: false,
         },
         F {
             label: "FENE b=50 M=5 Wi=1, hookean, 0.5<=t<=3",
@@ -410,6 +424,8 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
             t_hi: 3.0,
             nf: 500,
             required: None,
+            full_reps: 8,
+            ci_check: false,
         },
         F {
             label: "FENE b=50 M=2 Wi=1, equilibrium, 0.5<=t<=3",
@@ -422,6 +438,8 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
             t_hi: 3.0,
             nf: 1000,
             required: None,
+            full_reps: 8,
+            ci_check: false,
         },
     ];
     for (i, s) in settings.iter().enumerate() {
@@ -429,6 +447,8 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
         spec.dt = s.dt;
         spec.t_end = s.t_hi;
         spec.output_interval = if s.dt < 0.005 { 0.1 } else { 0.5 };
+        let reps = if full { s.full_reps } else { 8 };
+        let t7 = t_quantile((reps - 1) as f64, 0.95);
         let (f1, fo) = factor(&spec, s.vr, s.t_lo, s.t_hi, reps, 7000 + 100 * i as u64);
         let cost = cost_factor(&spec, s.vr);
         if let Some(req) = s.required {
@@ -441,9 +461,20 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
                 req,
                 0.0,
             ));
+            if full && s.ci_check {
+                out.checks.push(Check::at_least(
+                    format!(
+                        "{}: lower 95 % CI bound of the factor (c = 1, N_f = {}, {reps} seeds)",
+                        s.label, s.nf
+                    ),
+                    f1.mean - t7 * f1.se,
+                    req,
+                    0.0,
+                ));
+            }
         }
         heads.push(format!(
-            "{}: {:.1} [{:.1}, {:.1}] (optimal c {:.1}), cost x{:.2}",
+            "{} ({reps} seeds): {:.1} [{:.1}, {:.1}] (optimal c {:.1}), cost x{:.2}",
             s.label,
             f1.mean,
             f1.mean - t7 * f1.se,
