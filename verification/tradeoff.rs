@@ -33,3 +33,16 @@ fn tradeoff_homogeneous_fene() {
 fn tradeoff_couette_hookean() {
     chainsph::verify::assert_case("tradeoff_couette_hookean");
 }
+
+/// Requirement: for start-up Couette of FENE dumbbells (b = 50) at (Re, Wi, β) = (0.1, 1, 0.1)
+/// to t = 1, the error against the converged reference and the wall time over a grid
+/// solver × resolution × N_f × substeps × variance reduction (none / Hookean control); the
+/// Hookean control must lower the error beyond 2 SE (pooled over the paired settings), the
+/// error must fall with N_f without it, and the best a-priori setting must be within its noise
+/// (plus a resolution allowance) of the reference. The headline reports the cheapest setting
+/// reaching 1 % (error + 2 SE) and its wall time.
+/// Reference: `reference_data/fene_couette_b50_re0.1_wi1_beta0.1.csv` (converged 1-D run).
+#[test]
+fn tradeoff_couette_fene() {
+    chainsph::verify::assert_case("tradeoff_couette_fene");
+}

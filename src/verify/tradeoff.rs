@@ -28,11 +28,20 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
+mod couette_fene;
+
 use super::{Case, CaseOutcome, Check, Figure, Series, Style, Table, Tier};
 use crate::analytic::oldroyd_couette::OldroydCouette;
 use crate::polymer::observables;
 use crate::run::Silent;
 use crate::scene::{self, ChannelSolver, Scene};
+
+/// A channel grid entry: (solver, particles_across, N_f, substeps, variance_reduction).
+pub type ChannelSetting = (&'static str, usize, usize, usize, &'static str);
+
+/// Seeds used per (solver, particles_across, N_f, substeps) without a control variate, reused
+/// by the same setting with one (paired runs).
+type SeedMap<'a> = Vec<((&'a str, usize, usize, usize), Vec<u64>)>;
 
 /// The trade-off cases.
 pub fn cases() -> Vec<Case> {
@@ -50,6 +59,13 @@ pub fn cases() -> Vec<Case> {
             reference: "Exact start-up Couette series of the Oldroyd-B fluid (the Hookean-dumbbell limit), analytic::oldroyd_couette::OldroydCouette::single_mode(0.1, 1, 0.1) with 600 Fourier terms (METHOD.md §7.4), itself checked against reference_data/oldroyd_couette_series_tables.md in verification/analytic_series.rs. Scales: U = 1 for u, eta0 U/L = 1 for tau_p (steady tau_p,xy = 1 - beta = 0.9).",
             tolerance: "Error and SE are the mean and standard error over independent replicas (different seeds; 4 quick, 3 full). (i) Best a-priori setting (channel_1d, finest resolution and most fields run, fewest substeps): error <= 3 x (its tau_p noise floor + the RMS tau_p SE of the replicas) + 4 x the resolution difference |E(N/2) - E(N)| (a Richardson-type allowance for the O(h^2) spatial error). (ii) Sum over (solver, resolution, substeps) of E(N_f min) - E(N_f max) >= 2 x its SE. Cheapest to reach a target = lowest measured wall time among the settings with error + 2 SE <= target.",
             run: couette_hookean,
+        },
+        Case {
+            name: "tradeoff_couette_fene",
+            requirement: "For start-up Couette flow of FENE dumbbells (b = 50) at (Re, Wi, beta) = (0.1, 1, 0.1) to t = 1, the report shall give the error (RMS of u at y = 0.25, 0.5, 0.75 plus RMS of tau_p,xy(0.5)) and the wall time for a grid solver x particles_across x N_f x substeps x variance_reduction (none / hookean) (full: {channel_1d, sph} x {10, 20, 40} x {250, 1000, 4000} x {10, 50} x 2, budget-skipped settings listed; quick: channel_1d at 10 across with N_f 250 and 1000 and at 20 across with N_f 250, substeps 10, both reductions), with its Pareto front, the cheapest setting reaching 1 % (error + 2 SE) and its wall time, and per pair the variance and cost factors; the Hookean control shall lower the error beyond 2 SE (pooled) and the error shall fall with N_f without it.",
+            reference: "reference_data/fene_couette_b50_re0.1_wi1_beta0.1.csv: a converged run of the project's 1-D solver (40 across, N_f = 10 000 with the Hookean control, substeps 50, mean of 4 seeds, SEs over the seeds; generation in reference_data/README.md). Not independent of the polymer core, which is verified against the Fokker-Planck solution in polymer_fene_startup and polymer_control_variates.",
+            tolerance: "Error and SE are the mean and standard error over 3 replicas (seeds, the same with and without the control). (i) Sum over pairs of E(none) - E(hookean) >= 2 x its SE (SE of independent runs: conservative for paired seeds). (ii) Sum over groups of E(N_f min) - E(N_f max) without control >= 2 SE. (iii) Best a-priori setting with the control: error <= 3 x (its tau_p noise floor + the reference's RMS SE of u and tau + SE) + 4 x the resolution difference. Timing enters only the report.",
+            run: couette_fene::run,
         },
     ]
 }
@@ -198,9 +214,10 @@ fn headline(points: &[GridPoint], front: &[bool], nf_col: usize) -> String {
         .count();
     let failed = points.len() - ran - skipped;
     // statistical floor: noise ∝ N_f^(-1/2), extrapolated from the largest-N_f setting run
+    // without a control variate (the last setting column is the variance-reduction code)
     if let Some(p) = points
         .iter()
-        .filter(|p| p.usable() && p.noise > 0.0)
+        .filter(|p| p.usable() && p.noise > 0.0 && p.settings.last() == Some(&0.0))
         .max_by(|a, b| {
             (a.settings[nf_col], -a.noise)
                 .partial_cmp(&(b.settings[nf_col], -b.noise))
@@ -210,7 +227,7 @@ fn headline(points: &[GridPoint], front: &[bool], nf_col: usize) -> String {
         let nf = p.settings[nf_col];
         let need = |target: f64| nf * (p.noise / target).powi(2);
         parts.push(format!(
-            "noise floor alone (∝ N_f^-1/2, {} at N_f = {nf}): 1 % needs N_f ≈ {:.2e}, 0.1 % needs N_f ≈ {:.2e}",
+            "noise floor alone without a control variate (∝ N_f^-1/2, {} at N_f = {nf}): 1 % needs N_f ≈ {:.2e}, 0.1 % needs N_f ≈ {:.2e}",
             pct(p.noise),
             need(0.01),
             need(0.001)
@@ -1099,7 +1116,7 @@ pub struct CouettePlan {
     /// Settings whose predicted time per run exceeds this [s] are skipped (listed as such).
     pub budget: f64,
     /// (solver, particles_across, N_f, substeps, variance_reduction).
-    pub grid: Vec<(&'static str, usize, usize, usize, &'static str)>,
+    pub grid: Vec<ChannelSetting>,
 }
 
 /// The Couette grid of a tier.
@@ -1188,7 +1205,7 @@ fn couette_hookean(tier: Tier) -> CaseOutcome {
     let mut seed = 9_000u64;
     // seeds of the runs without a control variate, so that the same setting with one reuses
     // them (paired: the same main fields)
-    let mut used: Vec<((&str, usize, usize, usize), Vec<u64>)> = Vec::new();
+    let mut used: SeedMap = Vec::new();
     let mut fresh = 9_500u64;
     for &(solver, across, nf, ss, vr) in &grid {
         let label = couette_label(solver, across, nf, ss, vr);
