@@ -606,6 +606,75 @@ mod tests {
         }
     }
 
+    /// FENE fields with the Hookean control after a few steps of shear.
+    fn sheared_fene(kind: VarianceReduction) -> (ConfigFields, ControlVariate, Spring) {
+        let sp = Spring::Fene { b: 50.0 };
+        let integ = ChainIntegrator::new(sp, 2, Scheme::SemiImplicit);
+        let chain = Chain::new(2);
+        let mut f = ConfigFields::equilibrium(1, 128, &chain, &sp, 5);
+        let mut cv = ControlVariate::new(kind, &integ, &f).unwrap();
+        let mut noise = NoiseTable::new(128, &chain);
+        let (k, dt) = (shear(1.0), 0.02);
+        for step in 0..20 {
+            noise.fill(5, step, dt, &chain);
+            let ctx = integ.context(&k, &k, dt, step, 0).unwrap();
+            integ.advance(&mut f, &[ctx], &noise, step).unwrap();
+            cv.advance(&[k], &[k], dt, &noise, step).unwrap();
+        }
+        (f, cv, sp)
+    }
+
+    /// The per-field corrected samples average to the corrected estimate (c = 1, τ_xy), and
+    /// their SD/√N_f is its SE.
+    #[test]
+    fn field_samples_average_to_the_corrected_estimate() {
+        let (f, cv, sp) = sheared_fene(VarianceReduction::Hookean);
+        let x = cv.corrected_field_samples(&sp, &f, 0, 3, 1.0);
+        let e = cv.corrected_stress(&sp, &f, 0);
+        let n = x.len() as f64;
+        let m = x.iter().sum::<f64>() / n;
+        let se = (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+        assert!((m - e.tau[3]).abs() < 1e-13, "{m} vs {}", e.tau[3]);
+        assert!(
+            (se - e.tau_se[3]).abs() < 1e-13 * (1.0 + se),
+            "{se} vs {}",
+            e.tau_se[3]
+        );
+    }
+
+    /// Checkpoint round trip restores the control exactly; a control of another kind with
+    /// arrays of the same length refuses the block.
+    #[test]
+    fn checkpoint_round_trip_and_kind_tag() {
+        use crate::output::checkpoint::{Reader, Writer};
+        let (f, cv, sp) = sheared_fene(VarianceReduction::Hookean);
+        let dir = std::env::temp_dir().join(format!("chainsph_cv_ckpt_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("cv.bin");
+        let mut w = Writer::new(99);
+        cv.save(&mut w);
+        w.save(&path).unwrap();
+        let mut fresh = {
+            let integ = ChainIntegrator::new(sp, 2, Scheme::SemiImplicit);
+            let g = ConfigFields::equilibrium(1, 128, &Chain::new(2), &sp, 5);
+            ControlVariate::new(VarianceReduction::Hookean, &integ, &g).unwrap()
+        };
+        let mut r = Reader::open(&path, 99).unwrap();
+        fresh.load(&mut r).unwrap();
+        assert_eq!(fresh.fields.qx, cv.fields.qx);
+        assert_eq!(fresh.moments, cv.moments);
+        assert_eq!(
+            fresh.corrected_stress(&sp, &f, 0).tau,
+            cv.corrected_stress(&sp, &f, 0).tau
+        );
+        // an equilibrium control of the FENE fields (one point, same array lengths)
+        let (_, mut other, _) = sheared_fene(VarianceReduction::Equilibrium);
+        let mut r = Reader::open(&path, 99).unwrap();
+        let e = other.load(&mut r).unwrap_err().to_string();
+        assert!(e.contains("variance_reduction"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     /// The Rouse moments at κ = 0 with the trapezoidal scheme stay at I (it preserves N(0, I)).
     #[test]
     fn trapezoidal_equilibrium_is_stationary() {
