@@ -63,8 +63,8 @@ fn couette_fene(across: usize, nf: usize, t_end: f64) -> String {
 
 /// Lower bound on the mean velocity-variance ratio of the FENE Couette setting with the
 /// Hookean control. Measured 2026-12-15 (2 threads, seeds 1–8, mean over t ≥ 0.5): SPH 12
-/// across N_f = 500 to t = 2: 15.2 (per-time range 4.7–34); SPH 10 across N_f = 100 to t = 1
-/// (quick): 24.2 (12–45); 1-D solver 20 across N_f = 1000: 20–28 for t ≤ 1.5 and 6 at t = 2.
+/// across N_f = 500 to t = 2: 15.2 (per-time range 4.7–34); SPH 10 across N_f = 100 to t = 0.8
+/// (quick): 24.6 (12–45); 1-D solver 20 across N_f = 1000: 20–28 for t ≤ 1.5 and 6 at t = 2.
 /// The 95 % range of one (7, 7)-dof variance ratio is a factor ~5 either way, so 3 is a
 /// threshold a working control clears with room and a control that does nothing (ratio 1)
 /// fails.
@@ -73,8 +73,8 @@ const COUETTE_MIN_RATIO: f64 = 3.0;
 /// Allowed |mean ratio − 1| for the Poiseuille setting with the equilibrium control: the
 /// uniform correction has zero continuum divergence, and the SPH discrete divergence of a
 /// uniform stress is tiny on the near-regular lattice of a channel flow. Measured 2026-12-15:
-/// |ratio − 1| = 2.5e-5 (12 across, N_f = 500, t ≤ 3) and 1.5e-5 (quick: 10 across, N_f = 50
-/// to 100, t ≤ 0.6–1); 1e-3 leaves a factor 40 and still fails any real variance change.
+/// |ratio − 1| = 2.5e-5 (12 across, N_f = 500, t ≤ 3) and 7e-6 (quick: 10 across, N_f = 50,
+/// t ≤ 0.6); 1e-3 leaves a factor 40 and still fails any real variance change.
 const POISEUILLE_RATIO_TOL: f64 = 1e-3;
 
 /// The case `polymer_control_variates_sph`.
