@@ -315,6 +315,56 @@ impl ControlVariate {
         self.integ.advance(&mut self.fields, &ctx, noise, step)
     }
 
+    /// Checkpoint tag of this control: kind (1 equilibrium, 2 hookean) + 16 × whether Rouse
+    /// moments are carried, so that a checkpoint written with one control variate is refused
+    /// by a scene with another (the field arrays alone can have the same length).
+    fn checkpoint_tag(&self) -> u64 {
+        let kind = match self.kind {
+            VarianceReduction::None => 0,
+            VarianceReduction::Equilibrium => 1,
+            VarianceReduction::Hookean => 2,
+        };
+        kind + 16 * u64::from(self.moments.is_some())
+    }
+
+    /// Append the control state (tag, control fields, Rouse moments) to a checkpoint.
+    pub fn save(&self, w: &mut crate::output::checkpoint::Writer) {
+        w.u64(self.checkpoint_tag());
+        w.f64s(&self.fields.qx);
+        w.f64s(&self.fields.qy);
+        w.f64s(&self.fields.qz);
+        if let Some(m) = &self.moments {
+            w.f64s(&m.to_flat());
+        }
+    }
+
+    /// Restore the state written by [`ControlVariate::save`]; a checkpoint of another
+    /// control variate (or of the same one with other dimensions) is refused.
+    pub fn load(
+        &mut self,
+        r: &mut crate::output::checkpoint::Reader,
+    ) -> Result<(), crate::output::checkpoint::CheckpointError> {
+        let tag = r.u64()?;
+        if tag != self.checkpoint_tag() {
+            return Err(r.mismatch(&format!(
+                "polymer.variance_reduction (checkpoint tag {tag}, scene \"{}\" needs {})",
+                self.kind.key(),
+                self.checkpoint_tag()
+            )));
+        }
+        let nc = self.fields.qx.len();
+        self.fields.qx = r.f64s(Some(nc), "control x components")?;
+        self.fields.qy = r.f64s(Some(nc), "control y components")?;
+        self.fields.qz = r.f64s(Some(nc), "control z components")?;
+        if let Some(m) = self.moments.as_mut() {
+            let v = r.f64s(Some(m.to_flat().len()), "control Rouse moments")?;
+            if !m.set_flat(&v) {
+                return Err(r.mismatch("control Rouse moments"));
+            }
+        }
+        Ok(())
+    }
+
     /// Exact mean of the control's per-field samples at point `p`: Σ f**QQ** (6), N1, N2 and
     /// Σ Q²/(M−1).
     pub fn exact_mean(&self, p: usize) -> [f64; NQ] {
@@ -385,6 +435,51 @@ impl ControlVariate {
         }
         let mean_c = self.exact_mean(p);
         corrected_estimate(&sm, &sc, &mean_c, ns, coef)
+    }
+}
+
+impl ControlVariate {
+    /// Per-field corrected samples xₖ − c (yₖ − μ) of sample quantity `q` at point `p` with a
+    /// fixed coefficient `c`, for batch (jackknife) statistics. Layout of `q`: 0–5 Σ f**QQ**
+    /// (xx, yy, zz, xy, xz, yz; τ = mean − (M − 1) on the diagonal), 6 N1, 7 N2,
+    /// 8 Σ Q²/(M − 1). Their mean is [`ControlVariate::corrected_stress_with`] with
+    /// [`Coefficient::Fixed`]`(c)`.
+    pub fn corrected_field_samples(
+        &self,
+        spring: &Spring,
+        main: &ConfigFields,
+        p: usize,
+        q: usize,
+        c: f64,
+    ) -> Vec<f64> {
+        assert!(q < NQ, "sample quantity {q} out of range 0..{NQ}");
+        let ns = main.springs;
+        let (mx, my, mz) = main.point(p);
+        let (cx, cy, cz) = self
+            .fields
+            .point(if self.fields.points == 1 { 0 } else { p });
+        let mu = self.exact_mean(p)[q];
+        let (mut a, mut b) = ([0.0; NQ], [0.0; NQ]);
+        (0..main.fields)
+            .map(|k| {
+                let r = k * ns..(k + 1) * ns;
+                field_samples(
+                    spring,
+                    &mx[r.clone()],
+                    &my[r.clone()],
+                    &mz[r.clone()],
+                    &mut a,
+                );
+                field_samples(
+                    &self.integ.spring,
+                    &cx[r.clone()],
+                    &cy[r.clone()],
+                    &cz[r],
+                    &mut b,
+                );
+                a[q] - c * (b[q] - mu)
+            })
+            .collect()
     }
 }
 
@@ -509,6 +604,75 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// FENE fields with the Hookean control after a few steps of shear.
+    fn sheared_fene(kind: VarianceReduction) -> (ConfigFields, ControlVariate, Spring) {
+        let sp = Spring::Fene { b: 50.0 };
+        let integ = ChainIntegrator::new(sp, 2, Scheme::SemiImplicit);
+        let chain = Chain::new(2);
+        let mut f = ConfigFields::equilibrium(1, 128, &chain, &sp, 5);
+        let mut cv = ControlVariate::new(kind, &integ, &f).unwrap();
+        let mut noise = NoiseTable::new(128, &chain);
+        let (k, dt) = (shear(1.0), 0.02);
+        for step in 0..20 {
+            noise.fill(5, step, dt, &chain);
+            let ctx = integ.context(&k, &k, dt, step, 0).unwrap();
+            integ.advance(&mut f, &[ctx], &noise, step).unwrap();
+            cv.advance(&[k], &[k], dt, &noise, step).unwrap();
+        }
+        (f, cv, sp)
+    }
+
+    /// The per-field corrected samples average to the corrected estimate (c = 1, τ_xy), and
+    /// their SD/√N_f is its SE.
+    #[test]
+    fn field_samples_average_to_the_corrected_estimate() {
+        let (f, cv, sp) = sheared_fene(VarianceReduction::Hookean);
+        let x = cv.corrected_field_samples(&sp, &f, 0, 3, 1.0);
+        let e = cv.corrected_stress(&sp, &f, 0);
+        let n = x.len() as f64;
+        let m = x.iter().sum::<f64>() / n;
+        let se = (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt();
+        assert!((m - e.tau[3]).abs() < 1e-13, "{m} vs {}", e.tau[3]);
+        assert!(
+            (se - e.tau_se[3]).abs() < 1e-13 * (1.0 + se),
+            "{se} vs {}",
+            e.tau_se[3]
+        );
+    }
+
+    /// Checkpoint round trip restores the control exactly; a control of another kind with
+    /// arrays of the same length refuses the block.
+    #[test]
+    fn checkpoint_round_trip_and_kind_tag() {
+        use crate::output::checkpoint::{Reader, Writer};
+        let (f, cv, sp) = sheared_fene(VarianceReduction::Hookean);
+        let dir = std::env::temp_dir().join(format!("chainsph_cv_ckpt_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("cv.bin");
+        let mut w = Writer::new(99);
+        cv.save(&mut w);
+        w.save(&path).unwrap();
+        let mut fresh = {
+            let integ = ChainIntegrator::new(sp, 2, Scheme::SemiImplicit);
+            let g = ConfigFields::equilibrium(1, 128, &Chain::new(2), &sp, 5);
+            ControlVariate::new(VarianceReduction::Hookean, &integ, &g).unwrap()
+        };
+        let mut r = Reader::open(&path, 99).unwrap();
+        fresh.load(&mut r).unwrap();
+        assert_eq!(fresh.fields.qx, cv.fields.qx);
+        assert_eq!(fresh.moments, cv.moments);
+        assert_eq!(
+            fresh.corrected_stress(&sp, &f, 0).tau,
+            cv.corrected_stress(&sp, &f, 0).tau
+        );
+        // an equilibrium control of the FENE fields (one point, same array lengths)
+        let (_, mut other, _) = sheared_fene(VarianceReduction::Equilibrium);
+        let mut r = Reader::open(&path, 99).unwrap();
+        let e = other.load(&mut r).unwrap_err().to_string();
+        assert!(e.contains("variance_reduction"), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     /// The Rouse moments at κ = 0 with the trapezoidal scheme stay at I (it preserves N(0, I)).
