@@ -177,12 +177,20 @@ impl PolymerCoupling {
         (0..self.points())
             .into_par_iter()
             .map(|p| {
-                let e = self.estimate(p);
-                [
-                    self.g_p * e.tau[0],
-                    self.g_p * e.tau[1],
-                    self.g_p * e.tau[3],
-                ]
+                let t = if self.control.is_some() {
+                    let e = self.estimate(p);
+                    [e.tau[0], e.tau[1], e.tau[3]]
+                } else {
+                    let (qx, qy, qz) = self.fields.point(p);
+                    observables::stress_means_xx_yy_xy(
+                        &self.params.spring,
+                        self.fields.springs,
+                        qx,
+                        qy,
+                        qz,
+                    )
+                };
+                [self.g_p * t[0], self.g_p * t[1], self.g_p * t[2]]
             })
             .collect()
     }

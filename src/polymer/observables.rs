@@ -126,6 +126,37 @@ pub fn stress(
     out
 }
 
+/// The mean Kramers stress components the flow needs, (τ_xx, τ_yy, τ_xy) in n k T, of the
+/// chains in `qx, qy, qz`: [`stress`]'s means with the same arithmetic in the same order (so
+/// bitwise equal to them), without the SEs, normal-stress differences and other components
+/// that only the outputs need. The coupled step calls it after every polymer step.
+pub fn stress_means_xx_yy_xy(
+    spring: &Spring,
+    springs: usize,
+    qx: &[f64],
+    qy: &[f64],
+    qz: &[f64],
+) -> [f64; 3] {
+    let nf = qx.len() / springs;
+    let mut acc = [0.0f64; 3];
+    for k in 0..nf {
+        let mut t = [0.0f64; 3];
+        for i in k * springs..(k + 1) * springs {
+            let (x, y, z) = (qx[i], qy[i], qz[i]);
+            let f = spring.factor(x * x + y * y + z * z);
+            t[0] += f * x * x;
+            t[1] += f * y * y;
+            t[2] += f * x * y;
+        }
+        for c in 0..3 {
+            acc[c] += t[c];
+        }
+    }
+    let n = nf as f64;
+    let m = springs as f64;
+    [acc[0] / n - m, acc[1] / n - m, acc[2] / n]
+}
+
 /// Molecular stretch, orientation angle and thickness of the chains in `qx, qy, qz`.
 pub fn molecular(
     spring: &Spring,
@@ -227,5 +258,35 @@ pub fn molecular(
             0.0
         },
         gyration: gm,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The flow's reduced stress is bitwise the full estimate's means (so using it in the
+    /// coupled step changes no result), for both spring laws, dumbbells and chains.
+    #[test]
+    fn reduced_stress_means_are_bitwise_the_full_ones() {
+        for (spring, springs) in [
+            (Spring::Hookean, 1usize),
+            (Spring::Hookean, 4),
+            (Spring::Fene { b: 50.0 }, 1),
+            (Spring::Fene { b: 10.0 }, 3),
+        ] {
+            let n = 37 * springs;
+            let v = |k: usize, s: f64| -> Vec<f64> {
+                (0..n).map(|i| ((i * k) as f64 * s).sin() * 1.3).collect()
+            };
+            let (qx, qy, qz) = (v(7, 0.37), v(11, 0.21), v(5, 0.53));
+            let full = stress(&spring, springs, &qx, &qy, &qz);
+            let red = stress_means_xx_yy_xy(&spring, springs, &qx, &qy, &qz);
+            assert_eq!(
+                red,
+                [full.tau[0], full.tau[1], full.tau[3]],
+                "{spring:?} {springs}"
+            );
+        }
     }
 }
