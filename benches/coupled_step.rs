@@ -4,7 +4,7 @@
 //! per-particle velocity gradients. The coupling overhead is coupled / (SPH + fields).
 
 use chainsph::coupling::PolymerCoupling;
-use chainsph::scene::channel::ChannelRun;
+use chainsph::run::channel::ChannelRun;
 use chainsph::scene::{parse_scene, Scene};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 

@@ -13,9 +13,27 @@
 //! 0.5 Δy/√(G_p/Re) (elastic shear wave). Couette: u_0 = 0, u_N = 1 from t = 0⁺ (the same
 //! impulsive start as SPH); Poiseuille: u_0 = u_N = 0, f = 8.
 
-use crate::coupling::{kappa2, PolymerCoupling};
-use crate::polymer::{Mat3, PolymerError};
-use crate::scene::{ChannelKind, ChannelScene};
+use crate::coupling::{kappa2, CouplingState, PolymerCoupling};
+use crate::polymer::snapshot::ShapeMismatch;
+use crate::polymer::{Mat3, PolymerError, PolymerParams};
+use crate::sph::channel::ChannelKind;
+
+/// What a 1-D channel run is built from (the scene layer fills it from a validated channel
+/// scene).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Channel1dConfig {
+    pub kind: ChannelKind,
+    /// Number of cells N (Δy = 1/N).
+    pub cells: usize,
+    /// Re = ρUL/η₀.
+    pub re: f64,
+    /// β = η_s/η₀ (1 for Newtonian).
+    pub beta: f64,
+    /// Polymer parameters and Wi = λ_H U/L (None: Newtonian).
+    pub polymer: Option<(PolymerParams, f64)>,
+    /// Upper bound on the time step (L/U), if any.
+    pub dt: Option<f64>,
+}
 
 /// A running 1-D channel simulation.
 pub struct Channel1d {
@@ -36,9 +54,9 @@ pub struct Channel1d {
 }
 
 impl Channel1d {
-    /// Build from a validated channel scene (N = `particles_across` cells).
-    pub fn new(scene: &ChannelScene) -> Self {
-        let n = scene.particles_across;
+    /// Build at rest (Couette: the lid moving from t = 0⁺), polymer fields at equilibrium.
+    pub fn new(scene: &Channel1dConfig) -> Self {
+        let n = scene.cells;
         let dy = 1.0 / n as f64;
         let mut u = vec![0.0; n + 1];
         if scene.kind == ChannelKind::Couette {
@@ -63,9 +81,9 @@ impl Channel1d {
             steps: 0,
             dt: 0.0,
         };
-        if let (Some(p), Some(wi)) = (&scene.polymer, scene.wi) {
+        if let Some((p, wi)) = &scene.polymer {
             let k0 = me.kappa();
-            let pc = PolymerCoupling::new(p, n, wi, scene.beta, &k0);
+            let pc = PolymerCoupling::new(p, n, *wi, scene.beta, &k0);
             let c_el = (pc.g_p / scene.re).sqrt();
             dt = dt.min(0.5 * dy / c_el.max(1e-300));
             me.polymer = Some(pc);
@@ -136,5 +154,60 @@ impl Channel1d {
         let t0 = 1.5 * self.tau[0][2] - 0.5 * self.tau[1][2];
         let t1 = 1.5 * self.tau[n - 1][2] - 0.5 * self.tau[n - 2][2];
         (self.beta * uy0 + t0, self.beta * uy1 + t1)
+    }
+}
+
+/// The evolving state of a [`Channel1d`] (serialisable: checkpoints).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Channel1dState {
+    pub u: Vec<f64>,
+    pub tau: Vec<[f64; 3]>,
+    pub t: f64,
+    pub steps: u64,
+    pub polymer: Option<CouplingState>,
+}
+
+impl Channel1d {
+    /// A copy of the evolving state.
+    pub fn state(&self) -> Channel1dState {
+        Channel1dState {
+            u: self.u.clone(),
+            tau: self.tau.clone(),
+            t: self.t,
+            steps: self.steps,
+            polymer: self.polymer.as_ref().map(PolymerCoupling::state),
+        }
+    }
+
+    /// Continue from a state taken by [`Channel1d::state`] for the same configuration.
+    pub fn restore(&mut self, s: Channel1dState) -> Result<(), ShapeMismatch> {
+        let cells = |what, found: usize, expected: usize| ShapeMismatch {
+            what,
+            found: format!("{found} values"),
+            expected: format!("{expected} values"),
+        };
+        if s.u.len() != self.u.len() {
+            return Err(cells("velocity", s.u.len(), self.u.len()));
+        }
+        if s.tau.len() != self.tau.len() {
+            return Err(cells("stress", s.tau.len(), self.tau.len()));
+        }
+        match (self.polymer.as_mut(), s.polymer) {
+            (Some(pc), Some(ps)) => pc.restore(ps)?,
+            (None, None) => {}
+            (pc, ps) => {
+                let has = |b: bool| if b { "polymer fields" } else { "none" }.to_string();
+                return Err(ShapeMismatch {
+                    what: "polymer",
+                    found: has(ps.is_some()),
+                    expected: has(pc.is_some()),
+                });
+            }
+        }
+        self.u = s.u;
+        self.tau = s.tau;
+        self.t = s.t;
+        self.steps = s.steps;
+        Ok(())
     }
 }

@@ -17,11 +17,11 @@
 //! coupling error, measured in the verification suite).
 
 use crate::polymer::observables::{self, MolecularEstimate, StressEstimate};
+use crate::polymer::snapshot::{restore_control, restore_fields, ControlSnapshot, ShapeMismatch};
 use crate::polymer::{
-    ChainIntegrator, ConfigFields, ControlVariate, Mat3, NoiseTable, PolymerError, SweepStats,
-    ZERO3,
+    ChainIntegrator, ConfigFields, ControlVariate, Mat3, NoiseTable, PolymerError, PolymerParams,
+    StressScale, SweepStats, ZERO3,
 };
-use crate::scene::{PolymerParams, StressScale};
 
 /// Configuration fields of every point of a coupled flow.
 pub struct PolymerCoupling {
@@ -204,80 +204,63 @@ impl PolymerCoupling {
     }
 }
 
-fn flat(v: &[Mat3]) -> Vec<f64> {
-    v.iter()
-        .flat_map(|m| m.iter().flat_map(|r| r.iter().copied()))
-        .collect()
-}
-
-fn unflat(v: &[f64]) -> Vec<Mat3> {
-    v.chunks_exact(9)
-        .map(|c| {
-            let mut m = ZERO3;
-            for a in 0..3 {
-                for b in 0..3 {
-                    m[a][b] = c[3 * a + b];
-                }
-            }
-            m
-        })
-        .collect()
+/// The evolving state of a [`PolymerCoupling`] (serialisable: checkpoints): the fields, the
+/// κ bookkeeping of the current polymer interval, the step and sweep counters and the control
+/// variate. Everything else is rebuilt from the scene.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct CouplingState {
+    pub fields: ConfigFields,
+    pub kappa_begin: Vec<Mat3>,
+    pub kappa_last: Vec<Mat3>,
+    pub kappa_sum: Vec<Mat3>,
+    pub pending: usize,
+    pub dt_acc: f64,
+    pub poly_steps: u64,
+    pub sweeps: SweepStats,
+    pub control: Option<ControlSnapshot>,
 }
 
 impl PolymerCoupling {
-    /// Append the full state to a checkpoint.
-    pub fn save(&self, w: &mut crate::output::checkpoint::Writer) {
-        w.f64s(&self.fields.qx);
-        w.f64s(&self.fields.qy);
-        w.f64s(&self.fields.qz);
-        w.f64s(&flat(&self.kappa_begin));
-        w.f64s(&flat(&self.kappa_last));
-        w.f64s(&flat(&self.kappa_sum));
-        w.u64(self.pending as u64);
-        w.f64(self.dt_acc);
-        w.u64(self.poly_steps);
-        w.u64(self.sweeps.chains);
-        w.u64(self.sweeps.sweeps);
-        w.u64(self.sweeps.max_sweeps as u64);
-        if let Some(cv) = &self.control {
-            w.f64s(&cv.fields.qx);
-            w.f64s(&cv.fields.qy);
-            w.f64s(&cv.fields.qz);
-            if let Some(m) = &cv.moments {
-                w.f64s(&m.to_flat());
-            }
+    /// A copy of the evolving state.
+    pub fn state(&self) -> CouplingState {
+        CouplingState {
+            fields: self.fields.clone(),
+            kappa_begin: self.kappa_begin.clone(),
+            kappa_last: self.kappa_last.clone(),
+            kappa_sum: self.kappa_sum.clone(),
+            pending: self.pending,
+            dt_acc: self.dt_acc,
+            poly_steps: self.poly_steps,
+            sweeps: self.sweeps,
+            control: self.control.as_ref().map(ControlSnapshot::of),
         }
     }
 
-    /// Restore the state written by [`PolymerCoupling::save`] for the same scene.
-    pub fn load(
-        &mut self,
-        r: &mut crate::output::checkpoint::Reader,
-    ) -> Result<(), crate::output::checkpoint::CheckpointError> {
-        let n = self.fields.qx.len();
-        self.fields.qx = r.f64s(Some(n), "connector x components")?;
-        self.fields.qy = r.f64s(Some(n), "connector y components")?;
-        self.fields.qz = r.f64s(Some(n), "connector z components")?;
-        let np = self.points() * 9;
-        self.kappa_begin = unflat(&r.f64s(Some(np), "kappa_begin")?);
-        self.kappa_last = unflat(&r.f64s(Some(np), "kappa_last")?);
-        self.kappa_sum = unflat(&r.f64s(Some(np), "kappa_sum")?);
-        self.pending = r.u64()? as usize;
-        self.dt_acc = r.f64()?;
-        self.poly_steps = r.u64()?;
-        self.sweeps.chains = r.u64()?;
-        self.sweeps.sweeps = r.u64()?;
-        self.sweeps.max_sweeps = r.u64()? as u32;
-        if let Some(cv) = self.control.as_mut() {
-            let nc = cv.fields.qx.len();
-            cv.fields.qx = r.f64s(Some(nc), "control x components")?;
-            cv.fields.qy = r.f64s(Some(nc), "control y components")?;
-            cv.fields.qz = r.f64s(Some(nc), "control z components")?;
-            if let Some(m) = cv.moments.as_mut() {
-                let v = r.f64s(Some(m.to_flat().len()), "control Rouse moments")?;
-                m.set_flat(&v);
+    /// Continue from a state taken by [`PolymerCoupling::state`] for the same scene.
+    pub fn restore(&mut self, s: CouplingState) -> Result<(), ShapeMismatch> {
+        let np = self.points();
+        for (what, k) in [
+            ("kappa_begin", &s.kappa_begin),
+            ("kappa_last", &s.kappa_last),
+            ("kappa_sum", &s.kappa_sum),
+        ] {
+            if k.len() != np {
+                return Err(ShapeMismatch {
+                    what,
+                    found: format!("{} points", k.len()),
+                    expected: format!("{np} points"),
+                });
             }
         }
+        restore_fields(&mut self.fields, s.fields, "connector fields")?;
+        restore_control(self.control.as_mut(), s.control)?;
+        self.kappa_begin = s.kappa_begin;
+        self.kappa_last = s.kappa_last;
+        self.kappa_sum = s.kappa_sum;
+        self.pending = s.pending;
+        self.dt_acc = s.dt_acc;
+        self.poly_steps = s.poly_steps;
+        self.sweeps = s.sweeps;
         Ok(())
     }
 }

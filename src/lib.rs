@@ -11,11 +11,28 @@
 //! * Channel scenes: length in the channel height L, velocity in U, time in L/U, stress in
 //!   η₀U/L; Re = ρUL/η₀, Wi = λ_H U/L, β = η_s/η₀.
 //!
-//! ## Modules
-//! * [`polymer`]: springs, Rouse chains, integrators, configuration fields, observables.
-//! * [`scene`]: scene files (TOML): validation and the drivers.
-//! * [`run`]: stop requests, progress, summaries, run errors.
-//! * [`output`]: CSV at fixed significant figures.
+//! ## Modules and layers
+//!
+//! Data flows one way: scene file → validated parameters → a solver → output files. Each
+//! layer imports only the layers below it (checked by `grep -rn "use crate::\(scene\|run\|
+//! output\|verify\|report\)"` over the physics modules, which must find nothing).
+//!
+//! | layer | module | what lives there |
+//! | --- | --- | --- |
+//! | 1 ground | [`analytic`] | closed-form and series references (Rouse spectrum λ_k, C, Oldroyd-B Couette, Waters–King, FENE equilibrium) |
+//! | 1 ground | [`stats`] | means, standard errors, fits, Student-t factors |
+//! | 2 physics | [`polymer`] | springs, Rouse chains, chain integrators, configuration fields, noise, observables, control variates, [`polymer::PolymerParams`] |
+//! | 2 physics | [`sph`] | kernels, neighbour lists, WCSPH equations, walls, the channel set-up ([`sph::ChannelKind`]) |
+//! | 3 coupling | [`coupling`] | polymer fields at every material point, advanced with the local κ, giving τ_p in flow units |
+//! | 3 coupling | [`channel1d`] | the 1-D finite-difference channel reference solver |
+//! | 4 parameters | [`scene`] | TOML scene files: parse, validate (every message names key, value, range), the physics fingerprint |
+//! | 5 output | [`output`] | CSV at fixed significant figures, VTU, the checkpoint envelope, figure/table specifications and PNG rendering |
+//! | 6 drivers | [`run`] | the homogeneous and channel drivers, `--check`, checkpoint/resume, stop requests, progress, run errors |
+//! | 7 verification | [`verify`], [`report`] | the verification cases and the report that renders them |
+//! | 8 CLI | `main.rs` | the `chainsph` command line (anyhow only here) |
+//!
+//! Within a layer modules may use each other (`channel1d` uses `coupling`); no module uses
+//! one of a higher layer.
 
 // Index loops over vector components and springs mirror the formulas they implement
 // (Γᵢ, (A F)ᵢ, tensor components); iterator rewrites would obscure them.

@@ -260,15 +260,15 @@ fn real_main() -> Result<()> {
             }
             if let Scene::Channel(c) = &sc {
                 // checks that need the SPH set-up (stability limit of sph.dt), before anything is written
-                chainsph::scene::channel::preflight(c)
+                chainsph::run::channel::preflight(c)
                     .with_context(|| format!("scene {}", path.display()))?;
             }
             if check {
                 // a short calibration of the real set-up; nothing is written
                 let budget = std::time::Duration::from_millis(1500);
                 let plan = match &sc {
-                    Scene::Homogeneous(h) => chainsph::scene::check::check_homogeneous(h, budget),
-                    Scene::Channel(c) => chainsph::scene::check::check_channel(c, budget),
+                    Scene::Homogeneous(h) => chainsph::run::check::check_homogeneous(h, budget),
+                    Scene::Channel(c) => chainsph::run::check::check_channel(c, budget),
                 }
                 .with_context(|| format!("calibrating scene {}", path.display()))?;
                 println!(
@@ -305,9 +305,9 @@ fn real_main() -> Result<()> {
             let mut bar = Bar(pb);
             let summary = match &sc {
                 Scene::Homogeneous(h) => {
-                    chainsph::scene::homogeneous::run_with(h, &out, &mut bar, &opts)
+                    chainsph::run::homogeneous::run_with(h, &out, &mut bar, &opts)
                 }
-                Scene::Channel(c) => chainsph::scene::channel::run_with(c, &out, &mut bar, &opts),
+                Scene::Channel(c) => chainsph::run::channel::run_with(c, &out, &mut bar, &opts),
             };
             bar.0.finish_and_clear();
             // figures from whatever the run wrote: also after an instability or a signal

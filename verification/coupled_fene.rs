@@ -13,7 +13,7 @@ fn coupled_fene_sph_vs_1d() {
 
 /// Requirement: the 1-D solver's steady Couette core stress equals the homogeneous-shear
 /// driver's at the local rate Wi (τ_p,xy/G_p and N1/G_p vs n k T). Reference:
-/// `scene::homogeneous`. Tolerance: 4 SE of the per-field paired difference + a derived bound
+/// `run::homogeneous`. Tolerance: 4 SE of the per-field paired difference + a derived bound
 /// on the decaying start-up memory.
 #[test]
 fn coupled_fene_core_vs_homogeneous() {

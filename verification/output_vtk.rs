@@ -211,7 +211,7 @@ figures = false
         panic!("not a channel scene")
     };
     let d = tmp("pvd");
-    chainsph::scene::channel::run(&c, &d, &mut chainsph::run::Silent).expect("run");
+    chainsph::run::channel::run(&c, &d, &mut chainsph::run::Silent).expect("run");
     let pvd = std::fs::read_to_string(d.join(vtk::COLLECTION_FILE)).expect("particles.pvd");
     let doc = roxmltree::Document::parse(&pvd).expect("the .pvd is well-formed XML");
     assert_eq!(doc.root_element().attribute("type"), Some("Collection"));

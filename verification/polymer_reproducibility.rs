@@ -46,7 +46,7 @@ significant_figures = 6
     };
     let dir = std::env::temp_dir().join(format!("chainsph_snapshot_{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    chainsph::scene::homogeneous::run(&scene, &dir, &mut chainsph::run::Silent).expect("run");
+    chainsph::run::homogeneous::run(&scene, &dir, &mut chainsph::run::Silent).expect("run");
     let history = std::fs::read_to_string(dir.join("history.csv")).expect("history.csv");
     let _ = std::fs::remove_dir_all(&dir);
     insta::assert_snapshot!("polymer_small_fene_chain_history", history);

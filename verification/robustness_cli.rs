@@ -755,22 +755,28 @@ fn signals_stop_cleanly() {
 struct Seen {
     ino: u64,
     len: u64,
-    magic_ok: bool,
+    /// Magic header present and the trailing checksum matches the rest: a whole file.
+    complete: bool,
 }
 
 fn look(path: &Path) -> Option<Seen> {
-    use std::os::unix::fs::MetadataExt;
-    let f = std::fs::File::open(path).ok()?;
-    let m = f.metadata().ok()?;
-    let mut head = [0u8; 8];
     use std::io::Read;
-    let magic_ok =
-        (&f).read_exact(&mut head).is_ok() && &head == chainsph::output::checkpoint::MAGIC;
-    // `m` is the metadata of the file we opened, not of a later replacement
+    use std::os::unix::fs::MetadataExt;
+    let mut f = std::fs::File::open(path).ok()?;
+    let m = f.metadata().ok()?;
+    let mut data = Vec::new();
+    // read through the handle we opened: the file as it was, not a later replacement
+    let complete = f.read_to_end(&mut data).is_ok()
+        && data.len() >= 16
+        && &data[..8] == chainsph::output::checkpoint::MAGIC
+        && {
+            let (body, sum) = data.split_at(data.len() - 8);
+            chainsph::output::checkpoint::checksum(body).to_le_bytes() == sum
+        };
     Some(Seen {
         ino: m.ino(),
         len: m.len(),
-        magic_ok,
+        complete,
     })
 }
 
@@ -815,7 +821,7 @@ fn run_and_kill(d: &TempDir, text: &str, every: &str) -> (PathBuf, Vec<Seen>) {
 /// DIR` gives history.csv (and profile.csv) byte-identical to an uninterrupted run, for a
 /// homogeneous scene, a 1-D channel scene and an SPH channel scene; the checkpoint is replaced
 /// atomically: every observation of checkpoint.bin during the run is a complete file (magic
-/// header, the same full length), successive checkpoints are new files (a new inode: written
+/// header, trailing checksum of the rest matching), successive checkpoints are new files (a new inode: written
 /// to checkpoint.tmp and renamed, never rewritten in place), and no checkpoint.tmp is left once
 /// the run completes. Against: the uninterrupted reference run of the same scene. Exact.
 #[test]
@@ -829,9 +835,11 @@ fn kill9_then_resume_is_byte_identical() {
         let d = TempDir::new(&format!("kill_{name}"));
         let (out, seen) = run_and_kill(&d, text, every);
         assert!(!seen.is_empty());
-        let full = seen.iter().map(|s| s.len).max().unwrap_or(0);
         for s in &seen {
-            assert!(s.magic_ok && s.len == full, "{name}: a partial checkpoint.bin was visible during the run: {s:?} (full length {full})");
+            assert!(
+                s.complete,
+                "{name}: a partial checkpoint.bin was visible during the run: {s:?}"
+            );
         }
         let killed = outputs(&out);
         assert!(
@@ -861,10 +869,7 @@ fn kill9_then_resume_is_byte_identical() {
         );
         let final_ck =
             look(&out.join("checkpoint.bin")).expect("checkpoint.bin after the resumed run");
-        assert!(
-            final_ck.magic_ok && final_ck.len == full,
-            "{name}: final checkpoint {final_ck:?}"
-        );
+        assert!(final_ck.complete, "{name}: final checkpoint {final_ck:?}");
     }
 }
 
@@ -958,6 +963,68 @@ fn damaged_checkpoint_is_refused() {
             );
         }
     }
+}
+
+/// Requirement: a checkpoint records the scene's physics fingerprint. Editing `[flow] wi` in
+/// the run directory's scene.toml between the checkpoint and `--resume` is refused with exit
+/// code 1 and a message naming `flow.wi` (and the checkpoint file), leaving the output
+/// untouched; editing only `scene.t_end` resumes and continues to the new end time, byte for
+/// byte as a run made with that end time from the start. Against: the 1-D Couette scene run to
+/// t_end = 1 with checkpoints, then the uninterrupted reference run to t_end = 2. Exact.
+#[test]
+fn resume_refuses_changed_physics_and_allows_a_new_t_end() {
+    let short = C1D.replace("t_end = 2.0", "t_end = 1.0");
+    let base = TempDir::new("fingerprint");
+    let scene = write_scene(base.path(), "scene_in.toml", &short);
+    let out = base.path().join("out");
+    let o = run_to_end(&scene, &out, 2, &["--checkpoint-every", "0.1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = outputs(&out);
+    std::fs::write(
+        out.join("scene.toml"),
+        short.replace("wi = 1.0", "wi = 2.0"),
+    )
+    .unwrap();
+    let o = cmd(Some(2))
+        .arg("run")
+        .arg("--resume")
+        .arg(&out)
+        .output()
+        .expect("spawn");
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "changed wi: stderr:\n{err}");
+    assert!(
+        err.contains("flow.wi") && err.contains("checkpoint.bin"),
+        "the message does not name flow.wi and the checkpoint:\n{err}"
+    );
+    assert!(
+        !err.contains("scene.t_end") || err.contains("only scene.t_end"),
+        "an unchanged key is named as changed:\n{err}"
+    );
+    assert!(
+        outputs(&out) == before,
+        "a refused resume modified the output"
+    );
+    std::fs::write(out.join("scene.toml"), C1D).unwrap();
+    let o = cmd(Some(2))
+        .arg("run")
+        .arg("--resume")
+        .arg(&out)
+        .output()
+        .expect("spawn");
+    assert!(
+        o.status.success(),
+        "resume with a new t_end failed:\n{}",
+        stderr(&o)
+    );
+    let r = reference("c1d", C1D);
+    let got = outputs(&out);
+    assert!(
+        got.history == r.history && got.profile == r.profile,
+        "resumed to the new t_end, the output differs from the uninterrupted run ({} vs {} history bytes)",
+        got.history.len(),
+        r.history.len()
+    );
 }
 
 // ---------------------------------------------------------------------------------------

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use chainsph::polymer::Spring;
-use chainsph::scene::channel::ChannelRun;
+use chainsph::run::channel::ChannelRun;
 use chainsph::scene::{parse_scene, ChannelScene, Scene};
 
 const BIN: &str = env!("CARGO_BIN_EXE_chainsph");

@@ -8,7 +8,7 @@
 //! fixed-seed fuzz over mutated scene text (never a panic; errors always have a message; every
 //! accepted scene satisfies the invariants the drivers rely on).
 
-use chainsph::scene::channel::ChannelRun;
+use chainsph::run::channel::ChannelRun;
 use chainsph::scene::{parse_scene, ChannelSolver, Scene, SceneError, StressScale};
 
 /// A valid homogeneous scene that sets every key a homogeneous scene accepts.
@@ -1342,7 +1342,7 @@ fn sph_dt_above_stability_limit() {
     ] {
         assert!(e.contains(n), "message does not contain {n:?}: {e}");
     }
-    let pre = chainsph::scene::channel::preflight(&sc)
+    let pre = chainsph::run::channel::preflight(&sc)
         .expect_err("preflight must refuse the same dt")
         .to_string();
     assert_eq!(

@@ -22,7 +22,7 @@
 use chainsph::analytic::newtonian::{
     couette_steady_velocity, couette_velocity, poiseuille_steady_velocity, poiseuille_velocity,
 };
-use chainsph::sph::{ChannelConfig, ChannelSim, FlowKind, Kernel};
+use chainsph::sph::{ChannelConfig, ChannelKind, ChannelSim, Kernel};
 use chainsph::stats::loglog_fit;
 
 /// Issue 3 thresholds.
@@ -34,17 +34,17 @@ const MIN_ORDER: f64 = 1.5;
 /// The sampled times of the issue.
 const TIMES: [f64; 5] = [0.05, 0.1, 0.2, 0.5, 1.0];
 
-fn exact(kind: FlowKind, y: f64, t: f64, re: f64) -> f64 {
+fn exact(kind: ChannelKind, y: f64, t: f64, re: f64) -> f64 {
     match kind {
-        FlowKind::Couette => couette_velocity(y, t, re),
-        FlowKind::Poiseuille => poiseuille_velocity(y, t, re),
+        ChannelKind::Couette => couette_velocity(y, t, re),
+        ChannelKind::Poiseuille => poiseuille_velocity(y, t, re),
     }
 }
 
-fn steady(kind: FlowKind, y: f64) -> f64 {
+fn steady(kind: ChannelKind, y: f64) -> f64 {
     match kind {
-        FlowKind::Couette => couette_steady_velocity(y),
-        FlowKind::Poiseuille => poiseuille_steady_velocity(y),
+        ChannelKind::Couette => couette_steady_velocity(y),
+        ChannelKind::Poiseuille => poiseuille_steady_velocity(y),
     }
 }
 
@@ -181,7 +181,7 @@ fn spatial_convergence() {
 fn full_tier() {
     check_startup(&ChannelConfig::couette(1.0, 80), Some(1.5));
     check_startup(&ChannelConfig::poiseuille(1.0, 80), Some(1.5));
-    for kind in [FlowKind::Couette, FlowKind::Poiseuille] {
+    for kind in [ChannelKind::Couette, ChannelKind::Poiseuille] {
         let cfg = ChannelConfig {
             kind,
             kernel: Kernel::WendlandC2,

@@ -58,8 +58,17 @@ pub fn zero_shear_factor(beads: usize, b: Option<f64>) -> f64 {
     let hookean = if beads == 0 { 0.0 } else { (m * m - 1.0) / 3.0 };
     match b {
         None => hookean,
-        Some(b) => hookean * b / (b + 5.0),
+        // Grouped as (M² − 1)/3 · [b/(b + 5)]: the order every run has used for G_p.
+        Some(b) => hookean * (b / (b + 5.0)),
     }
+}
+
+/// Longest Rouse relaxation time λ₁/λ_H = 1/(2 sin²(π/(2M))) (METHOD.md §1.3; the first
+/// entry of [`relaxation_times`], bit for bit). Hookean chains; FENE chains near
+/// equilibrium. Precondition: `beads ≥ 2`.
+pub fn longest_relaxation(beads: usize) -> f64 {
+    let s = (PI / (2.0 * beads as f64)).sin();
+    1.0 / (2.0 * s * s)
 }
 
 /// Flat index of component (i, j) of a 3×3 matrix in column-major order.
@@ -200,6 +209,13 @@ mod tests {
             let e2 = (mf * mf - 1.0) * (2.0 * mf * mf + 7.0) / 45.0;
             assert!((s1 - e1).abs() < 1e-12 * e1, "M={m}");
             assert!((s2 - e2).abs() < 1e-12 * e2, "M={m}");
+        }
+    }
+
+    #[test]
+    fn longest_relaxation_is_first_relaxation_time() {
+        for m in [2, 3, 4, 5, 10, 20, 100] {
+            assert_eq!(longest_relaxation(m), relaxation_times(m)[0], "M = {m}");
         }
     }
 

@@ -1,15 +1,23 @@
-//! Checkpoint files: a small self-describing binary format (little-endian u64/f64 with a
-//! magic header and a trailing FNV-1a 64-bit checksum of everything before it), written
-//! atomically (write `*.tmp`, fsync, rename) so that a crash during the write never leaves a
-//! half-written checkpoint in place, and a damaged file is refused instead of being resumed
-//! from silently.
+//! Checkpoint files: the envelope. A file is
+//!
+//! `MAGIC (8 bytes) ‖ postcard(header) ‖ postcard(state) ‖ FNV-1a 64 checksum (8 bytes, LE)`
+//!
+//! where header and state are any serde types (the drivers' checkpoint header and the solver
+//! state, each described once by its `derive`). postcard is compact and deterministic (f64 as
+//! its 8 little-endian bytes, integers as varints, no padding or maps), so the same state
+//! always gives the same bytes. The file is written atomically (write `*.tmp`, fsync, rename),
+//! so a crash during the write never leaves a half-written checkpoint in place, and a damaged
+//! file is refused by the checksum instead of being resumed from silently.
 
 use std::io::Write;
 use std::path::Path;
 
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
 /// File magic and format version (02: with the trailing checksum; 03: SPH state with the
-/// background pressure).
-pub const MAGIC: &[u8; 8] = b"CHSPCK03";
+/// background pressure; 04: serde/postcard header + state, physics fingerprint).
+pub const MAGIC: &[u8; 8] = b"CHSPCK04";
 
 /// FNV-1a 64-bit hash (the checkpoint checksum).
 pub fn checksum(data: &[u8]) -> u64 {
@@ -21,47 +29,7 @@ pub fn checksum(data: &[u8]) -> u64 {
     h
 }
 
-/// Accumulates a checkpoint in memory.
-#[derive(Default)]
-pub struct Writer {
-    buf: Vec<u8>,
-}
-
-impl Writer {
-    /// A new checkpoint with the magic header and a kind tag.
-    pub fn new(kind: u64) -> Self {
-        let mut w = Writer {
-            buf: MAGIC.to_vec(),
-        };
-        w.u64(kind);
-        w
-    }
-    pub fn u64(&mut self, v: u64) {
-        self.buf.extend_from_slice(&v.to_le_bytes());
-    }
-    pub fn f64(&mut self, v: f64) {
-        self.buf.extend_from_slice(&v.to_le_bytes());
-    }
-    pub fn f64s(&mut self, v: &[f64]) {
-        self.u64(v.len() as u64);
-        for x in v {
-            self.f64(*x);
-        }
-    }
-    /// Write atomically to `path` (with the trailing checksum).
-    pub fn save(&self, path: &Path) -> std::io::Result<()> {
-        let tmp = path.with_extension("tmp");
-        {
-            let mut f = std::fs::File::create(&tmp)?;
-            f.write_all(&self.buf)?;
-            f.write_all(&checksum(&self.buf).to_le_bytes())?;
-            f.sync_all()?;
-        }
-        std::fs::rename(&tmp, path)
-    }
-}
-
-/// Why a checkpoint could not be read.
+/// Why a checkpoint could not be written or read.
 #[derive(Debug, thiserror::Error)]
 pub enum CheckpointError {
     #[error("cannot read checkpoint {path}: {source}")]
@@ -78,82 +46,90 @@ pub enum CheckpointError {
     Damaged { path: String },
     #[error("checkpoint {path} is truncated or does not match the scene ({what})")]
     Mismatch { path: String, what: String },
+    #[error("cannot encode the checkpoint state: {0}")]
+    Encode(#[source] postcard::Error),
 }
 
-/// Reads a checkpoint back.
-pub struct Reader {
-    data: Vec<u8>,
-    pos: usize,
+/// Write `header` and `state` atomically to `path`.
+pub fn save<H: Serialize, S: Serialize>(
+    path: &Path,
+    header: &H,
+    state: &S,
+) -> Result<(), CheckpointError> {
+    let mut buf = MAGIC.to_vec();
+    buf = postcard::to_extend(header, buf).map_err(CheckpointError::Encode)?;
+    buf = postcard::to_extend(state, buf).map_err(CheckpointError::Encode)?;
+    let io = |source| CheckpointError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let tmp = path.with_extension("tmp");
+    {
+        let mut f = std::fs::File::create(&tmp).map_err(io)?;
+        f.write_all(&buf).map_err(io)?;
+        f.write_all(&checksum(&buf).to_le_bytes()).map_err(io)?;
+        f.sync_all().map_err(io)?;
+    }
+    std::fs::rename(&tmp, path).map_err(io)
+}
+
+/// A checkpoint whose envelope (magic, checksum) is sound and whose header is read; the state
+/// is decoded by [`Opened::state`] once the caller has checked the header.
+pub struct Opened<H> {
+    pub header: H,
     path: String,
+    rest: Vec<u8>,
 }
 
-impl Reader {
-    /// Open `path` and check the header and kind tag.
-    pub fn open(path: &Path, kind: u64) -> Result<Self, CheckpointError> {
-        let p = path.display().to_string();
-        let data = std::fs::read(path).map_err(|e| CheckpointError::Io {
+/// Open `path`, check magic and checksum, decode the header.
+pub fn open<H: DeserializeOwned>(path: &Path) -> Result<Opened<H>, CheckpointError> {
+    let p = path.display().to_string();
+    let data = std::fs::read(path).map_err(|e| CheckpointError::Io {
+        path: p.clone(),
+        source: e,
+    })?;
+    if data.len() < 8 || &data[..8] != MAGIC {
+        return Err(CheckpointError::BadHeader { path: p });
+    }
+    if data.len() < 16 {
+        return Err(CheckpointError::Damaged { path: p });
+    }
+    let (body, sum) = data.split_at(data.len() - 8);
+    if checksum(body).to_le_bytes() != sum {
+        return Err(CheckpointError::Damaged { path: p });
+    }
+    let (header, rest) =
+        postcard::take_from_bytes::<H>(&body[8..]).map_err(|e| CheckpointError::Mismatch {
             path: p.clone(),
-            source: e,
+            what: format!("header: {e}"),
         })?;
-        if data.len() < 8 || &data[..8] != MAGIC {
-            return Err(CheckpointError::BadHeader { path: p });
+    Ok(Opened {
+        header,
+        rest: rest.to_vec(),
+        path: p,
+    })
+}
+
+impl<H> Opened<H> {
+    /// Decode the state (the whole rest of the file).
+    pub fn state<S: DeserializeOwned>(&self) -> Result<S, CheckpointError> {
+        match postcard::take_from_bytes::<S>(&self.rest) {
+            Ok((s, [])) => Ok(s),
+            Ok((_, extra)) => Err(self.mismatch(format!("{} bytes after the state", extra.len()))),
+            Err(e) => Err(self.mismatch(format!("state: {e}"))),
         }
-        if data.len() < 24 {
-            return Err(CheckpointError::Damaged { path: p });
-        }
-        let (body, sum) = data.split_at(data.len() - 8);
-        if checksum(body).to_le_bytes() != sum {
-            return Err(CheckpointError::Damaged { path: p });
-        }
-        let mut data = data;
-        data.truncate(data.len() - 8);
-        let mut r = Reader {
-            data,
-            pos: 8,
-            path: p,
-        };
-        if r.u64()? != kind {
-            return Err(CheckpointError::BadHeader { path: r.path });
-        }
-        Ok(r)
     }
-    fn take(&mut self, n: usize) -> Result<&[u8], CheckpointError> {
-        if self.pos + n > self.data.len() {
-            return Err(CheckpointError::Mismatch {
-                path: self.path.clone(),
-                what: "unexpected end of file".into(),
-            });
-        }
-        let s = &self.data[self.pos..self.pos + n];
-        self.pos += n;
-        Ok(s)
+
+    /// The file path as shown in messages.
+    pub fn path(&self) -> &str {
+        &self.path
     }
-    pub fn u64(&mut self) -> Result<u64, CheckpointError> {
-        let b = self.take(8)?;
-        Ok(u64::from_le_bytes(b.try_into().expect("8 bytes")))
-    }
-    pub fn f64(&mut self) -> Result<f64, CheckpointError> {
-        let b = self.take(8)?;
-        Ok(f64::from_le_bytes(b.try_into().expect("8 bytes")))
-    }
-    /// A vector that must have `expect` elements (or any length if None).
-    pub fn f64s(&mut self, expect: Option<usize>, what: &str) -> Result<Vec<f64>, CheckpointError> {
-        let n = self.u64()? as usize;
-        if let Some(e) = expect {
-            if n != e {
-                return Err(CheckpointError::Mismatch {
-                    path: self.path.clone(),
-                    what: format!("{what}: {n} values, scene needs {e}"),
-                });
-            }
-        }
-        (0..n).map(|_| self.f64()).collect()
-    }
-    /// Error for a value that does not match.
-    pub fn mismatch(&self, what: &str) -> CheckpointError {
+
+    /// Error for a state that does not match the scene.
+    pub fn mismatch(&self, what: impl Into<String>) -> CheckpointError {
         CheckpointError::Mismatch {
             path: self.path.clone(),
-            what: what.to_string(),
+            what: what.into(),
         }
     }
 }

@@ -21,7 +21,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use thiserror::Error;
 
-use crate::verify::{Figure, Series, Style};
+use crate::output::plot::{Figure, Series, Style};
 
 /// Width and height of every figure in pixels.
 pub const SIZE: (u32, u32) = (900, 600);

@@ -1,8 +1,10 @@
-//! Output: CSV at fixed significant figures (flushed row by row), and figures.
+//! Output: CSV at fixed significant figures (flushed row by row), VTU snapshots, checkpoint
+//! files, and figures (specifications in [`plot`], PNG rendering in [`figures`]).
 
 pub mod checkpoint;
 pub mod csv_out;
 pub mod figures;
+pub mod plot;
 pub mod run_figures;
 pub mod vtk;
 

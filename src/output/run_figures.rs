@@ -24,9 +24,9 @@ use crate::analytic::oldroyd_couette::{OldroydCouette, WeightConvention};
 use crate::analytic::waters_king::WatersKing;
 use crate::analytic::{newtonian, rouse};
 use crate::output::figures::{render_png, FigureError};
+use crate::output::plot::{Figure, Series, Style};
 use crate::polymer::Spring;
 use crate::scene::{ChannelKind, ChannelScene, HomogeneousScene, Scene, StressScale};
-use crate::verify::{Figure, Series, Style};
 
 /// At most this many markers per data series (rows are thinned evenly beyond it, the last row
 /// always kept), so that ±2 SE bars stay readable.

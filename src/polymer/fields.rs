@@ -11,8 +11,9 @@ use super::chain::Chain;
 use super::noise::{stream, Purpose};
 use super::spring::Spring;
 
-/// Connector vectors of every chain at every material point.
-#[derive(Debug, Clone, PartialEq)]
+/// Connector vectors of every chain at every material point (serialisable: the checkpoints
+/// store them whole).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ConfigFields {
     /// Number of material points (SPH particles; 1 for a homogeneous flow).
     pub points: usize,

@@ -11,6 +11,8 @@ pub mod fields;
 pub mod integrator;
 pub mod noise;
 pub mod observables;
+pub mod params;
+pub mod snapshot;
 pub mod spring;
 
 pub use chain::Chain;
@@ -19,4 +21,5 @@ pub use error::PolymerError;
 pub use fields::ConfigFields;
 pub use integrator::{ChainIntegrator, Mat3, Scheme, Scratch, StepContext, SweepStats, ZERO3};
 pub use noise::NoiseTable;
+pub use params::{PolymerParams, StressScale};
 pub use spring::Spring;

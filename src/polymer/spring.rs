@@ -49,6 +49,14 @@ impl Spring {
         matches!(self, Spring::Hookean)
     }
 
+    /// The FENE extensibility b (None for Hookean springs, b → ∞).
+    pub fn extensibility(&self) -> Option<f64> {
+        match *self {
+            Spring::Hookean => None,
+            Spring::Fene { b } => Some(b),
+        }
+    }
+
     /// Equilibrium mean square length ⟨Q²⟩: 3 (Hookean), 3b/(b+5) (FENE). METHOD.md §7.1.
     pub fn equilibrium_q2(&self) -> f64 {
         match *self {

@@ -1,16 +1,16 @@
-//! Scenes: parse and validate a TOML scene file, build only the physics it needs, run it.
+//! Scenes: parse and validate a TOML scene file into typed parameters (the drivers that run
+//! them live in [`crate::run`]).
 //!
 //! * `kind = "homogeneous"`: the polymer core alone in a prescribed flow (no SPH).
 //! * `kind = "couette" | "poiseuille"`: channel flows (SPH or the 1-D channel solver).
 
-pub mod channel;
-pub mod check;
 pub mod error;
-pub mod homogeneous;
+pub mod fingerprint;
 pub mod raw;
 pub mod validate;
 
 pub use error::SceneError;
+pub use fingerprint::{Fingerprint, KeyChange};
 pub use validate::*;
 
 /// Read and validate a scene file.

@@ -1,9 +1,12 @@
 //! Typed, validated scene parameters. Every check names the key, the value and the range.
 
 use super::error::SceneError;
+use super::fingerprint::Fingerprint;
 use super::raw::*;
+pub use crate::polymer::params::{PolymerParams, StressScale};
 use crate::polymer::{Scheme, Spring};
 use crate::sph::channel::BackgroundPressure;
+pub use crate::sph::channel::ChannelKind;
 use crate::sph::walls::WallTauRule;
 
 /// Homogeneous flow type; κ̂ = rate × the shape matrix (λ_H units, κ_{αβ} = ∂v_α/∂x_β).
@@ -40,55 +43,6 @@ impl FlowType {
     }
 }
 
-/// Stress prefactor convention of coupled flows (METHOD.md §1.3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum StressScale {
-    /// Convention A: G_p = (1 − β)/Wi.
-    Dumbbell,
-    /// Convention B: G_p = (1 − β)/(Wi·C), C = (M²−1)/3 · b/(b+5).
-    ZeroShear,
-}
-
-/// Validated `[polymer]` table.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PolymerParams {
-    pub spring: Spring,
-    pub beads: usize,
-    pub fields: usize,
-    pub scheme: Scheme,
-    pub seed: u64,
-    pub tolerance: f64,
-    pub max_sweeps: u32,
-    pub stress_scale: StressScale,
-    pub substeps: usize,
-    /// Control variate (`polymer.variance_reduction`, default none).
-    pub variance_reduction: crate::polymer::VarianceReduction,
-}
-
-impl PolymerParams {
-    /// The integrator these parameters describe.
-    pub fn integrator(&self) -> crate::polymer::ChainIntegrator {
-        let mut i = crate::polymer::ChainIntegrator::new(self.spring, self.beads, self.scheme);
-        i.tol = self.tolerance;
-        i.max_sweeps = self.max_sweeps;
-        i
-    }
-    /// C = (M² − 1)/3 · b/(b + 5) (b → ∞ for Hookean): zero-shear viscosity factor.
-    pub fn zero_shear_factor(&self) -> f64 {
-        let m = self.beads as f64;
-        let fb = match self.spring {
-            Spring::Fene { b } => b / (b + 5.0),
-            Spring::Hookean => 1.0,
-        };
-        (m * m - 1.0) / 3.0 * fb
-    }
-    /// Longest Rouse relaxation time λ₁/λ_H = 1/(2 sin²(π/2M)) (Hookean; FENE near equilibrium).
-    pub fn longest_relaxation(&self) -> f64 {
-        let s = (std::f64::consts::PI / (2.0 * self.beads as f64)).sin();
-        1.0 / (2.0 * s * s)
-    }
-}
-
 /// Validated homogeneous scene (time in λ_H).
 #[derive(Debug, Clone, PartialEq)]
 pub struct HomogeneousScene {
@@ -107,13 +61,8 @@ pub struct HomogeneousScene {
     pub steps: u64,
     /// Steps between output rows.
     pub output_every: u64,
-}
-
-/// Channel flow kind.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ChannelKind {
-    Couette,
-    Poiseuille,
+    /// The keys a checkpoint must agree on to be resumed from (see [`Fingerprint`]).
+    pub fingerprint: Fingerprint,
 }
 
 /// Which discretisation a channel scene uses.
@@ -169,6 +118,8 @@ pub struct ChannelScene {
     pub significant_figures: usize,
     /// `[output] figures`: PNG figures of the CSVs at the end of the run (default true).
     pub figures: bool,
+    /// The keys a checkpoint must agree on to be resumed from (see [`Fingerprint`]).
+    pub fingerprint: Fingerprint,
 }
 
 /// A validated scene.
@@ -265,10 +216,21 @@ pub fn parse_scene(text: &str) -> Result<Scene, SceneError> {
         "scene.kind",
         "\"homogeneous\" | \"couette\" | \"poiseuille\"",
     )?;
+    let fp = Fingerprint::of_text(text)?;
     match kind.as_str() {
-        "homogeneous" => Ok(Scene::Homogeneous(homogeneous(&raw, &st)?)),
-        "couette" => Ok(Scene::Channel(channel(&raw, &st, ChannelKind::Couette)?)),
-        "poiseuille" => Ok(Scene::Channel(channel(&raw, &st, ChannelKind::Poiseuille)?)),
+        "homogeneous" => Ok(Scene::Homogeneous(homogeneous(&raw, &st, fp)?)),
+        "couette" => Ok(Scene::Channel(channel(
+            &raw,
+            &st,
+            ChannelKind::Couette,
+            fp,
+        )?)),
+        "poiseuille" => Ok(Scene::Channel(channel(
+            &raw,
+            &st,
+            ChannelKind::Poiseuille,
+            fp,
+        )?)),
         other => Err(SceneError::range(
             "scene.kind",
             format!("\"{other}\""),
@@ -396,7 +358,11 @@ fn polymer(p: &RawPolymer, channel: bool) -> Result<PolymerParams, SceneError> {
     })
 }
 
-fn homogeneous(raw: &RawScene, st: &RawSceneTable) -> Result<HomogeneousScene, SceneError> {
+fn homogeneous(
+    raw: &RawScene,
+    st: &RawSceneTable,
+    fingerprint: Fingerprint,
+) -> Result<HomogeneousScene, SceneError> {
     reject_table(
         &raw.flow,
         "flow",
@@ -527,6 +493,7 @@ fn homogeneous(raw: &RawScene, st: &RawSceneTable) -> Result<HomogeneousScene, S
         figures: figures_flag(raw),
         steps,
         output_every,
+        fingerprint,
     })
 }
 
@@ -534,6 +501,7 @@ fn channel(
     raw: &RawScene,
     st: &RawSceneTable,
     kind: ChannelKind,
+    fingerprint: Fingerprint,
 ) -> Result<ChannelScene, SceneError> {
     reject(&st.flow, "scene.flow", "channel scenes have their flow set by the walls/body force; scene.flow applies to kind = \"homogeneous\"")?;
     reject(
@@ -788,5 +756,6 @@ fn channel(
         vtk,
         significant_figures: sig_figs(raw)?,
         figures: figures_flag(raw),
+        fingerprint,
     })
 }

@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 
 /// Which channel flow.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum FlowKind {
+pub enum ChannelKind {
     /// Lid-driven: top wall at speed 1, bottom fixed, no body force.
     Couette,
     /// Body-force driven between fixed walls, `g = 8/Re`.
@@ -94,7 +94,7 @@ pub fn max_principal_stress(xx: &[f64], xy: &[f64], yy: &[f64]) -> f64 {
 #[serde(default)]
 pub struct ChannelConfig {
     /// Couette or Poiseuille.
-    pub kind: FlowKind,
+    pub kind: ChannelKind,
     /// Reynolds number `Re = ρ₀UL/η₀` (= `ρ₀`). Must be positive.
     pub re: f64,
     /// Solvent viscosity ratio `β = η_s/η₀` in `[0, 1]` (1 for a Newtonian fluid).
@@ -143,7 +143,7 @@ pub struct ChannelConfig {
 impl Default for ChannelConfig {
     fn default() -> Self {
         ChannelConfig {
-            kind: FlowKind::Couette,
+            kind: ChannelKind::Couette,
             re: 1.0,
             eta_s: 1.0,
             particles_across: 40,
@@ -171,7 +171,7 @@ impl ChannelConfig {
     /// Newtonian start-up Couette flow at `re` with `particles_across` particles across.
     pub fn couette(re: f64, particles_across: usize) -> Self {
         ChannelConfig {
-            kind: FlowKind::Couette,
+            kind: ChannelKind::Couette,
             re,
             particles_across,
             ..Self::default()
@@ -181,7 +181,7 @@ impl ChannelConfig {
     /// Newtonian start-up Poiseuille flow at `re` with `particles_across` particles across.
     pub fn poiseuille(re: f64, particles_across: usize) -> Self {
         ChannelConfig {
-            kind: FlowKind::Poiseuille,
+            kind: ChannelKind::Poiseuille,
             re,
             particles_across,
             ..Self::default()
@@ -196,8 +196,8 @@ impl ChannelConfig {
     /// Body force per unit mass in `x`: `8/Re` for Poiseuille, 0 for Couette.
     pub fn body_force(&self) -> f64 {
         match self.kind {
-            FlowKind::Couette => 0.0,
-            FlowKind::Poiseuille => 8.0 / self.re,
+            ChannelKind::Couette => 0.0,
+            ChannelKind::Poiseuille => 8.0 / self.re,
         }
     }
 
@@ -367,8 +367,8 @@ impl ChannelSim {
             y_top: 1.0,
             bottom_speed: 0.0,
             top_speed: match config.kind {
-                FlowKind::Couette => 1.0,
-                FlowKind::Poiseuille => 0.0,
+                ChannelKind::Couette => 1.0,
+                ChannelKind::Poiseuille => 0.0,
             },
             beta_max: config.beta_max,
             tau_rule: config.wall_tau,

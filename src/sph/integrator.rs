@@ -557,72 +557,48 @@ impl SphSystem {
     }
 }
 
+/// The dynamic state of an [`SphSystem`]: every particle array, the time, the step count
+/// and the background pressure (which `auto` raises during a run). Neighbour lists and rates
+/// are derived data, rebuilt on [`SphSystem::restore`]. Serialisable (checkpoints).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SphState {
+    pub particles: Particles,
+    pub time: f64,
+    pub steps: u64,
+    pub background_pressure: f64,
+}
+
 impl SphSystem {
-    /// Append the full dynamic state (every particle array, time, step count) to a
-    /// checkpoint. Neighbour lists and rates are derived data and are rebuilt on load.
-    pub fn save(&self, w: &mut crate::output::checkpoint::Writer) {
-        let p = &self.particles;
-        for a in [
-            &p.x,
-            &p.y,
-            &p.vx,
-            &p.vy,
-            &p.rho,
-            &p.p,
-            &p.mass,
-            &p.tau_xx,
-            &p.tau_xy,
-            &p.tau_yy,
-            &p.kxx,
-            &p.kxy,
-            &p.kyx,
-            &p.kyy,
-            &p.kxx_prev,
-            &p.kxy_prev,
-            &p.kyx_prev,
-            &p.kyy_prev,
-        ] {
-            w.f64s(a);
+    /// A copy of the dynamic state.
+    pub fn state(&self) -> SphState {
+        SphState {
+            particles: self.particles.clone(),
+            time: self.time,
+            steps: self.steps,
+            background_pressure: self.params.background_pressure,
         }
-        w.f64(self.time);
-        w.u64(self.steps);
-        w.f64(self.params.background_pressure);
     }
 
-    /// Restore a state written by [`SphSystem::save`] for the same configuration; the
-    /// neighbour lists are rebuilt from the restored positions (deterministic), so the run
-    /// continues bit for bit as if uninterrupted.
-    pub fn load(&mut self, r: &mut crate::output::checkpoint::Reader) -> Result<(), SphError> {
-        let n = self.particles.len();
-        let bad = |e: crate::output::checkpoint::CheckpointError| {
-            SphError::InconsistentParticles(e.to_string())
-        };
-        let p = &mut self.particles;
-        for a in [
-            &mut p.x,
-            &mut p.y,
-            &mut p.vx,
-            &mut p.vy,
-            &mut p.rho,
-            &mut p.p,
-            &mut p.mass,
-            &mut p.tau_xx,
-            &mut p.tau_xy,
-            &mut p.tau_yy,
-            &mut p.kxx,
-            &mut p.kxy,
-            &mut p.kyx,
-            &mut p.kyy,
-            &mut p.kxx_prev,
-            &mut p.kxy_prev,
-            &mut p.kyx_prev,
-            &mut p.kyy_prev,
-        ] {
-            *a = r.f64s(Some(n), "particle array").map_err(bad)?;
+    /// Continue from a state taken by [`SphSystem::state`] of a system with the same
+    /// configuration (same particle count, fluid count and kinds); the neighbour lists are
+    /// rebuilt from the restored positions (deterministic), so the run continues bit for bit
+    /// as if uninterrupted.
+    pub fn restore(&mut self, state: SphState) -> Result<(), SphError> {
+        let (old, new) = (&self.particles, &state.particles);
+        if new.len() != old.len() || new.fluid_count() != old.fluid_count() || new.kind != old.kind
+        {
+            return Err(SphError::InconsistentParticles(format!(
+                "the saved state has {} particles ({} fluid), this system {} ({} fluid) or other kinds",
+                new.len(),
+                new.fluid_count(),
+                old.len(),
+                old.fluid_count()
+            )));
         }
-        self.time = r.f64().map_err(bad)?;
-        self.steps = r.u64().map_err(bad)?;
-        self.params.background_pressure = r.f64().map_err(bad)?;
+        self.particles = state.particles;
+        self.time = state.time;
+        self.steps = state.steps;
+        self.params.background_pressure = state.background_pressure;
         self.rebuild_neighbors()
     }
 }

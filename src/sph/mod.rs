@@ -31,9 +31,9 @@ pub mod neighbors;
 pub mod particles;
 pub mod walls;
 
-pub use channel::{ChannelConfig, ChannelSim, FlowKind, ProfileRow};
+pub use channel::{ChannelConfig, ChannelKind, ChannelSim, ProfileRow};
 pub use equations::{EquationOfState, FluidParams};
-pub use integrator::{SphSystem, StabilityGuard, TimeStepLimits};
+pub use integrator::{SphState, SphSystem, StabilityGuard, TimeStepLimits};
 pub use kernel::Kernel;
 pub use particles::{ParticleKind, Particles};
 pub use walls::WallSet;

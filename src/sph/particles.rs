@@ -15,7 +15,7 @@
 use super::SphError;
 
 /// What a particle represents.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[repr(u8)]
 pub enum ParticleKind {
     /// A fluid particle, moved by the momentum equation.
@@ -53,8 +53,9 @@ pub struct ParticleInit {
     pub mass: f64,
 }
 
-/// The particle arrays (SoA). See the module documentation for the fields.
-#[derive(Clone, Debug, Default, PartialEq)]
+/// The particle arrays (SoA). See the module documentation for the fields. Serialisable whole
+/// (the SPH part of a checkpoint).
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Particles {
     pub(crate) x: Vec<f64>,
     pub(crate) y: Vec<f64>,

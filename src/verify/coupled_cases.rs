@@ -53,7 +53,7 @@ pub fn cases() -> Vec<Case> {
         Case {
             name: "coupled_fene_core_vs_homogeneous",
             requirement: "In steady start-up Couette flow (Re, Wi, beta) = (0.1, 1, 0.1), the 1-D solver's polymer stress in the core cells shall equal the homogeneous-shear driver's at the local rate Wi*du/dy = Wi (lambda_H units): tau_p,xy/G_p and N1/G_p against the homogeneous tau_xy and N1 in n k T, for the four FENE models.",
-            reference: "scene::homogeneous (HomogeneousState of a parsed homogeneous scene: shear at rate Wi, dt = substeps*dt_flow/Wi, same model, N_f and seed), verified separately against Fokker-Planck data (polymer_fene_startup).",
+            reference: "run::homogeneous (HomogeneousState of a parsed homogeneous scene: shear at rate Wi, dt = substeps*dt_flow/Wi, same model, N_f and seed), verified separately against Fokker-Planck data (polymer_fene_startup).",
             tolerance: "4 SE of the per-field paired difference (same seed and polymer step: identical initial fields and Wiener tables, so only the start-up kappa history differs) + committed allowances (issue 10 item 2, measured once 2026-12-15, quick tier): start-up memory D_half exp(-(T/2)/lambda_1) with D_half = 2e-4 (tau_xy) / 1.5e-3 (N1) nkT, 2x the largest measured |d(T/2)| (8.3e-5 / 7.3e-4, not resolved from 0), re-measured and checked (|d(T/2)| <= D_half + 4 SE); local-rate term 2 delta sum(lambda_k/lambda_H) (tau_xy) and 2 delta 4 Wi sum(lambda_k/lambda_H)^2 (N1) with the committed delta = 6e-4 >= the measured max |Wi kappa_xy - Wi| = 4.4e-4, enforced by its own check. A wrong kappa scaling (Wi factor), dt_hat or G_p gives an O(1) relative difference.",
             run: fene::core_vs_homogeneous,
         },

@@ -5,18 +5,23 @@
 
 use super::{Case, CaseOutcome, Check, Figure, Series, Style, Table, Tier};
 use crate::analytic::newtonian::{couette_velocity, poiseuille_velocity};
-use crate::sph::{ChannelConfig, ChannelSim, FlowKind};
+use crate::sph::{ChannelConfig, ChannelKind, ChannelSim};
 use crate::stats::loglog_fit;
 
-fn exact(kind: FlowKind, y: f64, t: f64, re: f64) -> f64 {
+fn exact(kind: ChannelKind, y: f64, t: f64, re: f64) -> f64 {
     match kind {
-        FlowKind::Couette => couette_velocity(y, t, re),
-        FlowKind::Poiseuille => poiseuille_velocity(y, t, re),
+        ChannelKind::Couette => couette_velocity(y, t, re),
+        ChannelKind::Poiseuille => poiseuille_velocity(y, t, re),
     }
 }
 
 /// Run to `t` and return (bin centres, SPH u, exact u, max |error|).
-fn profile_at(kind: FlowKind, ny: usize, re: f64, t: f64) -> (Vec<f64>, Vec<f64>, Vec<f64>, f64) {
+fn profile_at(
+    kind: ChannelKind,
+    ny: usize,
+    re: f64,
+    t: f64,
+) -> (Vec<f64>, Vec<f64>, Vec<f64>, f64) {
     let cfg = ChannelConfig {
         kind,
         ..ChannelConfig::couette(re, ny)
@@ -68,8 +73,8 @@ fn convergence(tier: Tier) -> CaseOutcome {
     };
     let mut headline = Vec::new();
     for (code, kind, t) in [
-        (0.0, FlowKind::Couette, 0.05),
-        (1.0, FlowKind::Poiseuille, 0.1),
+        (0.0, ChannelKind::Couette, 0.05),
+        (1.0, ChannelKind::Poiseuille, 0.1),
     ] {
         let dx: Vec<f64> = ny.iter().map(|&n| 1.0 / n as f64).collect();
         let errs: Vec<f64> = ny.iter().map(|&n| profile_at(kind, n, re, t).3).collect();
@@ -90,8 +95,8 @@ fn convergence(tier: Tier) -> CaseOutcome {
         // 1.12 over 10–40), so the order bound is 1 and the errors themselves are held by the
         // committed per-resolution ceilings below (1.3× the measurement).
         let min_order = match kind {
-            FlowKind::Couette => 1.5,
-            FlowKind::Poiseuille => 1.0,
+            ChannelKind::Couette => 1.5,
+            ChannelKind::Poiseuille => 1.0,
         };
         out.checks.push(Check::at_least(
             format!("{kind:?} spatial order at t={t}"),
@@ -103,12 +108,12 @@ fn convergence(tier: Tier) -> CaseOutcome {
             // Measured 2026-12-15 (Couette t = 0.05: 3.46e-3, 9.10e-4, 3.54e-4; Poiseuille
             // t = 0.1: 1.31e-3, 4.71e-4, 2.77e-4 at 10, 20, 40 across).
             let ceiling = match (kind, n) {
-                (FlowKind::Couette, 10) => Some(4.5e-3),
-                (FlowKind::Couette, 20) => Some(1.2e-3),
-                (FlowKind::Couette, 40) => Some(4.6e-4),
-                (FlowKind::Poiseuille, 10) => Some(1.7e-3),
-                (FlowKind::Poiseuille, 20) => Some(6.1e-4),
-                (FlowKind::Poiseuille, 40) => Some(3.6e-4),
+                (ChannelKind::Couette, 10) => Some(4.5e-3),
+                (ChannelKind::Couette, 20) => Some(1.2e-3),
+                (ChannelKind::Couette, 40) => Some(4.6e-4),
+                (ChannelKind::Poiseuille, 10) => Some(1.7e-3),
+                (ChannelKind::Poiseuille, 20) => Some(6.1e-4),
+                (ChannelKind::Poiseuille, 40) => Some(3.6e-4),
                 _ => None,
             };
             if let Some(c) = ceiling {
@@ -167,7 +172,7 @@ fn convergence(tier: Tier) -> CaseOutcome {
         rows: vec![],
     };
     for t in [0.05, 0.2, 1.0] {
-        let (y, u, ex, _) = profile_at(FlowKind::Couette, 40, re, t);
+        let (y, u, ex, _) = profile_at(ChannelKind::Couette, 40, re, t);
         for i in 0..y.len() {
             ptab.rows.push(vec![t, y[i], u[i], ex[i]]);
         }

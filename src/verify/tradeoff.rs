@@ -7,12 +7,12 @@
 //!   the Fokker–Planck reference `reference_data/fene_dumbbell_startup_b50_wi1.csv`, over
 //!   Δt × N_f × integrator. The scenes are written as TOML, validated by
 //!   [`crate::scene::parse_scene`] and advanced with
-//!   [`crate::scene::homogeneous::HomogeneousState`] (the driver's own state and step), so the
+//!   [`crate::run::homogeneous::HomogeneousState`] (the driver's own state and step), so the
 //!   fields can also be split into batches for a jackknife SE of the error.
 //! * `tradeoff_couette_hookean`: start-up Couette of Hookean dumbbells at
 //!   (Re, Wi, β) = (0.1, 1, 0.1) against the exact Oldroyd-B series
 //!   ([`crate::analytic::oldroyd_couette::OldroydCouette`]), over solver × resolution × N_f ×
-//!   polymer substeps, through the real channel driver [`crate::scene::channel::run`] and its
+//!   polymer substeps, through the real channel driver [`crate::run::channel::run`] and its
 //!   `history.csv`; the SE comes from independent replicas (different seeds).
 //!
 //! Wall times are measured with [`std::time::Instant`] and reported, never asserted. The
@@ -517,7 +517,7 @@ fn run_homogeneous(
     let mut wall = Duration::ZERO;
     let mut clock = Instant::now();
     let integ = p.integrator();
-    let mut st = scene::homogeneous::HomogeneousState::new(&sc);
+    let mut st = crate::run::homogeneous::HomogeneousState::new(&sc);
     let mut out = HomogRun {
         t: vec![],
         tau: vec![],
@@ -826,7 +826,7 @@ pub fn couette_scene_text(
 /// implies (constants measured once on a 2-core development machine; used only to decide
 /// which settings a tier runs, never asserted).
 fn couette_predicted_seconds(sc: &scene::ChannelScene) -> Result<f64, String> {
-    let run = scene::channel::ChannelRun::new(sc).map_err(|e| e.to_string())?;
+    let run = crate::run::channel::ChannelRun::new(sc).map_err(|e| e.to_string())?;
     let steps = (sc.t_end / run.dt()).ceil();
     let points = run.polymer().map(|p| p.points()).unwrap_or(0) as f64;
     let p = sc.polymer.as_ref().ok_or("no polymer")?;
@@ -1008,7 +1008,7 @@ fn couette_hookean(tier: Tier) -> CaseOutcome {
                 };
                 let dir = TempDir::new("couette").map_err(|e| e.to_string())?;
                 let start = Instant::now();
-                scene::channel::run(&sc, &dir.0, &mut Silent).map_err(|e| e.to_string())?;
+                crate::run::channel::run(&sc, &dir.0, &mut Silent).map_err(|e| e.to_string())?;
                 let wall = start.elapsed().as_secs_f64();
                 let hist = Csv::read(&dir.0.join("history.csv"))?;
                 let (eu, et, noise, t_last) = couette_error(&hist, &model)?;

@@ -79,7 +79,7 @@ impl Scheme {
 }
 
 /// Counters of corrector sweeps, summed over chains (deterministic).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct SweepStats {
     /// Chains advanced.
     pub chains: u64,

@@ -7,16 +7,10 @@ use super::common::*;
 use crate::analytic::fene_equilibrium::{var_fqx2, var_fqxqy};
 use crate::coupling::{kappa2, PolymerCoupling};
 use crate::polymer::{Mat3, Spring};
-use crate::scene::channel::{sph_config, ChannelRun};
+use crate::run::channel::{sph_config, ChannelRun};
 use crate::sph::{ChannelSim, ParticleKind, SphSystem, WallSet};
 use crate::stats::MeanSe;
 use crate::verify::{CaseOutcome, Check, Tier};
-
-/// Longest Hookean relaxation time λ₁/λ_H.
-fn lambda1(beads: usize) -> f64 {
-    let s = (std::f64::consts::PI / (2.0 * beads as f64)).sin();
-    1.0 / (2.0 * s * s)
-}
 
 /// Var(f QxQy) and Var(f Qx²) per spring at equilibrium.
 fn variances(s: &Spring) -> (f64, f64) {
@@ -70,7 +64,7 @@ fn rest_1d(out: &mut CaseOutcome, heads: &mut Vec<String>, tier: Tier) {
         spec.substeps = sub;
         // One seed per model (Hookean and FENE dumbbells would otherwise share their draws).
         spec.seed = 11 + i;
-        let spacing = 3.0 * lambda1(m.beads) * wi;
+        let spacing = 3.0 * crate::analytic::rouse::longest_relaxation(m.beads) * wi;
         spec.t_end = spacing * k_samples as f64;
         let sc = spec.scene();
         let mut run = new_run(&sc, &spec);

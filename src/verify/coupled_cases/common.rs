@@ -8,7 +8,7 @@ use rayon::prelude::*;
 
 use crate::coupling::PolymerCoupling;
 use crate::polymer::Spring;
-use crate::scene::channel::{ChannelRun, Frame};
+use crate::run::channel::{ChannelRun, Frame};
 use crate::scene::{self, ChannelScene, Scene};
 use crate::stats::MeanSe;
 use crate::verify::{Figure, Series, Style, Table};
@@ -244,7 +244,7 @@ pub fn run_sampled(
     start.elapsed().as_secs_f64()
 }
 
-pub use crate::scene::channel::{interp_weights, qinterp};
+pub use crate::run::channel::{interp_weights, qinterp};
 
 /// Velocity at height `y` as the solver computes it: the 1-D solver's nodal values (not the
 /// cell-centre averages of the frame, which smooth by u''Δy²/8), SPH bin means; quadratic
@@ -672,7 +672,7 @@ pub fn sph_divergence_error(
     spec.t_end = 1.0;
     let sc = spec.scene();
     let mut sim =
-        crate::sph::ChannelSim::new(&crate::scene::channel::sph_config(&sc)).expect("SPH set-up");
+        crate::sph::ChannelSim::new(&crate::run::channel::sph_config(&sc)).expect("SPH set-up");
     let eta_p = (1.0 - beta) * ratio;
     let eta_t = beta + eta_p;
     let (tau, slope): (Box<dyn Fn(f64) -> f64>, f64) = match kind {

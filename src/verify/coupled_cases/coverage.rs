@@ -25,7 +25,7 @@
 
 use super::common::*;
 use crate::analytic::waters_king::WatersKing;
-use crate::scene::channel::ChannelRun;
+use crate::run::channel::ChannelRun;
 use crate::stats::MeanSe;
 use crate::verify::{CaseOutcome, Check, Tier};
 

@@ -16,7 +16,7 @@
 use super::common::*;
 use super::startup::SAFETY;
 use crate::polymer::Mat3;
-use crate::scene::homogeneous::HomogeneousState;
+use crate::run::homogeneous::HomogeneousState;
 use crate::scene::HomogeneousScene;
 use crate::stats::MeanSe;
 use crate::verify::{CaseOutcome, Check, Tier};
@@ -355,7 +355,7 @@ pub fn core_vs_homogeneous(tier: Tier) -> CaseOutcome {
                     let n1h = MeanSe::from_samples(&n1h);
                     // κ at the cell (flow units) → local rate.
                     let k: Mat3 = match &run {
-                        crate::scene::channel::ChannelRun::OneD(c) => c.kappa()[cell],
+                        crate::run::channel::ChannelRun::OneD(c) => c.kappa()[cell],
                         _ => unreachable!(),
                     };
                     rec.push([

@@ -15,8 +15,8 @@
 use super::common::*;
 use crate::coupling::kappa2;
 use crate::polymer::{observables, ChainIntegrator, Mat3, Spring, ZERO3};
-use crate::scene::channel::ChannelRun;
-use crate::scene::homogeneous::HomogeneousState;
+use crate::run::channel::ChannelRun;
+use crate::run::homogeneous::HomogeneousState;
 use crate::scene::{self, HomogeneousScene, Scene};
 use crate::verify::{CaseOutcome, Check, Tier};
 
@@ -28,7 +28,7 @@ use crate::verify::{CaseOutcome, Check, Tier};
 /// or Δt̂, a stale κ, observables of the wrong point — is O(1e-3) or more after one step.
 const REPLAY_TOL: f64 = 1e-9;
 
-/// The homogeneous driver (`scene::homogeneous::HomogeneousState` of a parsed homogeneous
+/// The homogeneous driver (`run::homogeneous::HomogeneousState` of a parsed homogeneous
 /// scene with the same chain, N_f and seed) advanced along one channel point's local rate
 /// history: κ in λ_H units = Wi × κ_flow, Δt̂ = (flow time of the polymer interval)/Wi, with
 /// the interval's trapezoidal mean κ when `substeps` > 1 (METHOD.md §4.7; coupling.rs).
@@ -547,7 +547,7 @@ pub fn molecular(tier: Tier) -> CaseOutcome {
         let sc = spec.scene();
         let dir = std::env::temp_dir().join(format!("chainsph_coupled_mol_{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        let res = crate::scene::channel::run(&sc, &dir, &mut crate::run::Silent);
+        let res = crate::run::channel::run(&sc, &dir, &mut crate::run::Silent);
         let header = std::fs::read_to_string(dir.join("history.csv")).unwrap_or_default();
         let first = header.lines().next().unwrap_or("").to_string();
         let ok = res.is_ok()

@@ -23,7 +23,7 @@
 //! by the force balance (f/2 = 4) and checks the body force.
 
 use super::common::*;
-use crate::scene::channel::ChannelRun;
+use crate::run::channel::ChannelRun;
 use crate::verify::{CaseOutcome, Check, Tier};
 
 /// Reynolds number of all runs (the transient lasts ≈ Re).
@@ -84,7 +84,7 @@ fn wall_exact(kind: &str) -> (f64, f64) {
 }
 
 /// The profile points of a run at its current time: (y, u).
-fn profile_points(run: &ChannelRun, f: &crate::scene::channel::Frame) -> Vec<(f64, f64)> {
+fn profile_points(run: &ChannelRun, f: &crate::run::channel::Frame) -> Vec<(f64, f64)> {
     match run {
         ChannelRun::OneD(c) => (1..c.n).map(|j| (j as f64 * c.dy, c.u[j])).collect(),
         ChannelRun::Sph { .. } => f.y.iter().copied().zip(f.u.iter().copied()).collect(),

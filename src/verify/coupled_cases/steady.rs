@@ -13,7 +13,7 @@ use super::common::*;
 use super::startup::SAFETY;
 use crate::coupling::PolymerCoupling;
 use crate::polymer::{Mat3, ZERO3};
-use crate::scene::channel::ChannelRun;
+use crate::run::channel::ChannelRun;
 use crate::stats::MeanSe;
 use crate::verify::{CaseOutcome, Check, Tier};
 

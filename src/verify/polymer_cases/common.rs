@@ -192,13 +192,13 @@ impl CsvData {
     }
 }
 
-/// Run a homogeneous scene through the real driver (`scene::homogeneous::run`) into a
+/// Run a homogeneous scene through the real driver (`crate::run::homogeneous::run`) into a
 /// temporary directory and read `history.csv` back. Returns the run error, if any, together
 /// with whatever rows were written.
 pub fn run_scene(spec: &SceneSpec) -> (Result<crate::run::RunSummary, RunError>, CsvData) {
     let sc = spec.scene();
     let dir = TempDir::new("case");
-    let res = scene::homogeneous::run(&sc, dir.path(), &mut Silent);
+    let res = crate::run::homogeneous::run(&sc, dir.path(), &mut Silent);
     let data = CsvData::read(&dir.path().join("history.csv"));
     (res, data)
 }

@@ -2,7 +2,7 @@
 
 use super::common::*;
 use crate::polymer::{ChainIntegrator, Scheme, Spring};
-use crate::scene::homogeneous::HomogeneousState;
+use crate::run::homogeneous::HomogeneousState;
 use crate::stats::{loglog_fit, weighted_linear_fit, MeanSe};
 use crate::verify::{CaseOutcome, Check, Tier};
 

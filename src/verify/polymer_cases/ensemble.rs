@@ -5,7 +5,7 @@ use rayon::prelude::*;
 
 use super::common::*;
 use crate::polymer::{Scheme, Spring};
-use crate::scene::homogeneous::HomogeneousState;
+use crate::run::homogeneous::HomogeneousState;
 use crate::scene::HomogeneousScene;
 use crate::stats::{loglog_fit, MeanSe};
 use crate::verify::{CaseOutcome, Check, Tier};

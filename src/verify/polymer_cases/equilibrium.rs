@@ -5,7 +5,7 @@ use statrs::distribution::{ChiSquared, ContinuousCDF};
 use super::common::*;
 use crate::analytic::fene_equilibrium;
 use crate::polymer::{Scheme, Spring};
-use crate::scene::homogeneous::HomogeneousState;
+use crate::run::homogeneous::HomogeneousState;
 use crate::stats::{ks_p_value, ks_statistic};
 use crate::verify::{CaseOutcome, Check, Tier};
 

@@ -6,8 +6,8 @@ use crate::analytic::rouse;
 use crate::polymer::{
     observables, ChainIntegrator, ConfigFields, NoiseTable, PolymerError, Scheme, Spring, ZERO3,
 };
+use crate::run::homogeneous::HomogeneousState;
 use crate::run::RunError;
-use crate::scene::homogeneous::HomogeneousState;
 use crate::stats::MeanSe;
 use crate::verify::{CaseOutcome, Check, Tier};
 
@@ -108,7 +108,7 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
                 break;
             }
             // the fixed-point residual of every field's step, on the same fields and noise
-            let k = crate::scene::homogeneous::kappa_on_step(&sc, step as f64 * sc.dt);
+            let k = crate::run::homogeneous::kappa_on_step(&sc, step as f64 * sc.dt);
             let ctx = integ
                 .context(&k, &k, sc.dt, step, 0)
                 .expect("context of a step that ran");

@@ -26,7 +26,7 @@ pub fn thread_scene(tier: Tier) -> SceneSpec {
     s
 }
 
-/// Run `spec` through `scene::homogeneous::run` inside a rayon pool of `threads` threads and
+/// Run `spec` through `run::homogeneous::run` inside a rayon pool of `threads` threads and
 /// return the bytes of history.csv.
 pub fn history_bytes(spec: &SceneSpec, threads: usize) -> Vec<u8> {
     let sc = spec.scene();
@@ -35,7 +35,7 @@ pub fn history_bytes(spec: &SceneSpec, threads: usize) -> Vec<u8> {
         .num_threads(threads)
         .build()
         .expect("thread pool");
-    pool.install(|| crate::scene::homogeneous::run(&sc, dir.path(), &mut Silent))
+    pool.install(|| crate::run::homogeneous::run(&sc, dir.path(), &mut Silent))
         .expect("run");
     std::fs::read(dir.path().join("history.csv")).expect("history.csv")
 }

@@ -9,7 +9,7 @@ use super::ensemble::{fraction_within_2se, replica_states, scene_with};
 use super::startup::FeneRef;
 use crate::polymer::observables::{self, StressEstimate};
 use crate::polymer::{Coefficient, Scheme, Spring};
-use crate::scene::homogeneous::HomogeneousState;
+use crate::run::homogeneous::HomogeneousState;
 use crate::stats::{t_quantile, MeanSe};
 use crate::verify::{CaseOutcome, Check, Tier};
 
@@ -58,7 +58,7 @@ fn wall(spec: &SceneSpec, vr: &str) -> f64 {
     let sc = scene_with(spec, &format!("variance_reduction = \"{vr}\"\n"));
     let dir = TempDir::new("cv_wall");
     let t0 = Instant::now();
-    crate::scene::homogeneous::run(&sc, dir.path(), &mut crate::run::Silent).expect("run");
+    crate::run::homogeneous::run(&sc, dir.path(), &mut crate::run::Silent).expect("run");
     t0.elapsed().as_secs_f64()
 }
 
@@ -634,7 +634,7 @@ fn centreline(text: &str) -> (Vec<f64>, Vec<f64>) {
         Err(e) => panic!("scene rejected: {e}\n{text}"),
     };
     let dir = TempDir::new("cv_channel");
-    crate::scene::channel::run(&sc, dir.path(), &mut crate::run::Silent).expect("channel run");
+    crate::run::channel::run(&sc, dir.path(), &mut crate::run::Silent).expect("channel run");
     let h = CsvData::read(&dir.path().join("history.csv"));
     (h.col("t"), h.col("u_y0.5"))
 }

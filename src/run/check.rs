@@ -9,10 +9,12 @@ use std::time::{Duration, Instant};
 
 use super::channel::ChannelRun;
 use super::homogeneous::{history_row_cv, HomogeneousState};
-use super::{ChannelKind, ChannelScene, ChannelSolver, FlowType, HomogeneousScene, PolymerParams};
 use crate::coupling::stress_prefactor;
 use crate::polymer::Spring;
 use crate::run::RunError;
+use crate::scene::{
+    ChannelKind, ChannelScene, ChannelSolver, FlowType, HomogeneousScene, PolymerParams,
+};
 
 /// Bytes of one f64.
 const F64: f64 = 8.0;

@@ -1,10 +1,20 @@
 //! Run-level plumbing shared by all scene drivers: stop requests (SIGINT/SIGTERM), progress
 //! reporting, run summaries and the run error type.
 
-use std::path::PathBuf;
+pub mod channel;
+pub mod check;
+pub mod homogeneous;
+
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
 use thiserror::Error;
+
+use crate::output::checkpoint::{self, CheckpointError};
+use crate::scene::fingerprint::RESUME_FREE_KEYS;
+use crate::scene::{Fingerprint, KeyChange};
 
 static STOP: AtomicBool = AtomicBool::new(false);
 
@@ -105,7 +115,7 @@ pub enum RunError {
     #[error("{0}")]
     Scene(#[from] crate::scene::SceneError),
     #[error("{0}")]
-    Checkpoint(#[from] crate::output::checkpoint::CheckpointError),
+    Checkpoint(#[from] CheckpointError),
     #[error(
         "unstable run stopped at step {step}, t = {t:.6} (L/U): the bin-averaged transverse velocity |v| = {value:.3e} U at y = {y:.5} (bin {bin}) exceeds sph.transverse_velocity_limit = {limit:e} U (zero in the exact channel flow; raise the limit in the scene to run on); fastest particle in the bin: particle {particle} at (x, y) = ({px:.5}, {py:.5}) with v_y = {pv:.3e} U; the output up to and including this time is kept"
     )]
@@ -121,8 +131,104 @@ pub enum RunError {
         py: f64,
         pv: f64,
     },
+    #[error(
+        "cannot resume from {}: the scene changed since the checkpoint was written: {}; only {} may change on --resume",
+        .path.display(),
+        list_changes(.changes),
+        RESUME_FREE_KEYS.join(", ")
+    )]
+    SceneChanged {
+        path: PathBuf,
+        changes: Vec<KeyChange>,
+    },
+    #[error("checkpoint {} does not match the scene", .path.display())]
+    Restore {
+        path: PathBuf,
+        #[source]
+        source: RestoreError,
+    },
     #[error("{0}")]
     Other(String),
+}
+
+fn list_changes(c: &[KeyChange]) -> String {
+    c.iter()
+        .map(|k| k.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Why a decoded checkpoint state cannot be put into the solver the scene builds.
+#[derive(Debug, Error)]
+pub enum RestoreError {
+    #[error("it was written by the {found} solver, the scene runs the {expected} solver")]
+    Solver {
+        found: String,
+        expected: &'static str,
+    },
+    #[error(transparent)]
+    Polymer(#[from] crate::polymer::snapshot::ShapeMismatch),
+    #[error(transparent)]
+    Sph(#[from] crate::sph::SphError),
+}
+
+/// What every checkpoint holds besides the solver state (the envelope is
+/// [`crate::output::checkpoint`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CheckpointHeader {
+    /// The solver that wrote it (`"homogeneous"`, `"channel_1d"`, `"channel_sph"`).
+    pub solver: String,
+    /// The scene's fingerprint when it was written.
+    pub fingerprint: Fingerprint,
+    /// Byte lengths of the driver's output files at the checkpoint (in the driver's order);
+    /// on resume the files are truncated to them.
+    pub file_lengths: Vec<u64>,
+    /// Index of the next output row.
+    pub next_output: u64,
+}
+
+/// Write a checkpoint (atomically).
+pub fn write_checkpoint<S: Serialize>(
+    path: &Path,
+    header: &CheckpointHeader,
+    state: &S,
+) -> Result<(), RunError> {
+    Ok(checkpoint::save(path, header, state)?)
+}
+
+/// Read a checkpoint for a scene with fingerprint `now` run by `solver`: refuses another
+/// solver's checkpoint and one whose scene fingerprint differs (naming the changed keys),
+/// then decodes the state.
+pub fn read_checkpoint<S: DeserializeOwned>(
+    path: &Path,
+    solver: &'static str,
+    now: &Fingerprint,
+) -> Result<(CheckpointHeader, S), RunError> {
+    let opened = checkpoint::open::<CheckpointHeader>(path)?;
+    let h = &opened.header;
+    if h.solver != solver {
+        return Err(RunError::Restore {
+            path: path.to_path_buf(),
+            source: RestoreError::Solver {
+                found: h.solver.clone(),
+                expected: solver,
+            },
+        });
+    }
+    let changes = h.fingerprint.changes(now);
+    if !changes.is_empty() {
+        return Err(RunError::SceneChanged {
+            path: path.to_path_buf(),
+            changes,
+        });
+    }
+    let state = opened.state::<S>()?;
+    Ok((opened.header, state))
+}
+
+/// Truncate an output file to its length at the checkpoint.
+pub fn truncate_output(path: &Path, len: u64) -> Result<(), RunError> {
+    checkpoint::truncate(path, len).map_err(|e| RunError::io(path, e))
 }
 
 impl RunError {

@@ -21,18 +21,18 @@
 use std::path::Path;
 use std::time::Instant;
 
-use super::validate::{ChannelKind, ChannelScene, ChannelSolver, KernelChoice};
-use crate::channel1d::Channel1d;
-use crate::coupling::{kappa2, stress_prefactor, PolymerCoupling};
-use crate::output::checkpoint::{Reader, Writer};
+use crate::channel1d::{Channel1d, Channel1dConfig, Channel1dState};
+use crate::coupling::{kappa2, stress_prefactor, CouplingState, PolymerCoupling};
 use crate::output::CsvOut;
 use crate::polymer::Mat3;
 use crate::run::{
-    stop_requested, Monitor, RunError, RunOptions, RunSummary, StabilityRecord, StopReason,
-    CHECKPOINT_FILE,
+    read_checkpoint, stop_requested, truncate_output, write_checkpoint, CheckpointHeader, Monitor,
+    RestoreError, RunError, RunOptions, RunSummary, StabilityRecord, StopReason, CHECKPOINT_FILE,
 };
-use crate::sph::channel::{ChannelConfig, ChannelSim, FlowKind};
+use crate::scene::{ChannelKind, ChannelScene, ChannelSolver, KernelChoice};
+use crate::sph::channel::{ChannelConfig, ChannelSim};
 use crate::sph::kernel::Kernel;
+use crate::sph::SphState;
 
 /// Profile data at one output time (bin centres).
 #[derive(Debug, Clone, Default)]
@@ -206,10 +206,6 @@ pub fn sph_config(scene: &ChannelScene) -> ChannelConfig {
         ChannelKind::Couette => ChannelConfig::couette(scene.re, scene.particles_across),
         ChannelKind::Poiseuille => ChannelConfig::poiseuille(scene.re, scene.particles_across),
     };
-    cfg.kind = match scene.kind {
-        ChannelKind::Couette => FlowKind::Couette,
-        ChannelKind::Poiseuille => FlowKind::Poiseuille,
-    };
     cfg.eta_s = scene.beta;
     cfg.kernel = match scene.kernel {
         KernelChoice::Quintic => Kernel::Quintic,
@@ -228,6 +224,21 @@ pub fn sph_config(scene: &ChannelScene) -> ChannelConfig {
         cfg.g_p = stress_prefactor(p, wi, scene.beta);
     }
     cfg
+}
+
+/// The 1-D channel configuration a channel scene describes (N = `particles_across` cells).
+pub fn channel1d_config(scene: &ChannelScene) -> Channel1dConfig {
+    Channel1dConfig {
+        kind: scene.kind,
+        cells: scene.particles_across,
+        re: scene.re,
+        beta: scene.beta,
+        polymer: match (&scene.polymer, scene.wi) {
+            (Some(p), Some(wi)) => Some((p.clone(), wi)),
+            _ => None,
+        },
+        dt: scene.dt,
+    }
 }
 
 /// A channel simulation of either kind, stepping and sampling frames. (One per run, never
@@ -283,7 +294,9 @@ impl ChannelRun {
     /// Build the solver a scene asks for.
     pub fn new(scene: &ChannelScene) -> Result<Self, RunError> {
         match scene.solver {
-            ChannelSolver::Channel1d => Ok(ChannelRun::OneD(Box::new(Channel1d::new(scene)))),
+            ChannelSolver::Channel1d => Ok(ChannelRun::OneD(Box::new(Channel1d::new(
+                &channel1d_config(scene),
+            )))),
             ChannelSolver::Sph => {
                 let sim = ChannelSim::new(&sph_config(scene)).map_err(sph_setup_error)?;
                 let polymer = match (&scene.polymer, scene.wi) {
@@ -564,63 +577,75 @@ fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
     Err(RunError::Other(msg))
 }
 
-const CHECKPOINT_KIND: u64 = 2;
+/// The evolving state of a [`ChannelRun`] (serialisable: checkpoints).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[allow(clippy::large_enum_variant)]
+pub enum ChannelState {
+    OneD(Channel1dState),
+    Sph {
+        sph: SphState,
+        polymer: Option<CouplingState>,
+    },
+}
 
 impl ChannelRun {
-    /// Append the solver state to a checkpoint.
-    pub fn save(&self, w: &mut Writer) {
+    /// The solver's name in checkpoints and messages.
+    pub fn solver_name(&self) -> &'static str {
         match self {
-            ChannelRun::OneD(c) => {
-                w.u64(1);
-                w.f64s(&c.u);
-                w.f64s(&c.tau.iter().flatten().copied().collect::<Vec<_>>());
-                w.f64(c.t);
-                w.u64(c.steps);
-                if let Some(pc) = &c.polymer {
-                    pc.save(w);
-                }
-            }
-            ChannelRun::Sph { sim, polymer } => {
-                w.u64(2);
-                sim.system().save(w);
-                if let Some(pc) = polymer {
-                    pc.save(w);
-                }
-            }
+            ChannelRun::OneD(_) => "channel_1d",
+            ChannelRun::Sph { .. } => "channel_sph",
         }
     }
 
-    /// Restore the state written by [`ChannelRun::save`] for the same scene.
-    pub fn load(&mut self, r: &mut Reader) -> Result<(), RunError> {
-        let tag = r.u64()?;
+    /// A copy of the evolving state.
+    pub fn state(&self) -> ChannelState {
         match self {
-            ChannelRun::OneD(c) => {
-                if tag != 1 {
-                    return Err(r
-                        .mismatch("solver (checkpoint is not from the 1-D solver)")
-                        .into());
-                }
-                c.u = r.f64s(Some(c.u.len()), "velocity")?;
-                let t = r.f64s(Some(3 * c.tau.len()), "stress")?;
-                c.tau = t.chunks_exact(3).map(|x| [x[0], x[1], x[2]]).collect();
-                c.t = r.f64()?;
-                c.steps = r.u64()?;
-                if let Some(pc) = c.polymer.as_mut() {
-                    pc.load(r)?;
+            ChannelRun::OneD(c) => ChannelState::OneD(c.state()),
+            ChannelRun::Sph { sim, polymer } => ChannelState::Sph {
+                sph: sim.system().state(),
+                polymer: polymer.as_ref().map(PolymerCoupling::state),
+            },
+        }
+    }
+
+    /// Continue from a state taken by [`ChannelRun::state`] for the same scene.
+    pub fn restore(&mut self, s: ChannelState) -> Result<(), RestoreError> {
+        match (self, s) {
+            (ChannelRun::OneD(c), ChannelState::OneD(s)) => c.restore(s)?,
+            (ChannelRun::Sph { sim, polymer }, ChannelState::Sph { sph, polymer: ps }) => {
+                sim.system_mut().restore(sph)?;
+                match (polymer.as_mut(), ps) {
+                    (Some(pc), Some(ps)) => pc.restore(ps)?,
+                    (None, None) => {}
+                    (pc, _) => {
+                        return Err(crate::polymer::snapshot::ShapeMismatch {
+                            what: "polymer",
+                            found: if pc.is_some() {
+                                "none"
+                            } else {
+                                "polymer fields"
+                            }
+                            .into(),
+                            expected: if pc.is_some() {
+                                "polymer fields"
+                            } else {
+                                "none"
+                            }
+                            .into(),
+                        }
+                        .into())
+                    }
                 }
             }
-            ChannelRun::Sph { sim, polymer } => {
-                if tag != 2 {
-                    return Err(r
-                        .mismatch("solver (checkpoint is not from the SPH solver)")
-                        .into());
-                }
-                sim.system_mut()
-                    .load(r)
-                    .map_err(|e| RunError::Other(format!("restoring the SPH state: {e}")))?;
-                if let Some(pc) = polymer.as_mut() {
-                    pc.load(r)?;
-                }
+            (run, s) => {
+                return Err(RestoreError::Solver {
+                    found: match s {
+                        ChannelState::OneD(_) => "channel_1d",
+                        ChannelState::Sph { .. } => "channel_sph",
+                    }
+                    .into(),
+                    expected: run.solver_name(),
+                })
             }
         }
         Ok(())
@@ -693,13 +718,22 @@ pub fn run_with(
     let ckpt = out_dir.join(CHECKPOINT_FILE);
     let mut k_out = 1usize;
     let (mut prof, mut hist) = if opts.resume {
-        let mut r = Reader::open(&ckpt, CHECKPOINT_KIND)?;
-        let plen = r.u64()?;
-        let hlen = r.u64()?;
-        k_out = r.u64()? as usize;
-        run.load(&mut r)?;
-        crate::output::checkpoint::truncate(&ppath, plen).map_err(|e| RunError::io(&ppath, e))?;
-        crate::output::checkpoint::truncate(&hpath, hlen).map_err(|e| RunError::io(&hpath, e))?;
+        let (h, state) =
+            read_checkpoint::<ChannelState>(&ckpt, run.solver_name(), &scene.fingerprint)?;
+        let [plen, hlen] = h.file_lengths[..] else {
+            return Err(crate::output::checkpoint::CheckpointError::Mismatch {
+                path: ckpt.display().to_string(),
+                what: format!("{} output file lengths, expected 2", h.file_lengths.len()),
+            }
+            .into());
+        };
+        k_out = h.next_output as usize;
+        run.restore(state).map_err(|source| RunError::Restore {
+            path: ckpt.clone(),
+            source,
+        })?;
+        truncate_output(&ppath, plen)?;
+        truncate_output(&hpath, hlen)?;
         monitor.message(&format!(
             "resumed from {} at t = {}",
             ckpt.display(),
@@ -812,12 +846,16 @@ pub fn run_with(
             monitor.progress(run.steps(), total);
             if let (Some(nc), Some(every)) = (next_ckpt, opts.checkpoint_every) {
                 if run.time() >= nc - eps {
-                    let mut w = Writer::new(CHECKPOINT_KIND);
-                    w.u64(prof.bytes().map_err(|e| RunError::io(&ppath, e))?);
-                    w.u64(hist.bytes().map_err(|e| RunError::io(&hpath, e))?);
-                    w.u64(k_out as u64);
-                    run.save(&mut w);
-                    w.save(&ckpt).map_err(|e| RunError::io(&ckpt, e))?;
+                    let header = CheckpointHeader {
+                        solver: run.solver_name().into(),
+                        fingerprint: scene.fingerprint.clone(),
+                        file_lengths: vec![
+                            prof.bytes().map_err(|e| RunError::io(&ppath, e))?,
+                            hist.bytes().map_err(|e| RunError::io(&hpath, e))?,
+                        ],
+                        next_output: k_out as u64,
+                    };
+                    write_checkpoint(&ckpt, &header, &run.state())?;
                     next_ckpt = Some(run.time() + every);
                 }
             }

@@ -6,12 +6,16 @@
 use std::path::Path;
 use std::time::Instant;
 
-use super::validate::{FlowType, HomogeneousScene};
 use crate::output::CsvOut;
-use crate::polymer::{observables, ConfigFields, ControlVariate, Mat3, NoiseTable, ZERO3};
-use crate::run::{
-    stop_requested, Monitor, RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE,
+use crate::polymer::snapshot::{restore_control, restore_fields, ControlSnapshot, ShapeMismatch};
+use crate::polymer::{
+    observables, ConfigFields, ControlVariate, Mat3, NoiseTable, SweepStats, ZERO3,
 };
+use crate::run::{
+    read_checkpoint, stop_requested, truncate_output, write_checkpoint, CheckpointHeader, Monitor,
+    RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE,
+};
+use crate::scene::{FlowType, HomogeneousScene};
 
 /// Column names of `history.csv`.
 pub fn history_header(molecular: bool) -> Vec<String> {
@@ -180,67 +184,40 @@ impl HomogeneousState {
     }
 }
 
-const CHECKPOINT_KIND: u64 = 1;
-
-fn save_checkpoint(
-    path: &Path,
-    state: &HomogeneousState,
-    window: &crate::polymer::SweepStats,
-    hist_len: u64,
-) -> Result<(), RunError> {
-    use crate::output::checkpoint::Writer;
-    let mut w = Writer::new(CHECKPOINT_KIND);
-    w.u64(state.step);
-    for s in [&state.sweeps, window] {
-        w.u64(s.chains);
-        w.u64(s.sweeps);
-        w.u64(s.max_sweeps as u64);
-    }
-    w.u64(hist_len);
-    w.f64s(&state.fields.qx);
-    w.f64s(&state.fields.qy);
-    w.f64s(&state.fields.qz);
-    if let Some(cv) = &state.control {
-        w.f64s(&cv.fields.qx);
-        w.f64s(&cv.fields.qy);
-        w.f64s(&cv.fields.qz);
-        if let Some(m) = &cv.moments {
-            w.f64s(&m.to_flat());
-        }
-    }
-    w.save(path).map_err(|e| RunError::io(path, e))
+/// What a homogeneous checkpoint stores: the evolving part of [`HomogeneousState`] and the
+/// sweep counters of the current output window.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct HomogeneousSnapshot {
+    pub fields: ConfigFields,
+    pub step: u64,
+    pub sweeps: SweepStats,
+    pub window: SweepStats,
+    pub control: Option<ControlSnapshot>,
 }
 
-fn load_checkpoint(
-    path: &Path,
-    state: &mut HomogeneousState,
-) -> Result<(crate::polymer::SweepStats, u64), RunError> {
-    use crate::output::checkpoint::Reader;
-    let mut r = Reader::open(path, CHECKPOINT_KIND)?;
-    state.step = r.u64()?;
-    let mut st = [crate::polymer::SweepStats::default(); 2];
-    for s in st.iter_mut() {
-        s.chains = r.u64()?;
-        s.sweeps = r.u64()?;
-        s.max_sweeps = r.u64()? as u32;
-    }
-    state.sweeps = st[0];
-    let hist_len = r.u64()?;
-    let n = state.fields.qx.len();
-    state.fields.qx = r.f64s(Some(n), "connector x components")?;
-    state.fields.qy = r.f64s(Some(n), "connector y components")?;
-    state.fields.qz = r.f64s(Some(n), "connector z components")?;
-    if let Some(cv) = state.control.as_mut() {
-        let nc = cv.fields.qx.len();
-        cv.fields.qx = r.f64s(Some(nc), "control x components")?;
-        cv.fields.qy = r.f64s(Some(nc), "control y components")?;
-        cv.fields.qz = r.f64s(Some(nc), "control z components")?;
-        if let Some(m) = cv.moments.as_mut() {
-            let v = r.f64s(Some(m.to_flat().len()), "control Rouse moments")?;
-            m.set_flat(&v);
+/// The solver's name in checkpoints.
+const SOLVER: &str = "homogeneous";
+
+impl HomogeneousState {
+    /// The checkpoint snapshot, with the current output window's sweep counters.
+    pub fn snapshot(&self, window: SweepStats) -> HomogeneousSnapshot {
+        HomogeneousSnapshot {
+            fields: self.fields.clone(),
+            step: self.step,
+            sweeps: self.sweeps,
+            window,
+            control: self.control.as_ref().map(ControlSnapshot::of),
         }
     }
-    Ok((st[1], hist_len))
+
+    /// Continue from a snapshot of the same scene; returns the window's sweep counters.
+    pub fn restore(&mut self, s: HomogeneousSnapshot) -> Result<SweepStats, ShapeMismatch> {
+        restore_fields(&mut self.fields, s.fields, "connector fields")?;
+        restore_control(self.control.as_mut(), s.control)?;
+        self.step = s.step;
+        self.sweeps = s.sweeps;
+        Ok(s.window)
+    }
 }
 
 /// Run a homogeneous scene, writing `out_dir/history.csv`.
@@ -299,9 +276,19 @@ pub fn run_with(
     let mut state = HomogeneousState::new(scene);
     let mut window = crate::polymer::SweepStats::default();
     let mut csv = if opts.resume {
-        let (w, hist_len) = load_checkpoint(&ckpt, &mut state)?;
-        window = w;
-        crate::output::checkpoint::truncate(&path, hist_len).map_err(|e| RunError::io(&path, e))?;
+        let (h, snap) = read_checkpoint::<HomogeneousSnapshot>(&ckpt, SOLVER, &scene.fingerprint)?;
+        let [hist_len] = h.file_lengths[..] else {
+            return Err(crate::output::checkpoint::CheckpointError::Mismatch {
+                path: ckpt.display().to_string(),
+                what: format!("{} output file lengths, expected 1", h.file_lengths.len()),
+            }
+            .into());
+        };
+        window = state.restore(snap).map_err(|e| RunError::Restore {
+            path: ckpt.clone(),
+            source: e.into(),
+        })?;
+        truncate_output(&path, hist_len)?;
         monitor.message(&format!(
             "resumed from {} at step {}",
             ckpt.display(),
@@ -356,8 +343,13 @@ pub fn run_with(
             monitor.progress(state.step, scene.steps);
             if let (Some(nc), Some(every)) = (next_ckpt, opts.checkpoint_every) {
                 if t >= nc - 1e-9 * scene.dt {
-                    let len = csv.bytes().map_err(|e| RunError::io(&path, e))?;
-                    save_checkpoint(&ckpt, &state, &window, len)?;
+                    let header = CheckpointHeader {
+                        solver: SOLVER.into(),
+                        fingerprint: scene.fingerprint.clone(),
+                        file_lengths: vec![csv.bytes().map_err(|e| RunError::io(&path, e))?],
+                        next_output: state.step / scene.output_every,
+                    };
+                    write_checkpoint(&ckpt, &header, &state.snapshot(window))?;
                     next_ckpt = Some(t + every);
                 }
             }
