@@ -3,27 +3,10 @@
 //! with the table's header and every value at exactly 7 significant figures, and PNG figures
 //! that are well-formed 900×600 images.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use chainsph::report::{write_report_with, RunInfo};
 use chainsph::verify::{Case, CaseOutcome, Check, Figure, Series, Style, Table, Tier};
-
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Self {
-        let p =
-            std::env::temp_dir().join(format!("chainsph_report_test_{tag}_{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        TempDir(p)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
 
 fn synthetic_run(_: Tier) -> CaseOutcome {
     unreachable!("the synthetic case is never executed")
@@ -162,7 +145,7 @@ fn check_png(path: &Path) {
 
 #[test]
 fn report_writes_index_csv_and_png() {
-    let dir = TempDir::new("synthetic");
+    let dir = tempfile::tempdir().expect("temporary directory");
     let (case, out) = synthetic();
     let info = RunInfo {
         unix_seconds: 1_700_000_000,
@@ -171,7 +154,7 @@ fn report_writes_index_csv_and_png() {
         cpu_model: None,
     };
     let summary =
-        write_report_with(&[(case, out)], Tier::Quick, &dir.0, &info).expect("report written");
+        write_report_with(&[(case, out)], Tier::Quick, dir.path(), &info).expect("report written");
     assert_eq!((summary.passed, summary.failed), (1, 0));
     assert!(
         summary.warnings.is_empty(),
@@ -179,7 +162,7 @@ fn report_writes_index_csv_and_png() {
         summary.warnings
     );
 
-    let index = std::fs::read_to_string(dir.0.join("index.md")).expect("index.md");
+    let index = std::fs::read_to_string(dir.path().join("index.md")).expect("index.md");
     for needle in [
         "synthetic_decay",
         "The synthetic decay shall match exp(-t) within 1e-3.",
@@ -205,7 +188,7 @@ fn report_writes_index_csv_and_png() {
         "no summary row:\n{index}"
     );
 
-    let csv_path = dir.0.join("synthetic_decay").join("decay_vs_t.csv");
+    let csv_path = dir.path().join("synthetic_decay").join("decay_vs_t.csv");
     let text = std::fs::read_to_string(&csv_path).expect("table csv");
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("t [s],y,y_se,exact"));
@@ -226,18 +209,18 @@ fn report_writes_index_csv_and_png() {
     let e1: f64 = rows[4].split(',').nth(3).unwrap().parse().unwrap();
     assert!((e1 - (-1.0f64).exp()).abs() < 5e-7 * (-1.0f64).exp());
 
-    let checks = std::fs::read_to_string(dir.0.join("synthetic_decay").join("checks.csv"))
+    let checks = std::fs::read_to_string(dir.path().join("synthetic_decay").join("checks.csv"))
         .expect("checks.csv");
     assert!(checks.starts_with("quantity,measured,reference,error,tolerance,kind,pass"));
     assert_eq!(checks.lines().count(), 4);
 
-    check_png(&dir.0.join("synthetic_decay").join("decay.png"));
-    check_png(&dir.0.join("synthetic_decay").join("loglog.png"));
+    check_png(&dir.path().join("synthetic_decay").join("decay.png"));
+    check_png(&dir.path().join("synthetic_decay").join("loglog.png"));
 }
 
 #[test]
 fn failing_and_unrenderable_cases_are_reported_not_fatal() {
-    let dir = TempDir::new("failing");
+    let dir = tempfile::tempdir().expect("temporary directory");
     let (case, mut out) = synthetic();
     out.checks
         .push(Check::abs("deliberately wrong", 2.0, 1.0, 0.1));
@@ -263,12 +246,12 @@ fn failing_and_unrenderable_cases_are_reported_not_fatal() {
         cpu_model: None,
     };
     let summary =
-        write_report_with(&[(case, out)], Tier::Full, &dir.0, &info).expect("report written");
+        write_report_with(&[(case, out)], Tier::Full, dir.path(), &info).expect("report written");
     assert_eq!((summary.passed, summary.failed), (0, 1));
     assert_eq!(summary.warnings.len(), 1, "{:?}", summary.warnings);
-    let index = std::fs::read_to_string(dir.0.join("index.md")).unwrap();
+    let index = std::fs::read_to_string(dir.path().join("index.md")).unwrap();
     assert!(index.contains("FAIL"));
     assert!(index.contains("deliberately wrong"));
     assert!(index.contains("could not be rendered"));
-    check_png(&dir.0.join("synthetic_decay").join("decay.png"));
+    check_png(&dir.path().join("synthetic_decay").join("decay.png"));
 }

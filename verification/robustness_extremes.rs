@@ -8,7 +8,7 @@
 //!   stress, on the 1-D solver and with SPH.
 //! * The 1-D solver at the extremes of Wi and β gives finite output.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 use chainsph::polymer::Spring;
@@ -17,34 +17,28 @@ use chainsph::scene::{parse_scene, ChannelScene, Scene};
 
 const BIN: &str = env!("CARGO_BIN_EXE_chainsph");
 
-struct TempDir(PathBuf);
+/// A fresh directory under the system temp dir ([`tempfile`]); removed on drop unless the
+/// test panicked (then kept for inspection).
+struct TempDir(tempfile::TempDir);
 
 impl TempDir {
     fn new(name: &str) -> Self {
-        static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_nanos())
-            .unwrap_or(0);
-        let p = std::env::temp_dir().join(format!(
-            "chainsph_extremes_{name}_{}_{n}_{nanos}",
-            std::process::id()
-        ));
-        std::fs::create_dir_all(&p).expect("create temp dir");
-        TempDir(p)
+        let d = tempfile::Builder::new()
+            .prefix(&format!("chainsph_extremes_{name}_"))
+            .tempdir()
+            .expect("create temp dir");
+        TempDir(d)
     }
     fn path(&self) -> &Path {
-        &self.0
+        self.0.path()
     }
 }
 
 impl Drop for TempDir {
     fn drop(&mut self) {
         if std::thread::panicking() {
-            eprintln!("keeping {} for inspection", self.0.display());
-        } else {
-            let _ = std::fs::remove_dir_all(&self.0);
+            self.0.disable_cleanup(true);
+            eprintln!("keeping {} for inspection", self.0.path().display());
         }
     }
 }

@@ -23,6 +23,7 @@ use thiserror::Error;
 use crate::analytic::oldroyd_couette::{OldroydCouette, WeightConvention};
 use crate::analytic::waters_king::WatersKing;
 use crate::analytic::{newtonian, rouse};
+use crate::output::csv_in::{CsvReadError, CsvTable};
 use crate::output::figures::{render_png, FigureError};
 use crate::output::plot::{Figure, Series, Style};
 use crate::polymer::Spring;
@@ -40,80 +41,10 @@ const COUETTE_TERMS: usize = 200;
 /// Why the run figures could not be made.
 #[derive(Debug, Error)]
 pub enum RunFiguresError {
-    #[error("reading {path}: {reason}")]
-    Read { path: PathBuf, reason: String },
-    #[error("{path} has no column {column:?}")]
-    Column { path: PathBuf, column: String },
+    #[error(transparent)]
+    Csv(#[from] CsvReadError),
     #[error(transparent)]
     Figure(#[from] FigureError),
-}
-
-/// A CSV file as named columns of numbers.
-#[derive(Debug, Clone, Default)]
-pub struct CsvTable {
-    pub path: PathBuf,
-    pub header: Vec<String>,
-    pub rows: Vec<Vec<f64>>,
-}
-
-impl CsvTable {
-    /// Read a CSV written by [`crate::output::CsvOut`] (header + numeric rows). A last line
-    /// cut short by a hard kill is skipped.
-    pub fn read(path: &Path) -> Result<Self, RunFiguresError> {
-        let err = |reason: String| RunFiguresError::Read {
-            path: path.to_path_buf(),
-            reason,
-        };
-        let mut rdr = csv::ReaderBuilder::new()
-            .flexible(true)
-            .from_path(path)
-            .map_err(|e| err(e.to_string()))?;
-        let header: Vec<String> = rdr
-            .headers()
-            .map_err(|e| err(e.to_string()))?
-            .iter()
-            .map(str::to_string)
-            .collect();
-        let mut rows = Vec::new();
-        for rec in rdr.records() {
-            let rec = rec.map_err(|e| err(e.to_string()))?;
-            if rec.len() != header.len() {
-                continue;
-            }
-            let row: Result<Vec<f64>, _> = rec.iter().map(str::parse::<f64>).collect();
-            match row {
-                Ok(r) => rows.push(r),
-                Err(e) => return Err(err(format!("line {}: {e}", rows.len() + 2))),
-            }
-        }
-        Ok(CsvTable {
-            path: path.to_path_buf(),
-            header,
-            rows,
-        })
-    }
-
-    /// Index of a column.
-    pub fn index(&self, name: &str) -> Result<usize, RunFiguresError> {
-        self.header
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| RunFiguresError::Column {
-                path: self.path.clone(),
-                column: name.to_string(),
-            })
-    }
-
-    /// Whether a column exists.
-    pub fn has(&self, name: &str) -> bool {
-        self.header.iter().any(|h| h == name)
-    }
-
-    /// One column.
-    pub fn column(&self, name: &str) -> Result<Vec<f64>, RunFiguresError> {
-        let i = self.index(name)?;
-        Ok(self.rows.iter().map(|r| r[i]).collect())
-    }
 }
 
 /// Indices of at most [`MAX_MARKERS`] rows of `n`, evenly spaced, the first and last included.

@@ -24,12 +24,12 @@
 //! "Cheapest to reach a target" is the lowest measured wall time among the settings whose
 //! error + 2 SE is at most the target (the point-estimate answer is added when it differs).
 
-use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use super::{Case, CaseOutcome, Check, Figure, Series, Style, Table, Tier};
 use crate::analytic::oldroyd_couette::OldroydCouette;
+use crate::output::CsvTable;
 use crate::polymer::observables;
 use crate::run::Silent;
 use crate::scene::{self, ChannelSolver, Scene};
@@ -344,67 +344,6 @@ fn pareto_figure(
     }
 }
 
-static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
-/// A fresh temporary directory, removed on drop.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> std::io::Result<Self> {
-        let n = TMP_COUNTER.fetch_add(1, Ordering::SeqCst);
-        let p = std::env::temp_dir().join(format!(
-            "chainsph_tradeoff_{tag}_{}_{n}",
-            std::process::id()
-        ));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p)?;
-        Ok(TempDir(p))
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
-/// Numeric CSV (header + rows; non-numbers become NaN) read with the `csv` crate.
-struct Csv {
-    header: Vec<String>,
-    rows: Vec<Vec<f64>>,
-}
-
-impl Csv {
-    fn read(path: &Path) -> Result<Self, String> {
-        let mut r =
-            csv::Reader::from_path(path).map_err(|e| format!("reading {}: {e}", path.display()))?;
-        let header = r
-            .headers()
-            .map_err(|e| format!("{}: {e}", path.display()))?
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-        let mut rows = Vec::new();
-        for rec in r.records() {
-            let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
-            rows.push(
-                rec.iter()
-                    .map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN))
-                    .collect(),
-            );
-        }
-        Ok(Csv { header, rows })
-    }
-    fn col(&self, name: &str) -> Result<Vec<f64>, String> {
-        let i = self
-            .header
-            .iter()
-            .position(|h| h == name)
-            .ok_or_else(|| format!("no column {name} in {:?}", self.header))?;
-        Ok(self.rows.iter().map(|r| r[i]).collect())
-    }
-}
-
 fn rms(v: &[f64]) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -471,9 +410,9 @@ impl FeneReference {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("reference_data")
             .join("fene_dumbbell_startup_b50_wi1.csv");
-        let c = Csv::read(&path)?;
-        let t = c.col("t")?;
-        let tau = c.col("tau_xy")?;
+        let c = CsvTable::read(&path).map_err(|e| e.to_string())?;
+        let t = c.column("t").map_err(|e| e.to_string())?;
+        let tau = c.column("tau_xy").map_err(|e| e.to_string())?;
         let steady = t
             .iter()
             .zip(&tau)
@@ -838,14 +777,14 @@ fn couette_predicted_seconds(sc: &scene::ChannelScene) -> Result<f64, String> {
     Ok(steps * flow_per_step + updates * (40e-6 + 25e-9 * points * p.fields as f64))
 }
 
-fn couette_error(hist: &Csv, model: &OldroydCouette) -> Result<(f64, f64, f64, f64), String> {
-    let t = hist.col("t")?;
+fn couette_error(hist: &CsvTable, model: &OldroydCouette) -> Result<(f64, f64, f64, f64), String> {
+    let t = hist.column("t").map_err(|e| e.to_string())?;
     let us: Vec<Vec<f64>> = PROBES
         .iter()
-        .map(|y| hist.col(&format!("u_y{y}")))
+        .map(|y| hist.column(&format!("u_y{y}")).map_err(|e| e.to_string()))
         .collect::<Result<_, _>>()?;
-    let tau = hist.col("tau_p_xy_y0.5")?;
-    let tau_se = hist.col("tau_p_xy_se_y0.5")?;
+    let tau = hist.column("tau_p_xy_y0.5").map_err(|e| e.to_string())?;
+    let tau_se = hist.column("tau_p_xy_se_y0.5").map_err(|e| e.to_string())?;
     let mut eu = Vec::new();
     let mut et = Vec::new();
     let mut se = Vec::new();
@@ -1006,11 +945,16 @@ fn couette_hookean(tier: Tier) -> CaseOutcome {
                     Scene::Channel(c) => c,
                     Scene::Homogeneous(_) => return Err("not a channel scene".into()),
                 };
-                let dir = TempDir::new("couette").map_err(|e| e.to_string())?;
+                let dir = tempfile::Builder::new()
+                    .prefix("chainsph_tradeoff_couette_")
+                    .tempdir()
+                    .map_err(|e| e.to_string())?;
                 let start = Instant::now();
-                crate::run::channel::run(&sc, &dir.0, &mut Silent).map_err(|e| e.to_string())?;
+                crate::run::channel::run(&sc, dir.path(), &mut Silent)
+                    .map_err(|e| e.to_string())?;
                 let wall = start.elapsed().as_secs_f64();
-                let hist = Csv::read(&dir.0.join("history.csv"))?;
+                let hist =
+                    CsvTable::read(&dir.path().join("history.csv")).map_err(|e| e.to_string())?;
                 let (eu, et, noise, t_last) = couette_error(&hist, &model)?;
                 if t_last < t_end - 1e-6 {
                     return Err(format!("history ends at t = {t_last} < t_end = {t_end}"));

@@ -4,7 +4,6 @@
 //! multi-level runner for step-size studies.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use nalgebra::Matrix3;
 use rayon::prelude::*;
@@ -127,69 +126,29 @@ impl SceneSpec {
     }
 }
 
-static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
-/// A fresh, empty directory under the system temp dir (removed by [`TempDir`]'s drop).
-pub struct TempDir(pub PathBuf);
+/// A fresh, empty directory under the system temp dir, removed on drop ([`tempfile`]).
+pub struct TempDir(tempfile::TempDir);
 
 impl TempDir {
     pub fn new(tag: &str) -> Self {
-        let n = TMP_COUNTER.fetch_add(1, Ordering::SeqCst);
-        let p = std::env::temp_dir().join(format!("chainsph_{tag}_{}_{n}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).expect("creating a temporary directory");
-        TempDir(p)
+        let d = tempfile::Builder::new()
+            .prefix(&format!("chainsph_{tag}_"))
+            .tempdir()
+            .expect("creating a temporary directory");
+        TempDir(d)
     }
     pub fn path(&self) -> &Path {
-        &self.0
+        self.0.path()
     }
 }
 
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
+/// A CSV file read back: header and numeric rows (the output layer's reader).
+pub type CsvData = crate::output::CsvTable;
 
-/// A CSV file read back: header and numeric rows.
-#[derive(Debug, Clone)]
-pub struct CsvData {
-    pub header: Vec<String>,
-    pub rows: Vec<Vec<f64>>,
-}
-
-impl CsvData {
-    /// Read a numeric CSV with a header (non-numbers become NaN).
-    pub fn read(path: &Path) -> Self {
-        let mut r = csv::Reader::from_path(path)
-            .unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
-        let header: Vec<String> = r
-            .headers()
-            .expect("csv header")
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-        let rows = r
-            .records()
-            .map(|rec| {
-                rec.expect("csv record")
-                    .iter()
-                    .map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN))
-                    .collect()
-            })
-            .collect();
-        CsvData { header, rows }
-    }
-
-    /// Column by name (panics if absent).
-    pub fn col(&self, name: &str) -> Vec<f64> {
-        let i = self
-            .header
-            .iter()
-            .position(|h| h == name)
-            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.header));
-        self.rows.iter().map(|r| r[i]).collect()
-    }
+/// Read a numeric CSV with a header; panics naming the file (a missing or malformed file is
+/// a bug of the case).
+pub fn read_csv(path: &Path) -> CsvData {
+    CsvData::read(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Run a homogeneous scene through the real driver (`crate::run::homogeneous::run`) into a
@@ -199,7 +158,7 @@ pub fn run_scene(spec: &SceneSpec) -> (Result<crate::run::RunSummary, RunError>,
     let sc = spec.scene();
     let dir = TempDir::new("case");
     let res = crate::run::homogeneous::run(&sc, dir.path(), &mut Silent);
-    let data = CsvData::read(&dir.path().join("history.csv"));
+    let data = read_csv(&dir.path().join("history.csv"));
     (res, data)
 }
 

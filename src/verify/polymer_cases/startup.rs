@@ -158,7 +158,7 @@ pub(super) struct FeneRef(pub(super) CsvData);
 
 impl FeneRef {
     pub(super) fn load(name: &str) -> Self {
-        FeneRef(CsvData::read(&reference_path(name)))
+        FeneRef(read_csv(&reference_path(name)))
     }
     /// (τ_xy, N1) at time t (exact row match to 1e-9).
     pub(super) fn at(&self, t: f64) -> (f64, f64) {

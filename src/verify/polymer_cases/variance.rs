@@ -635,7 +635,7 @@ fn centreline(text: &str) -> (Vec<f64>, Vec<f64>) {
     };
     let dir = TempDir::new("cv_channel");
     crate::run::channel::run(&sc, dir.path(), &mut crate::run::Silent).expect("channel run");
-    let h = CsvData::read(&dir.path().join("history.csv"));
+    let h = read_csv(&dir.path().join("history.csv"));
     (h.col("t"), h.col("u_y0.5"))
 }
 
