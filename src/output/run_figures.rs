@@ -25,7 +25,7 @@ use crate::analytic::waters_king::WatersKing;
 use crate::analytic::{newtonian, rouse};
 use crate::output::csv_in::{CsvReadError, CsvTable};
 use crate::output::figures::{render_png, FigureError};
-use crate::output::plot::{Figure, Series, Style};
+use crate::output::plot::{line, points_opt as points, Figure};
 use crate::polymer::Spring;
 use crate::scene::{ChannelKind, ChannelScene, HomogeneousScene, Scene, StressScale};
 
@@ -62,26 +62,6 @@ pub fn thin(n: usize) -> Vec<usize> {
 
 fn pick(v: &[f64], idx: &[usize]) -> Vec<f64> {
     idx.iter().map(|&i| v[i]).collect()
-}
-
-fn points(label: String, x: Vec<f64>, y: Vec<f64>, se: Option<Vec<f64>>) -> Series {
-    Series {
-        label,
-        x,
-        y,
-        yerr: se,
-        style: Style::Points,
-    }
-}
-
-fn line(label: String, x: Vec<f64>, y: Vec<f64>) -> Series {
-    Series {
-        label,
-        x,
-        y,
-        yerr: None,
-        style: Style::Line,
-    }
 }
 
 fn curve_times(t_max: f64) -> Vec<f64> {
@@ -383,7 +363,7 @@ pub fn homogeneous_figures(
             Some(pick(&se, &idx)),
         )];
         if let Some((ts, y)) = r {
-            series.push(line("Rouse modes, exact (Hookean)".into(), ts, y));
+            series.push(line("Rouse modes, exact (Hookean)", ts, y));
         }
         figs.push(Figure {
             name: format!("history_{col}"),

@@ -11,7 +11,6 @@ use crate::polymer::Spring;
 use crate::run::channel::{ChannelRun, Frame};
 use crate::scene::{self, ChannelScene, Scene};
 use crate::stats::MeanSe;
-use crate::verify::{Figure, Series, Style, Table};
 
 /// A polymer model: spring law and bead count.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -548,75 +547,8 @@ pub fn newtonian_error(
 // Outcome helpers.
 // ---------------------------------------------------------------------------------------
 
-/// A points-with-error-bars series (yerr = 1 SE; drawn as ±2 SE).
-pub fn points(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, se: Vec<f64>) -> Series {
-    Series {
-        label: label.into(),
-        x,
-        y,
-        yerr: Some(se),
-        style: Style::Points,
-    }
-}
-
-/// A reference line.
-pub fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Series {
-    Series {
-        label: label.into(),
-        x,
-        y,
-        yerr: None,
-        style: Style::Line,
-    }
-}
-
-/// A dashed line.
-pub fn dashed(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Series {
-    Series {
-        label: label.into(),
-        x,
-        y,
-        yerr: None,
-        style: Style::Dashed,
-    }
-}
-
-/// A figure (linear axes unless `log`).
-pub fn figure(
-    name: impl Into<String>,
-    title: impl Into<String>,
-    x_label: &str,
-    y_label: &str,
-    log: bool,
-    series: Vec<Series>,
-) -> Figure {
-    Figure {
-        name: name.into(),
-        title: title.into(),
-        x_label: x_label.into(),
-        y_label: y_label.into(),
-        log_x: log,
-        log_y: log,
-        series,
-    }
-}
-
-/// A table from named columns (all the same length).
-pub fn table(name: impl Into<String>, cols: Vec<(String, Vec<f64>)>) -> Table {
-    let n = cols.iter().map(|c| c.1.len()).max().unwrap_or(0);
-    let rows = (0..n)
-        .map(|i| {
-            cols.iter()
-                .map(|c| c.1.get(i).copied().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
-    Table {
-        name: name.into(),
-        header: cols.iter().map(|c| c.0.clone()).collect(),
-        rows,
-    }
-}
+/// The figure and table builders of the output layer.
+pub use crate::output::plot::{dashed, figure, line, points, table};
 
 /// `(name, values)` column helper.
 pub fn col(name: impl Into<String>, v: Vec<f64>) -> (String, Vec<f64>) {

@@ -16,7 +16,7 @@ use crate::polymer::{
 use crate::run::{RunError, Silent};
 use crate::scene::{self, HomogeneousScene, Scene};
 use crate::stats::MeanSe;
-use crate::verify::{Check, Figure, Series, Style, Table};
+use crate::verify::Check;
 
 /// Simple shear v_x = Wi·y in λ_H units: κ_xy = Wi.
 pub fn shear(wi: f64) -> Mat3 {
@@ -483,75 +483,8 @@ pub fn stress_of(spring: &Spring, fields: &ConfigFields) -> observables::StressE
     observables::stress(spring, fields.springs, qx, qy, qz)
 }
 
-/// A points-with-error-bars series.
-pub fn points(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, se: Vec<f64>) -> Series {
-    Series {
-        label: label.into(),
-        x,
-        y,
-        yerr: Some(se),
-        style: Style::Points,
-    }
-}
-
-/// A reference line.
-pub fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Series {
-    Series {
-        label: label.into(),
-        x,
-        y,
-        yerr: None,
-        style: Style::Line,
-    }
-}
-
-/// A dashed line.
-pub fn dashed(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Series {
-    Series {
-        label: label.into(),
-        x,
-        y,
-        yerr: None,
-        style: Style::Dashed,
-    }
-}
-
-/// A figure.
-pub fn figure(
-    name: impl Into<String>,
-    title: impl Into<String>,
-    x_label: &str,
-    y_label: &str,
-    log: bool,
-    series: Vec<Series>,
-) -> Figure {
-    Figure {
-        name: name.into(),
-        title: title.into(),
-        x_label: x_label.into(),
-        y_label: y_label.into(),
-        log_x: log,
-        log_y: log,
-        series,
-    }
-}
-
-/// A table from named columns (all the same length).
-pub fn table(name: impl Into<String>, cols: Vec<(&str, Vec<f64>)>) -> Table {
-    let n = cols.first().map(|c| c.1.len()).unwrap_or(0);
-    let rows = (0..n)
-        .map(|i| {
-            cols.iter()
-                .map(|c| c.1.get(i).copied().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
-    Table {
-        name: name.into(),
-        header: cols.iter().map(|c| c.0.to_string()).collect(),
-        rows,
-    }
-}
+/// The figure and table builders of the output layer.
+pub use crate::output::plot::{dashed, figure, line, points, table};
 
 /// Check that a run's result is Ok, as a check (1 = ok).
 pub fn ran_ok<T, E: std::fmt::Display>(label: &str, r: &Result<T, E>) -> Check {
