@@ -39,7 +39,7 @@ fn bench(c: &mut Criterion) {
         newton.step().expect("step");
     }
     let n_fluid = match &newton {
-        ChannelRun::Sph { sim, .. } => sim.fluid_count(),
+        ChannelRun::Sph(c) => c.sim.fluid_count(),
         _ => unreachable!(),
     };
     g.throughput(Throughput::Elements(n_fluid as u64));
@@ -57,13 +57,10 @@ fn bench(c: &mut Criterion) {
         });
         // the field update alone, with the same κ at every particle as the coupled run has now
         let (kappa, p) = match &run {
-            ChannelRun::Sph { sim, polymer } => {
-                let k = sim.kappa();
-                let ks: Vec<_> = (0..k.xx.len())
-                    .map(|i| chainsph::coupling::kappa2(k.xx[i], k.xy[i], k.yx[i], k.yy[i]))
-                    .collect();
-                (ks, polymer.as_ref().expect("polymer").params.clone())
-            }
+            ChannelRun::Sph(c) => (
+                chainsph::coupling::CoupledChannel::kappa_of(&c.sim),
+                c.polymer.as_ref().expect("polymer").params.clone(),
+            ),
             _ => unreachable!(),
         };
         let mut pc = PolymerCoupling::new(&p, n_fluid, 1.0, 0.1, &kappa);

@@ -13,7 +13,7 @@
 //! 0.5 Δy/√(G_p/Re) (elastic shear wave). Couette: u_0 = 0, u_N = 1 from t = 0⁺ (the same
 //! impulsive start as SPH); Poiseuille: u_0 = u_N = 0, f = 8.
 
-use crate::coupling::{kappa2, CouplingState, PolymerCoupling};
+use crate::coupling::{kappa2, CouplingState, PolymerCoupling, Solver};
 use crate::polymer::snapshot::ShapeMismatch;
 use crate::polymer::{Mat3, PolymerError, PolymerParams};
 use crate::sph::channel::ChannelKind;
@@ -209,5 +209,30 @@ impl Channel1d {
         self.t = s.t;
         self.steps = s.steps;
         Ok(())
+    }
+}
+
+impl Solver for Channel1d {
+    type State = Channel1dState;
+    type Error = PolymerError;
+    type RestoreError = ShapeMismatch;
+
+    fn time(&self) -> f64 {
+        self.t
+    }
+    fn dt(&self) -> f64 {
+        self.dt
+    }
+    fn steps(&self) -> u64 {
+        self.steps
+    }
+    fn step(&mut self) -> Result<(), PolymerError> {
+        Channel1d::step(self)
+    }
+    fn state(&self) -> Channel1dState {
+        Channel1d::state(self)
+    }
+    fn restore(&mut self, s: Channel1dState) -> Result<(), ShapeMismatch> {
+        Channel1d::restore(self, s)
     }
 }

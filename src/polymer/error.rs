@@ -60,3 +60,15 @@ pub enum PolymerError {
         dt_max: f64,
     },
 }
+
+impl PolymerError {
+    /// The material point (SPH particle or grid cell) at which the step failed.
+    pub fn point(&self) -> usize {
+        match self {
+            PolymerError::NotConverged { point, .. }
+            | PolymerError::OverExtended { point, .. }
+            | PolymerError::NonFinite { point, .. }
+            | PolymerError::SingularFlowTerm { point, .. } => *point,
+        }
+    }
+}

@@ -22,17 +22,18 @@ use std::path::Path;
 use std::time::Instant;
 
 use crate::channel1d::{Channel1d, Channel1dConfig, Channel1dState};
-use crate::coupling::{kappa2, stress_prefactor, CouplingState, PolymerCoupling};
+use crate::coupling::{
+    stress_prefactor, CoupledChannel, CoupledChannelState, PolymerCoupling, Solver,
+};
 use crate::output::CsvOut;
-use crate::polymer::Mat3;
 use crate::run::{
-    read_checkpoint, stop_requested, truncate_output, write_checkpoint, CheckpointHeader, Monitor,
-    RestoreError, RunError, RunOptions, RunSummary, StabilityRecord, StopReason, CHECKPOINT_FILE,
+    read_checkpoint, stop_requested, truncate_output, write_checkpoint, CheckpointHeader,
+    EscapedParticle, Monitor, NonFiniteAt, RestoreError, RunError, RunOptions, RunSummary,
+    StabilityRecord, StopReason, CHECKPOINT_FILE,
 };
 use crate::scene::{ChannelKind, ChannelScene, ChannelSolver, KernelChoice};
 use crate::sph::channel::{ChannelConfig, ChannelSim};
 use crate::sph::kernel::Kernel;
-use crate::sph::SphState;
 
 /// Profile data at one output time (bin centres).
 #[derive(Debug, Clone, Default)]
@@ -245,18 +246,8 @@ pub fn channel1d_config(scene: &ChannelScene) -> Channel1dConfig {
 /// in a hot container, so the size difference of the variants does not matter.)
 #[allow(clippy::large_enum_variant)]
 pub enum ChannelRun {
-    Sph {
-        sim: Box<ChannelSim>,
-        polymer: Option<PolymerCoupling>,
-    },
+    Sph(Box<CoupledChannel>),
     OneD(Box<Channel1d>),
-}
-
-fn sph_kappa(sim: &ChannelSim) -> Vec<Mat3> {
-    let k = sim.kappa();
-    (0..k.xx.len())
-        .map(|i| kappa2(k.xx[i], k.xy[i], k.yx[i], k.yy[i]))
-        .collect()
 }
 
 /// An SPH set-up error as a scene error when a scene key caused it (a `dt` above the stability
@@ -276,7 +267,7 @@ fn sph_setup_error(e: crate::sph::SphError) -> RunError {
         SphError::InvalidParameter { name: "columns", value, reason } => {
             SceneError::range("sph.columns", value, reason.trim_start_matches("must be ")).into()
         }
-        e => RunError::Other(format!("SPH set-up: {e}")),
+        e => RunError::SphSetup(e),
     }
 }
 
@@ -298,21 +289,13 @@ impl ChannelRun {
                 &channel1d_config(scene),
             )))),
             ChannelSolver::Sph => {
-                let sim = ChannelSim::new(&sph_config(scene)).map_err(sph_setup_error)?;
                 let polymer = match (&scene.polymer, scene.wi) {
-                    (Some(p), Some(wi)) => Some(PolymerCoupling::new(
-                        p,
-                        sim.fluid_count(),
-                        wi,
-                        scene.beta,
-                        &sph_kappa(&sim),
-                    )),
+                    (Some(p), Some(wi)) => Some((p, wi)),
                     _ => None,
                 };
-                Ok(ChannelRun::Sph {
-                    sim: Box::new(sim),
-                    polymer,
-                })
+                let c =
+                    CoupledChannel::new(&sph_config(scene), polymer).map_err(sph_setup_error)?;
+                Ok(ChannelRun::Sph(Box::new(c)))
             }
         }
     }
@@ -320,7 +303,7 @@ impl ChannelRun {
     /// Simulated time (L/U).
     pub fn time(&self) -> f64 {
         match self {
-            ChannelRun::Sph { sim, .. } => sim.time(),
+            ChannelRun::Sph(c) => c.sim.time(),
             ChannelRun::OneD(c) => c.t,
         }
     }
@@ -328,7 +311,7 @@ impl ChannelRun {
     /// Flow time step (L/U).
     pub fn dt(&self) -> f64 {
         match self {
-            ChannelRun::Sph { sim, .. } => sim.dt(),
+            ChannelRun::Sph(c) => c.sim.dt(),
             ChannelRun::OneD(c) => c.dt,
         }
     }
@@ -336,7 +319,7 @@ impl ChannelRun {
     /// Steps taken.
     pub fn steps(&self) -> u64 {
         match self {
-            ChannelRun::Sph { sim, .. } => sim.step_count(),
+            ChannelRun::Sph(c) => c.sim.step_count(),
             ChannelRun::OneD(c) => c.steps,
         }
     }
@@ -344,52 +327,23 @@ impl ChannelRun {
     /// The polymer coupling, if any.
     pub fn polymer(&self) -> Option<&PolymerCoupling> {
         match self {
-            ChannelRun::Sph { polymer, .. } => polymer.as_ref(),
+            ChannelRun::Sph(c) => c.polymer.as_ref(),
             ChannelRun::OneD(c) => c.polymer.as_ref(),
         }
     }
 
     /// One flow step (and the polymer update it triggers).
     pub fn step(&mut self) -> Result<(), RunError> {
-        let t = self.time();
-        let perr = |e| RunError::Polymer {
-            t,
-            units: "L/U",
-            source: e,
-        };
         match self {
-            ChannelRun::OneD(c) => c.step().map_err(perr),
-            ChannelRun::Sph { sim, polymer } => {
-                sim.step().map_err(|e| {
-                    RunError::Other(format!("SPH step failed at t = {t:.6} (L/U): {e}"))
-                })?;
-                if let Some(pc) = polymer.as_mut() {
-                    let k = sph_kappa(sim);
-                    let dt = sim.dt();
-                    if pc.after_flow_step(&k, dt).map_err(|e| {
-                        let pos = match &e {
-                            crate::polymer::PolymerError::NotConverged { point, .. }
-                            | crate::polymer::PolymerError::OverExtended { point, .. }
-                            | crate::polymer::PolymerError::NonFinite { point, .. }
-                            | crate::polymer::PolymerError::SingularFlowTerm { point, .. } => *point,
-                        };
-                        let (x, y) = (sim.particles().x()[pos], sim.particles().y()[pos]);
-                        RunError::Other(format!(
-                            "polymer integration failed at t = {t:.6} (L/U), particle {pos} at (x, y) = ({x:.5}, {y:.5}): {e}"
-                        ))
-                    })? {
-                        let s = pc.stress_components();
-                        let tau = sim.tau_mut();
-                        for (i, v) in s.iter().enumerate() {
-                            tau.xx[i] = v[0];
-                            tau.yy[i] = v[1];
-                            tau.xy[i] = v[2];
-                        }
-                        sim.sync_wall_tau().map_err(|e| RunError::Other(format!("wall stress: {e}")))?;
-                    }
-                }
-                Ok(())
+            ChannelRun::OneD(c) => {
+                let t = c.t;
+                c.step().map_err(|source| RunError::Polymer {
+                    t,
+                    units: "L/U",
+                    source,
+                })
             }
+            ChannelRun::Sph(c) => Ok(c.step()?),
         }
     }
 
@@ -416,7 +370,8 @@ impl ChannelRun {
                     y,
                 }
             }
-            ChannelRun::Sph { sim, polymer } => {
+            ChannelRun::Sph(c) => {
+                let (sim, polymer) = (&c.sim, &c.polymer);
                 let rows = sim.profile(bins);
                 let y: Vec<f64> = rows.iter().map(|r| r.y).collect();
                 let u: Vec<f64> = rows.iter().map(|r| r.u).collect();
@@ -528,23 +483,28 @@ fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
     }
     let step = run.steps();
     let t = f.t;
-    let Some((k, q, v)) = bad else {
-        for (q, v) in [
+    let unstable = |at| Err(RunError::NonFinite { step, t, at });
+    let Some((k, quantity, value)) = bad else {
+        for (quantity, value) in [
             ("wall_shear_stress_bottom", f.wall.0),
             ("wall_shear_stress_top", f.wall.1),
         ] {
-            if !v.is_finite() {
-                return Err(RunError::Other(format!(
-                    "unstable run stopped at step {step}, t = {t:.6} (L/U): non-finite {q} = {v}; the output up to the previous output time is complete"
-                )));
+            if !value.is_finite() {
+                return unstable(NonFiniteAt::Wall { quantity, value });
             }
         }
         return Ok(());
     };
     let y = f.y[k];
-    let mut msg = match run {
-        ChannelRun::OneD(_) => format!("unstable run stopped at step {step}, t = {t:.6} (L/U): cell {k} at y = {y:.5} has non-finite {q} = {v}"),
-        ChannelRun::Sph { sim, .. } => {
+    match run {
+        ChannelRun::OneD(_) => unstable(NonFiniteAt::Cell {
+            cell: k,
+            y,
+            quantity,
+            value,
+        }),
+        ChannelRun::Sph(c) => {
+            let sim = &c.sim;
             let p = sim.particles();
             let (xs, ys) = (p.x(), p.y());
             let nf = sim.fluid_count();
@@ -557,24 +517,27 @@ fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
                     (b as usize).min(nb - 1)
                 }
             };
-            let count = (0..nf).filter(|&i| bin_of(ys[i]) == k).count();
-            let mut m = format!(
-                "unstable run stopped at step {step}, t = {t:.6} (L/U): profile bin {k} at y = {y:.5} has non-finite {q} = {v} ({count} fluid particles in the bin)"
-            );
-            let worst = (0..nf).map(|i| (i, (-ys[i]).max(ys[i] - 1.0))).max_by(|a, b| a.1.total_cmp(&b.1));
-            if let Some((i, d)) = worst {
-                if d > 0.0 || d.is_nan() {
-                    m.push_str(&format!(
-                        "; fluid particle {i} at (x, y) = ({:.5}, {:.5}) is {d:.4} L outside the channel (through a wall)",
-                        xs[i], ys[i]
-                    ));
-                }
-            }
-            m
+            let particles = (0..nf).filter(|&i| bin_of(ys[i]) == k).count();
+            let escaped = (0..nf)
+                .map(|i| (i, (-ys[i]).max(ys[i] - 1.0)))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .filter(|&(_, d)| d > 0.0 || d.is_nan())
+                .map(|(i, d)| EscapedParticle {
+                    index: i,
+                    x: xs[i],
+                    y: ys[i],
+                    distance: d,
+                });
+            unstable(NonFiniteAt::Bin {
+                bin: k,
+                y,
+                quantity,
+                value,
+                particles,
+                escaped,
+            })
         }
-    };
-    msg.push_str("; the output up to the previous output time is complete");
-    Err(RunError::Other(msg))
+    }
 }
 
 /// The evolving state of a [`ChannelRun`] (serialisable: checkpoints).
@@ -582,10 +545,7 @@ fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
 #[allow(clippy::large_enum_variant)]
 pub enum ChannelState {
     OneD(Channel1dState),
-    Sph {
-        sph: SphState,
-        polymer: Option<CouplingState>,
-    },
+    Sph(CoupledChannelState),
 }
 
 impl ChannelRun {
@@ -600,55 +560,25 @@ impl ChannelRun {
     /// A copy of the evolving state.
     pub fn state(&self) -> ChannelState {
         match self {
-            ChannelRun::OneD(c) => ChannelState::OneD(c.state()),
-            ChannelRun::Sph { sim, polymer } => ChannelState::Sph {
-                sph: sim.system().state(),
-                polymer: polymer.as_ref().map(PolymerCoupling::state),
-            },
+            ChannelRun::OneD(c) => ChannelState::OneD(Solver::state(c.as_ref())),
+            ChannelRun::Sph(c) => ChannelState::Sph(Solver::state(c.as_ref())),
         }
     }
 
     /// Continue from a state taken by [`ChannelRun::state`] for the same scene.
     pub fn restore(&mut self, s: ChannelState) -> Result<(), RestoreError> {
         match (self, s) {
-            (ChannelRun::OneD(c), ChannelState::OneD(s)) => c.restore(s)?,
-            (ChannelRun::Sph { sim, polymer }, ChannelState::Sph { sph, polymer: ps }) => {
-                sim.system_mut().restore(sph)?;
-                match (polymer.as_mut(), ps) {
-                    (Some(pc), Some(ps)) => pc.restore(ps)?,
-                    (None, None) => {}
-                    (pc, _) => {
-                        return Err(crate::polymer::snapshot::ShapeMismatch {
-                            what: "polymer",
-                            found: if pc.is_some() {
-                                "none"
-                            } else {
-                                "polymer fields"
-                            }
-                            .into(),
-                            expected: if pc.is_some() {
-                                "polymer fields"
-                            } else {
-                                "none"
-                            }
-                            .into(),
-                        }
-                        .into())
-                    }
+            (ChannelRun::OneD(c), ChannelState::OneD(s)) => Ok(Solver::restore(c.as_mut(), s)?),
+            (ChannelRun::Sph(c), ChannelState::Sph(s)) => Ok(Solver::restore(c.as_mut(), s)?),
+            (run, s) => Err(RestoreError::Solver {
+                found: match s {
+                    ChannelState::OneD(_) => "channel_1d",
+                    ChannelState::Sph(_) => "channel_sph",
                 }
-            }
-            (run, s) => {
-                return Err(RestoreError::Solver {
-                    found: match s {
-                        ChannelState::OneD(_) => "channel_1d",
-                        ChannelState::Sph { .. } => "channel_sph",
-                    }
-                    .into(),
-                    expected: run.solver_name(),
-                })
-            }
+                .into(),
+                expected: run.solver_name(),
+            }),
         }
-        Ok(())
     }
 }
 
@@ -670,7 +600,8 @@ pub fn run_with(
 ) -> Result<RunSummary, RunError> {
     let start = Instant::now();
     let mut run = ChannelRun::new(scene)?;
-    if let ChannelRun::Sph { sim, .. } = &run {
+    if let ChannelRun::Sph(c) = &run {
+        let sim = &c.sim;
         let l = sim.limits();
         monitor.message(&format!(
             "SPH: {} fluid particles, h = {:.5}, c = {:.4}, dt limits CFL {:.3e} viscous {:.3e} body {:.3e}; dt = {:.3e} ({} limit)",
@@ -775,7 +706,8 @@ pub fn run_with(
         }
         hist.row(&f.history_row(&scene.probes))
             .map_err(|e| RunError::io(&hpath, e))?;
-        if let ChannelRun::Sph { sim, .. } = run {
+        if let ChannelRun::Sph(c) = run {
+            let sim = &c.sim;
             let rec = &mut record.borrow_mut();
             rec.max_density_deviation = rec.max_density_deviation.max(sim.max_density_deviation());
             let worst =
@@ -813,7 +745,8 @@ pub fn run_with(
             }
         }
         if scene.vtk {
-            if let ChannelRun::Sph { sim, polymer } = run {
+            if let ChannelRun::Sph(c) = run {
+                let (sim, polymer) = (&c.sim, &c.polymer);
                 crate::output::vtk::write_snapshot(
                     out_dir,
                     k,

@@ -172,7 +172,8 @@ pub fn check_channel(scene: &ChannelScene, budget: Duration) -> Result<CheckRepo
     let setup = t_setup.elapsed();
     let dt = run.dt();
     let (points, extra_bytes) = match &run {
-        ChannelRun::Sph { sim, .. } => {
+        ChannelRun::Sph(c) => {
+            let sim = &c.sim;
             let n = sim.particles().len();
             let nf = sim.fluid_count();
             let cols = (nf as f64 / scene.particles_across as f64).round();
@@ -216,7 +217,8 @@ pub fn check_channel(scene: &ChannelScene, budget: Duration) -> Result<CheckRepo
     }
     // the time step and what limits it
     let dt_line = match &run {
-        ChannelRun::Sph { sim, .. } => {
+        ChannelRun::Sph(c) => {
+            let sim = &c.sim;
             let l = sim.limits();
             let fmt_lim = |v: f64| {
                 if v.is_finite() {

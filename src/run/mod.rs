@@ -147,8 +147,85 @@ pub enum RunError {
         #[source]
         source: RestoreError,
     },
-    #[error("{0}")]
-    Other(String),
+    #[error(transparent)]
+    Coupled(#[from] crate::coupling::CoupledStepError),
+    #[error("SPH set-up")]
+    SphSetup(#[source] crate::sph::SphError),
+    #[error(
+        "unstable run stopped at step {step}, t = {t:.6} (L/U): {at}; the output up to the previous output time is complete"
+    )]
+    NonFinite { step: u64, t: f64, at: NonFiniteAt },
+}
+
+/// Where a channel frame had a non-finite value (see [`RunError::NonFinite`]).
+#[derive(Debug, Clone, PartialEq)]
+pub enum NonFiniteAt {
+    /// A wall shear stress column.
+    Wall { quantity: &'static str, value: f64 },
+    /// A cell of the 1-D solver.
+    Cell {
+        cell: usize,
+        y: f64,
+        quantity: &'static str,
+        value: f64,
+    },
+    /// A profile bin of an SPH run, with the number of fluid particles in it and the fluid
+    /// particle farthest outside the channel, if one is outside.
+    Bin {
+        bin: usize,
+        y: f64,
+        quantity: &'static str,
+        value: f64,
+        particles: usize,
+        escaped: Option<EscapedParticle>,
+    },
+}
+
+/// A fluid particle outside the channel: index, position, distance beyond the wall (L).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EscapedParticle {
+    pub index: usize,
+    pub x: f64,
+    pub y: f64,
+    pub distance: f64,
+}
+
+impl std::fmt::Display for NonFiniteAt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            NonFiniteAt::Wall { quantity, value } => write!(f, "non-finite {quantity} = {value}"),
+            NonFiniteAt::Cell {
+                cell,
+                y,
+                quantity,
+                value,
+            } => write!(
+                f,
+                "cell {cell} at y = {y:.5} has non-finite {quantity} = {value}"
+            ),
+            NonFiniteAt::Bin {
+                bin,
+                y,
+                quantity,
+                value,
+                particles,
+                escaped,
+            } => {
+                write!(
+                    f,
+                    "profile bin {bin} at y = {y:.5} has non-finite {quantity} = {value} ({particles} fluid particles in the bin)"
+                )?;
+                if let Some(e) = escaped {
+                    write!(
+                        f,
+                        "; fluid particle {} at (x, y) = ({:.5}, {:.5}) is {:.4} L outside the channel (through a wall)",
+                        e.index, e.x, e.y, e.distance
+                    )?;
+                }
+                Ok(())
+            }
+        }
+    }
 }
 
 fn list_changes(c: &[KeyChange]) -> String {
@@ -170,6 +247,8 @@ pub enum RestoreError {
     Polymer(#[from] crate::polymer::snapshot::ShapeMismatch),
     #[error(transparent)]
     Sph(#[from] crate::sph::SphError),
+    #[error(transparent)]
+    Coupled(#[from] crate::coupling::channel::CoupledRestoreError),
 }
 
 /// What every checkpoint holds besides the solver state (the envelope is

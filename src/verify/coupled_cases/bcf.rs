@@ -344,11 +344,10 @@ fn sph_checks(out: &mut CaseOutcome, heads: &mut Vec<String>, tier: Tier) {
     let mut spread_k = 0.0f64;
     let mut tau_scale = 0.0f64;
     run_sampled(&spec, &[t_c], |run, _, _| {
-        if let ChannelRun::Sph {
-            sim,
-            polymer: Some(pc),
-        } = run
-        {
+        if let ChannelRun::Sph(c) = run {
+            let (sim, Some(pc)) = (&c.sim, &c.polymer) else {
+                return;
+            };
             let ys = sim.particles().y();
             let k = sim.kappa();
             let st = pc.stress_components();

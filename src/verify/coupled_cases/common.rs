@@ -357,7 +357,8 @@ pub fn per_field_at(run: &ChannelRun, n_bins: usize, yq: f64) -> Vec<[f64; 3]> {
                 }
             }
         }
-        ChannelRun::Sph { sim, .. } => {
+        ChannelRun::Sph(c) => {
+            let sim = &c.sim;
             let ys = sim.particles().y();
             for &(b, wb) in &w {
                 let members: Vec<usize> = (0..sim.fluid_count())
@@ -513,7 +514,8 @@ pub fn newtonian_error(
                     kb.push(k[0][1]);
                 }
             }
-            ChannelRun::Sph { sim, .. } => {
+            ChannelRun::Sph(c) => {
+                let sim = &c.sim;
                 let k = sim.kappa();
                 let ys = sim.particles().y();
                 let mut sum = vec![0.0; n];

@@ -141,7 +141,8 @@ impl Replay {
 fn point_kappa(run: &ChannelRun, p: usize) -> Mat3 {
     match run {
         ChannelRun::OneD(c) => c.kappa()[p],
-        ChannelRun::Sph { sim, .. } => {
+        ChannelRun::Sph(c) => {
+            let sim = &c.sim;
             let k = sim.kappa();
             kappa2(k.xx[p], k.xy[p], k.yx[p], k.yy[p])
         }
@@ -174,7 +175,8 @@ fn mol_at(run: &ChannelRun, n: usize, y: f64) -> [f64; 6] {
                 add(j, wj);
             }
         }
-        ChannelRun::Sph { sim, .. } => {
+        ChannelRun::Sph(c) => {
+            let sim = &c.sim;
             let ys = sim.particles().y();
             for &(b, wb) in &w {
                 let members: Vec<usize> = (0..sim.fluid_count())
@@ -217,7 +219,8 @@ fn mol_run(spec: &Spec, times: &[f64], eq_thickness: f64) -> MolSeries {
     // the middle row and the one nearest the moving wall
     let points: Vec<usize> = match &run {
         ChannelRun::OneD(c) => vec![c.n / 2, 0, c.n - 1],
-        ChannelRun::Sph { sim, .. } => {
+        ChannelRun::Sph(c) => {
+            let sim = &c.sim;
             let ys = sim.particles().y();
             let nearest = |target: f64| {
                 (0..sim.fluid_count())

@@ -16,12 +16,39 @@
 //! are replaced by the trapezoidal time average of κ over the interval (a first-order
 //! coupling error, measured in the verification suite).
 
+pub mod channel;
+
+pub use channel::{CoupledChannel, CoupledChannelState, CoupledStepError};
+
 use crate::polymer::observables::{self, MolecularEstimate, StressEstimate};
 use crate::polymer::snapshot::{restore_control, restore_fields, ControlSnapshot, ShapeMismatch};
 use crate::polymer::{
     ChainIntegrator, ConfigFields, ControlVariate, Mat3, NoiseTable, PolymerError, PolymerParams,
     StressScale, SweepStats, ZERO3,
 };
+
+/// The small interface every time-stepping solver of a scene offers to the drivers: the
+/// coupled SPH channel, the 1-D channel and the homogeneous polymer state.
+pub trait Solver {
+    /// The evolving state (serialisable: checkpoints).
+    type State: serde::Serialize + serde::de::DeserializeOwned;
+    /// Why a step failed.
+    type Error: std::error::Error + Send + Sync + 'static;
+    /// Why a saved state does not fit this solver.
+    type RestoreError: std::error::Error + Send + Sync + 'static;
+    /// Simulated time (the scene's time unit).
+    fn time(&self) -> f64;
+    /// Time step.
+    fn dt(&self) -> f64;
+    /// Steps taken.
+    fn steps(&self) -> u64;
+    /// Advance one step.
+    fn step(&mut self) -> Result<(), Self::Error>;
+    /// A copy of the evolving state.
+    fn state(&self) -> Self::State;
+    /// Continue from a state taken by [`Solver::state`] of a solver built from the same scene.
+    fn restore(&mut self, state: Self::State) -> Result<(), Self::RestoreError>;
+}
 
 /// Configuration fields of every point of a coupled flow.
 pub struct PolymerCoupling {
