@@ -582,6 +582,31 @@ impl ChannelRun {
     }
 }
 
+impl Solver for ChannelRun {
+    type State = ChannelState;
+    type Error = RunError;
+    type RestoreError = RestoreError;
+
+    fn time(&self) -> f64 {
+        ChannelRun::time(self)
+    }
+    fn dt(&self) -> f64 {
+        ChannelRun::dt(self)
+    }
+    fn steps(&self) -> u64 {
+        ChannelRun::steps(self)
+    }
+    fn step(&mut self) -> Result<(), RunError> {
+        ChannelRun::step(self)
+    }
+    fn state(&self) -> ChannelState {
+        ChannelRun::state(self)
+    }
+    fn restore(&mut self, s: ChannelState) -> Result<(), RestoreError> {
+        ChannelRun::restore(self, s)
+    }
+}
+
 /// Run a channel scene, writing `profile.csv` and `history.csv` into `out_dir`.
 pub fn run(
     scene: &ChannelScene,

@@ -6,10 +6,11 @@
 use std::path::Path;
 use std::time::Instant;
 
+use crate::coupling::Solver;
 use crate::output::CsvOut;
 use crate::polymer::snapshot::{restore_control, restore_fields, ControlSnapshot, ShapeMismatch};
 use crate::polymer::{
-    observables, ConfigFields, ControlVariate, Mat3, NoiseTable, SweepStats, ZERO3,
+    observables, ChainIntegrator, ConfigFields, ControlVariate, Mat3, NoiseTable, SweepStats, ZERO3,
 };
 use crate::run::{
     read_checkpoint, stop_requested, truncate_output, write_checkpoint, CheckpointHeader, Monitor,
@@ -184,39 +185,70 @@ impl HomogeneousState {
     }
 }
 
-/// What a homogeneous checkpoint stores: the evolving part of [`HomogeneousState`] and the
-/// sweep counters of the current output window.
+/// What a homogeneous checkpoint stores: the evolving part of [`HomogeneousState`].
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct HomogeneousSnapshot {
     pub fields: ConfigFields,
     pub step: u64,
     pub sweeps: SweepStats,
-    pub window: SweepStats,
     pub control: Option<ControlSnapshot>,
 }
 
 /// The solver's name in checkpoints.
 const SOLVER: &str = "homogeneous";
 
-impl HomogeneousState {
-    /// The checkpoint snapshot, with the current output window's sweep counters.
-    pub fn snapshot(&self, window: SweepStats) -> HomogeneousSnapshot {
-        HomogeneousSnapshot {
-            fields: self.fields.clone(),
-            step: self.step,
-            sweeps: self.sweeps,
-            window,
-            control: self.control.as_ref().map(ControlSnapshot::of),
+/// A homogeneous scene's state with the scene and integrator it advances with: the
+/// [`Solver`] the driver runs (time in λ_H).
+pub struct HomogeneousRun<'a> {
+    pub scene: &'a HomogeneousScene,
+    pub integ: ChainIntegrator,
+    pub state: HomogeneousState,
+}
+
+impl<'a> HomogeneousRun<'a> {
+    /// Equilibrium start.
+    pub fn new(scene: &'a HomogeneousScene) -> Self {
+        HomogeneousRun {
+            scene,
+            integ: scene.polymer.integrator(),
+            state: HomogeneousState::new(scene),
         }
     }
+}
 
-    /// Continue from a snapshot of the same scene; returns the window's sweep counters.
-    pub fn restore(&mut self, s: HomogeneousSnapshot) -> Result<SweepStats, ShapeMismatch> {
-        restore_fields(&mut self.fields, s.fields, "connector fields")?;
-        restore_control(self.control.as_mut(), s.control)?;
-        self.step = s.step;
-        self.sweeps = s.sweeps;
-        Ok(s.window)
+impl Solver for HomogeneousRun<'_> {
+    type State = HomogeneousSnapshot;
+    type Error = RunError;
+    type RestoreError = ShapeMismatch;
+
+    fn time(&self) -> f64 {
+        self.state.step as f64 * self.scene.dt
+    }
+    fn dt(&self) -> f64 {
+        self.scene.dt
+    }
+    fn steps(&self) -> u64 {
+        self.state.step
+    }
+    fn step(&mut self) -> Result<(), RunError> {
+        self.state.advance(self.scene, &self.integ)
+    }
+    fn state(&self) -> HomogeneousSnapshot {
+        let st = &self.state;
+        HomogeneousSnapshot {
+            fields: st.fields.clone(),
+            step: st.step,
+            sweeps: st.sweeps,
+            control: st.control.as_ref().map(ControlSnapshot::of),
+        }
+    }
+    fn restore(&mut self, s: HomogeneousSnapshot) -> Result<(), ShapeMismatch> {
+        let st = &mut self.state;
+        restore_fields(&mut st.fields, s.fields, "connector fields")?;
+        restore_control(st.control.as_mut(), s.control)?;
+        st.step = s.step;
+        st.sweeps = s.sweeps;
+        Ok(())
     }
 }
 
@@ -238,7 +270,6 @@ pub fn run_with(
 ) -> Result<RunSummary, RunError> {
     let start = Instant::now();
     let p = &scene.polymer;
-    let integ = p.integrator();
     monitor.message(&format!(
         "homogeneous {:?} at rate {} (λ_H units), M = {}, N_f = {}, {:?}, {} steps; C = (M²−1)/3·b/(b+5) = {:.6}, λ₁/λ_H = {:.6}",
         scene.flow,
@@ -273,8 +304,10 @@ pub fn run_with(
     std::fs::create_dir_all(out_dir).map_err(|e| RunError::io(out_dir, e))?;
     let path = out_dir.join("history.csv");
     let ckpt = out_dir.join(CHECKPOINT_FILE);
-    let mut state = HomogeneousState::new(scene);
-    let mut window = crate::polymer::SweepStats::default();
+    let mut run = HomogeneousRun::new(scene);
+    // sweep counters since the last output row (always empty at a checkpoint, which follows
+    // a row)
+    let mut window = SweepStats::default();
     let mut csv = if opts.resume {
         let (h, snap) = read_checkpoint::<HomogeneousSnapshot>(&ckpt, SOLVER, &scene.fingerprint)?;
         let [hist_len] = h.file_lengths[..] else {
@@ -284,7 +317,7 @@ pub fn run_with(
             }
             .into());
         };
-        window = state.restore(snap).map_err(|e| RunError::Restore {
+        run.restore(snap).map_err(|e| RunError::Restore {
             path: ckpt.clone(),
             source: e.into(),
         })?;
@@ -292,7 +325,7 @@ pub fn run_with(
         monitor.message(&format!(
             "resumed from {} at step {}",
             ckpt.display(),
-            state.step
+            run.steps()
         ));
         CsvOut::append(
             &path,
@@ -309,47 +342,47 @@ pub fn run_with(
         .map_err(|e| RunError::io(&path, e))?;
         c.row(&history_row_cv(
             scene,
-            &state.fields,
-            state.control.as_ref(),
+            &run.state.fields,
+            run.state.control.as_ref(),
             0.0,
             0.0,
         ))
         .map_err(|e| RunError::io(&path, e))?;
         c
     };
-    let mut next_ckpt = opts
-        .checkpoint_every
-        .map(|dt| state.step as f64 * scene.dt + dt);
+    let mut next_ckpt = opts.checkpoint_every.map(|dt| run.time() + dt);
     let mut stop = StopReason::Completed;
-    while state.step < scene.steps {
-        let before = state.sweeps;
-        state.advance(scene, &integ)?;
-        window = window.merge(crate::polymer::SweepStats {
-            chains: state.sweeps.chains - before.chains,
-            sweeps: state.sweeps.sweeps - before.sweeps,
-            max_sweeps: state.sweeps.max_sweeps,
+    while run.steps() < scene.steps {
+        let before = run.state.sweeps;
+        run.step()?;
+        let now = run.state.sweeps;
+        window = window.merge(SweepStats {
+            chains: now.chains - before.chains,
+            sweeps: now.sweeps - before.sweeps,
+            max_sweeps: now.max_sweeps,
         });
-        if state.step.is_multiple_of(scene.output_every) || state.step == scene.steps {
-            let t = state.step as f64 * scene.dt;
+        let step = run.steps();
+        if step.is_multiple_of(scene.output_every) || step == scene.steps {
+            let t = run.time();
             csv.row(&history_row_cv(
                 scene,
-                &state.fields,
-                state.control.as_ref(),
+                &run.state.fields,
+                run.state.control.as_ref(),
                 t,
                 window.mean(),
             ))
             .map_err(|e| RunError::io(&path, e))?;
             window = Default::default();
-            monitor.progress(state.step, scene.steps);
+            monitor.progress(step, scene.steps);
             if let (Some(nc), Some(every)) = (next_ckpt, opts.checkpoint_every) {
                 if t >= nc - 1e-9 * scene.dt {
                     let header = CheckpointHeader {
                         solver: SOLVER.into(),
                         fingerprint: scene.fingerprint.clone(),
                         file_lengths: vec![csv.bytes().map_err(|e| RunError::io(&path, e))?],
-                        next_output: state.step / scene.output_every,
+                        next_output: step / scene.output_every,
                     };
-                    write_checkpoint(&ckpt, &header, &state.snapshot(window))?;
+                    write_checkpoint(&ckpt, &header, &run.state())?;
                     next_ckpt = Some(t + every);
                 }
             }
@@ -360,11 +393,11 @@ pub fn run_with(
         }
     }
     Ok(RunSummary {
-        steps: state.step,
-        t_reached: state.step as f64 * scene.dt,
+        steps: run.steps(),
+        t_reached: run.time(),
         wall_seconds: start.elapsed().as_secs_f64(),
         stop,
-        mean_sweeps: state.sweeps.mean(),
+        mean_sweeps: run.state.sweeps.mean(),
         files: vec![path],
         stability: None,
     })
