@@ -13,7 +13,7 @@
 //! 0.5 Δy/√(G_p/Re) (elastic shear wave). Couette: u_0 = 0, u_N = 1 from t = 0⁺ (the same
 //! impulsive start as SPH); Poiseuille: u_0 = u_N = 0, f = 8.
 
-use crate::coupling::{kappa2, CouplingState, PolymerCoupling, Solver};
+use crate::coupling::{kappa2, restore_polymer, CouplingState, PolymerCoupling, Solver};
 use crate::polymer::snapshot::ShapeMismatch;
 use crate::polymer::{Mat3, PolymerError, PolymerParams};
 use crate::sph::channel::ChannelKind;
@@ -167,51 +167,6 @@ pub struct Channel1dState {
     pub polymer: Option<CouplingState>,
 }
 
-impl Channel1d {
-    /// A copy of the evolving state.
-    pub fn state(&self) -> Channel1dState {
-        Channel1dState {
-            u: self.u.clone(),
-            tau: self.tau.clone(),
-            t: self.t,
-            steps: self.steps,
-            polymer: self.polymer.as_ref().map(PolymerCoupling::state),
-        }
-    }
-
-    /// Continue from a state taken by [`Channel1d::state`] for the same configuration.
-    pub fn restore(&mut self, s: Channel1dState) -> Result<(), ShapeMismatch> {
-        let cells = |what, found: usize, expected: usize| ShapeMismatch {
-            what,
-            found: format!("{found} values"),
-            expected: format!("{expected} values"),
-        };
-        if s.u.len() != self.u.len() {
-            return Err(cells("velocity", s.u.len(), self.u.len()));
-        }
-        if s.tau.len() != self.tau.len() {
-            return Err(cells("stress", s.tau.len(), self.tau.len()));
-        }
-        match (self.polymer.as_mut(), s.polymer) {
-            (Some(pc), Some(ps)) => pc.restore(ps)?,
-            (None, None) => {}
-            (pc, ps) => {
-                let has = |b: bool| if b { "polymer fields" } else { "none" }.to_string();
-                return Err(ShapeMismatch {
-                    what: "polymer",
-                    found: has(ps.is_some()),
-                    expected: has(pc.is_some()),
-                });
-            }
-        }
-        self.u = s.u;
-        self.tau = s.tau;
-        self.t = s.t;
-        self.steps = s.steps;
-        Ok(())
-    }
-}
-
 impl Solver for Channel1d {
     type State = Channel1dState;
     type Error = PolymerError;
@@ -230,9 +185,32 @@ impl Solver for Channel1d {
         Channel1d::step(self)
     }
     fn state(&self) -> Channel1dState {
-        Channel1d::state(self)
+        Channel1dState {
+            u: self.u.clone(),
+            tau: self.tau.clone(),
+            t: self.t,
+            steps: self.steps,
+            polymer: self.polymer.as_ref().map(PolymerCoupling::state),
+        }
     }
+
     fn restore(&mut self, s: Channel1dState) -> Result<(), ShapeMismatch> {
-        Channel1d::restore(self, s)
+        let cells = |what, found: usize, expected: usize| ShapeMismatch {
+            what,
+            found: format!("{found} values"),
+            expected: format!("{expected} values"),
+        };
+        if s.u.len() != self.u.len() {
+            return Err(cells("velocity", s.u.len(), self.u.len()));
+        }
+        if s.tau.len() != self.tau.len() {
+            return Err(cells("stress", s.tau.len(), self.tau.len()));
+        }
+        restore_polymer(self.polymer.as_mut(), s.polymer)?;
+        self.u = s.u;
+        self.tau = s.tau;
+        self.t = s.t;
+        self.steps = s.steps;
+        Ok(())
     }
 }

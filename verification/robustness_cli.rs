@@ -4,6 +4,9 @@
 //! count. Every run happens in its own directory under `std::env::temp_dir()` (removed when
 //! the test passes, kept for inspection when it fails).
 
+mod util;
+use util::TempDir;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::OnceLock;
@@ -108,32 +111,6 @@ molecular = true
 // ---------------------------------------------------------------------------------------
 // Helpers
 // ---------------------------------------------------------------------------------------
-
-/// A fresh directory under the system temp dir ([`tempfile`]); removed on drop unless the
-/// test panicked (then kept for inspection).
-struct TempDir(tempfile::TempDir);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        let d = tempfile::Builder::new()
-            .prefix(&format!("chainsph_robustness_{name}_"))
-            .tempdir()
-            .expect("create temp dir");
-        TempDir(d)
-    }
-    fn path(&self) -> &Path {
-        self.0.path()
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        if std::thread::panicking() {
-            self.0.disable_cleanup(true);
-            eprintln!("keeping {} for inspection", self.0.path().display());
-        }
-    }
-}
 
 fn cmd(threads: Option<usize>) -> Command {
     let mut c = Command::new(BIN);
@@ -958,6 +935,16 @@ fn damaged_checkpoint_is_refused() {
     }
 }
 
+/// `chainsph run --resume DIR` on 2 threads.
+fn resume(dir: &Path) -> Output {
+    cmd(Some(2))
+        .arg("run")
+        .arg("--resume")
+        .arg(dir)
+        .output()
+        .expect("spawn resume")
+}
+
 /// Requirement: a checkpoint records the scene's physics fingerprint. Editing `[flow] wi` in
 /// the run directory's scene.toml between the checkpoint and `--resume` is refused with exit
 /// code 1 and a message naming `flow.wi` (and the checkpoint file), leaving the output
@@ -978,12 +965,7 @@ fn resume_refuses_changed_physics_and_allows_a_new_t_end() {
         short.replace("wi = 1.0", "wi = 2.0"),
     )
     .unwrap();
-    let o = cmd(Some(2))
-        .arg("run")
-        .arg("--resume")
-        .arg(&out)
-        .output()
-        .expect("spawn");
+    let o = resume(&out);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "changed wi: stderr:\n{err}");
     assert!(
@@ -999,12 +981,7 @@ fn resume_refuses_changed_physics_and_allows_a_new_t_end() {
         "a refused resume modified the output"
     );
     std::fs::write(out.join("scene.toml"), C1D).unwrap();
-    let o = cmd(Some(2))
-        .arg("run")
-        .arg("--resume")
-        .arg(&out)
-        .output()
-        .expect("spawn");
+    let o = resume(&out);
     assert!(
         o.status.success(),
         "resume with a new t_end failed:\n{}",

@@ -8,6 +8,9 @@
 //!   stress, on the 1-D solver and with SPH.
 //! * The 1-D solver at the extremes of Wi and β gives finite output.
 
+mod util;
+use util::TempDir;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -16,32 +19,6 @@ use chainsph::run::channel::ChannelRun;
 use chainsph::scene::{parse_scene, ChannelScene, Scene};
 
 const BIN: &str = env!("CARGO_BIN_EXE_chainsph");
-
-/// A fresh directory under the system temp dir ([`tempfile`]); removed on drop unless the
-/// test panicked (then kept for inspection).
-struct TempDir(tempfile::TempDir);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        let d = tempfile::Builder::new()
-            .prefix(&format!("chainsph_extremes_{name}_"))
-            .tempdir()
-            .expect("create temp dir");
-        TempDir(d)
-    }
-    fn path(&self) -> &Path {
-        self.0.path()
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        if std::thread::panicking() {
-            self.0.disable_cleanup(true);
-            eprintln!("keeping {} for inspection", self.0.path().display());
-        }
-    }
-}
 
 /// Rows of a CSV file after checking that it is complete and finite: every line has the
 /// header's column count, every value is a finite number, the file ends with a newline.

@@ -11,7 +11,7 @@
 
 use thiserror::Error;
 
-use super::{kappa2, CouplingState, PolymerCoupling, Solver};
+use super::{kappa2, restore_polymer, CouplingState, PolymerCoupling, Solver};
 use crate::polymer::snapshot::ShapeMismatch;
 use crate::polymer::{Mat3, PolymerError, PolymerParams};
 use crate::sph::{ChannelConfig, ChannelSim, SphError, SphState};
@@ -140,19 +140,7 @@ impl Solver for CoupledChannel {
     }
     fn restore(&mut self, s: CoupledChannelState) -> Result<(), CoupledRestoreError> {
         self.sim.system_mut().restore(s.sph)?;
-        match (self.polymer.as_mut(), s.polymer) {
-            (Some(pc), Some(ps)) => pc.restore(ps)?,
-            (None, None) => {}
-            (pc, _) => {
-                let has = |b: bool| if b { "polymer fields" } else { "none" }.to_string();
-                return Err(ShapeMismatch {
-                    what: "polymer",
-                    found: has(pc.is_none()),
-                    expected: has(pc.is_some()),
-                }
-                .into());
-            }
-        }
+        restore_polymer(self.polymer.as_mut(), s.polymer)?;
         Ok(())
     }
 }

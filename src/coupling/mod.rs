@@ -291,3 +291,22 @@ impl PolymerCoupling {
         Ok(())
     }
 }
+
+/// Restore optional polymer fields: both present (restored) or both absent.
+pub fn restore_polymer(
+    pc: Option<&mut PolymerCoupling>,
+    saved: Option<CouplingState>,
+) -> Result<(), ShapeMismatch> {
+    match (pc, saved) {
+        (Some(pc), Some(s)) => pc.restore(s),
+        (None, None) => Ok(()),
+        (pc, s) => {
+            let has = |b: bool| if b { "polymer fields" } else { "none" }.to_string();
+            Err(ShapeMismatch {
+                what: "polymer",
+                found: has(s.is_some()),
+                expected: has(pc.is_some()),
+            })
+        }
+    }
+}

@@ -78,6 +78,21 @@ pub struct MolecularEstimate {
     pub gyration: [f64; 6],
 }
 
+impl MolecularEstimate {
+    /// The output columns in order: stretch, its SE, orientation angle, its SE, thickness,
+    /// its SE.
+    pub fn columns(&self) -> [f64; 6] {
+        [
+            self.stretch,
+            self.stretch_se,
+            self.orientation_angle,
+            self.orientation_angle_se,
+            self.thickness,
+            self.thickness_se,
+        ]
+    }
+}
+
 /// Kramers stress of the chains in `qx, qy, qz` (`fields × springs` values each).
 pub fn stress(
     spring: &Spring,

@@ -86,17 +86,22 @@ pub fn qinterp(y: &[f64], v: &[f64], at: f64) -> f64 {
     interp_weights(y, at).iter().map(|&(j, w)| w * v[j]).sum()
 }
 
+/// Polymer columns of a frame (per bin: [`Frame::tau`]), η₀U/L.
+const TAU_COLS: [&str; 6] = [
+    "tau_p_xx",
+    "tau_p_yy",
+    "tau_p_xy",
+    "tau_p_xy_se",
+    "n1",
+    "n1_se",
+];
+/// Molecular columns of a frame (per bin: [`Frame::mol`]).
+const MOL_COLS: [&str; 3] = ["stretch", "orientation_angle", "thickness"];
+
 fn polymer_cols(molecular: bool) -> Vec<&'static str> {
-    let mut c = vec![
-        "tau_p_xx",
-        "tau_p_yy",
-        "tau_p_xy",
-        "tau_p_xy_se",
-        "n1",
-        "n1_se",
-    ];
+    let mut c = TAU_COLS.to_vec();
     if molecular {
-        c.extend(["stretch", "orientation_angle", "thickness"]);
+        c.extend(MOL_COLS);
     }
     c
 }
@@ -451,15 +456,6 @@ impl ChannelRun {
 /// quantity and, for SPH, the fluid particle farthest outside the channel) instead, keeping
 /// every row written before.
 fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
-    const TAU: [&str; 6] = [
-        "tau_p_xx",
-        "tau_p_yy",
-        "tau_p_xy",
-        "tau_p_xy_se",
-        "n1",
-        "n1_se",
-    ];
-    const MOL: [&str; 3] = ["stretch", "orientation_angle", "thickness"];
     let mut bad: Option<(usize, &'static str, f64)> = None;
     'bins: for k in 0..f.y.len() {
         let mut vals: Vec<(&'static str, f64)> = vec![
@@ -469,10 +465,10 @@ fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
             ("p", f.p[k]),
         ];
         if let Some(t) = f.tau.get(k) {
-            vals.extend(TAU.iter().copied().zip(t.iter().copied()));
+            vals.extend(TAU_COLS.iter().copied().zip(t.iter().copied()));
         }
         if let Some(m) = f.mol.get(k) {
-            vals.extend(MOL.iter().copied().zip(m.iter().copied()));
+            vals.extend(MOL_COLS.iter().copied().zip(m.iter().copied()));
         }
         for (q, v) in vals {
             if !v.is_finite() {
@@ -579,31 +575,6 @@ impl ChannelRun {
                 expected: run.solver_name(),
             }),
         }
-    }
-}
-
-impl Solver for ChannelRun {
-    type State = ChannelState;
-    type Error = RunError;
-    type RestoreError = RestoreError;
-
-    fn time(&self) -> f64 {
-        ChannelRun::time(self)
-    }
-    fn dt(&self) -> f64 {
-        ChannelRun::dt(self)
-    }
-    fn steps(&self) -> u64 {
-        ChannelRun::steps(self)
-    }
-    fn step(&mut self) -> Result<(), RunError> {
-        ChannelRun::step(self)
-    }
-    fn state(&self) -> ChannelState {
-        ChannelRun::state(self)
-    }
-    fn restore(&mut self, s: ChannelState) -> Result<(), RestoreError> {
-        ChannelRun::restore(self, s)
     }
 }
 

@@ -102,14 +102,7 @@ pub fn history_row_cv(
     ];
     if scene.molecular {
         let m = observables::molecular(&p.spring, fields.springs, qx, qy, qz);
-        row.extend_from_slice(&[
-            m.stretch,
-            m.stretch_se,
-            m.orientation_angle,
-            m.orientation_angle_se,
-            m.thickness,
-            m.thickness_se,
-        ]);
+        row.extend_from_slice(&m.columns());
     }
     row
 }

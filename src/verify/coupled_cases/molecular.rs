@@ -158,14 +158,7 @@ fn mol_at(run: &ChannelRun, n: usize, y: f64) -> [f64; 6] {
     let mut out = [0.0; 6];
     let mut add = |p: usize, wt: f64| {
         let m = pc.molecular(p);
-        for (o, v) in out.iter_mut().zip([
-            m.stretch,
-            m.stretch_se,
-            m.orientation_angle,
-            m.orientation_angle_se,
-            m.thickness,
-            m.thickness_se,
-        ]) {
+        for (o, v) in out.iter_mut().zip(m.columns()) {
             *o += wt * v;
         }
     };

@@ -126,20 +126,12 @@ impl SceneSpec {
     }
 }
 
-/// A fresh, empty directory under the system temp dir, removed on drop ([`tempfile`]).
-pub struct TempDir(tempfile::TempDir);
-
-impl TempDir {
-    pub fn new(tag: &str) -> Self {
-        let d = tempfile::Builder::new()
-            .prefix(&format!("chainsph_{tag}_"))
-            .tempdir()
-            .expect("creating a temporary directory");
-        TempDir(d)
-    }
-    pub fn path(&self) -> &Path {
-        self.0.path()
-    }
+/// A fresh, empty directory under the system temp dir, removed on drop.
+pub fn temp_dir(tag: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("chainsph_{tag}_"))
+        .tempdir()
+        .expect("creating a temporary directory")
 }
 
 /// A CSV file read back: header and numeric rows (the output layer's reader).
@@ -156,7 +148,7 @@ pub fn read_csv(path: &Path) -> CsvData {
 /// with whatever rows were written.
 pub fn run_scene(spec: &SceneSpec) -> (Result<crate::run::RunSummary, RunError>, CsvData) {
     let sc = spec.scene();
-    let dir = TempDir::new("case");
+    let dir = temp_dir("case");
     let res = crate::run::homogeneous::run(&sc, dir.path(), &mut Silent);
     let data = read_csv(&dir.path().join("history.csv"));
     (res, data)

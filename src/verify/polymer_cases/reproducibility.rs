@@ -30,7 +30,7 @@ pub fn thread_scene(tier: Tier) -> SceneSpec {
 /// return the bytes of history.csv.
 pub fn history_bytes(spec: &SceneSpec, threads: usize) -> Vec<u8> {
     let sc = spec.scene();
-    let dir = TempDir::new(&format!("threads{threads}"));
+    let dir = temp_dir(&format!("threads{threads}"));
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

@@ -56,7 +56,7 @@ fn run_rec(spec: &SceneSpec, vr: &str) -> Vec<Rec> {
 /// Wall time of a whole run of `spec` with `variance_reduction = vr` (s).
 fn wall(spec: &SceneSpec, vr: &str) -> f64 {
     let sc = scene_with(spec, &format!("variance_reduction = \"{vr}\"\n"));
-    let dir = TempDir::new("cv_wall");
+    let dir = temp_dir("cv_wall");
     let t0 = Instant::now();
     crate::run::homogeneous::run(&sc, dir.path(), &mut crate::run::Silent).expect("run");
     t0.elapsed().as_secs_f64()
@@ -633,7 +633,7 @@ fn centreline(text: &str) -> (Vec<f64>, Vec<f64>) {
         Ok(_) => panic!("not a channel scene:\n{text}"),
         Err(e) => panic!("scene rejected: {e}\n{text}"),
     };
-    let dir = TempDir::new("cv_channel");
+    let dir = temp_dir("cv_channel");
     crate::run::channel::run(&sc, dir.path(), &mut crate::run::Silent).expect("channel run");
     let h = read_csv(&dir.path().join("history.csv"));
     (h.col("t"), h.col("u_y0.5"))
