@@ -1,5 +1,13 @@
-//! Run-level plumbing shared by all scene drivers: stop requests (SIGINT/SIGTERM), progress
-//! reporting, run summaries and the run error type.
+//! The drivers: a validated scene in, a solver stepped to `t_end`, rows to the output files.
+//!
+//! * [`homogeneous`]: one material point in a prescribed flow (`history.csv`).
+//! * [`channel`]: Couette / Poiseuille on SPH ([`crate::coupling::CoupledChannel`]) or the
+//!   1-D solver (`profile.csv`, `history.csv`, VTU snapshots).
+//! * [`check`]: `chainsph run --check` (what a run will cost, from a short calibration).
+//!
+//! Shared here: stop requests (SIGINT/SIGTERM), progress reporting, run summaries, the run
+//! error type, and the checkpoint header with the scene fingerprint ([`read_checkpoint`]
+//! refuses a checkpoint of another solver or of a scene whose physics changed).
 
 pub mod channel;
 pub mod check;
