@@ -8,23 +8,6 @@ use std::path::{Path, PathBuf};
 use chainsph::report::{write_report_with, RunInfo};
 use chainsph::verify::{Case, CaseOutcome, Check, Figure, Series, Style, Table, Tier};
 
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> Self {
-        let p =
-            std::env::temp_dir().join(format!("chainsph_report_test_{tag}_{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        TempDir(p)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
-}
-
 fn synthetic_run(_: Tier) -> CaseOutcome {
     unreachable!("the synthetic case is never executed")
 }
@@ -162,7 +145,7 @@ fn check_png(path: &Path) {
 
 #[test]
 fn report_writes_index_csv_and_png() {
-    let dir = TempDir::new("synthetic");
+    let dir = tempfile::tempdir().expect("temporary directory");
     let (case, out) = synthetic();
     let info = RunInfo {
         unix_seconds: 1_700_000_000,
@@ -171,7 +154,7 @@ fn report_writes_index_csv_and_png() {
         cpu_model: None,
     };
     let summary =
-        write_report_with(&[(case, out)], Tier::Quick, &dir.0, &info).expect("report written");
+        write_report_with(&[(case, out)], Tier::Quick, dir.path(), &info).expect("report written");
     assert_eq!((summary.passed, summary.failed), (1, 0));
     assert!(
         summary.warnings.is_empty(),
@@ -179,7 +162,7 @@ fn report_writes_index_csv_and_png() {
         summary.warnings
     );
 
-    let index = std::fs::read_to_string(dir.0.join("index.md")).expect("index.md");
+    let index = std::fs::read_to_string(dir.path().join("index.md")).expect("index.md");
     for needle in [
         "synthetic_decay",
         "The synthetic decay shall match exp(-t) within 1e-3.",
@@ -205,7 +188,7 @@ fn report_writes_index_csv_and_png() {
         "no summary row:\n{index}"
     );
 
-    let csv_path = dir.0.join("synthetic_decay").join("decay_vs_t.csv");
+    let csv_path = dir.path().join("synthetic_decay").join("decay_vs_t.csv");
     let text = std::fs::read_to_string(&csv_path).expect("table csv");
     let mut lines = text.lines();
     assert_eq!(lines.next(), Some("t [s],y,y_se,exact"));
@@ -226,18 +209,18 @@ fn report_writes_index_csv_and_png() {
     let e1: f64 = rows[4].split(',').nth(3).unwrap().parse().unwrap();
     assert!((e1 - (-1.0f64).exp()).abs() < 5e-7 * (-1.0f64).exp());
 
-    let checks = std::fs::read_to_string(dir.0.join("synthetic_decay").join("checks.csv"))
+    let checks = std::fs::read_to_string(dir.path().join("synthetic_decay").join("checks.csv"))
         .expect("checks.csv");
     assert!(checks.starts_with("quantity,measured,reference,error,tolerance,kind,pass"));
     assert_eq!(checks.lines().count(), 4);
 
-    check_png(&dir.0.join("synthetic_decay").join("decay.png"));
-    check_png(&dir.0.join("synthetic_decay").join("loglog.png"));
+    check_png(&dir.path().join("synthetic_decay").join("decay.png"));
+    check_png(&dir.path().join("synthetic_decay").join("loglog.png"));
 }
 
 #[test]
 fn failing_and_unrenderable_cases_are_reported_not_fatal() {
-    let dir = TempDir::new("failing");
+    let dir = tempfile::tempdir().expect("temporary directory");
     let (case, mut out) = synthetic();
     out.checks
         .push(Check::abs("deliberately wrong", 2.0, 1.0, 0.1));
@@ -263,14 +246,14 @@ fn failing_and_unrenderable_cases_are_reported_not_fatal() {
         cpu_model: None,
     };
     let summary =
-        write_report_with(&[(case, out)], Tier::Full, &dir.0, &info).expect("report written");
+        write_report_with(&[(case, out)], Tier::Full, dir.path(), &info).expect("report written");
     assert_eq!((summary.passed, summary.failed), (0, 1));
     assert_eq!(summary.warnings.len(), 1, "{:?}", summary.warnings);
-    let index = std::fs::read_to_string(dir.0.join("index.md")).unwrap();
+    let index = std::fs::read_to_string(dir.path().join("index.md")).unwrap();
     assert!(index.contains("FAIL"));
     assert!(index.contains("deliberately wrong"));
     assert!(index.contains("could not be rendered"));
-    check_png(&dir.0.join("synthetic_decay").join("decay.png"));
+    check_png(&dir.path().join("synthetic_decay").join("decay.png"));
 }
 
 /// Every file of a report folder, by path relative to it, with its bytes.
@@ -299,9 +282,9 @@ fn tree(dir: &Path) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
 /// a folder that is not a report, or of another stored format, is refused by name.
 #[test]
 fn report_rerenders_from_its_stored_data() {
-    let a = TempDir::new("rerender_a");
-    let b = TempDir::new("rerender_b");
-    let c = TempDir::new("rerender_c");
+    let a = tempfile::tempdir().expect("temporary directory");
+    let b = tempfile::tempdir().expect("temporary directory");
+    let c = tempfile::tempdir().expect("temporary directory");
     let (case, mut out) = synthetic();
     // Non-finite values must survive the round trip.
     out.checks
@@ -319,14 +302,14 @@ fn report_rerenders_from_its_stored_data() {
         cpus: 2,
         cpu_model: Some("test CPU".into()),
     };
-    write_report_with(&[(case, out.clone())], Tier::Full, &a.0, &info).expect("report written");
-    let first = tree(&a.0);
+    write_report_with(&[(case, out.clone())], Tier::Full, a.path(), &info).expect("report written");
+    let first = tree(a.path());
     assert!(first.contains_key(Path::new("report.toml")));
     assert!(first.contains_key(Path::new("synthetic_decay/outcome.toml")));
     assert!(first.contains_key(Path::new("synthetic_decay/decay.png")));
 
     // Library: load gives back the same outcome; re-render gives the same bytes.
-    let loaded = chainsph::report::stored::load(&a.0).expect("stored report loads");
+    let loaded = chainsph::report::stored::load(a.path()).expect("stored report loads");
     assert_eq!(loaded.tier, Tier::Full);
     assert_eq!(loaded.info, info);
     let (lc, lo) = &loaded.outcomes[0];
@@ -335,15 +318,15 @@ fn report_rerenders_from_its_stored_data() {
     assert_eq!(lo.checks[4].tolerance, f64::INFINITY);
     assert_eq!(lo.tables[0].rows[1][2], f64::NEG_INFINITY);
     assert_eq!(lo.figures, out.figures);
-    chainsph::report::rerender(&a.0, &b.0).expect("re-rendered");
-    assert_eq!(tree(&b.0), first, "library re-render is byte-identical");
+    chainsph::report::rerender(a.path(), b.path()).expect("re-rendered");
+    assert_eq!(tree(b.path()), first, "library re-render is byte-identical");
 
     // CLI, in place into another folder.
     let st = std::process::Command::new(env!("CARGO_BIN_EXE_chainsph"))
         .args(["report", "--from"])
-        .arg(&a.0)
+        .arg(a.path())
         .arg("--out")
-        .arg(&c.0)
+        .arg(c.path())
         .output()
         .expect("chainsph runs");
     assert!(
@@ -352,10 +335,10 @@ fn report_rerenders_from_its_stored_data() {
         String::from_utf8_lossy(&st.stderr)
     );
     assert!(String::from_utf8_lossy(&st.stdout).contains("nothing was run"));
-    assert_eq!(tree(&c.0), first, "CLI re-render is byte-identical");
+    assert_eq!(tree(c.path()), first, "CLI re-render is byte-identical");
 
     // Restyle: edit the stored title, re-render, the markdown and the PNG change.
-    let p = a.0.join("synthetic_decay").join("outcome.toml");
+    let p = a.path().join("synthetic_decay").join("outcome.toml");
     let text = std::fs::read_to_string(&p).unwrap();
     assert!(text.contains("Synthetic decay: measured vs exact"));
     std::fs::write(
@@ -363,20 +346,20 @@ fn report_rerenders_from_its_stored_data() {
         text.replace("Synthetic decay: measured vs exact", "Restyled title"),
     )
     .unwrap();
-    chainsph::report::rerender(&a.0, &a.0).expect("re-rendered in place");
-    let index = std::fs::read_to_string(a.0.join("index.md")).unwrap();
+    chainsph::report::rerender(a.path(), a.path()).expect("re-rendered in place");
+    let index = std::fs::read_to_string(a.path().join("index.md")).unwrap();
     assert!(index.contains("Restyled title"));
     assert_ne!(
-        std::fs::read(a.0.join("synthetic_decay").join("decay.png")).unwrap(),
+        std::fs::read(a.path().join("synthetic_decay").join("decay.png")).unwrap(),
         first[Path::new("synthetic_decay/decay.png")]
     );
 
     // Refusals: not a report folder; another stored format.
-    let e = chainsph::report::rerender(&a.0.join("synthetic_decay"), &b.0).unwrap_err();
+    let e = chainsph::report::rerender(&a.path().join("synthetic_decay"), b.path()).unwrap_err();
     assert!(e.to_string().contains("report.toml"), "{e}");
-    let rp = a.0.join("report.toml");
+    let rp = a.path().join("report.toml");
     let text = std::fs::read_to_string(&rp).unwrap();
     std::fs::write(&rp, text.replace("format = 1", "format = 99")).unwrap();
-    let e = chainsph::report::rerender(&a.0, &b.0).unwrap_err();
+    let e = chainsph::report::rerender(a.path(), b.path()).unwrap_err();
     assert!(e.to_string().contains("format 99"), "{e}");
 }

@@ -315,56 +315,6 @@ impl ControlVariate {
         self.integ.advance(&mut self.fields, &ctx, noise, step)
     }
 
-    /// Checkpoint tag of this control: kind (1 equilibrium, 2 hookean) + 16 × whether Rouse
-    /// moments are carried, so that a checkpoint written with one control variate is refused
-    /// by a scene with another (the field arrays alone can have the same length).
-    fn checkpoint_tag(&self) -> u64 {
-        let kind = match self.kind {
-            VarianceReduction::None => 0,
-            VarianceReduction::Equilibrium => 1,
-            VarianceReduction::Hookean => 2,
-        };
-        kind + 16 * u64::from(self.moments.is_some())
-    }
-
-    /// Append the control state (tag, control fields, Rouse moments) to a checkpoint.
-    pub fn save(&self, w: &mut crate::output::checkpoint::Writer) {
-        w.u64(self.checkpoint_tag());
-        w.f64s(&self.fields.qx);
-        w.f64s(&self.fields.qy);
-        w.f64s(&self.fields.qz);
-        if let Some(m) = &self.moments {
-            w.f64s(&m.to_flat());
-        }
-    }
-
-    /// Restore the state written by [`ControlVariate::save`]; a checkpoint of another
-    /// control variate (or of the same one with other dimensions) is refused.
-    pub fn load(
-        &mut self,
-        r: &mut crate::output::checkpoint::Reader,
-    ) -> Result<(), crate::output::checkpoint::CheckpointError> {
-        let tag = r.u64()?;
-        if tag != self.checkpoint_tag() {
-            return Err(r.mismatch(&format!(
-                "polymer.variance_reduction (checkpoint tag {tag}, scene \"{}\" needs {})",
-                self.kind.key(),
-                self.checkpoint_tag()
-            )));
-        }
-        let nc = self.fields.qx.len();
-        self.fields.qx = r.f64s(Some(nc), "control x components")?;
-        self.fields.qy = r.f64s(Some(nc), "control y components")?;
-        self.fields.qz = r.f64s(Some(nc), "control z components")?;
-        if let Some(m) = self.moments.as_mut() {
-            let v = r.f64s(Some(m.to_flat().len()), "control Rouse moments")?;
-            if !m.set_flat(&v) {
-                return Err(r.mismatch("control Rouse moments"));
-            }
-        }
-        Ok(())
-    }
-
     /// Exact mean of the control's per-field samples at point `p`: Σ f**QQ** (6), N1, N2 and
     /// Σ Q²/(M−1).
     pub fn exact_mean(&self, p: usize) -> [f64; NQ] {
@@ -642,25 +592,20 @@ mod tests {
         );
     }
 
-    /// Checkpoint round trip restores the control exactly; a control of another kind with
-    /// arrays of the same length refuses the block.
+    /// A checkpoint snapshot restores the control exactly (through the checkpoint's serde
+    /// format); a control of another kind with arrays of the same length refuses it.
     #[test]
-    fn checkpoint_round_trip_and_kind_tag() {
-        use crate::output::checkpoint::{Reader, Writer};
+    fn snapshot_round_trip_and_kind() {
+        use crate::polymer::snapshot::ControlSnapshot;
         let (f, cv, sp) = sheared_fene(VarianceReduction::Hookean);
-        let dir = std::env::temp_dir().join(format!("chainsph_cv_ckpt_{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("cv.bin");
-        let mut w = Writer::new(99);
-        cv.save(&mut w);
-        w.save(&path).unwrap();
+        let bytes = postcard::to_allocvec(&ControlSnapshot::of(&cv)).unwrap();
         let mut fresh = {
             let integ = ChainIntegrator::new(sp, 2, Scheme::SemiImplicit);
             let g = ConfigFields::equilibrium(1, 128, &Chain::new(2), &sp, 5);
             ControlVariate::new(VarianceReduction::Hookean, &integ, &g).unwrap()
         };
-        let mut r = Reader::open(&path, 99).unwrap();
-        fresh.load(&mut r).unwrap();
+        let snap: ControlSnapshot = postcard::from_bytes(&bytes).unwrap();
+        snap.restore(&mut fresh).unwrap();
         assert_eq!(fresh.fields.qx, cv.fields.qx);
         assert_eq!(fresh.moments, cv.moments);
         assert_eq!(
@@ -669,10 +614,9 @@ mod tests {
         );
         // an equilibrium control of the FENE fields (one point, same array lengths)
         let (_, mut other, _) = sheared_fene(VarianceReduction::Equilibrium);
-        let mut r = Reader::open(&path, 99).unwrap();
-        let e = other.load(&mut r).unwrap_err().to_string();
+        let snap: ControlSnapshot = postcard::from_bytes(&bytes).unwrap();
+        let e = snap.restore(&mut other).unwrap_err().to_string();
         assert!(e.contains("variance_reduction"), "{e}");
-        let _ = std::fs::remove_dir_all(&dir);
     }
 
     /// The Rouse moments at κ = 0 with the trapezoidal scheme stay at I (it preserves N(0, I)).

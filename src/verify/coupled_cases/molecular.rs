@@ -15,8 +15,8 @@
 use super::common::*;
 use crate::coupling::kappa2;
 use crate::polymer::{observables, ChainIntegrator, Mat3, Spring, ZERO3};
-use crate::scene::channel::ChannelRun;
-use crate::scene::homogeneous::HomogeneousState;
+use crate::run::channel::ChannelRun;
+use crate::run::homogeneous::HomogeneousState;
 use crate::scene::{self, HomogeneousScene, Scene};
 use crate::verify::{CaseOutcome, Check, Tier};
 
@@ -28,7 +28,7 @@ use crate::verify::{CaseOutcome, Check, Tier};
 /// or Δt̂, a stale κ, observables of the wrong point — is O(1e-3) or more after one step.
 const REPLAY_TOL: f64 = 1e-9;
 
-/// The homogeneous driver (`scene::homogeneous::HomogeneousState` of a parsed homogeneous
+/// The homogeneous driver (`run::homogeneous::HomogeneousState` of a parsed homogeneous
 /// scene with the same chain, N_f and seed) advanced along one channel point's local rate
 /// history: κ in λ_H units = Wi × κ_flow, Δt̂ = (flow time of the polymer interval)/Wi, with
 /// the interval's trapezoidal mean κ when `substeps` > 1 (METHOD.md §4.7; coupling.rs).
@@ -141,7 +141,8 @@ impl Replay {
 fn point_kappa(run: &ChannelRun, p: usize) -> Mat3 {
     match run {
         ChannelRun::OneD(c) => c.kappa()[p],
-        ChannelRun::Sph { sim, .. } => {
+        ChannelRun::Sph(c) => {
+            let sim = &c.sim;
             let k = sim.kappa();
             kappa2(k.xx[p], k.xy[p], k.yx[p], k.yy[p])
         }
@@ -157,14 +158,7 @@ fn mol_at(run: &ChannelRun, n: usize, y: f64) -> [f64; 6] {
     let mut out = [0.0; 6];
     let mut add = |p: usize, wt: f64| {
         let m = pc.molecular(p);
-        for (o, v) in out.iter_mut().zip([
-            m.stretch,
-            m.stretch_se,
-            m.orientation_angle,
-            m.orientation_angle_se,
-            m.thickness,
-            m.thickness_se,
-        ]) {
+        for (o, v) in out.iter_mut().zip(m.columns()) {
             *o += wt * v;
         }
     };
@@ -174,7 +168,8 @@ fn mol_at(run: &ChannelRun, n: usize, y: f64) -> [f64; 6] {
                 add(j, wj);
             }
         }
-        ChannelRun::Sph { sim, .. } => {
+        ChannelRun::Sph(c) => {
+            let sim = &c.sim;
             let ys = sim.particles().y();
             for &(b, wb) in &w {
                 let members: Vec<usize> = (0..sim.fluid_count())
@@ -217,7 +212,8 @@ fn mol_run(spec: &Spec, times: &[f64], eq_thickness: f64) -> MolSeries {
     // the middle row and the one nearest the moving wall
     let points: Vec<usize> = match &run {
         ChannelRun::OneD(c) => vec![c.n / 2, 0, c.n - 1],
-        ChannelRun::Sph { sim, .. } => {
+        ChannelRun::Sph(c) => {
+            let sim = &c.sim;
             let ys = sim.particles().y();
             let nearest = |target: f64| {
                 (0..sim.fluid_count())
@@ -547,7 +543,7 @@ pub fn molecular(tier: Tier) -> CaseOutcome {
         let sc = spec.scene();
         let dir = std::env::temp_dir().join(format!("chainsph_coupled_mol_{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
-        let res = crate::scene::channel::run(&sc, &dir, &mut crate::run::Silent);
+        let res = crate::run::channel::run(&sc, &dir, &mut crate::run::Silent);
         let header = std::fs::read_to_string(dir.join("history.csv")).unwrap_or_default();
         let first = header.lines().next().unwrap_or("").to_string();
         let ok = res.is_ok()

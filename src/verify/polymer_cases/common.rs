@@ -4,7 +4,6 @@
 //! multi-level runner for step-size studies.
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
 
 use nalgebra::Matrix3;
 use rayon::prelude::*;
@@ -17,7 +16,7 @@ use crate::polymer::{
 use crate::run::{RunError, Silent};
 use crate::scene::{self, HomogeneousScene, Scene};
 use crate::stats::MeanSe;
-use crate::verify::{Check, Figure, Series, Style, Table};
+use crate::verify::Check;
 
 /// Simple shear v_x = Wi·y in λ_H units: κ_xy = Wi.
 pub fn shear(wi: f64) -> Mat3 {
@@ -127,79 +126,31 @@ impl SceneSpec {
     }
 }
 
-static TMP_COUNTER: AtomicU64 = AtomicU64::new(0);
-
-/// A fresh, empty directory under the system temp dir (removed by [`TempDir`]'s drop).
-pub struct TempDir(pub PathBuf);
-
-impl TempDir {
-    pub fn new(tag: &str) -> Self {
-        let n = TMP_COUNTER.fetch_add(1, Ordering::SeqCst);
-        let p = std::env::temp_dir().join(format!("chainsph_{tag}_{}_{n}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&p);
-        std::fs::create_dir_all(&p).expect("creating a temporary directory");
-        TempDir(p)
-    }
-    pub fn path(&self) -> &Path {
-        &self.0
-    }
+/// A fresh, empty directory under the system temp dir, removed on drop.
+pub fn temp_dir(tag: &str) -> tempfile::TempDir {
+    tempfile::Builder::new()
+        .prefix(&format!("chainsph_{tag}_"))
+        .tempdir()
+        .expect("creating a temporary directory")
 }
 
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+/// A CSV file read back: header and numeric rows (the output layer's reader).
+pub type CsvData = crate::output::CsvTable;
+
+/// Read a numeric CSV with a header; panics naming the file (a missing or malformed file is
+/// a bug of the case).
+pub fn read_csv(path: &Path) -> CsvData {
+    CsvData::read(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// A CSV file read back: header and numeric rows.
-#[derive(Debug, Clone)]
-pub struct CsvData {
-    pub header: Vec<String>,
-    pub rows: Vec<Vec<f64>>,
-}
-
-impl CsvData {
-    /// Read a numeric CSV with a header (non-numbers become NaN).
-    pub fn read(path: &Path) -> Self {
-        let mut r = csv::Reader::from_path(path)
-            .unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
-        let header: Vec<String> = r
-            .headers()
-            .expect("csv header")
-            .iter()
-            .map(|s| s.to_string())
-            .collect();
-        let rows = r
-            .records()
-            .map(|rec| {
-                rec.expect("csv record")
-                    .iter()
-                    .map(|v| v.trim().parse::<f64>().unwrap_or(f64::NAN))
-                    .collect()
-            })
-            .collect();
-        CsvData { header, rows }
-    }
-
-    /// Column by name (panics if absent).
-    pub fn col(&self, name: &str) -> Vec<f64> {
-        let i = self
-            .header
-            .iter()
-            .position(|h| h == name)
-            .unwrap_or_else(|| panic!("no column {name} in {:?}", self.header));
-        self.rows.iter().map(|r| r[i]).collect()
-    }
-}
-
-/// Run a homogeneous scene through the real driver (`scene::homogeneous::run`) into a
+/// Run a homogeneous scene through the real driver (`crate::run::homogeneous::run`) into a
 /// temporary directory and read `history.csv` back. Returns the run error, if any, together
 /// with whatever rows were written.
 pub fn run_scene(spec: &SceneSpec) -> (Result<crate::run::RunSummary, RunError>, CsvData) {
     let sc = spec.scene();
-    let dir = TempDir::new("case");
-    let res = scene::homogeneous::run(&sc, dir.path(), &mut Silent);
-    let data = CsvData::read(&dir.path().join("history.csv"));
+    let dir = temp_dir("case");
+    let res = crate::run::homogeneous::run(&sc, dir.path(), &mut Silent);
+    let data = read_csv(&dir.path().join("history.csv"));
     (res, data)
 }
 
@@ -524,75 +475,8 @@ pub fn stress_of(spring: &Spring, fields: &ConfigFields) -> observables::StressE
     observables::stress(spring, fields.springs, qx, qy, qz)
 }
 
-/// A points-with-error-bars series.
-pub fn points(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>, se: Vec<f64>) -> Series {
-    Series {
-        label: label.into(),
-        x,
-        y,
-        yerr: Some(se),
-        style: Style::Points,
-    }
-}
-
-/// A reference line.
-pub fn line(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Series {
-    Series {
-        label: label.into(),
-        x,
-        y,
-        yerr: None,
-        style: Style::Line,
-    }
-}
-
-/// A dashed line.
-pub fn dashed(label: impl Into<String>, x: Vec<f64>, y: Vec<f64>) -> Series {
-    Series {
-        label: label.into(),
-        x,
-        y,
-        yerr: None,
-        style: Style::Dashed,
-    }
-}
-
-/// A figure.
-pub fn figure(
-    name: impl Into<String>,
-    title: impl Into<String>,
-    x_label: &str,
-    y_label: &str,
-    log: bool,
-    series: Vec<Series>,
-) -> Figure {
-    Figure {
-        name: name.into(),
-        title: title.into(),
-        x_label: x_label.into(),
-        y_label: y_label.into(),
-        log_x: log,
-        log_y: log,
-        series,
-    }
-}
-
-/// A table from named columns (all the same length).
-pub fn table(name: impl Into<String>, cols: Vec<(&str, Vec<f64>)>) -> Table {
-    let n = cols.first().map(|c| c.1.len()).unwrap_or(0);
-    let rows = (0..n)
-        .map(|i| {
-            cols.iter()
-                .map(|c| c.1.get(i).copied().unwrap_or(f64::NAN))
-                .collect()
-        })
-        .collect();
-    Table {
-        name: name.into(),
-        header: cols.iter().map(|c| c.0.to_string()).collect(),
-        rows,
-    }
-}
+/// The figure and table builders of the output layer.
+pub use crate::output::plot::{dashed, figure, line, points, table};
 
 /// Check that a run's result is Ok, as a check (1 = ok).
 pub fn ran_ok<T, E: std::fmt::Display>(label: &str, r: &Result<T, E>) -> Check {

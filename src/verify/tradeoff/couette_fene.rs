@@ -13,9 +13,10 @@ use std::time::Instant;
 
 use super::{
     cheapest_reaching_2se, couette_predicted_seconds, grid_table, headline, pareto_figure,
-    pareto_front, pooled_difference, rms, variance_reduction_pairs, z_check, ChannelSetting, Csv,
-    GridPoint, SeedMap, TempDir, COUETTE_BETA, COUETTE_OUT, COUETTE_RE, COUETTE_WI, PROBES,
+    pareto_front, pooled_difference, rms, variance_reduction_pairs, z_check, ChannelSetting,
+    GridPoint, SeedMap, COUETTE_BETA, COUETTE_OUT, COUETTE_RE, COUETTE_WI, PROBES,
 };
+use crate::output::CsvTable;
 use crate::run::Silent;
 use crate::scene::{self, Scene};
 use crate::verify::{CaseOutcome, Check, Tier};
@@ -57,19 +58,19 @@ impl Reference {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("reference_data")
             .join(REFERENCE_FILE);
-        let c = Csv::read(&path)?;
-        let u = [c.col("u_y0.25")?, c.col("u_y0.5")?, c.col("u_y0.75")?];
+        let c = CsvTable::read(&path).map_err(|e| e.to_string())?;
+        let u = [c.column("u_y0.25").map_err(|e| e.to_string())?, c.column("u_y0.5").map_err(|e| e.to_string())?, c.column("u_y0.75").map_err(|e| e.to_string())?];
         let se_u: Vec<f64> = ["u_y0.25_se", "u_y0.5_se", "u_y0.75_se"]
             .iter()
-            .map(|n| c.col(n))
+            .map(|n| c.column(n).map_err(|e| e.to_string()))
             .collect::<Result<Vec<_>, _>>()?
             .concat();
         Ok(Reference {
-            t: c.col("t")?,
+            t: c.column("t").map_err(|e| e.to_string())?,
             u,
-            tau: c.col("tau_p_xy_y0.5")?,
+            tau: c.column("tau_p_xy_y0.5").map_err(|e| e.to_string())?,
             noise_u: rms(&se_u),
-            noise_tau: rms(&c.col("tau_p_xy_y0.5_se")?),
+            noise_tau: rms(&c.column("tau_p_xy_y0.5_se").map_err(|e| e.to_string())?),
         })
     }
     /// Linear interpolation of `v` (a column on the reference times) at `t`. Output times of
@@ -88,14 +89,14 @@ impl Reference {
 }
 
 /// RMS error of u at the probes, of τ_p,xy(0.5), the RMS τ SE, and the last time.
-fn error(hist: &Csv, r: &Reference) -> Result<(f64, f64, f64, f64), String> {
-    let t = hist.col("t")?;
+fn error(hist: &CsvTable, r: &Reference) -> Result<(f64, f64, f64, f64), String> {
+    let t = hist.column("t").map_err(|e| e.to_string())?;
     let us: Vec<Vec<f64>> = PROBES
         .iter()
-        .map(|y| hist.col(&format!("u_y{y}")))
+        .map(|y| hist.column(&format!("u_y{y}")).map_err(|e| e.to_string()))
         .collect::<Result<_, _>>()?;
-    let tau = hist.col("tau_p_xy_y0.5")?;
-    let tau_se = hist.col("tau_p_xy_se_y0.5")?;
+    let tau = hist.column("tau_p_xy_y0.5").map_err(|e| e.to_string())?;
+    let tau_se = hist.column("tau_p_xy_se_y0.5").map_err(|e| e.to_string())?;
     let (mut eu, mut et, mut se) = (Vec::new(), Vec::new(), Vec::new());
     for (i, &ti) in t.iter().enumerate() {
         if ti <= 1e-12 {
@@ -243,11 +244,14 @@ pub fn run(tier: Tier) -> CaseOutcome {
                     Scene::Channel(c) => c,
                     Scene::Homogeneous(_) => return Err("not a channel scene".into()),
                 };
-                let dir = TempDir::new("couette_fene").map_err(|e| e.to_string())?;
+                let dir = tempfile::Builder::new()
+                    .prefix("chainsph_tradeoff_couette_fene_")
+                    .tempdir()
+                    .map_err(|e| e.to_string())?;
                 let start = Instant::now();
-                scene::channel::run(&sc, &dir.0, &mut Silent).map_err(|e| e.to_string())?;
+                crate::run::channel::run(&sc, dir.path(), &mut Silent).map_err(|e| e.to_string())?;
                 let wall = start.elapsed().as_secs_f64();
-                let hist = Csv::read(&dir.0.join("history.csv"))?;
+                let hist = CsvTable::read(&dir.path().join("history.csv")).map_err(|e| e.to_string())?;
                 let (eu, et, noise, t_last) = error(&hist, &reference)?;
                 if t_last < T_END - 1e-6 {
                     return Err(format!("history ends at t = {t_last} < t_end = {T_END}"));

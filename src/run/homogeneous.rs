@@ -6,12 +6,17 @@
 use std::path::Path;
 use std::time::Instant;
 
-use super::validate::{FlowType, HomogeneousScene};
+use crate::coupling::Solver;
 use crate::output::CsvOut;
-use crate::polymer::{observables, ConfigFields, ControlVariate, Mat3, NoiseTable, ZERO3};
-use crate::run::{
-    stop_requested, Monitor, RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE,
+use crate::polymer::snapshot::{restore_control, restore_fields, ControlSnapshot, ShapeMismatch};
+use crate::polymer::{
+    observables, ChainIntegrator, ConfigFields, ControlVariate, Mat3, NoiseTable, SweepStats, ZERO3,
 };
+use crate::run::{
+    read_checkpoint, stop_requested, truncate_output, write_checkpoint, CheckpointHeader, Monitor,
+    RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE,
+};
+use crate::scene::{FlowType, HomogeneousScene};
 
 /// Column names of `history.csv`.
 pub fn history_header(molecular: bool) -> Vec<String> {
@@ -97,14 +102,7 @@ pub fn history_row_cv(
     ];
     if scene.molecular {
         let m = observables::molecular(&p.spring, fields.springs, qx, qy, qz);
-        row.extend_from_slice(&[
-            m.stretch,
-            m.stretch_se,
-            m.orientation_angle,
-            m.orientation_angle_se,
-            m.thickness,
-            m.thickness_se,
-        ]);
+        row.extend_from_slice(&m.columns());
     }
     row
 }
@@ -180,55 +178,71 @@ impl HomogeneousState {
     }
 }
 
-const CHECKPOINT_KIND: u64 = 1;
-
-fn save_checkpoint(
-    path: &Path,
-    state: &HomogeneousState,
-    window: &crate::polymer::SweepStats,
-    hist_len: u64,
-) -> Result<(), RunError> {
-    use crate::output::checkpoint::Writer;
-    let mut w = Writer::new(CHECKPOINT_KIND);
-    w.u64(state.step);
-    for s in [&state.sweeps, window] {
-        w.u64(s.chains);
-        w.u64(s.sweeps);
-        w.u64(s.max_sweeps as u64);
-    }
-    w.u64(hist_len);
-    w.f64s(&state.fields.qx);
-    w.f64s(&state.fields.qy);
-    w.f64s(&state.fields.qz);
-    if let Some(cv) = &state.control {
-        cv.save(&mut w);
-    }
-    w.save(path).map_err(|e| RunError::io(path, e))
+/// What a homogeneous checkpoint stores: the evolving part of [`HomogeneousState`].
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct HomogeneousSnapshot {
+    pub fields: ConfigFields,
+    pub step: u64,
+    pub sweeps: SweepStats,
+    pub control: Option<ControlSnapshot>,
 }
 
-fn load_checkpoint(
-    path: &Path,
-    state: &mut HomogeneousState,
-) -> Result<(crate::polymer::SweepStats, u64), RunError> {
-    use crate::output::checkpoint::Reader;
-    let mut r = Reader::open(path, CHECKPOINT_KIND)?;
-    state.step = r.u64()?;
-    let mut st = [crate::polymer::SweepStats::default(); 2];
-    for s in st.iter_mut() {
-        s.chains = r.u64()?;
-        s.sweeps = r.u64()?;
-        s.max_sweeps = r.u64()? as u32;
+/// The solver's name in checkpoints.
+const SOLVER: &str = "homogeneous";
+
+/// A homogeneous scene's state with the scene and integrator it advances with: the
+/// [`Solver`] the driver runs (time in λ_H).
+pub struct HomogeneousRun<'a> {
+    pub scene: &'a HomogeneousScene,
+    pub integ: ChainIntegrator,
+    pub state: HomogeneousState,
+}
+
+impl<'a> HomogeneousRun<'a> {
+    /// Equilibrium start.
+    pub fn new(scene: &'a HomogeneousScene) -> Self {
+        HomogeneousRun {
+            scene,
+            integ: scene.polymer.integrator(),
+            state: HomogeneousState::new(scene),
+        }
     }
-    state.sweeps = st[0];
-    let hist_len = r.u64()?;
-    let n = state.fields.qx.len();
-    state.fields.qx = r.f64s(Some(n), "connector x components")?;
-    state.fields.qy = r.f64s(Some(n), "connector y components")?;
-    state.fields.qz = r.f64s(Some(n), "connector z components")?;
-    if let Some(cv) = state.control.as_mut() {
-        cv.load(&mut r)?;
+}
+
+impl Solver for HomogeneousRun<'_> {
+    type State = HomogeneousSnapshot;
+    type Error = RunError;
+    type RestoreError = ShapeMismatch;
+
+    fn time(&self) -> f64 {
+        self.state.step as f64 * self.scene.dt
     }
-    Ok((st[1], hist_len))
+    fn dt(&self) -> f64 {
+        self.scene.dt
+    }
+    fn steps(&self) -> u64 {
+        self.state.step
+    }
+    fn step(&mut self) -> Result<(), RunError> {
+        self.state.advance(self.scene, &self.integ)
+    }
+    fn state(&self) -> HomogeneousSnapshot {
+        let st = &self.state;
+        HomogeneousSnapshot {
+            fields: st.fields.clone(),
+            step: st.step,
+            sweeps: st.sweeps,
+            control: st.control.as_ref().map(ControlSnapshot::of),
+        }
+    }
+    fn restore(&mut self, s: HomogeneousSnapshot) -> Result<(), ShapeMismatch> {
+        let st = &mut self.state;
+        restore_fields(&mut st.fields, s.fields, "connector fields")?;
+        restore_control(st.control.as_mut(), s.control)?;
+        st.step = s.step;
+        st.sweeps = s.sweeps;
+        Ok(())
+    }
 }
 
 /// Run a homogeneous scene, writing `out_dir/history.csv`.
@@ -249,7 +263,6 @@ pub fn run_with(
 ) -> Result<RunSummary, RunError> {
     let start = Instant::now();
     let p = &scene.polymer;
-    let integ = p.integrator();
     monitor.message(&format!(
         "homogeneous {:?} at rate {} (λ_H units), M = {}, N_f = {}, {:?}, {} steps; C = (M²−1)/3·b/(b+5) = {:.6}, λ₁/λ_H = {:.6}",
         scene.flow,
@@ -284,16 +297,28 @@ pub fn run_with(
     std::fs::create_dir_all(out_dir).map_err(|e| RunError::io(out_dir, e))?;
     let path = out_dir.join("history.csv");
     let ckpt = out_dir.join(CHECKPOINT_FILE);
-    let mut state = HomogeneousState::new(scene);
-    let mut window = crate::polymer::SweepStats::default();
+    let mut run = HomogeneousRun::new(scene);
+    // sweep counters since the last output row (always empty at a checkpoint, which follows
+    // a row)
+    let mut window = SweepStats::default();
     let mut csv = if opts.resume {
-        let (w, hist_len) = load_checkpoint(&ckpt, &mut state)?;
-        window = w;
-        crate::output::checkpoint::truncate(&path, hist_len).map_err(|e| RunError::io(&path, e))?;
+        let (h, snap) = read_checkpoint::<HomogeneousSnapshot>(&ckpt, SOLVER, &scene.fingerprint)?;
+        let [hist_len] = h.file_lengths[..] else {
+            return Err(crate::output::checkpoint::CheckpointError::Mismatch {
+                path: ckpt.display().to_string(),
+                what: format!("{} output file lengths, expected 1", h.file_lengths.len()),
+            }
+            .into());
+        };
+        run.restore(snap).map_err(|e| RunError::Restore {
+            path: ckpt.clone(),
+            source: e.into(),
+        })?;
+        truncate_output(&path, hist_len)?;
         monitor.message(&format!(
             "resumed from {} at step {}",
             ckpt.display(),
-            state.step
+            run.steps()
         ));
         CsvOut::append(
             &path,
@@ -310,42 +335,47 @@ pub fn run_with(
         .map_err(|e| RunError::io(&path, e))?;
         c.row(&history_row_cv(
             scene,
-            &state.fields,
-            state.control.as_ref(),
+            &run.state.fields,
+            run.state.control.as_ref(),
             0.0,
             0.0,
         ))
         .map_err(|e| RunError::io(&path, e))?;
         c
     };
-    let mut next_ckpt = opts
-        .checkpoint_every
-        .map(|dt| state.step as f64 * scene.dt + dt);
+    let mut next_ckpt = opts.checkpoint_every.map(|dt| run.time() + dt);
     let mut stop = StopReason::Completed;
-    while state.step < scene.steps {
-        let before = state.sweeps;
-        state.advance(scene, &integ)?;
-        window = window.merge(crate::polymer::SweepStats {
-            chains: state.sweeps.chains - before.chains,
-            sweeps: state.sweeps.sweeps - before.sweeps,
-            max_sweeps: state.sweeps.max_sweeps,
+    while run.steps() < scene.steps {
+        let before = run.state.sweeps;
+        run.step()?;
+        let now = run.state.sweeps;
+        window = window.merge(SweepStats {
+            chains: now.chains - before.chains,
+            sweeps: now.sweeps - before.sweeps,
+            max_sweeps: now.max_sweeps,
         });
-        if state.step.is_multiple_of(scene.output_every) || state.step == scene.steps {
-            let t = state.step as f64 * scene.dt;
+        let step = run.steps();
+        if step.is_multiple_of(scene.output_every) || step == scene.steps {
+            let t = run.time();
             csv.row(&history_row_cv(
                 scene,
-                &state.fields,
-                state.control.as_ref(),
+                &run.state.fields,
+                run.state.control.as_ref(),
                 t,
                 window.mean(),
             ))
             .map_err(|e| RunError::io(&path, e))?;
             window = Default::default();
-            monitor.progress(state.step, scene.steps);
+            monitor.progress(step, scene.steps);
             if let (Some(nc), Some(every)) = (next_ckpt, opts.checkpoint_every) {
                 if t >= nc - 1e-9 * scene.dt {
-                    let len = csv.bytes().map_err(|e| RunError::io(&path, e))?;
-                    save_checkpoint(&ckpt, &state, &window, len)?;
+                    let header = CheckpointHeader {
+                        solver: SOLVER.into(),
+                        fingerprint: scene.fingerprint.clone(),
+                        file_lengths: vec![csv.bytes().map_err(|e| RunError::io(&path, e))?],
+                        next_output: step / scene.output_every,
+                    };
+                    write_checkpoint(&ckpt, &header, &run.state())?;
                     next_ckpt = Some(t + every);
                 }
             }
@@ -356,11 +386,11 @@ pub fn run_with(
         }
     }
     Ok(RunSummary {
-        steps: state.step,
-        t_reached: state.step as f64 * scene.dt,
+        steps: run.steps(),
+        t_reached: run.time(),
         wall_seconds: start.elapsed().as_secs_f64(),
         stop,
-        mean_sweeps: state.sweeps.mean(),
+        mean_sweeps: run.state.sweeps.mean(),
         files: vec![path],
         stability: None,
     })

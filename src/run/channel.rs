@@ -21,17 +21,18 @@
 use std::path::Path;
 use std::time::Instant;
 
-use super::validate::{ChannelKind, ChannelScene, ChannelSolver, KernelChoice};
-use crate::channel1d::Channel1d;
-use crate::coupling::{kappa2, stress_prefactor, PolymerCoupling};
-use crate::output::checkpoint::{Reader, Writer};
-use crate::output::CsvOut;
-use crate::polymer::Mat3;
-use crate::run::{
-    stop_requested, Monitor, RunError, RunOptions, RunSummary, StabilityRecord, StopReason,
-    CHECKPOINT_FILE,
+use crate::channel1d::{Channel1d, Channel1dConfig, Channel1dState};
+use crate::coupling::{
+    stress_prefactor, CoupledChannel, CoupledChannelState, PolymerCoupling, Solver,
 };
-use crate::sph::channel::{ChannelConfig, ChannelSim, FlowKind};
+use crate::output::CsvOut;
+use crate::run::{
+    read_checkpoint, stop_requested, truncate_output, write_checkpoint, CheckpointHeader,
+    EscapedParticle, Monitor, NonFiniteAt, RestoreError, RunError, RunOptions, RunSummary,
+    StabilityRecord, StopReason, CHECKPOINT_FILE,
+};
+use crate::scene::{ChannelKind, ChannelScene, ChannelSolver, KernelChoice};
+use crate::sph::channel::{ChannelConfig, ChannelSim};
 use crate::sph::kernel::Kernel;
 
 /// Profile data at one output time (bin centres).
@@ -85,17 +86,22 @@ pub fn qinterp(y: &[f64], v: &[f64], at: f64) -> f64 {
     interp_weights(y, at).iter().map(|&(j, w)| w * v[j]).sum()
 }
 
+/// Polymer columns of a frame (per bin: [`Frame::tau`]), η₀U/L.
+const TAU_COLS: [&str; 6] = [
+    "tau_p_xx",
+    "tau_p_yy",
+    "tau_p_xy",
+    "tau_p_xy_se",
+    "n1",
+    "n1_se",
+];
+/// Molecular columns of a frame (per bin: [`Frame::mol`]).
+const MOL_COLS: [&str; 3] = ["stretch", "orientation_angle", "thickness"];
+
 fn polymer_cols(molecular: bool) -> Vec<&'static str> {
-    let mut c = vec![
-        "tau_p_xx",
-        "tau_p_yy",
-        "tau_p_xy",
-        "tau_p_xy_se",
-        "n1",
-        "n1_se",
-    ];
+    let mut c = TAU_COLS.to_vec();
     if molecular {
-        c.extend(["stretch", "orientation_angle", "thickness"]);
+        c.extend(MOL_COLS);
     }
     c
 }
@@ -206,10 +212,6 @@ pub fn sph_config(scene: &ChannelScene) -> ChannelConfig {
         ChannelKind::Couette => ChannelConfig::couette(scene.re, scene.particles_across),
         ChannelKind::Poiseuille => ChannelConfig::poiseuille(scene.re, scene.particles_across),
     };
-    cfg.kind = match scene.kind {
-        ChannelKind::Couette => FlowKind::Couette,
-        ChannelKind::Poiseuille => FlowKind::Poiseuille,
-    };
     cfg.eta_s = scene.beta;
     cfg.kernel = match scene.kernel {
         KernelChoice::Quintic => Kernel::Quintic,
@@ -230,22 +232,27 @@ pub fn sph_config(scene: &ChannelScene) -> ChannelConfig {
     cfg
 }
 
+/// The 1-D channel configuration a channel scene describes (N = `particles_across` cells).
+pub fn channel1d_config(scene: &ChannelScene) -> Channel1dConfig {
+    Channel1dConfig {
+        kind: scene.kind,
+        cells: scene.particles_across,
+        re: scene.re,
+        beta: scene.beta,
+        polymer: match (&scene.polymer, scene.wi) {
+            (Some(p), Some(wi)) => Some((p.clone(), wi)),
+            _ => None,
+        },
+        dt: scene.dt,
+    }
+}
+
 /// A channel simulation of either kind, stepping and sampling frames. (One per run, never
 /// in a hot container, so the size difference of the variants does not matter.)
 #[allow(clippy::large_enum_variant)]
 pub enum ChannelRun {
-    Sph {
-        sim: Box<ChannelSim>,
-        polymer: Option<PolymerCoupling>,
-    },
+    Sph(Box<CoupledChannel>),
     OneD(Box<Channel1d>),
-}
-
-fn sph_kappa(sim: &ChannelSim) -> Vec<Mat3> {
-    let k = sim.kappa();
-    (0..k.xx.len())
-        .map(|i| kappa2(k.xx[i], k.xy[i], k.yx[i], k.yy[i]))
-        .collect()
 }
 
 /// An SPH set-up error as a scene error when a scene key caused it (a `dt` above the stability
@@ -265,7 +272,7 @@ fn sph_setup_error(e: crate::sph::SphError) -> RunError {
         SphError::InvalidParameter { name: "columns", value, reason } => {
             SceneError::range("sph.columns", value, reason.trim_start_matches("must be ")).into()
         }
-        e => RunError::Other(format!("SPH set-up: {e}")),
+        e => RunError::SphSetup(e),
     }
 }
 
@@ -283,23 +290,17 @@ impl ChannelRun {
     /// Build the solver a scene asks for.
     pub fn new(scene: &ChannelScene) -> Result<Self, RunError> {
         match scene.solver {
-            ChannelSolver::Channel1d => Ok(ChannelRun::OneD(Box::new(Channel1d::new(scene)))),
+            ChannelSolver::Channel1d => Ok(ChannelRun::OneD(Box::new(Channel1d::new(
+                &channel1d_config(scene),
+            )))),
             ChannelSolver::Sph => {
-                let sim = ChannelSim::new(&sph_config(scene)).map_err(sph_setup_error)?;
                 let polymer = match (&scene.polymer, scene.wi) {
-                    (Some(p), Some(wi)) => Some(PolymerCoupling::new(
-                        p,
-                        sim.fluid_count(),
-                        wi,
-                        scene.beta,
-                        &sph_kappa(&sim),
-                    )),
+                    (Some(p), Some(wi)) => Some((p, wi)),
                     _ => None,
                 };
-                Ok(ChannelRun::Sph {
-                    sim: Box::new(sim),
-                    polymer,
-                })
+                let c =
+                    CoupledChannel::new(&sph_config(scene), polymer).map_err(sph_setup_error)?;
+                Ok(ChannelRun::Sph(Box::new(c)))
             }
         }
     }
@@ -307,7 +308,7 @@ impl ChannelRun {
     /// Simulated time (L/U).
     pub fn time(&self) -> f64 {
         match self {
-            ChannelRun::Sph { sim, .. } => sim.time(),
+            ChannelRun::Sph(c) => c.sim.time(),
             ChannelRun::OneD(c) => c.t,
         }
     }
@@ -315,7 +316,7 @@ impl ChannelRun {
     /// Flow time step (L/U).
     pub fn dt(&self) -> f64 {
         match self {
-            ChannelRun::Sph { sim, .. } => sim.dt(),
+            ChannelRun::Sph(c) => c.sim.dt(),
             ChannelRun::OneD(c) => c.dt,
         }
     }
@@ -323,7 +324,7 @@ impl ChannelRun {
     /// Steps taken.
     pub fn steps(&self) -> u64 {
         match self {
-            ChannelRun::Sph { sim, .. } => sim.step_count(),
+            ChannelRun::Sph(c) => c.sim.step_count(),
             ChannelRun::OneD(c) => c.steps,
         }
     }
@@ -331,52 +332,23 @@ impl ChannelRun {
     /// The polymer coupling, if any.
     pub fn polymer(&self) -> Option<&PolymerCoupling> {
         match self {
-            ChannelRun::Sph { polymer, .. } => polymer.as_ref(),
+            ChannelRun::Sph(c) => c.polymer.as_ref(),
             ChannelRun::OneD(c) => c.polymer.as_ref(),
         }
     }
 
     /// One flow step (and the polymer update it triggers).
     pub fn step(&mut self) -> Result<(), RunError> {
-        let t = self.time();
-        let perr = |e| RunError::Polymer {
-            t,
-            units: "L/U",
-            source: e,
-        };
         match self {
-            ChannelRun::OneD(c) => c.step().map_err(perr),
-            ChannelRun::Sph { sim, polymer } => {
-                sim.step().map_err(|e| {
-                    RunError::Other(format!("SPH step failed at t = {t:.6} (L/U): {e}"))
-                })?;
-                if let Some(pc) = polymer.as_mut() {
-                    let k = sph_kappa(sim);
-                    let dt = sim.dt();
-                    if pc.after_flow_step(&k, dt).map_err(|e| {
-                        let pos = match &e {
-                            crate::polymer::PolymerError::NotConverged { point, .. }
-                            | crate::polymer::PolymerError::OverExtended { point, .. }
-                            | crate::polymer::PolymerError::NonFinite { point, .. }
-                            | crate::polymer::PolymerError::SingularFlowTerm { point, .. } => *point,
-                        };
-                        let (x, y) = (sim.particles().x()[pos], sim.particles().y()[pos]);
-                        RunError::Other(format!(
-                            "polymer integration failed at t = {t:.6} (L/U), particle {pos} at (x, y) = ({x:.5}, {y:.5}): {e}"
-                        ))
-                    })? {
-                        let s = pc.stress_components();
-                        let tau = sim.tau_mut();
-                        for (i, v) in s.iter().enumerate() {
-                            tau.xx[i] = v[0];
-                            tau.yy[i] = v[1];
-                            tau.xy[i] = v[2];
-                        }
-                        sim.sync_wall_tau().map_err(|e| RunError::Other(format!("wall stress: {e}")))?;
-                    }
-                }
-                Ok(())
+            ChannelRun::OneD(c) => {
+                let t = c.t;
+                c.step().map_err(|source| RunError::Polymer {
+                    t,
+                    units: "L/U",
+                    source,
+                })
             }
+            ChannelRun::Sph(c) => Ok(c.step()?),
         }
     }
 
@@ -403,7 +375,8 @@ impl ChannelRun {
                     y,
                 }
             }
-            ChannelRun::Sph { sim, polymer } => {
+            ChannelRun::Sph(c) => {
+                let (sim, polymer) = (&c.sim, &c.polymer);
                 let rows = sim.profile(bins);
                 let y: Vec<f64> = rows.iter().map(|r| r.y).collect();
                 let u: Vec<f64> = rows.iter().map(|r| r.u).collect();
@@ -483,15 +456,6 @@ impl ChannelRun {
 /// quantity and, for SPH, the fluid particle farthest outside the channel) instead, keeping
 /// every row written before.
 fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
-    const TAU: [&str; 6] = [
-        "tau_p_xx",
-        "tau_p_yy",
-        "tau_p_xy",
-        "tau_p_xy_se",
-        "n1",
-        "n1_se",
-    ];
-    const MOL: [&str; 3] = ["stretch", "orientation_angle", "thickness"];
     let mut bad: Option<(usize, &'static str, f64)> = None;
     'bins: for k in 0..f.y.len() {
         let mut vals: Vec<(&'static str, f64)> = vec![
@@ -501,10 +465,10 @@ fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
             ("p", f.p[k]),
         ];
         if let Some(t) = f.tau.get(k) {
-            vals.extend(TAU.iter().copied().zip(t.iter().copied()));
+            vals.extend(TAU_COLS.iter().copied().zip(t.iter().copied()));
         }
         if let Some(m) = f.mol.get(k) {
-            vals.extend(MOL.iter().copied().zip(m.iter().copied()));
+            vals.extend(MOL_COLS.iter().copied().zip(m.iter().copied()));
         }
         for (q, v) in vals {
             if !v.is_finite() {
@@ -515,23 +479,28 @@ fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
     }
     let step = run.steps();
     let t = f.t;
-    let Some((k, q, v)) = bad else {
-        for (q, v) in [
+    let unstable = |at| Err(RunError::NonFinite { step, t, at });
+    let Some((k, quantity, value)) = bad else {
+        for (quantity, value) in [
             ("wall_shear_stress_bottom", f.wall.0),
             ("wall_shear_stress_top", f.wall.1),
         ] {
-            if !v.is_finite() {
-                return Err(RunError::Other(format!(
-                    "unstable run stopped at step {step}, t = {t:.6} (L/U): non-finite {q} = {v}; the output up to the previous output time is complete"
-                )));
+            if !value.is_finite() {
+                return unstable(NonFiniteAt::Wall { quantity, value });
             }
         }
         return Ok(());
     };
     let y = f.y[k];
-    let mut msg = match run {
-        ChannelRun::OneD(_) => format!("unstable run stopped at step {step}, t = {t:.6} (L/U): cell {k} at y = {y:.5} has non-finite {q} = {v}"),
-        ChannelRun::Sph { sim, .. } => {
+    match run {
+        ChannelRun::OneD(_) => unstable(NonFiniteAt::Cell {
+            cell: k,
+            y,
+            quantity,
+            value,
+        }),
+        ChannelRun::Sph(c) => {
+            let sim = &c.sim;
             let p = sim.particles();
             let (xs, ys) = (p.x(), p.y());
             let nf = sim.fluid_count();
@@ -544,86 +513,68 @@ fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
                     (b as usize).min(nb - 1)
                 }
             };
-            let count = (0..nf).filter(|&i| bin_of(ys[i]) == k).count();
-            let mut m = format!(
-                "unstable run stopped at step {step}, t = {t:.6} (L/U): profile bin {k} at y = {y:.5} has non-finite {q} = {v} ({count} fluid particles in the bin)"
-            );
-            let worst = (0..nf).map(|i| (i, (-ys[i]).max(ys[i] - 1.0))).max_by(|a, b| a.1.total_cmp(&b.1));
-            if let Some((i, d)) = worst {
-                if d > 0.0 || d.is_nan() {
-                    m.push_str(&format!(
-                        "; fluid particle {i} at (x, y) = ({:.5}, {:.5}) is {d:.4} L outside the channel (through a wall)",
-                        xs[i], ys[i]
-                    ));
-                }
-            }
-            m
+            let particles = (0..nf).filter(|&i| bin_of(ys[i]) == k).count();
+            let escaped = (0..nf)
+                .map(|i| (i, (-ys[i]).max(ys[i] - 1.0)))
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .filter(|&(_, d)| d > 0.0 || d.is_nan())
+                .map(|(i, d)| EscapedParticle {
+                    index: i,
+                    x: xs[i],
+                    y: ys[i],
+                    distance: d,
+                });
+            unstable(NonFiniteAt::Bin {
+                bin: k,
+                y,
+                quantity,
+                value,
+                particles,
+                escaped,
+            })
         }
-    };
-    msg.push_str("; the output up to the previous output time is complete");
-    Err(RunError::Other(msg))
+    }
 }
 
-const CHECKPOINT_KIND: u64 = 2;
+/// The evolving state of a [`ChannelRun`] (serialisable: checkpoints).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[allow(clippy::large_enum_variant)]
+pub enum ChannelState {
+    OneD(Channel1dState),
+    Sph(CoupledChannelState),
+}
 
 impl ChannelRun {
-    /// Append the solver state to a checkpoint.
-    pub fn save(&self, w: &mut Writer) {
+    /// The solver's name in checkpoints and messages.
+    pub fn solver_name(&self) -> &'static str {
         match self {
-            ChannelRun::OneD(c) => {
-                w.u64(1);
-                w.f64s(&c.u);
-                w.f64s(&c.tau.iter().flatten().copied().collect::<Vec<_>>());
-                w.f64(c.t);
-                w.u64(c.steps);
-                if let Some(pc) = &c.polymer {
-                    pc.save(w);
-                }
-            }
-            ChannelRun::Sph { sim, polymer } => {
-                w.u64(2);
-                sim.system().save(w);
-                if let Some(pc) = polymer {
-                    pc.save(w);
-                }
-            }
+            ChannelRun::OneD(_) => "channel_1d",
+            ChannelRun::Sph { .. } => "channel_sph",
         }
     }
 
-    /// Restore the state written by [`ChannelRun::save`] for the same scene.
-    pub fn load(&mut self, r: &mut Reader) -> Result<(), RunError> {
-        let tag = r.u64()?;
+    /// A copy of the evolving state.
+    pub fn state(&self) -> ChannelState {
         match self {
-            ChannelRun::OneD(c) => {
-                if tag != 1 {
-                    return Err(r
-                        .mismatch("solver (checkpoint is not from the 1-D solver)")
-                        .into());
-                }
-                c.u = r.f64s(Some(c.u.len()), "velocity")?;
-                let t = r.f64s(Some(3 * c.tau.len()), "stress")?;
-                c.tau = t.chunks_exact(3).map(|x| [x[0], x[1], x[2]]).collect();
-                c.t = r.f64()?;
-                c.steps = r.u64()?;
-                if let Some(pc) = c.polymer.as_mut() {
-                    pc.load(r)?;
-                }
-            }
-            ChannelRun::Sph { sim, polymer } => {
-                if tag != 2 {
-                    return Err(r
-                        .mismatch("solver (checkpoint is not from the SPH solver)")
-                        .into());
-                }
-                sim.system_mut()
-                    .load(r)
-                    .map_err(|e| RunError::Other(format!("restoring the SPH state: {e}")))?;
-                if let Some(pc) = polymer.as_mut() {
-                    pc.load(r)?;
-                }
-            }
+            ChannelRun::OneD(c) => ChannelState::OneD(Solver::state(c.as_ref())),
+            ChannelRun::Sph(c) => ChannelState::Sph(Solver::state(c.as_ref())),
         }
-        Ok(())
+    }
+
+    /// Continue from a state taken by [`ChannelRun::state`] for the same scene.
+    pub fn restore(&mut self, s: ChannelState) -> Result<(), RestoreError> {
+        match (self, s) {
+            (ChannelRun::OneD(c), ChannelState::OneD(s)) => Ok(Solver::restore(c.as_mut(), s)?),
+            (ChannelRun::Sph(c), ChannelState::Sph(s)) => Ok(Solver::restore(c.as_mut(), s)?),
+            (run, s) => Err(RestoreError::Solver {
+                found: match s {
+                    ChannelState::OneD(_) => "channel_1d",
+                    ChannelState::Sph(_) => "channel_sph",
+                }
+                .into(),
+                expected: run.solver_name(),
+            }),
+        }
     }
 }
 
@@ -645,7 +596,8 @@ pub fn run_with(
 ) -> Result<RunSummary, RunError> {
     let start = Instant::now();
     let mut run = ChannelRun::new(scene)?;
-    if let ChannelRun::Sph { sim, .. } = &run {
+    if let ChannelRun::Sph(c) = &run {
+        let sim = &c.sim;
         let l = sim.limits();
         monitor.message(&format!(
             "SPH: {} fluid particles, h = {:.5}, c = {:.4}, dt limits CFL {:.3e} viscous {:.3e} body {:.3e}; dt = {:.3e} ({} limit)",
@@ -693,13 +645,22 @@ pub fn run_with(
     let ckpt = out_dir.join(CHECKPOINT_FILE);
     let mut k_out = 1usize;
     let (mut prof, mut hist) = if opts.resume {
-        let mut r = Reader::open(&ckpt, CHECKPOINT_KIND)?;
-        let plen = r.u64()?;
-        let hlen = r.u64()?;
-        k_out = r.u64()? as usize;
-        run.load(&mut r)?;
-        crate::output::checkpoint::truncate(&ppath, plen).map_err(|e| RunError::io(&ppath, e))?;
-        crate::output::checkpoint::truncate(&hpath, hlen).map_err(|e| RunError::io(&hpath, e))?;
+        let (h, state) =
+            read_checkpoint::<ChannelState>(&ckpt, run.solver_name(), &scene.fingerprint)?;
+        let [plen, hlen] = h.file_lengths[..] else {
+            return Err(crate::output::checkpoint::CheckpointError::Mismatch {
+                path: ckpt.display().to_string(),
+                what: format!("{} output file lengths, expected 2", h.file_lengths.len()),
+            }
+            .into());
+        };
+        k_out = h.next_output as usize;
+        run.restore(state).map_err(|source| RunError::Restore {
+            path: ckpt.clone(),
+            source,
+        })?;
+        truncate_output(&ppath, plen)?;
+        truncate_output(&hpath, hlen)?;
         monitor.message(&format!(
             "resumed from {} at t = {}",
             ckpt.display(),
@@ -741,7 +702,8 @@ pub fn run_with(
         }
         hist.row(&f.history_row(&scene.probes))
             .map_err(|e| RunError::io(&hpath, e))?;
-        if let ChannelRun::Sph { sim, .. } = run {
+        if let ChannelRun::Sph(c) = run {
+            let sim = &c.sim;
             let rec = &mut record.borrow_mut();
             rec.max_density_deviation = rec.max_density_deviation.max(sim.max_density_deviation());
             let worst =
@@ -779,7 +741,8 @@ pub fn run_with(
             }
         }
         if scene.vtk {
-            if let ChannelRun::Sph { sim, polymer } = run {
+            if let ChannelRun::Sph(c) = run {
+                let (sim, polymer) = (&c.sim, &c.polymer);
                 crate::output::vtk::write_snapshot(
                     out_dir,
                     k,
@@ -812,12 +775,16 @@ pub fn run_with(
             monitor.progress(run.steps(), total);
             if let (Some(nc), Some(every)) = (next_ckpt, opts.checkpoint_every) {
                 if run.time() >= nc - eps {
-                    let mut w = Writer::new(CHECKPOINT_KIND);
-                    w.u64(prof.bytes().map_err(|e| RunError::io(&ppath, e))?);
-                    w.u64(hist.bytes().map_err(|e| RunError::io(&hpath, e))?);
-                    w.u64(k_out as u64);
-                    run.save(&mut w);
-                    w.save(&ckpt).map_err(|e| RunError::io(&ckpt, e))?;
+                    let header = CheckpointHeader {
+                        solver: run.solver_name().into(),
+                        fingerprint: scene.fingerprint.clone(),
+                        file_lengths: vec![
+                            prof.bytes().map_err(|e| RunError::io(&ppath, e))?,
+                            hist.bytes().map_err(|e| RunError::io(&hpath, e))?,
+                        ],
+                        next_output: k_out as u64,
+                    };
+                    write_checkpoint(&ckpt, &header, &run.state())?;
                     next_ckpt = Some(run.time() + every);
                 }
             }

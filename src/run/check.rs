@@ -9,10 +9,12 @@ use std::time::{Duration, Instant};
 
 use super::channel::ChannelRun;
 use super::homogeneous::{history_row_cv, HomogeneousState};
-use super::{ChannelKind, ChannelScene, ChannelSolver, FlowType, HomogeneousScene, PolymerParams};
 use crate::coupling::stress_prefactor;
 use crate::polymer::Spring;
 use crate::run::RunError;
+use crate::scene::{
+    ChannelKind, ChannelScene, ChannelSolver, FlowType, HomogeneousScene, PolymerParams,
+};
 
 /// Bytes of one f64.
 const F64: f64 = 8.0;
@@ -170,7 +172,8 @@ pub fn check_channel(scene: &ChannelScene, budget: Duration) -> Result<CheckRepo
     let setup = t_setup.elapsed();
     let dt = run.dt();
     let (points, extra_bytes) = match &run {
-        ChannelRun::Sph { sim, .. } => {
+        ChannelRun::Sph(c) => {
+            let sim = &c.sim;
             let n = sim.particles().len();
             let nf = sim.fluid_count();
             let cols = (nf as f64 / scene.particles_across as f64).round();
@@ -214,7 +217,8 @@ pub fn check_channel(scene: &ChannelScene, budget: Duration) -> Result<CheckRepo
     }
     // the time step and what limits it
     let dt_line = match &run {
-        ChannelRun::Sph { sim, .. } => {
+        ChannelRun::Sph(c) => {
+            let sim = &c.sim;
             let l = sim.limits();
             let fmt_lim = |v: f64| {
                 if v.is_finite() {
