@@ -328,10 +328,7 @@ pub fn core_vs_homogeneous(tier: Tier) -> CaseOutcome {
     let results: Vec<(Model, Vec<[f64; 11]>, f64)> = models()
         .into_iter()
         .map(|m| {
-            let lam1 = {
-                let s = (std::f64::consts::PI / (2.0 * m.beads as f64)).sin();
-                wi / (2.0 * s * s)
-            };
+            let lam1 = wi * crate::analytic::rouse::longest_relaxation(m.beads);
             let mut spec = Spec::polymer("couette", "channel_1d", n, re, wi, beta, m, nf);
             spec.substeps = sub;
             let sc = spec.scene();
@@ -398,10 +395,7 @@ pub fn core_vs_homogeneous(tier: Tier) -> CaseOutcome {
         })
         .collect();
     for (m, rec, t_end) in &results {
-        let lam1 = {
-            let s = (std::f64::consts::PI / (2.0 * m.beads as f64)).sin();
-            wi / (2.0 * s * s)
-        };
+        let lam1 = wi * crate::analytic::rouse::longest_relaxation(m.beads);
         // rec: [half-time cell a, half-time cell b, end cell a, end cell b]
         // The allowances are committed (issue 10 item 2): the start-up memory uses the
         // committed ceiling of |d(T/2)| (re-measured below and checked against it), the rate

@@ -153,12 +153,6 @@ fn steady(spec: &Spec) -> SteadyResult {
     }
 }
 
-/// Longest Hookean relaxation time λ₁/λ_H.
-fn lambda1(beads: usize) -> f64 {
-    let s = (std::f64::consts::PI / (2.0 * beads as f64)).sin();
-    1.0 / (2.0 * s * s)
-}
-
 /// Steady Couette at small Wi: τ_p uniform, wall stress β + (1 − β) C_true/C_used.
 pub fn convention(tier: Tier) -> CaseOutcome {
     let mut out = CaseOutcome::default();
@@ -189,8 +183,11 @@ pub fn convention(tier: Tier) -> CaseOutcome {
             // independent noise per run
             s.seed = 21 + k as u64;
             // 6 longest relaxation times (Hookean bound) after the (fast, E = Wi/Re = 0.2) start-up.
-            s.t_end =
-                ((6.0 * lambda1(m.beads) * wi + 0.1) / (dt * sub as f64)).ceil() * dt * sub as f64;
+            s.t_end = ((6.0 * crate::analytic::rouse::longest_relaxation(m.beads) * wi + 0.1)
+                / (dt * sub as f64))
+                .ceil()
+                * dt
+                * sub as f64;
             s
         })
         .collect();
@@ -206,7 +203,9 @@ pub fn convention(tier: Tier) -> CaseOutcome {
         let dt_hat = dt * sub as f64 / wi;
         let thinning = match m.spring {
             crate::polymer::Spring::Hookean => 0.0,
-            crate::polymer::Spring::Fene { .. } => (wi * lambda1(m.beads)).powi(2),
+            crate::polymer::Spring::Fene { .. } => {
+                (wi * crate::analytic::rouse::longest_relaxation(m.beads)).powi(2)
+            }
         };
         let pol = expected - beta;
         let allowance = pol * (0.5 * dt_hat + thinning);

@@ -59,7 +59,11 @@ impl Reference {
             .join("reference_data")
             .join(REFERENCE_FILE);
         let c = CsvTable::read(&path).map_err(|e| e.to_string())?;
-        let u = [c.column("u_y0.25").map_err(|e| e.to_string())?, c.column("u_y0.5").map_err(|e| e.to_string())?, c.column("u_y0.75").map_err(|e| e.to_string())?];
+        let u = [
+            c.column("u_y0.25").map_err(|e| e.to_string())?,
+            c.column("u_y0.5").map_err(|e| e.to_string())?,
+            c.column("u_y0.75").map_err(|e| e.to_string())?,
+        ];
         let se_u: Vec<f64> = ["u_y0.25_se", "u_y0.5_se", "u_y0.75_se"]
             .iter()
             .map(|n| c.column(n).map_err(|e| e.to_string()))
@@ -249,9 +253,11 @@ pub fn run(tier: Tier) -> CaseOutcome {
                     .tempdir()
                     .map_err(|e| e.to_string())?;
                 let start = Instant::now();
-                crate::run::channel::run(&sc, dir.path(), &mut Silent).map_err(|e| e.to_string())?;
+                crate::run::channel::run(&sc, dir.path(), &mut Silent)
+                    .map_err(|e| e.to_string())?;
                 let wall = start.elapsed().as_secs_f64();
-                let hist = CsvTable::read(&dir.path().join("history.csv")).map_err(|e| e.to_string())?;
+                let hist =
+                    CsvTable::read(&dir.path().join("history.csv")).map_err(|e| e.to_string())?;
                 let (eu, et, noise, t_last) = error(&hist, &reference)?;
                 if t_last < T_END - 1e-6 {
                     return Err(format!("history ends at t = {t_last} < t_end = {T_END}"));
