@@ -7,12 +7,10 @@
 //! `std::env::temp_dir()` (removed when the test passes, kept for inspection when it fails).
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
 use std::sync::Mutex;
-use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_chainsph");
+mod util;
+use util::*;
 
 // ---------------------------------------------------------------------------------------
 // Scenes: small, but long enough (~1–2 s on 2 cores) to be killed mid-run.
@@ -146,85 +144,6 @@ const SCENES: [(&str, &str, &str); 5] = [
 // ---------------------------------------------------------------------------------------
 
 /// A fresh directory under the system temp dir; removed on drop unless the test panicked.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        static COUNTER: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
-        let n = COUNTER.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-        let nanos = std::time::SystemTime::now()
-            .duration_since(std::time::UNIX_EPOCH)
-            .map(|d| d.as_nanos())
-            .unwrap_or(0);
-        let p = std::env::temp_dir().join(format!(
-            "chainsph_cv_cli_{name}_{}_{n}_{nanos}",
-            std::process::id()
-        ));
-        std::fs::create_dir_all(&p).expect("create temp dir");
-        TempDir(p)
-    }
-    fn path(&self) -> &Path {
-        &self.0
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        if std::thread::panicking() {
-            eprintln!("keeping {} for inspection", self.0.display());
-        } else {
-            let _ = std::fs::remove_dir_all(&self.0);
-        }
-    }
-}
-
-fn cmd(threads: Option<usize>) -> Command {
-    let mut c = Command::new(BIN);
-    c.env_remove("RUST_BACKTRACE")
-        .env_remove("RUST_LIB_BACKTRACE");
-    if let Some(t) = threads {
-        c.env("RAYON_NUM_THREADS", t.to_string());
-    }
-    c
-}
-
-fn write_scene(dir: &Path, name: &str, text: &str) -> PathBuf {
-    let p = dir.join(name);
-    std::fs::write(&p, text).expect("write scene");
-    p
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).to_string()
-}
-
-/// Run `chainsph run SCENE --out OUT` to completion.
-fn run_to_end(scene: &Path, out: &Path, threads: usize, extra: &[&str]) -> Output {
-    cmd(Some(threads))
-        .arg("run")
-        .arg(scene)
-        .arg("--out")
-        .arg(out)
-        .args(extra)
-        .output()
-        .expect("spawn chainsph")
-}
-
-/// The CSV outputs of a run directory.
-#[derive(Clone, Debug, PartialEq)]
-struct Outputs {
-    history: Vec<u8>,
-    profile: Option<Vec<u8>>,
-}
-
-fn outputs(dir: &Path) -> Outputs {
-    Outputs {
-        history: std::fs::read(dir.join("history.csv")).unwrap_or_default(),
-        profile: std::fs::read(dir.join("profile.csv")).ok(),
-    }
-}
-
-/// Uninterrupted run of a scene with RAYON_NUM_THREADS = 2, computed once per test binary.
 fn reference(name: &'static str, text: &'static str) -> Outputs {
     static REFS: Mutex<BTreeMap<&'static str, Outputs>> = Mutex::new(BTreeMap::new());
     if let Some(r) = REFS.lock().unwrap().get(name) {
@@ -250,137 +169,6 @@ fn reference(name: &'static str, text: &'static str) -> Outputs {
     }
     REFS.lock().unwrap().insert(name, r.clone());
     r
-}
-
-/// Every line has the header's column count, every value parses as a finite number, and
-/// the file ends with a newline (no half-written row).
-fn assert_complete_csv(bytes: &[u8], what: &str) {
-    let s = std::str::from_utf8(bytes).unwrap_or_else(|e| panic!("{what} is not UTF-8: {e}"));
-    assert!(
-        s.ends_with('\n'),
-        "{what} does not end with a newline (half-written last row): {:?}",
-        s.lines().last()
-    );
-    let mut lines = s.lines();
-    let header = lines.next().unwrap_or_else(|| panic!("{what} is empty"));
-    let ncol = header.split(',').count();
-    for (i, l) in lines.enumerate() {
-        let cols: Vec<&str> = l.split(',').collect();
-        assert_eq!(
-            cols.len(),
-            ncol,
-            "{what} row {}: {} columns, header has {ncol}: {l:?}",
-            i + 1,
-            cols.len()
-        );
-        for c in cols {
-            let v: f64 = c
-                .parse()
-                .unwrap_or_else(|_| panic!("{what} row {}: {c:?} is not a number", i + 1));
-            assert!(
-                v.is_finite(),
-                "{what} row {}: non-finite value {c:?}",
-                i + 1
-            );
-        }
-    }
-}
-
-fn lines_in(path: &Path) -> usize {
-    std::fs::read(path)
-        .map(|b| b.iter().filter(|&&c| c == b'\n').count())
-        .unwrap_or(0)
-}
-
-/// Poll until `cond` holds (every 2 ms) or the child exits; panics after 60 s.
-fn wait_until(child: &mut Child, what: &str, mut cond: impl FnMut() -> bool) {
-    let t0 = Instant::now();
-    loop {
-        if cond() {
-            return;
-        }
-        if let Ok(Some(st)) = child.try_wait() {
-            panic!("the run ended ({st}) before {what}; make the scene longer");
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(60),
-            "timed out waiting for {what}"
-        );
-        std::thread::sleep(Duration::from_millis(2));
-    }
-}
-
-fn only_entries(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir)
-        .map(|r| {
-            r.filter_map(|e| e.ok())
-                .map(|e| e.file_name().to_string_lossy().to_string())
-                .collect()
-        })
-        .unwrap_or_default();
-    v.sort();
-    v
-}
-
-/// One observation of checkpoint.bin while the run is going.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct Seen {
-    ino: u64,
-    len: u64,
-    magic_ok: bool,
-}
-
-fn look(path: &Path) -> Option<Seen> {
-    use std::os::unix::fs::MetadataExt;
-    let f = std::fs::File::open(path).ok()?;
-    let m = f.metadata().ok()?;
-    let mut head = [0u8; 8];
-    use std::io::Read;
-    let magic_ok =
-        (&f).read_exact(&mut head).is_ok() && &head == chainsph::output::checkpoint::MAGIC;
-    // `m` is the metadata of the file we opened, not of a later replacement
-    Some(Seen {
-        ino: m.ino(),
-        len: m.len(),
-        magic_ok,
-    })
-}
-
-/// Run `text` with `--checkpoint-every every`, kill -9 it after at least two checkpoints
-/// and a few more rows, and return the run directory and the checkpoint observations.
-fn run_and_kill(d: &TempDir, text: &str, every: &str) -> (PathBuf, Vec<Seen>) {
-    let scene = write_scene(d.path(), "scene_in.toml", text);
-    let out = d.path().join("out");
-    let mut child = cmd(Some(2))
-        .arg("run")
-        .arg(&scene)
-        .arg("--out")
-        .arg(&out)
-        .arg("--checkpoint-every")
-        .arg(every)
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .expect("spawn");
-    let ck = out.join("checkpoint.bin");
-    let h = out.join("history.csv");
-    let mut seen: Vec<Seen> = Vec::new();
-    let mut rows_at_second = usize::MAX;
-    wait_until(&mut child, "two checkpoints and three more rows", || {
-        if let Some(s) = look(&ck) {
-            if seen.last() != Some(&s) {
-                seen.push(s);
-            }
-        }
-        let inos: std::collections::BTreeSet<u64> = seen.iter().map(|s| s.ino).collect();
-        if inos.len() >= 2 && rows_at_second == usize::MAX {
-            rows_at_second = lines_in(&h);
-        }
-        rows_at_second != usize::MAX && lines_in(&h) >= rows_at_second + 3
-    });
-    child.kill().expect("kill -9");
-    let _ = child.wait();
-    (out, seen)
 }
 
 /// The column `name` of a CSV file.
@@ -415,11 +203,12 @@ fn control_variate_kill9_then_resume_is_byte_identical() {
         let d = TempDir::new(&format!("kill_{name}"));
         let (out, seen) = run_and_kill(&d, text, every);
         assert!(!seen.is_empty());
-        let full = seen.iter().map(|s| s.len).max().unwrap_or(0);
+        // complete = magic header and a trailing checksum matching the rest (the postcard
+        // body's length varies from checkpoint to checkpoint, so equal lengths prove nothing)
         for s in &seen {
             assert!(
-                s.magic_ok && s.len == full,
-                "{name}: a partial checkpoint.bin was visible during the run: {s:?} (full length {full})"
+                s.complete,
+                "{name}: a partial checkpoint.bin was visible during the run: {s:?}"
             );
         }
         let killed = outputs(&out);
