@@ -140,6 +140,7 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
             .collect()
     };
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let mut info = chainsph::report::RunInfo::collect();
     let pb = ProgressBar::new(selected.len() as u64);
     pb.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} cases  {msg}")
@@ -171,7 +172,9 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
         outcomes.push((c, o));
     }
     pb.finish_and_clear();
-    let info = chainsph::report::RunInfo::collect();
+    // the commit and machine as the run started (a long run must not pick up the HEAD of a
+    // later commit), the date as it ended
+    info.unix_seconds = chainsph::report::RunInfo::collect().unix_seconds;
     let summary = chainsph::report::write_report_with(&outcomes, tier, out, &info)
         .with_context(|| format!("writing the report into {}", out.display()))?;
     for w in &summary.warnings {
