@@ -660,8 +660,9 @@ mod tests {
     }
 
     /// The solver shall give bit-identical results for any number of threads (per-particle
-    /// gathers, fixed summation order). 30 across gives 360 particles, above the threshold for
-    /// the parallel path, with several Verlet rebuilds in 300 CFL-limited steps (`Re = 10`).
+    /// gathers, fixed summation order). 30 across × 40 columns gives 1200 fluid particles,
+    /// above the threshold for the parallel path (asserted), with several Verlet rebuilds in
+    /// 300 CFL-limited steps (`Re = 10`).
     #[test]
     fn bit_identical_for_any_thread_count() {
         let run = |threads: usize| {
@@ -670,7 +671,16 @@ mod tests {
                 .build()
                 .expect("pool");
             pool.install(|| {
-                let mut sim = ChannelSim::new(&ChannelConfig::couette(10.0, 30)).expect("sim");
+                let cfg = ChannelConfig {
+                    columns: 40,
+                    ..ChannelConfig::couette(10.0, 30)
+                };
+                let mut sim = ChannelSim::new(&cfg).expect("sim");
+                assert_eq!(
+                    crate::sph::neighbors::use_parallel(sim.fluid_count()),
+                    threads > 1,
+                    "the parallel path is exercised with more than one thread"
+                );
                 for _ in 0..300 {
                     sim.step().expect("step");
                 }

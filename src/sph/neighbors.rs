@@ -273,8 +273,12 @@ pub(crate) fn use_parallel(n: usize) -> bool {
     n >= PAR_MIN_PARTICLES && rayon::current_num_threads() > 1
 }
 
-/// Smallest particle count for which the per-particle gather loops go parallel.
-pub(crate) const PAR_MIN_PARTICLES: usize = 256;
+/// Smallest particle count for which the per-particle gather loops go parallel. Measured
+/// 2026-12-15 (`benches/coupled_step.rs`, 40 across = 460 particles, 2 threads, idle
+/// machine): an SPH step took 337 µs with these loops parallel and 175–187 µs serial (1
+/// thread: 183 µs), so below ~10³ particles the dispatch costs more than it saves; the
+/// polymer fields, which dominate a coupled step, stay parallel over points at any size.
+pub(crate) const PAR_MIN_PARTICLES: usize = 1024;
 
 /// Run `body` over the items of a rayon indexed iterator `$par` or of its serial twin `$ser`
 /// (same item type), choosing with [`use_parallel`].
