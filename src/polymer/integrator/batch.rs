@@ -4,7 +4,6 @@
 use super::mat3::{dot, mv};
 use super::{ChainIntegrator, Scratch, StepContext, SweepStats};
 use crate::polymer::error::PolymerError;
-use crate::polymer::fene::{FeneSolve, SafeNewton, S_RULE};
 
 /// Dumbbells per batch in the FENE fast path: independent Newton iterations interleaved so
 /// that their division/dependency latencies overlap.
@@ -111,46 +110,22 @@ impl ChainIntegrator {
         let a = 0.25 * dt;
         let theta = self.scheme.theta();
         let c = 2.0 * a * theta;
-        let mut fs = [FeneSolve {
-            g: [0.0; 3],
-            u: [0.0; 3],
-            w: [0.0; 3],
-        }; LANES];
-        let mut nt = [SafeNewton {
-            x: 0.0,
-            lo: 0.0,
-            hi: 0.0,
-            done: false,
-        }; LANES];
+        let mut g = [[0.0; LANES]; 3];
+        let mut s_guess = [0.0; LANES];
         for l in 0..LANES {
             let q = [qx[l], qy[l], qz[l]];
             let f = 1.0 / (1.0 - dot(q, q) / b);
             let kq = mv(&ctx.kn, q);
             let ex = 1.0 - 2.0 * (1.0 - theta) * a * f;
-            let g = [
-                ex * q[0] + 0.5 * dt * kq[0] + db[3 * l],
-                ex * q[1] + 0.5 * dt * kq[1] + db[3 * l + 1],
-                ex * q[2] + 0.5 * dt * kq[2] + db[3 * l + 2],
-            ];
-            fs[l] = FeneSolve::new(&ctx.flow, g);
-            nt[l] = SafeNewton::start_s(1.0 + c * f, c);
-        }
-        for _ in 0..300 {
-            let mut active = false;
-            for l in 0..LANES {
-                if !nt[l].done {
-                    let (pv, pp) = fs[l].p(&ctx.flow, nt[l].x, b, c);
-                    nt[l].update(pv, pp, &S_RULE);
-                    active |= !nt[l].done;
-                }
+            for k in 0..3 {
+                g[k][l] = ex * q[k] + 0.5 * dt * kq[k] + db[3 * l + k];
             }
-            if !active {
-                break;
-            }
+            s_guess[l] = 1.0 + c * f;
         }
+        let qn = super::lanes::fene_flow_lanes(&ctx.flow, &g, c, b, &s_guess, &[false; LANES]);
         let mut bad = None;
         for l in 0..LANES {
-            let q = fs[l].q(&ctx.flow, nt[l].x, b, c);
+            let q = [qn[0][l], qn[1][l], qn[2][l]];
             if !dot(q, q).is_finite() && bad.is_none() {
                 bad = Some(l);
             }

@@ -27,8 +27,8 @@ use crate::polymer::spring::Spring;
 
 /// Lanes (chains) per batch.
 pub(crate) const W: usize = 4;
-type Lane = [f64; W];
-type V3 = [Lane; 3];
+pub(crate) type Lane = [f64; W];
+pub(crate) type V3 = [Lane; 3];
 const Z: V3 = [[0.0; W]; 3];
 
 /// m·v in every lane (the operation order of `mat3::mv`).
@@ -137,8 +137,17 @@ fn fene_root_lanes(gn: &Lane, c: f64, b: f64, guess: &Lane, skip: &[bool; W]) ->
 /// (the scalar `fene_flow_solve` per lane: same start, updates and stopping rule; a lane
 /// that has converged is skipped). Measured 2026-12-15: a lock-step variant with per-lane
 /// selects was not vectorised by LLVM and ran 1.5–2× slower, so the interleaved form stays.
+/// FENE spring solves with the implicit flow term for `W` lanes at once (the one-spring
+/// s-Newton of `fene::fene_flow_solve`, per lane, interleaved); lanes in `skip` are left 0.
 #[inline(always)]
-fn fene_flow_lanes(op: &FlowPoly, g: &V3, c: f64, b: f64, s_guess: &Lane, skip: &[bool; W]) -> V3 {
+pub(crate) fn fene_flow_lanes(
+    op: &FlowPoly,
+    g: &V3,
+    c: f64,
+    b: f64,
+    s_guess: &Lane,
+    skip: &[bool; W],
+) -> V3 {
     let mut fs = [FeneSolve {
         g: [0.0; 3],
         u: [0.0; 3],

@@ -9,15 +9,13 @@
 //! (`polymer_fene_startup`, `polymer_control_variates`).
 
 use std::path::Path;
-use std::time::Instant;
 
 use super::{
     cheapest_reaching_2se, couette_predicted_seconds, grid_table, headline, pareto_figure,
-    pareto_front, pooled_difference, rms, variance_reduction_pairs, z_check, ChannelSetting,
-    GridPoint, SeedMap, COUETTE_BETA, COUETTE_OUT, COUETTE_RE, COUETTE_WI, PROBES,
+    pareto_front, pooled_difference, rms, timed_channel_run, variance_reduction_pairs, z_check,
+    ChannelSetting, GridPoint, SeedMap, COUETTE_BETA, COUETTE_OUT, COUETTE_RE, COUETTE_WI, PROBES,
 };
 use crate::output::CsvTable;
-use crate::run::Silent;
 use crate::scene::{self, Scene};
 use crate::verify::{CaseOutcome, Check, Tier};
 
@@ -243,27 +241,7 @@ pub fn run(tier: Tier) -> CaseOutcome {
         let mut failure = None;
         for &s in &seeds {
             let text = scene_text(solver, T_END, across, nf, ss, s, vr);
-            let r = (|| -> Result<(f64, f64, f64, f64), String> {
-                let sc = match scene::parse_scene(&text).map_err(|e| e.to_string())? {
-                    Scene::Channel(c) => c,
-                    Scene::Homogeneous(_) => return Err("not a channel scene".into()),
-                };
-                let dir = tempfile::Builder::new()
-                    .prefix("chainsph_tradeoff_couette_fene_")
-                    .tempdir()
-                    .map_err(|e| e.to_string())?;
-                let start = Instant::now();
-                crate::run::channel::run(&sc, dir.path(), &mut Silent)
-                    .map_err(|e| e.to_string())?;
-                let wall = start.elapsed().as_secs_f64();
-                let hist =
-                    CsvTable::read(&dir.path().join("history.csv")).map_err(|e| e.to_string())?;
-                let (eu, et, noise, t_last) = error(&hist, &reference)?;
-                if t_last < T_END - 1e-6 {
-                    return Err(format!("history ends at t = {t_last} < t_end = {T_END}"));
-                }
-                Ok((eu, et, noise, wall))
-            })();
+            let r = timed_channel_run(&text, T_END, "couette_fene", |h| error(h, &reference));
             match r {
                 Ok(v) => res.push(v),
                 Err(e) => {
