@@ -199,7 +199,9 @@ pub fn trade(tier: Tier) -> CaseOutcome {
         ),
         (e_s.mean / pred_s).max(1e-300).ln(),
         0.0,
-        2f64.ln() + k4(e_s.n as f64 - 1.0) * e_s.se / e_s.mean.abs(),
+        // SE relative to the committed prediction, not to the measured D: a vanishing lag
+        // (D → 0) must not widen its own tolerance
+        2f64.ln() + k4(e_s.n as f64 - 1.0) * e_s.se / pred_s.abs(),
     ));
     // Tables and figure.
     let dtq: Vec<f64> = subs.iter().map(|&s| s as f64 * dt).collect();
