@@ -59,6 +59,14 @@ struct Set {
     u_c: Option<f64>,
     /// Exact steady wall shear stress (None: compare with the 1-D solver).
     wall: Option<f64>,
+    /// Committed magnitudes of the steady centreline velocity (U) and wall stress (η₀U/L)
+    /// that scale the `SPH_REL` allowance of the paired SPH − 1-D checks (not the run's own
+    /// 1-D values, so a drifting reference cannot widen its allowance). Measured 2026-12-15
+    /// (`reports/full_steady_state`): Hookean Poiseuille 1 / 4 (exact); FENE b = 50 dumbbells
+    /// Poiseuille 1.173, Couette 0.5 / 0.929; FENE chains M = 5 (Wi = 0.2) Poiseuille 0.2386,
+    /// Couette 0.5 / 4.06; Hookean Couette 0.5 / 1 (exact).
+    u_scale: f64,
+    wall_scale: f64,
 }
 
 struct Settings {
@@ -204,7 +212,7 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
         ),
         md_u,
         0.0,
-        SPH_REL * mu_1.abs() + ks * sed_u,
+        SPH_REL * set.u_scale + ks * sed_u,
     ));
     match set.wall {
         Some(exact) => {
@@ -226,7 +234,7 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
                 format!("{lab}: SPH - 1-D wall shear stress, paired (eta0 U/L)"),
                 md_w,
                 0.0,
-                SPH_REL * mw_1.abs() + ks * sed_w,
+                SPH_REL * set.wall_scale + ks * sed_w,
             ));
         }
     }
@@ -316,6 +324,21 @@ pub fn to_steady_state(tier: Tier) -> CaseOutcome {
     let mut out = CaseOutcome::default();
     let mut heads = Vec::new();
     let (hookean, fene50) = (Model::hookean(2), Model::fene(50.0, 2));
+    // Committed magnitudes (see `Set::u_scale`), by model and flow.
+    let scales = |model: &Model, kind: &str| -> (f64, f64) {
+        match (
+            model.beads,
+            matches!(model.spring, crate::polymer::Spring::Fene { .. }),
+            kind,
+        ) {
+            (2, false, "poiseuille") => (1.0, 4.0),
+            (2, false, _) => (0.5, 1.0),
+            (2, true, "poiseuille") => (1.173, 4.0),
+            (2, true, _) => (0.5, 0.929),
+            (_, _, "poiseuille") => (0.2386, 4.0),
+            _ => (0.5, 4.06),
+        }
+    };
     let pois = |model: Model, wi: f64, exact: bool| Set {
         kind: "poiseuille",
         re: 1.0,
@@ -324,6 +347,8 @@ pub fn to_steady_state(tier: Tier) -> CaseOutcome {
         model,
         u_c: if exact { Some(1.0) } else { None },
         wall: Some(4.0),
+        u_scale: scales(&model, "poiseuille").0,
+        wall_scale: scales(&model, "poiseuille").1,
     };
     let couette = |model: Model, wi: f64| Set {
         kind: "couette",
@@ -333,6 +358,8 @@ pub fn to_steady_state(tier: Tier) -> CaseOutcome {
         model,
         u_c: Some(0.5),
         wall: None,
+        u_scale: scales(&model, "couette").0,
+        wall_scale: scales(&model, "couette").1,
     };
     match tier {
         Tier::Quick => {
