@@ -1068,6 +1068,16 @@ fn channel_range_checks() {
             &["`sph.dt`", ": NaN "],
         ),
         case(
+            "viscous_limit word",
+            chan("sph", "viscous_limit", "\"polymer\""),
+            &[
+                "`sph.viscous_limit`",
+                "\"polymer\"",
+                "\"total\"",
+                "\"solvent\"",
+            ],
+        ),
+        case(
             "density_error_limit 0",
             chan("sph", "density_error_limit", "0.0"),
             &[

@@ -34,6 +34,7 @@ use crate::run::{
 use crate::scene::{ChannelKind, ChannelScene, ChannelSolver, KernelChoice};
 use crate::sph::channel::{ChannelConfig, ChannelSim};
 use crate::sph::kernel::Kernel;
+use crate::sph::ViscousLimit;
 
 /// Profile data at one output time (bin centres).
 #[derive(Debug, Clone, Default)]
@@ -228,6 +229,18 @@ pub fn sph_config(scene: &ChannelScene) -> ChannelConfig {
     cfg.artificial_stress = scene.artificial_stress;
     if let (Some(p), Some(wi)) = (&scene.polymer, scene.wi) {
         cfg.g_p = stress_prefactor(p, wi, scene.beta);
+    }
+    if scene.solvent_viscous_limit {
+        let (modulus, substeps) = match &scene.polymer {
+            // M − 1 springs, each with instantaneous modulus G_p near equilibrium.
+            Some(p) => (cfg.g_p * (p.beads - 1) as f64, p.substeps),
+            None => (0.0, 1),
+        };
+        cfg.viscous_limit = ViscousLimit::Solvent {
+            eta_s: scene.beta,
+            modulus,
+            substeps,
+        };
     }
     cfg
 }

@@ -227,12 +227,44 @@ pub fn check_channel(scene: &ChannelScene, budget: Duration) -> Result<CheckRepo
                     "none".to_string()
                 }
             };
-            let limits = format!(
-                "CFL 0.25h/c = {}, viscous 0.125h²ρ₀/η₀ = {}, body force 0.25√(h/|f|) = {}",
+            let viscous_rule = if scene.solvent_viscous_limit {
+                format!(
+                    "0.125h²ρ₀/η_v with η_v = η_s + G_p(M−1)Δt_Q = {:.4} η₀ (sph.viscous_limit = \"solvent\")",
+                    l.viscous_viscosity
+                )
+            } else {
+                "0.125h²ρ₀/η₀".to_string()
+            };
+            let mut limits = format!(
+                "CFL 0.25h/c = {}, viscous {viscous_rule} = {}, body force 0.25√(h/|f|) = {}",
                 fmt_lim(l.cfl),
                 fmt_lim(l.viscous),
                 fmt_lim(l.body_force)
             );
+            if !scene.solvent_viscous_limit && scene.polymer.is_some() && scene.beta > 0.0 {
+                // What the solvent rule would allow (README "Time step").
+                let mut alt = scene.clone();
+                alt.solvent_viscous_limit = true;
+                let cfg = super::channel::sph_config(&alt);
+                if let Ok(a) = crate::sph::TimeStepLimits::with_viscous_limit(
+                    l.h,
+                    l.sound_speed,
+                    cfg.re,
+                    1.0,
+                    cfg.body_force(),
+                    &cfg.viscous_limit,
+                ) {
+                    if a.stable() > 1.05 * l.stable() {
+                        let _ = write!(
+                            limits,
+                            "; sph.viscous_limit = \"solvent\" would allow Δt = {:.4e} ({:.1}× fewer flow steps, {} limit)",
+                            a.stable(),
+                            a.stable() / l.stable(),
+                            a.limiting()
+                        );
+                    }
+                }
+            }
             match scene.dt {
                 Some(d) => format!(
                     "Δt = {d:.4e} L/U, set by the scene (sph.dt); stability limit {:.4e} ({}); limits: {limits}",

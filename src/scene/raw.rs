@@ -93,6 +93,7 @@ pub struct RawSph {
     pub transverse_velocity_limit: Option<f64>,
     pub background_pressure: Option<NumberOrWord>,
     pub artificial_stress: Option<f64>,
+    pub viscous_limit: Option<String>,
 }
 
 /// `[output]`.

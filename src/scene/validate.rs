@@ -112,6 +112,10 @@ pub struct ChannelScene {
     pub background_pressure: BackgroundPressure,
     /// Monaghan artificial-stress coefficient (`[sph] artificial_stress`).
     pub artificial_stress: f64,
+    /// `[sph] viscous_limit = "solvent"`: the viscous time-step limit with the solvent
+    /// viscosity plus the polymer's response within one polymer step
+    /// ([`crate::sph::ViscousLimit::Solvent`]); false (`"total"`, default): the total η₀.
+    pub solvent_viscous_limit: bool,
     pub bins: usize,
     pub probes: Vec<f64>,
     pub vtk: bool,
@@ -684,6 +688,17 @@ fn channel(
         |e| (0.0..=1.0).contains(&e),
         "0 ≤ artificial_stress ≤ 1",
     )?;
+    let solvent_viscous_limit = match sph.viscous_limit.as_deref().unwrap_or("total") {
+        "total" => false,
+        "solvent" => true,
+        o => {
+            return Err(SceneError::range(
+                "sph.viscous_limit",
+                format!("\"{o}\""),
+                "\"total\" (0.125 h²ρ₀/η₀) | \"solvent\" (0.125 h²ρ₀/η_v, η_v = η_s + the polymer's response within one polymer step)",
+            ))
+        }
+    };
     let transverse_velocity_limit = check_f64(
         sph.transverse_velocity_limit
             .unwrap_or(DEFAULT_TRANSVERSE_VELOCITY_LIMIT),
@@ -751,6 +766,7 @@ fn channel(
         wall_stress,
         background_pressure,
         artificial_stress,
+        solvent_viscous_limit,
         bins,
         probes,
         vtk,

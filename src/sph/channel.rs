@@ -17,7 +17,7 @@
 //! parsing scenes are done by the caller.
 
 use super::equations::{sound_speed, EquationOfState, FluidParams, SoundSpeedInputs};
-use super::integrator::{SphSystem, StabilityGuard, TimeStepLimits};
+use super::integrator::{SphSystem, StabilityGuard, TimeStepLimits, ViscousLimit};
 use super::kernel::Kernel;
 use super::particles::{ParticleInit, ParticleKind, Particles};
 use super::walls::{
@@ -138,6 +138,8 @@ pub struct ChannelConfig {
     pub background_pressure: BackgroundPressure,
     /// Monaghan artificial-stress coefficient `ε_a` (default 0 = off).
     pub artificial_stress: f64,
+    /// Which viscosity bounds the viscous time-step limit (default the total `η₀`).
+    pub viscous_limit: ViscousLimit,
 }
 
 impl Default for ChannelConfig {
@@ -163,6 +165,7 @@ impl Default for ChannelConfig {
             viscous_wall_velocity: WallVelocityRule::Quadratic,
             background_pressure: BackgroundPressure::default(),
             artificial_stress: 0.0,
+            viscous_limit: ViscousLimit::Total,
         }
     }
 }
@@ -360,8 +363,9 @@ impl ChannelSim {
             rho0,
             delta: SOUND_SPEED_DELTA,
         })?;
-        let (limits, warning) = TimeStepLimits::new(h, c, rho0, eta0, g)?
-            .with_requested(config.dt, config.allow_unstable_dt)?;
+        let (limits, warning) =
+            TimeStepLimits::with_viscous_limit(h, c, rho0, eta0, g, &config.viscous_limit)?
+                .with_requested(config.dt, config.allow_unstable_dt)?;
         let walls = WallSet {
             y_bottom: 0.0,
             y_top: 1.0,
@@ -544,9 +548,8 @@ impl ChannelSim {
     /// `τ_p` at the fluid particles, mutable. After writing, call
     /// [`ChannelSim::sync_wall_tau`] before the next step.
     pub fn tau_mut(&mut self) -> TauViewMut<'_> {
-        let p = self.system.particles_mut();
-        let n = p.fluid_count();
-        let (xx, xy, yy) = p.tau_mut();
+        let n = self.system.particles().fluid_count();
+        let (xx, xy, yy) = self.system.tau_mut();
         TauViewMut {
             xx: &mut xx[..n],
             xy: &mut xy[..n],

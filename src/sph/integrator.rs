@@ -25,16 +25,19 @@
 //! The coupling then advances the configuration fields with `(κ_prev, κ)`, writes `τ_pⁿ⁺¹` at
 //! the fluid particles and calls [`SphSystem::mirror_wall_tau`]; the next `step` uses them.
 //!
-//! **Time-step limits** (METHOD.md §4.5): `Δt_CFL = 0.25 h/c`, `Δt_visc = 0.125 h² ρ₀/η₀` with
-//! the *total* viscosity `η₀` (the polymer stress is explicit too), `Δt_f = 0.25 √(h/|f|)`, with
-//! `h` the kernel's smoothing length (`Δx` quintic, `1.5Δx` Wendland C2; the Wendland runs of
-//! the verification suite are stable at its 2.25× larger viscous step).
+//! **Time-step limits** (METHOD.md §4.5): `Δt_CFL = 0.25 h/c`, `Δt_visc = 0.125 h² ρ₀/η_v`,
+//! `Δt_f = 0.25 √(h/|f|)`, with `h` the kernel's smoothing length (`Δx` quintic, `1.5Δx`
+//! Wendland C2; the Wendland runs of the verification suite are stable at its 2.25× larger
+//! viscous step). The viscosity `η_v` of the viscous limit is chosen by [`ViscousLimit`]: the
+//! total `η₀` (METHOD.md §4.5, the default), or the solvent's `η_s` plus what the polymer stress
+//! can add viscously within one polymer step (see [`ViscousLimit::Solvent`] for why that is the
+//! stiff part of the explicit scheme when `Δt_Q ≪ λ`).
 //!
 //! **Parallelism.** The per-particle loops (neighbour update, rates, `κ`) are gathers over
-//! particles, run on the rayon pool when there are at least 256 particles and more than one
-//! thread; each particle's sums run sequentially over its pairs in ascending neighbour index,
-//! so results are bit-identical for any thread count. The `O(N)` kick–drift and the guard are
-//! serial.
+//! particles, run on the rayon pool when there are at least
+//! `PAR_MIN_PARTICLES` (1024, `neighbors.rs`) particles and more than one thread; each
+//! particle's sums run sequentially over its pairs in ascending neighbour index, so results
+//! are bit-identical for any thread count. The `O(N)` kick–drift and the guard are serial.
 
 use super::equations::{compute_rates, velocity_gradient, FluidParams, GradientScratch, Rates};
 use super::kernel::KernelEval;
@@ -55,18 +58,104 @@ pub struct TimeStepLimits {
     pub sound_speed: f64,
     /// `0.25 h/c`.
     pub cfl: f64,
-    /// `0.125 h² ρ₀/η₀` (total viscosity).
+    /// `0.125 h² ρ₀/η_v` ([`ViscousLimit`]: `η_v = η₀`, or the solvent rule).
     pub viscous: f64,
+    /// The viscosity `η_v` in the viscous limit (units of `η₀`).
+    pub viscous_viscosity: f64,
     /// `0.25 √(h/|f|)`; infinite without body force.
     pub body_force: f64,
     /// The step in use: the smallest limit unless a step was requested.
     pub dt: f64,
 }
 
+/// Which viscosity bounds the explicit viscous step `Δt_visc = 0.125 h² ρ₀/η_v`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum ViscousLimit {
+    /// `η_v = η₀`, the total viscosity (METHOD.md §4.5: "the polymer term is explicit too").
+    /// Safe whatever the polymer's time scales; the default.
+    #[default]
+    Total,
+    /// `η_v = min(η₀, η_s + G Δt_Q)`, `Δt_Q = n Δt` the polymer step (`n` substeps) and `G` the
+    /// polymer's instantaneous shear modulus (`G_p (M − 1)` for `M − 1` springs near
+    /// equilibrium), solved for `Δt`: `η_s Δt + G n Δt² = 0.125 h² ρ₀`.
+    ///
+    /// Why: the solvent stress is explicit and diffusive, so its grid-scale modes decay at
+    /// `η_s k²/ρ₀` and set the classical limit with `η_s`. The polymer stress is not a viscosity
+    /// on the scale of one step: over a polymer step it grows by `G Δt_Q κ` (the fields' affine
+    /// stretch) and relaxes only on `λ ≫ Δt_Q`, so at grid scale it is an elastic coupling whose
+    /// mode decays at `~G/η_s`, far below `1/Δt` (linear analysis of `ρ u_t = η_s u_yy + τ_y`,
+    /// `λ τ_t + τ = η_p u_y`: roots `−η_s k²/ρ₀` and `−(1/λ + G/η_s)` for `η_s k ≫ √(ρ₀G)`). The
+    /// term `G Δt_Q` is the stress the polymer can add per unit `κ` within one polymer step,
+    /// treated as an explicit viscosity; it tends to `η_p` as `Δt_Q → λ`, and the cap `η₀`
+    /// restores the total rule there. Measured (2026-12-15, start-up Couette, Hookean
+    /// dumbbells, (Re, Wi, β) = (0.1, 1, 0.1), 20 across, N_f = 1000, `Δt_Q = 3·10⁻⁴`): stable to
+    /// t = 5 with `Δt` 3.0·10⁻⁴ (9.6× the total rule's 3.125·10⁻⁵); u at the probes differs from
+    /// the total rule's run by ≤ 1.3·10⁻³ U (at t ≤ 0.1; the statistical and spatial error
+    /// against the Oldroyd-B series is 1.3·10⁻² at this N_f and resolution). Strongly
+    /// stretched FENE chains respond more stiffly than `G_p (M − 1)`; the stability monitor
+    /// of the channel driver stops such a run with a diagnosis.
+    Solvent {
+        /// Solvent viscosity `η_s` (units of `η₀`; must be positive).
+        eta_s: f64,
+        /// Instantaneous polymer modulus `G` (units of `η₀U/L`; 0 without polymer).
+        modulus: f64,
+        /// Flow steps per polymer step, `n ≥ 1`.
+        substeps: usize,
+    },
+}
+
+impl ViscousLimit {
+    /// The viscous limit `Δt` for `V = 0.125 h² ρ₀` and total viscosity `eta0`, with the
+    /// viscosity it used.
+    fn step(&self, v: f64, eta0: f64) -> Result<(f64, f64), SphError> {
+        match *self {
+            ViscousLimit::Total => Ok((v / eta0, eta0)),
+            ViscousLimit::Solvent {
+                eta_s,
+                modulus,
+                substeps,
+            } => {
+                if !(eta_s.is_finite() && eta_s > 0.0) {
+                    return Err(super::invalid(
+                        "eta_s",
+                        eta_s,
+                        "must be positive for the solvent viscous limit (β > 0)",
+                    ));
+                }
+                if !(modulus.is_finite() && modulus >= 0.0) {
+                    return Err(super::invalid(
+                        "polymer modulus",
+                        modulus,
+                        "must be finite and non-negative",
+                    ));
+                }
+                let a = modulus * substeps.max(1) as f64;
+                // η_s Δt + a Δt² = V (the positive root, written to avoid cancellation).
+                let dt = 2.0 * v / (eta_s + (eta_s * eta_s + 4.0 * a * v).sqrt());
+                let eta_v = (eta_s + a * dt).min(eta0);
+                Ok((v / eta_v, eta_v))
+            }
+        }
+    }
+}
+
 impl TimeStepLimits {
     /// Compute the three limits for smoothing length `h`, sound speed `c`, reference density
-    /// `rho0`, total viscosity `eta0` and body-force magnitude `f`; `dt` is set to the smallest.
+    /// `rho0`, total viscosity `eta0` and body-force magnitude `f`, with the total viscosity
+    /// in the viscous limit ([`ViscousLimit::Total`]); `dt` is set to the smallest.
     pub fn new(h: f64, c: f64, rho0: f64, eta0: f64, f: f64) -> Result<Self, SphError> {
+        Self::with_viscous_limit(h, c, rho0, eta0, f, &ViscousLimit::Total)
+    }
+
+    /// As [`TimeStepLimits::new`] with the viscous limit chosen by `rule`.
+    pub fn with_viscous_limit(
+        h: f64,
+        c: f64,
+        rho0: f64,
+        eta0: f64,
+        f: f64,
+        rule: &ViscousLimit,
+    ) -> Result<Self, SphError> {
         for (name, v) in [("h", h), ("sound_speed", c), ("rho0", rho0), ("eta0", eta0)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(super::invalid(name, v, "must be positive and finite"));
@@ -84,11 +173,13 @@ impl TimeStepLimits {
         } else {
             f64::INFINITY
         };
+        let (viscous, viscous_viscosity) = rule.step(0.125 * h * h * rho0, eta0)?;
         let mut l = TimeStepLimits {
             h,
             sound_speed: c,
             cfl: 0.25 * h / c,
-            viscous: 0.125 * h * h * rho0 / eta0,
+            viscous,
+            viscous_viscosity,
             body_force,
             dt: 0.0,
         };
@@ -269,8 +360,13 @@ pub struct SphSystem {
     guard: StabilityGuard,
     cells: CellList,
     mirror_cells: CellList,
-    /// Scratch: the wall particles' extended velocities for `κ`.
+    /// The wall particles' extended velocities (quadratic rule), for `κ` and the viscous term.
     wall_velocity: Vec<[f64; 2]>,
+    /// `wall_velocity` was computed from the current positions and velocities (by the `κ`
+    /// update at the end of the last step), so the next step's viscous term can reuse it:
+    /// the fit is a function of `x, y, v` alone. Cleared by anything that moves particles or
+    /// changes velocities (`kick_drift`, `particles_mut`, `restore`).
+    wall_velocity_fresh: bool,
     neighbors: NeighborList,
     rates: Rates,
     gradient: GradientScratch,
@@ -320,6 +416,7 @@ impl SphSystem {
             cells,
             mirror_cells,
             wall_velocity: Vec::new(),
+            wall_velocity_fresh: false,
             neighbors,
             rates: Rates::new(),
             gradient: GradientScratch::default(),
@@ -359,6 +456,7 @@ impl SphSystem {
                     &self.kernel,
                     &mut self.wall_velocity,
                 )?;
+                self.wall_velocity_fresh = true;
                 Some(&self.wall_velocity[..])
             }
             WallVelocityRule::Linear => None,
@@ -410,15 +508,19 @@ impl SphSystem {
         }
         let ext = match self.walls.viscous_rule {
             WallVelocityRule::Quadratic => {
-                self.mirror_cells
-                    .build(&self.particles.x, &self.particles.y)?;
-                extrapolate_wall_velocity(
-                    &self.particles,
-                    &self.mirror_cells,
-                    &self.walls,
-                    &self.kernel,
-                    &mut self.wall_velocity,
-                )?;
+                // Computed by the κ update at this same state unless something changed it.
+                if !self.wall_velocity_fresh {
+                    self.mirror_cells
+                        .build(&self.particles.x, &self.particles.y)?;
+                    extrapolate_wall_velocity(
+                        &self.particles,
+                        &self.mirror_cells,
+                        &self.walls,
+                        &self.kernel,
+                        &mut self.wall_velocity,
+                    )?;
+                    self.wall_velocity_fresh = true;
+                }
                 Some(&self.wall_velocity[..])
             }
             WallVelocityRule::Linear => None,
@@ -444,6 +546,7 @@ impl SphSystem {
     /// Kick, drift, density and pressure update. Serial: `O(N)` with a few flops per particle,
     /// cheaper than a dispatch to the thread pool at the particle counts of the channel.
     fn kick_drift(&mut self, dt: f64) {
+        self.wall_velocity_fresh = false;
         let lx = self.lx;
         let params = self.params;
         let p = &mut self.particles;
@@ -502,7 +605,15 @@ impl SphSystem {
     /// The particles, mutable. After changing positions or velocities call
     /// [`SphSystem::refresh`] so that the neighbour lists and `κ` match the new state.
     pub fn particles_mut(&mut self) -> &mut Particles {
+        self.wall_velocity_fresh = false;
         &mut self.particles
+    }
+
+    /// The `τ_p` arrays `(xx, xy, yy)` of all particles, mutable. Unlike
+    /// [`SphSystem::particles_mut`] this keeps the derived data valid (neighbour lists, `κ`
+    /// and the wall velocities depend on positions and velocities only).
+    pub fn tau_mut(&mut self) -> (&mut [f64], &mut [f64], &mut [f64]) {
+        self.particles.tau_mut()
     }
 
     /// Wall geometry and motion.
@@ -596,6 +707,7 @@ impl SphSystem {
             )));
         }
         self.particles = state.particles;
+        self.wall_velocity_fresh = false;
         self.time = state.time;
         self.steps = state.steps;
         self.params.background_pressure = state.background_pressure;
@@ -646,5 +758,49 @@ mod tests {
         assert_eq!(s.dt, 1e-3);
         assert!(w.is_some_and(|m| m.contains("exceeds")));
         assert!(l.with_requested(Some(-1.0), true).is_err());
+    }
+
+    #[test]
+    fn solvent_viscous_limit() {
+        // (Re, β) = (0.1, 0.1), h = 0.05, Hookean dumbbells G_p = 0.9, one substep.
+        let (h, c, rho0) = (0.05, 31.6, 0.1);
+        let v = 0.125 * h * h * rho0;
+        let total = TimeStepLimits::new(h, c, rho0, 1.0, 0.0).unwrap();
+        assert_eq!(total.viscous_viscosity, 1.0);
+        assert!((total.viscous - v).abs() < 1e-18);
+        let rule = |modulus: f64, substeps: usize| ViscousLimit::Solvent {
+            eta_s: 0.1,
+            modulus,
+            substeps,
+        };
+        // Without polymer the solvent rule is the classical limit with η_s.
+        let l = TimeStepLimits::with_viscous_limit(h, c, rho0, 1.0, 0.0, &rule(0.0, 1)).unwrap();
+        assert!((l.viscous - v / 0.1).abs() < 1e-15 && l.viscous_viscosity == 0.1);
+        // With it, Δt solves η_s Δt + G n Δt² = V, and η_v = η_s + G n Δt.
+        for (g, n) in [(0.9, 1), (3.6, 5), (8.1, 50)] {
+            let l = TimeStepLimits::with_viscous_limit(h, c, rho0, 1.0, 0.0, &rule(g, n)).unwrap();
+            let dt = l.viscous;
+            assert!((0.1 * dt + g * n as f64 * dt * dt - v).abs() < 1e-15 * v.max(1.0));
+            assert!((l.viscous_viscosity - (0.1 + g * n as f64 * dt)).abs() < 1e-12);
+            assert!(l.viscous > total.viscous && l.viscous < v / 0.1);
+        }
+        // A polymer step as long as the relaxation time gives back the total rule (cap η₀).
+        let l = TimeStepLimits::with_viscous_limit(h, c, rho0, 1.0, 0.0, &rule(1e6, 1000)).unwrap();
+        assert_eq!(l.viscous_viscosity, 1.0);
+        assert!((l.viscous - total.viscous).abs() < 1e-18);
+        // β = 0 has no solvent limit.
+        assert!(TimeStepLimits::with_viscous_limit(
+            h,
+            c,
+            rho0,
+            1.0,
+            0.0,
+            &ViscousLimit::Solvent {
+                eta_s: 0.0,
+                modulus: 0.9,
+                substeps: 1
+            }
+        )
+        .is_err());
     }
 }

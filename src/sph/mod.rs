@@ -33,7 +33,7 @@ pub mod walls;
 
 pub use channel::{ChannelConfig, ChannelKind, ChannelSim, ProfileRow};
 pub use equations::{EquationOfState, FluidParams};
-pub use integrator::{SphState, SphSystem, StabilityGuard, TimeStepLimits};
+pub use integrator::{SphState, SphSystem, StabilityGuard, TimeStepLimits, ViscousLimit};
 pub use kernel::Kernel;
 pub use particles::{ParticleKind, Particles};
 pub use walls::WallSet;

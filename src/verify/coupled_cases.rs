@@ -16,6 +16,7 @@ mod startup;
 mod steady;
 mod steady_state;
 mod substeps;
+mod viscous_limit;
 
 use super::Case;
 
@@ -105,6 +106,13 @@ pub fn cases() -> Vec<Case> {
             reference: "First-order coupling error of the lagged stress (coupling.rs: tau_p refreshed every n steps, kappa averaged over the interval; METHOD.md §4.7).",
             tolerance: "Fitted log-log slope 1 +- 0.25 and its 95% CI containing 1; each error resolved at >= 3 SE (24 seeds x N_f = 1000); the lag coefficient D_n/dt_Q at n = 100 within 25 % + k SE of the committed -0.527 (measured 2026-12-15, quick tier; k: Student-t at 23 dof, +-4 SE level), so a lag that grows or shrinks cannot move its own reference; SPH (n = 20, 16 seeds x N_f = 400) within a factor 2 (+ k SE relative to the committed prediction, in log space) of the committed law at its dt_Q, so a vanishing SPH lag fails. A zeroth-order error (e.g. kappa not averaged, or a stale kappa_begin) gives slope ~0; a missing interval factor in dt_hat gives O(1) errors at every n.",
             run: substeps::trade,
+        },
+        Case {
+            name: "coupled_solvent_viscous_limit",
+            requirement: "SPH channel runs with [sph] viscous_limit = \"solvent\" (viscous time-step limit 0.125 h^2 rho_0/eta_v with eta_v = eta_s + G_p (M-1) dt_Q instead of the total eta_0) shall be stable and agree with the total-viscosity rule's run at the same polymer step: start-up Couette of Hookean dumbbells (Re, Wi, beta) = (0.1, 1, 0.1), 20 across, u at y = 0.25, 0.5, 0.75 and tau_p,xy(0.5) at every output time (quick: N_f = 200, t <= 1; full: N_f = 1000, t <= 5).",
+            reference: "The same scene under the default total-viscosity rule (METHOD.md §4.5) with substeps = n and the same dt_Q = n dt_T (identical initial fields, Wiener tables and polymer step count), and the Oldroyd-B series in the figure.",
+            tolerance: "Committed constants (2x the one-time measurement of 2026-12-15, 2 threads; never from the run judged): max |u_S - u_T| <= 3.2e-3 U (measured 1.59e-3 quick and full, at t <= 0.1 where the start-up shear wave is sharp), max |tau_S - tau_T| <= 7.5e-3 (measured 3.76e-3 quick, 2.48e-3 full); the large-step run's largest bin-averaged |v| <= 1e-3 U sqrt(2000/N_f) (the steady-state case's bound; measured 2.3e-4); the rule gives >= 9x fewer flow steps here (eta_0/eta_s = 10 less the polymer term; measured 10). The runs share noise, initial fields and polymer step count, so the difference is the flow solver's O(dt) time error, not statistics: the bounds are 1/8 (u) and 1/20 (tau) of the statistical error of one such run against the Oldroyd-B series at N_f = 1000 (1.3e-2 in u, 5.5e-2 SE in tau_p). The rule keeps a margin: the same scene (N_f = 1000, substeps 1) runs stably at 3x the CFL limit (dt = 1.19e-3, 3.8x the solvent rule) and is stopped by the stability monitor at 4x (1.58e-3, |v| = 0.11 U at t = 0.05), i.e. the real limit is set by the solvent and the sound speed, 38-51x above the total rule.",
+            run: viscous_limit::solvent_limit,
         },
     ]
 }

@@ -102,6 +102,8 @@ pub struct Spec {
     pub t_end: f64,
     /// `[sph] dt` (caps the step of both solvers).
     pub dt: Option<f64>,
+    /// `[sph] viscous_limit = "solvent"` (false: the default total-viscosity limit).
+    pub solvent_viscous_limit: bool,
     pub molecular: bool,
 }
 
@@ -132,6 +134,7 @@ impl Spec {
             scale: Scale::Dumbbell,
             t_end: 1.0,
             dt: None,
+            solvent_viscous_limit: false,
             molecular: false,
         }
     }
@@ -152,6 +155,7 @@ impl Spec {
             scale: Scale::Dumbbell,
             t_end: 1.0,
             dt: None,
+            solvent_viscous_limit: false,
             molecular: false,
         }
     }
@@ -173,6 +177,9 @@ impl Spec {
         s.push_str(&format!("\n[sph]\nparticles_across = {}\n", self.n));
         if let Some(dt) = self.dt {
             s.push_str(&format!("dt = {dt:?}\n"));
+        }
+        if self.solvent_viscous_limit {
+            s.push_str("viscous_limit = \"solvent\"\n");
         }
         if let Some(m) = self.model {
             s.push_str("\n[polymer]\n");
