@@ -242,7 +242,7 @@ pub fn check_channel(scene: &ChannelScene, budget: Duration) -> Result<CheckRepo
                 fmt_lim(l.body_force)
             );
             if !scene.solvent_viscous_limit && scene.polymer.is_some() && scene.beta > 0.0 {
-                // What the solvent rule would allow (README "Time step").
+                // What the solvent rule would allow (README "SPH time step").
                 let mut alt = scene.clone();
                 alt.solvent_viscous_limit = true;
                 let cfg = super::channel::sph_config(&alt);
@@ -257,7 +257,7 @@ pub fn check_channel(scene: &ChannelScene, budget: Duration) -> Result<CheckRepo
                     if a.stable() > 1.05 * l.stable() {
                         let _ = write!(
                             limits,
-                            "; sph.viscous_limit = \"solvent\" would allow Δt = {:.4e} ({:.1}× fewer flow steps, {} limit)",
+                            "; sph.viscous_limit = \"solvent\" would allow Δt = {:.4e} ({:.1}× larger: the {} limit)",
                             a.stable(),
                             a.stable() / l.stable(),
                             a.limiting()
