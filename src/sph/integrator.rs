@@ -447,16 +447,7 @@ impl SphSystem {
     fn gradient(&mut self) -> Result<(), SphError> {
         let ext = match self.walls.kappa_rule {
             WallVelocityRule::Quadratic => {
-                self.mirror_cells
-                    .build(&self.particles.x, &self.particles.y)?;
-                extrapolate_wall_velocity(
-                    &self.particles,
-                    &self.mirror_cells,
-                    &self.walls,
-                    &self.kernel,
-                    &mut self.wall_velocity,
-                )?;
-                self.wall_velocity_fresh = true;
+                self.fit_wall_velocity()?;
                 Some(&self.wall_velocity[..])
             }
             WallVelocityRule::Linear => None,
@@ -471,6 +462,25 @@ impl SphSystem {
             self.steps,
         )?;
         self.guard.check_kappa(&self.particles, self.steps)
+    }
+
+    /// The quadratic wall-velocity extension at the current positions and velocities
+    /// ([`extrapolate_wall_velocity`]), unless it is still fresh from an earlier call at the
+    /// same state.
+    fn fit_wall_velocity(&mut self) -> Result<(), SphError> {
+        if !self.wall_velocity_fresh {
+            self.mirror_cells
+                .build(&self.particles.x, &self.particles.y)?;
+            extrapolate_wall_velocity(
+                &self.particles,
+                &self.mirror_cells,
+                &self.walls,
+                &self.kernel,
+                &mut self.wall_velocity,
+            )?;
+            self.wall_velocity_fresh = true;
+        }
+        Ok(())
     }
 
     /// Rebuild the cell and candidate lists from scratch and refresh the pairs (used after a
@@ -508,19 +518,8 @@ impl SphSystem {
         }
         let ext = match self.walls.viscous_rule {
             WallVelocityRule::Quadratic => {
-                // Computed by the κ update at this same state unless something changed it.
-                if !self.wall_velocity_fresh {
-                    self.mirror_cells
-                        .build(&self.particles.x, &self.particles.y)?;
-                    extrapolate_wall_velocity(
-                        &self.particles,
-                        &self.mirror_cells,
-                        &self.walls,
-                        &self.kernel,
-                        &mut self.wall_velocity,
-                    )?;
-                    self.wall_velocity_fresh = true;
-                }
+                // Usually fitted by the κ update at this same state (end of the last step).
+                self.fit_wall_velocity()?;
                 Some(&self.wall_velocity[..])
             }
             WallVelocityRule::Linear => None,
