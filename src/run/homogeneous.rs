@@ -7,15 +7,15 @@ use std::path::Path;
 use std::time::Instant;
 
 use crate::coupling::Solver;
-use crate::output::CsvOut;
+use crate::output::CsvTable;
 use crate::polymer::snapshot::{restore_control, restore_fields, ControlSnapshot, ShapeMismatch};
 use crate::polymer::{
     observables, ChainIntegrator, ConfigFields, ControlVariate, Mat3, NoiseTable, SweepStats, ZERO3,
 };
-use crate::run::{
-    read_checkpoint, stop_requested, truncate_output, write_checkpoint, CheckpointHeader, Monitor,
-    RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE,
+use crate::run::driver::{
+    drive, Checkpoints, Collector, CsvObserver, Driven, Plan, Schedule, TableSpec,
 };
+use crate::run::{Monitor, RunError, RunOptions, RunSummary, CHECKPOINT_FILE};
 use crate::scene::{FlowType, HomogeneousScene};
 
 /// Column names of `history.csv`.
@@ -196,6 +196,9 @@ pub struct HomogeneousRun<'a> {
     pub scene: &'a HomogeneousScene,
     pub integ: ChainIntegrator,
     pub state: HomogeneousState,
+    /// Sweep counters at the last frame (the `mean_sweeps` column is the mean since then;
+    /// a checkpoint follows a frame, so on resume it is the restored counters).
+    sweeps_at_frame: SweepStats,
 }
 
 impl<'a> HomogeneousRun<'a> {
@@ -205,6 +208,7 @@ impl<'a> HomogeneousRun<'a> {
             scene,
             integ: scene.polymer.integrator(),
             state: HomogeneousState::new(scene),
+            sweeps_at_frame: SweepStats::default(),
         }
     }
 }
@@ -241,27 +245,66 @@ impl Solver for HomogeneousRun<'_> {
         restore_control(st.control.as_mut(), s.control)?;
         st.step = s.step;
         st.sweeps = s.sweeps;
+        self.sweeps_at_frame = s.sweeps;
         Ok(())
     }
 }
 
-/// Run a homogeneous scene, writing `out_dir/history.csv`.
-pub fn run(
-    scene: &HomogeneousScene,
-    out_dir: &Path,
-    monitor: &mut dyn Monitor,
-) -> Result<RunSummary, RunError> {
-    run_with(scene, out_dir, monitor, &RunOptions::default())
+/// What a homogeneous run hands its observers at an output time.
+#[derive(Debug, Clone, PartialEq)]
+pub struct HomogeneousFrame {
+    /// The `history.csv` row ([`history_header`] columns).
+    pub row: Vec<f64>,
 }
 
-/// Run with checkpoint/resume options (see [`RunOptions`]).
-pub fn run_with(
-    scene: &HomogeneousScene,
-    out_dir: &Path,
-    monitor: &mut dyn Monitor,
-    opts: &RunOptions,
-) -> Result<RunSummary, RunError> {
-    let start = Instant::now();
+impl Driven for HomogeneousRun<'_> {
+    type Frame = HomogeneousFrame;
+
+    fn name(&self) -> &'static str {
+        SOLVER
+    }
+    /// The history row at the current time; `mean_sweeps` is the mean over the chain-steps
+    /// since the previous frame (0 at t = 0).
+    fn frame(&mut self) -> HomogeneousFrame {
+        let now = self.state.sweeps;
+        let window = SweepStats {
+            chains: now.chains - self.sweeps_at_frame.chains,
+            sweeps: now.sweeps - self.sweeps_at_frame.sweeps,
+            max_sweeps: now.max_sweeps,
+        };
+        self.sweeps_at_frame = now;
+        HomogeneousFrame {
+            row: history_row_cv(
+                self.scene,
+                &self.state.fields,
+                self.state.control.as_ref(),
+                self.time(),
+                window.mean(),
+            ),
+        }
+    }
+    fn mean_sweeps(&self) -> f64 {
+        self.state.sweeps.mean()
+    }
+}
+
+/// The `history.csv` table of a homogeneous scene.
+fn history_table<'a>(scene: &HomogeneousScene) -> TableSpec<'a, HomogeneousFrame> {
+    TableSpec::new(history_header(scene.molecular), |f: &HomogeneousFrame| {
+        vec![f.row.clone()]
+    })
+}
+
+/// The output schedule of a homogeneous scene (steps land on the output times).
+fn schedule(scene: &HomogeneousScene) -> Schedule {
+    Schedule::Steps {
+        every: scene.output_every,
+        total: scene.steps,
+    }
+}
+
+/// Report the parameters (and warnings about them) to the monitor.
+fn announce(scene: &HomogeneousScene, monitor: &mut dyn Monitor) {
     let p = &scene.polymer;
     monitor.message(&format!(
         "homogeneous {:?} at rate {} (λ_H units), M = {}, N_f = {}, {:?}, {} steps; C = (M²−1)/3·b/(b+5) = {:.6}, λ₁/λ_H = {:.6}",
@@ -294,104 +337,67 @@ pub fn run_with(
             monitor.message("warning: the Hookean control fields are unbounded in extension above rate·λ₁ = 0.5; the control variate will diverge (use \"equilibrium\" or \"none\")");
         }
     }
+}
+
+/// Run a homogeneous scene, writing `out_dir/history.csv`.
+pub fn run(
+    scene: &HomogeneousScene,
+    out_dir: &Path,
+    monitor: &mut dyn Monitor,
+) -> Result<RunSummary, RunError> {
+    run_with(scene, out_dir, monitor, &RunOptions::default())
+}
+
+/// Run with checkpoint/resume options (see [`RunOptions`]).
+pub fn run_with(
+    scene: &HomogeneousScene,
+    out_dir: &Path,
+    monitor: &mut dyn Monitor,
+    opts: &RunOptions,
+) -> Result<RunSummary, RunError> {
+    let started = Instant::now();
+    announce(scene, monitor);
     std::fs::create_dir_all(out_dir).map_err(|e| RunError::io(out_dir, e))?;
-    let path = out_dir.join("history.csv");
-    let ckpt = out_dir.join(CHECKPOINT_FILE);
     let mut run = HomogeneousRun::new(scene);
-    // sweep counters since the last output row (always empty at a checkpoint, which follows
-    // a row)
-    let mut window = SweepStats::default();
-    let mut csv = if opts.resume {
-        let (h, snap) = read_checkpoint::<HomogeneousSnapshot>(&ckpt, SOLVER, &scene.fingerprint)?;
-        let [hist_len] = h.file_lengths[..] else {
-            return Err(crate::output::checkpoint::CheckpointError::Mismatch {
-                path: ckpt.display().to_string(),
-                what: format!("{} output file lengths, expected 1", h.file_lengths.len()),
-            }
-            .into());
-        };
-        run.restore(snap).map_err(|e| RunError::Restore {
-            path: ckpt.clone(),
-            source: e.into(),
-        })?;
-        truncate_output(&path, hist_len)?;
-        monitor.message(&format!(
-            "resumed from {} at step {}",
-            ckpt.display(),
-            run.steps()
-        ));
-        CsvOut::append(
-            &path,
-            history_header(scene.molecular).len(),
-            scene.significant_figures,
-        )
-        .map_err(|e| RunError::io(&path, e))?
-    } else {
-        let mut c = CsvOut::create(
-            &path,
-            &history_header(scene.molecular),
-            scene.significant_figures,
-        )
-        .map_err(|e| RunError::io(&path, e))?;
-        c.row(&history_row_cv(
-            scene,
-            &run.state.fields,
-            run.state.control.as_ref(),
-            0.0,
-            0.0,
-        ))
-        .map_err(|e| RunError::io(&path, e))?;
-        c
+    let mut history = CsvObserver::new(
+        out_dir.join("history.csv"),
+        history_table(scene),
+        scene.significant_figures,
+    );
+    let plan = Plan {
+        schedule: schedule(scene),
+        checkpoints: Some(Checkpoints {
+            path: out_dir.join(CHECKPOINT_FILE),
+            fingerprint: &scene.fingerprint,
+            every: opts.checkpoint_every,
+            resume: opts.resume,
+        }),
+        started,
     };
-    let mut next_ckpt = opts.checkpoint_every.map(|dt| run.time() + dt);
-    let mut stop = StopReason::Completed;
-    while run.steps() < scene.steps {
-        let before = run.state.sweeps;
-        run.step()?;
-        let now = run.state.sweeps;
-        window = window.merge(SweepStats {
-            chains: now.chains - before.chains,
-            sweeps: now.sweeps - before.sweeps,
-            max_sweeps: now.max_sweeps,
-        });
-        let step = run.steps();
-        if step.is_multiple_of(scene.output_every) || step == scene.steps {
-            let t = run.time();
-            csv.row(&history_row_cv(
-                scene,
-                &run.state.fields,
-                run.state.control.as_ref(),
-                t,
-                window.mean(),
-            ))
-            .map_err(|e| RunError::io(&path, e))?;
-            window = Default::default();
-            monitor.progress(step, scene.steps);
-            if let (Some(nc), Some(every)) = (next_ckpt, opts.checkpoint_every) {
-                if t >= nc - 1e-9 * scene.dt {
-                    let header = CheckpointHeader {
-                        solver: SOLVER.into(),
-                        fingerprint: scene.fingerprint.clone(),
-                        file_lengths: vec![csv.bytes().map_err(|e| RunError::io(&path, e))?],
-                        next_output: step / scene.output_every,
-                    };
-                    write_checkpoint(&ckpt, &header, &run.state())?;
-                    next_ckpt = Some(t + every);
-                }
-            }
-        }
-        if stop_requested() {
-            stop = StopReason::Interrupted;
-            break;
-        }
-    }
-    Ok(RunSummary {
-        steps: run.steps(),
-        t_reached: run.time(),
-        wall_seconds: start.elapsed().as_secs_f64(),
-        stop,
-        mean_sweeps: run.state.sweeps.mean(),
-        files: vec![path],
-        stability: None,
-    })
+    drive(&mut run, plan, &mut [&mut history], monitor)
+}
+
+/// Run a homogeneous scene in memory: the summary (or the error) and the `history.csv`
+/// table, rounded exactly as the file would be (`significant_figures`), so the values equal
+/// those of [`run`]'s file read back with [`CsvTable::read`]. Rows taken before an error
+/// are kept.
+pub fn collect(
+    scene: &HomogeneousScene,
+    monitor: &mut dyn Monitor,
+) -> (Result<RunSummary, RunError>, CsvTable) {
+    let started = Instant::now();
+    announce(scene, monitor);
+    let mut run = HomogeneousRun::new(scene);
+    let mut history = Collector::new(
+        "history.csv",
+        history_table(scene),
+        Some(scene.significant_figures),
+    );
+    let plan = Plan {
+        schedule: schedule(scene),
+        checkpoints: None,
+        started,
+    };
+    let res = drive(&mut run, plan, &mut [&mut history], monitor);
+    (res, history.into_table())
 }

@@ -11,6 +11,7 @@
 
 pub mod channel;
 pub mod check;
+pub mod driver;
 pub mod homogeneous;
 
 use std::path::{Path, PathBuf};
