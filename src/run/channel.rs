@@ -18,18 +18,20 @@
 //! rule), so particle estimates in one bin are strongly correlated; the bin SE is the mean
 //! of the particles' SEs (conservative), not divided by √(count).
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::channel1d::{Channel1d, Channel1dConfig, Channel1dState};
 use crate::coupling::{
     stress_prefactor, CoupledChannel, CoupledChannelState, PolymerCoupling, Solver,
 };
-use crate::output::CsvOut;
+use crate::output::CsvTable;
+use crate::run::driver::{
+    drive, Checkpoints, Collector, CsvObserver, Driven, Observer, Plan, Sample, Schedule, TableSpec,
+};
 use crate::run::{
-    read_checkpoint, stop_requested, truncate_output, write_checkpoint, CheckpointHeader,
     EscapedParticle, Monitor, NonFiniteAt, RestoreError, RunError, RunOptions, RunSummary,
-    StabilityRecord, StopReason, CHECKPOINT_FILE,
+    StabilityRecord, CHECKPOINT_FILE,
 };
 use crate::scene::{ChannelKind, ChannelScene, ChannelSolver, KernelChoice};
 use crate::sph::channel::{ChannelConfig, ChannelSim};
@@ -578,25 +580,195 @@ impl ChannelRun {
     }
 }
 
-/// Run a channel scene, writing `profile.csv` and `history.csv` into `out_dir`.
-pub fn run(
-    scene: &ChannelScene,
-    out_dir: &Path,
-    monitor: &mut dyn Monitor,
-) -> Result<RunSummary, RunError> {
-    run_with(scene, out_dir, monitor, &RunOptions::default())
+/// A [`ChannelRun`] with the scene it samples frames for: the [`Driven`] solver of channel
+/// scenes (time in L/U).
+pub struct ChannelDrive<'a> {
+    pub scene: &'a ChannelScene,
+    /// Profile bins (SPH: `output.bins`; 1-D: the cells).
+    pub bins: usize,
+    pub run: ChannelRun,
 }
 
-/// Run with checkpoint/resume options (see [`RunOptions`]).
-pub fn run_with(
-    scene: &ChannelScene,
-    out_dir: &Path,
-    monitor: &mut dyn Monitor,
-    opts: &RunOptions,
-) -> Result<RunSummary, RunError> {
-    let start = Instant::now();
-    let mut run = ChannelRun::new(scene)?;
-    if let ChannelRun::Sph(c) = &run {
+impl<'a> ChannelDrive<'a> {
+    /// Build the solver a scene asks for.
+    pub fn new(scene: &'a ChannelScene) -> Result<Self, RunError> {
+        Ok(ChannelDrive {
+            scene,
+            bins: match scene.solver {
+                ChannelSolver::Sph => scene.bins,
+                ChannelSolver::Channel1d => scene.particles_across,
+            },
+            run: ChannelRun::new(scene)?,
+        })
+    }
+}
+
+impl Solver for ChannelDrive<'_> {
+    type State = ChannelState;
+    type Error = RunError;
+    type RestoreError = RestoreError;
+
+    fn time(&self) -> f64 {
+        self.run.time()
+    }
+    fn dt(&self) -> f64 {
+        self.run.dt()
+    }
+    fn steps(&self) -> u64 {
+        self.run.steps()
+    }
+    fn step(&mut self) -> Result<(), RunError> {
+        self.run.step()
+    }
+    fn state(&self) -> ChannelState {
+        self.run.state()
+    }
+    fn restore(&mut self, s: ChannelState) -> Result<(), RestoreError> {
+        self.run.restore(s)
+    }
+}
+
+impl Driven for ChannelDrive<'_> {
+    type Frame = Frame;
+
+    fn name(&self) -> &'static str {
+        self.run.solver_name()
+    }
+    fn frame(&mut self) -> Frame {
+        self.run.frame(self.scene, self.bins)
+    }
+    /// No non-finite value reaches the output ([`check_frame`]).
+    fn check(&self, f: &Frame) -> Result<(), RunError> {
+        check_frame(&self.run, f)
+    }
+    fn mean_sweeps(&self) -> f64 {
+        self.run.polymer().map(|p| p.sweeps.mean()).unwrap_or(0.0)
+    }
+}
+
+/// The `profile.csv` table (one row per bin per frame).
+fn profile_table<'a>(scene: &ChannelScene) -> TableSpec<'a, Frame> {
+    TableSpec::new(
+        profile_header(scene.polymer.is_some(), scene.molecular),
+        Frame::profile_rows,
+    )
+}
+
+/// The `history.csv` table (one row per frame, probes interpolated).
+fn history_table(scene: &ChannelScene) -> TableSpec<'_, Frame> {
+    TableSpec::new(
+        history_header(scene.polymer.is_some(), scene.molecular, &scene.probes),
+        |f: &Frame| vec![f.history_row(&scene.probes)],
+    )
+}
+
+/// The output schedule of a channel scene.
+fn schedule(scene: &ChannelScene) -> Schedule {
+    Schedule::Time {
+        interval: scene.output_interval,
+        t_end: scene.t_end,
+    }
+}
+
+/// The stability monitor of an SPH run (an observer after the CSV tables, so the frame that
+/// trips it is kept in `profile.csv` and `history.csv` and no VTU snapshot is written for
+/// it): records the largest bin-averaged |v| and particle |ρ/ρ₀ − 1| at the output times,
+/// and stops the run when |v| exceeds `sph.transverse_velocity_limit`, naming the bin and
+/// its fastest particle.
+pub struct StabilityMonitor {
+    limit: f64,
+    pub record: StabilityRecord,
+}
+
+impl StabilityMonitor {
+    pub fn new(limit: f64) -> Self {
+        StabilityMonitor {
+            limit,
+            record: StabilityRecord::default(),
+        }
+    }
+}
+
+impl Observer<ChannelDrive<'_>> for StabilityMonitor {
+    fn observe(&mut self, s: &Sample<'_, ChannelDrive<'_>>) -> Result<(), RunError> {
+        let ChannelRun::Sph(c) = &s.solver.run else {
+            return Ok(());
+        };
+        let (sim, f) = (&c.sim, s.frame);
+        let rec = &mut self.record;
+        rec.max_density_deviation = rec.max_density_deviation.max(sim.max_density_deviation());
+        let worst =
+            f.v.iter()
+                .enumerate()
+                .map(|(k, v)| (k, v.abs()))
+                .max_by(|a, b| a.1.total_cmp(&b.1));
+        let Some((k, v)) = worst else {
+            return Ok(());
+        };
+        rec.max_transverse_velocity = rec.max_transverse_velocity.max(v);
+        if v <= self.limit {
+            return Ok(());
+        }
+        // The fluid particle of that bin with the largest |v_y|.
+        let p = sim.particles();
+        let nb = f.y.len();
+        let (mut best, mut best_v) = (0usize, -1.0f64);
+        for i in 0..sim.fluid_count() {
+            let b = ((p.y()[i] * nb as f64).floor().max(0.0) as usize).min(nb - 1);
+            if b == k && p.vy()[i].abs() > best_v {
+                best = i;
+                best_v = p.vy()[i].abs();
+            }
+        }
+        Err(RunError::Unstable {
+            step: s.solver.steps(),
+            t: f.t,
+            bin: k,
+            y: f.y[k],
+            value: v,
+            limit: self.limit,
+            particle: best,
+            px: p.x()[best],
+            py: p.y()[best],
+            pv: p.vy()[best],
+        })
+    }
+}
+
+/// VTU particle snapshots of an SPH run (`particles_<index>.vtu` and the collection
+/// `particles.pvd`).
+pub struct VtuObserver {
+    dir: PathBuf,
+}
+
+impl Observer<ChannelDrive<'_>> for VtuObserver {
+    fn observe(&mut self, s: &Sample<'_, ChannelDrive<'_>>) -> Result<(), RunError> {
+        let ChannelRun::Sph(c) = &s.solver.run else {
+            return Ok(());
+        };
+        let k = s.index as usize;
+        crate::output::vtk::write_snapshot(
+            &self.dir,
+            k,
+            c.sim.time(),
+            c.sim.particles(),
+            c.sim.fluid_count(),
+            c.polymer.is_some(),
+        )
+        .map_err(|e| RunError::io(self.dir.join(crate::output::vtk::snapshot_name(k)), e))?;
+        Ok(())
+    }
+    fn files(&self) -> Vec<PathBuf> {
+        vec![
+            self.dir.join("particles_*.vtu"),
+            self.dir.join(crate::output::vtk::COLLECTION_FILE),
+        ]
+    }
+}
+
+/// Report the set-up (SPH limits, polymer parameters) to the monitor.
+fn announce(scene: &ChannelScene, run: &ChannelRun, monitor: &mut dyn Monitor) {
+    if let ChannelRun::Sph(c) = run {
         let sim = &c.sim;
         let l = sim.limits();
         monitor.message(&format!(
@@ -633,181 +805,107 @@ pub fn run_with(
             wi * p.longest_relaxation()
         ));
     }
+}
+
+/// Run a channel scene, writing `profile.csv` and `history.csv` into `out_dir`.
+pub fn run(
+    scene: &ChannelScene,
+    out_dir: &Path,
+    monitor: &mut dyn Monitor,
+) -> Result<RunSummary, RunError> {
+    run_with(scene, out_dir, monitor, &RunOptions::default())
+}
+
+/// Run with checkpoint/resume options (see [`RunOptions`]).
+pub fn run_with(
+    scene: &ChannelScene,
+    out_dir: &Path,
+    monitor: &mut dyn Monitor,
+    opts: &RunOptions,
+) -> Result<RunSummary, RunError> {
+    let started = Instant::now();
+    let mut drive_ = ChannelDrive::new(scene)?;
+    announce(scene, &drive_.run, monitor);
     std::fs::create_dir_all(out_dir).map_err(|e| RunError::io(out_dir, e))?;
-    let polymer = scene.polymer.is_some();
-    let bins = match scene.solver {
-        ChannelSolver::Sph => scene.bins,
-        ChannelSolver::Channel1d => scene.particles_across,
-    };
-    let ppath = out_dir.join("profile.csv");
-    let hpath = out_dir.join("history.csv");
     let sig = scene.significant_figures;
-    let ckpt = out_dir.join(CHECKPOINT_FILE);
-    let mut k_out = 1usize;
-    let (mut prof, mut hist) = if opts.resume {
-        let (h, state) =
-            read_checkpoint::<ChannelState>(&ckpt, run.solver_name(), &scene.fingerprint)?;
-        let [plen, hlen] = h.file_lengths[..] else {
-            return Err(crate::output::checkpoint::CheckpointError::Mismatch {
-                path: ckpt.display().to_string(),
-                what: format!("{} output file lengths, expected 2", h.file_lengths.len()),
-            }
-            .into());
-        };
-        k_out = h.next_output as usize;
-        run.restore(state).map_err(|source| RunError::Restore {
-            path: ckpt.clone(),
-            source,
-        })?;
-        truncate_output(&ppath, plen)?;
-        truncate_output(&hpath, hlen)?;
-        monitor.message(&format!(
-            "resumed from {} at t = {}",
-            ckpt.display(),
-            run.time()
-        ));
-        (
-            CsvOut::append(&ppath, profile_header(polymer, scene.molecular).len(), sig)
-                .map_err(|e| RunError::io(&ppath, e))?,
-            CsvOut::append(
-                &hpath,
-                history_header(polymer, scene.molecular, &scene.probes).len(),
-                sig,
-            )
-            .map_err(|e| RunError::io(&hpath, e))?,
-        )
-    } else {
-        (
-            CsvOut::create(&ppath, &profile_header(polymer, scene.molecular), sig)
-                .map_err(|e| RunError::io(&ppath, e))?,
-            CsvOut::create(
-                &hpath,
-                &history_header(polymer, scene.molecular, &scene.probes),
-                sig,
-            )
-            .map_err(|e| RunError::io(&hpath, e))?,
-        )
+    let mut profile = CsvObserver::new(out_dir.join("profile.csv"), profile_table(scene), sig);
+    let mut history = CsvObserver::new(out_dir.join("history.csv"), history_table(scene), sig);
+    let sph = matches!(drive_.run, ChannelRun::Sph(_));
+    let mut stability = StabilityMonitor::new(scene.transverse_velocity_limit);
+    let mut vtu = VtuObserver {
+        dir: out_dir.to_path_buf(),
     };
-    let mut files = vec![ppath.clone(), hpath.clone()];
-    let record = std::cell::RefCell::new(StabilityRecord::default());
-    let write = |run: &ChannelRun,
-                 k: usize,
-                 prof: &mut CsvOut,
-                 hist: &mut CsvOut|
-     -> Result<(), RunError> {
-        let f = run.frame(scene, bins);
-        check_frame(run, &f)?;
-        for r in f.profile_rows() {
-            prof.row(&r).map_err(|e| RunError::io(&ppath, e))?;
-        }
-        hist.row(&f.history_row(&scene.probes))
-            .map_err(|e| RunError::io(&hpath, e))?;
-        if let ChannelRun::Sph(c) = run {
-            let sim = &c.sim;
-            let rec = &mut record.borrow_mut();
-            rec.max_density_deviation = rec.max_density_deviation.max(sim.max_density_deviation());
-            let worst =
-                f.v.iter()
-                    .enumerate()
-                    .map(|(k, v)| (k, v.abs()))
-                    .max_by(|a, b| a.1.total_cmp(&b.1));
-            if let Some((k, v)) = worst {
-                rec.max_transverse_velocity = rec.max_transverse_velocity.max(v);
-                if v > scene.transverse_velocity_limit {
-                    // The fluid particle of that bin with the largest |v_y|.
-                    let p = sim.particles();
-                    let nb = f.y.len();
-                    let (mut best, mut best_v) = (0usize, -1.0f64);
-                    for i in 0..sim.fluid_count() {
-                        let b = ((p.y()[i] * nb as f64).floor().max(0.0) as usize).min(nb - 1);
-                        if b == k && p.vy()[i].abs() > best_v {
-                            best = i;
-                            best_v = p.vy()[i].abs();
-                        }
-                    }
-                    return Err(RunError::Unstable {
-                        step: run.steps(),
-                        t: f.t,
-                        bin: k,
-                        y: f.y[k],
-                        value: v,
-                        limit: scene.transverse_velocity_limit,
-                        particle: best,
-                        px: p.x()[best],
-                        py: p.y()[best],
-                        pv: p.vy()[best],
-                    });
-                }
-            }
-        }
+    let mut observers: Vec<&mut dyn Observer<ChannelDrive<'_>>> = vec![&mut profile, &mut history];
+    if sph {
+        observers.push(&mut stability);
         if scene.vtk {
-            if let ChannelRun::Sph(c) = run {
-                let (sim, polymer) = (&c.sim, &c.polymer);
-                crate::output::vtk::write_snapshot(
-                    out_dir,
-                    k,
-                    run.time(),
-                    sim.particles(),
-                    sim.fluid_count(),
-                    polymer.is_some(),
-                )
-                .map_err(|e| RunError::io(out_dir.join(crate::output::vtk::snapshot_name(k)), e))?;
-            }
+            observers.push(&mut vtu);
         }
-        Ok(())
+    }
+    let plan = Plan {
+        schedule: schedule(scene),
+        checkpoints: Some(Checkpoints {
+            path: out_dir.join(CHECKPOINT_FILE),
+            fingerprint: &scene.fingerprint,
+            every: opts.checkpoint_every,
+            resume: opts.resume,
+        }),
+        started,
     };
-    if !opts.resume {
-        write(&run, 0, &mut prof, &mut hist)?;
+    let mut summary = drive(&mut drive_, plan, &mut observers, monitor)?;
+    drop(observers);
+    if sph {
+        summary.stability = Some(stability.record);
     }
-    let total = (scene.t_end / run.dt()).ceil() as u64;
-    let mut stop = StopReason::Completed;
-    let eps = 1e-9 * run.dt();
-    let mut next_ckpt = opts.checkpoint_every.map(|d| run.time() + d);
-    while run.time() < scene.t_end - eps {
-        run.step()?;
-        if run.time() >= k_out as f64 * scene.output_interval - eps
-            || run.time() >= scene.t_end - eps
-        {
-            write(&run, k_out, &mut prof, &mut hist)?;
-            while k_out as f64 * scene.output_interval <= run.time() + eps {
-                k_out += 1;
-            }
-            monitor.progress(run.steps(), total);
-            if let (Some(nc), Some(every)) = (next_ckpt, opts.checkpoint_every) {
-                if run.time() >= nc - eps {
-                    let header = CheckpointHeader {
-                        solver: run.solver_name().into(),
-                        fingerprint: scene.fingerprint.clone(),
-                        file_lengths: vec![
-                            prof.bytes().map_err(|e| RunError::io(&ppath, e))?,
-                            hist.bytes().map_err(|e| RunError::io(&hpath, e))?,
-                        ],
-                        next_output: k_out as u64,
-                    };
-                    write_checkpoint(&ckpt, &header, &run.state())?;
-                    next_ckpt = Some(run.time() + every);
-                }
-            }
-        }
-        if stop_requested() {
-            stop = StopReason::Interrupted;
-            break;
-        }
+    Ok(summary)
+}
+
+/// The tables of a channel run kept in memory (see [`collect`]).
+#[derive(Debug, Clone, Default)]
+pub struct ChannelTables {
+    pub profile: CsvTable,
+    pub history: CsvTable,
+}
+
+/// Run a channel scene in memory: the summary (or the error) and the `profile.csv` and
+/// `history.csv` tables, rounded exactly as the files would be (`significant_figures`), so
+/// the values equal those of [`run`]'s files read back with [`CsvTable::read`]. The SPH
+/// stability monitor runs as in [`run`]; no VTU is written. Rows taken before an error are
+/// kept.
+pub fn collect(
+    scene: &ChannelScene,
+    monitor: &mut dyn Monitor,
+) -> (Result<RunSummary, RunError>, ChannelTables) {
+    let started = Instant::now();
+    let mut drive_ = match ChannelDrive::new(scene) {
+        Ok(d) => d,
+        Err(e) => return (Err(e), ChannelTables::default()),
+    };
+    announce(scene, &drive_.run, monitor);
+    let round = Some(scene.significant_figures);
+    let mut profile = Collector::new("profile.csv", profile_table(scene), round);
+    let mut history = Collector::new("history.csv", history_table(scene), round);
+    let sph = matches!(drive_.run, ChannelRun::Sph(_));
+    let mut stability = StabilityMonitor::new(scene.transverse_velocity_limit);
+    let mut observers: Vec<&mut dyn Observer<ChannelDrive<'_>>> = vec![&mut profile, &mut history];
+    if sph {
+        observers.push(&mut stability);
     }
-    if scene.vtk {
-        files.push(out_dir.join("particles_*.vtu"));
-        files.push(out_dir.join(crate::output::vtk::COLLECTION_FILE));
+    let plan = Plan {
+        schedule: schedule(scene),
+        checkpoints: None,
+        started,
+    };
+    let mut res = drive(&mut drive_, plan, &mut observers, monitor);
+    drop(observers);
+    if let (Ok(s), true) = (&mut res, sph) {
+        s.stability = Some(stability.record);
     }
-    Ok(RunSummary {
-        steps: run.steps(),
-        t_reached: run.time(),
-        wall_seconds: start.elapsed().as_secs_f64(),
-        stop,
-        mean_sweeps: run.polymer().map(|p| p.sweeps.mean()).unwrap_or(0.0),
-        files,
-        stability: match run {
-            ChannelRun::Sph { .. } => Some(record.into_inner()),
-            ChannelRun::OneD(_) => None,
+    (
+        res,
+        ChannelTables {
+            profile: profile.into_table(),
+            history: history.into_table(),
         },
-    })
+    )
 }
