@@ -297,10 +297,13 @@ where
 // Table observers: a CSV file or memory.
 // ---------------------------------------------------------------------------------------
 
+/// The rows one frame adds to a table.
+pub type RowsOf<'a, F> = Box<dyn Fn(&F) -> Vec<Vec<f64>> + 'a>;
+
 /// A result table of a run: its column names and the rows one frame adds.
 pub struct TableSpec<'a, F> {
     pub header: Vec<String>,
-    pub rows: Box<dyn Fn(&F) -> Vec<Vec<f64>> + 'a>,
+    pub rows: RowsOf<'a, F>,
 }
 
 impl<'a, F> TableSpec<'a, F> {
@@ -411,5 +414,146 @@ impl<S: Driven<Frame = F>, F> Observer<S> for Collector<'_, F> {
         }
         self.data.rows.extend(rows);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::run::Silent;
+    use crate::scene::{parse_scene, Scene};
+
+    /// A solver whose time advances by `dt` per step and whose frame is its time.
+    struct Clock {
+        dt: f64,
+        steps: u64,
+    }
+
+    impl Solver for Clock {
+        type State = u64;
+        type Error = RunError;
+        type RestoreError = RestoreError;
+        fn time(&self) -> f64 {
+            self.steps as f64 * self.dt
+        }
+        fn dt(&self) -> f64 {
+            self.dt
+        }
+        fn steps(&self) -> u64 {
+            self.steps
+        }
+        fn step(&mut self) -> Result<(), RunError> {
+            self.steps += 1;
+            Ok(())
+        }
+        fn state(&self) -> u64 {
+            self.steps
+        }
+        fn restore(&mut self, s: u64) -> Result<(), RestoreError> {
+            self.steps = s;
+            Ok(())
+        }
+    }
+
+    impl Driven for Clock {
+        type Frame = f64;
+        fn name(&self) -> &'static str {
+            "clock"
+        }
+        fn frame(&mut self) -> f64 {
+            self.time()
+        }
+        fn mean_sweeps(&self) -> f64 {
+            0.0
+        }
+    }
+
+    /// Records (index, step) of every frame.
+    #[derive(Default)]
+    struct Seen(Vec<(u64, u64)>);
+    impl Observer<Clock> for Seen {
+        fn observe(&mut self, s: &Sample<'_, Clock>) -> Result<(), RunError> {
+            self.0.push((s.index, s.solver.steps()));
+            Ok(())
+        }
+    }
+
+    fn frames(dt: f64, schedule: Schedule) -> Vec<(u64, u64)> {
+        let mut clock = Clock { dt, steps: 0 };
+        let mut seen = Seen::default();
+        let plan = Plan {
+            schedule,
+            checkpoints: None,
+            started: Instant::now(),
+        };
+        drive(&mut clock, plan, &mut [&mut seen], &mut Silent).expect("clock run");
+        seen.0
+    }
+
+    /// Time schedule with steps longer than the interval: a frame at the first step at or
+    /// past each multiple of the interval, the index skipping the multiples a frame's time
+    /// already passed, and one at t_end (the last step overshoots 1.0 to 1.2).
+    #[test]
+    fn time_schedule_frames_skip_jumped_intervals() {
+        let f = frames(
+            0.3,
+            Schedule::Time {
+                interval: 0.2,
+                t_end: 1.0,
+            },
+        );
+        // t = 0 (k 0); 0.3 ≥ 0.2 (k 1); 0.6 ≥ 0.4 (k 2, which also covers 0.6, so k 3 is
+        // skipped); 0.9 ≥ 0.8 (k 4); 1.2 ≥ t_end (k 5)
+        assert_eq!(f, vec![(0, 0), (1, 1), (2, 2), (4, 3), (5, 4)]);
+    }
+
+    /// Step schedule: every `every` steps and at the last step even off the cadence.
+    #[test]
+    fn step_schedule_frames_every_n_and_last() {
+        let f = frames(0.1, Schedule::Steps { every: 3, total: 7 });
+        let steps: Vec<u64> = f.iter().map(|x| x.1).collect();
+        assert_eq!(steps, vec![0, 3, 6, 7]);
+    }
+
+    fn collect_equals_file(text: &str) {
+        let dir = tempfile::tempdir().expect("temp dir");
+        match parse_scene(text).expect("scene") {
+            Scene::Homogeneous(h) => {
+                crate::run::homogeneous::run(&h, dir.path(), &mut Silent).expect("run");
+                let (res, mem) = crate::run::homogeneous::collect(&h, &mut Silent);
+                res.expect("collect");
+                let file = CsvTable::read(&dir.path().join("history.csv")).expect("read");
+                assert!(!file.rows.is_empty(), "history.csv has rows");
+                assert_eq!((&file.header, &file.rows), (&mem.header, &mem.rows));
+            }
+            Scene::Channel(c) => {
+                crate::run::channel::run(&c, dir.path(), &mut Silent).expect("run");
+                let (res, mem) = crate::run::channel::collect(&c, &mut Silent);
+                res.expect("collect");
+                for (name, t) in [("profile.csv", &mem.profile), ("history.csv", &mem.history)] {
+                    let file = CsvTable::read(&dir.path().join(name)).expect("read");
+                    assert!(!file.rows.is_empty(), "{name} has rows");
+                    assert_eq!((&file.header, &file.rows), (&t.header, &t.rows), "{name}");
+                }
+            }
+        }
+    }
+
+    /// The in-memory collector hands back exactly the values of the CSV file read back
+    /// (bitwise f64 equality), for the homogeneous driver at 4 significant figures (so
+    /// rounding matters: without it the test fails) with molecular columns.
+    #[test]
+    fn collector_equals_csv_read_back_homogeneous() {
+        collect_equals_file(
+            "[scene]\nkind = \"homogeneous\"\nflow = \"shear\"\nrate = 3.0\nt_end = 0.5\ndt = 0.01\noutput_interval = 0.05\n\n[polymer]\nspring = \"fene\"\nb = 20.0\nbeads = 3\nfields = 50\n\n[observables]\nmolecular = true\n\n[output]\nsignificant_figures = 4\n",
+        );
+    }
+
+    /// The same for the 1-D channel driver (profile and history).
+    #[test]
+    fn collector_equals_csv_read_back_channel_1d() {
+        collect_equals_file(
+            "[scene]\nkind = \"poiseuille\"\nsolver = \"channel_1d\"\nt_end = 0.2\noutput_interval = 0.05\n\n[flow]\nre = 1.0\nwi = 0.5\nbeta = 0.5\n\n[sph]\nparticles_across = 10\n\n[polymer]\nspring = \"hookean\"\nbeads = 2\nfields = 50\n\n[output]\nsignificant_figures = 5\n",
+        );
     }
 }

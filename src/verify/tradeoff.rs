@@ -462,29 +462,25 @@ fn variance_reduction_pairs<'a>(
     (table, h)
 }
 
-/// Run the channel scene `text` in a temporary directory and judge its `history.csv` with
+/// Run the channel scene `text` through the real driver loop with its `history.csv` kept in
+/// memory (rounded as the file would be: [`crate::run::channel::collect`]) and judge it with
 /// `error` (→ velocity error, stress error, noise floor, last sample time): returns the three
 /// measures and the run's wall time (s). Fails if the run stops or the history ends before
 /// `t_end`.
 fn timed_channel_run(
     text: &str,
     t_end: f64,
-    tag: &str,
     error: impl Fn(&CsvTable) -> Result<(f64, f64, f64, f64), String>,
 ) -> Result<(f64, f64, f64, f64), String> {
     let sc = match scene::parse_scene(text).map_err(|e| e.to_string())? {
         Scene::Channel(c) => c,
         Scene::Homogeneous(_) => return Err("not a channel scene".into()),
     };
-    let dir = tempfile::Builder::new()
-        .prefix(&format!("chainsph_tradeoff_{tag}_"))
-        .tempdir()
-        .map_err(|e| e.to_string())?;
     let start = Instant::now();
-    crate::run::channel::run(&sc, dir.path(), &mut Silent).map_err(|e| e.to_string())?;
+    let (res, tables) = crate::run::channel::collect(&sc, &mut Silent);
+    res.map_err(|e| e.to_string())?;
     let wall = start.elapsed().as_secs_f64();
-    let hist = CsvTable::read(&dir.path().join("history.csv")).map_err(|e| e.to_string())?;
-    let (eu, et, noise, t_last) = error(&hist)?;
+    let (eu, et, noise, t_last) = error(&tables.history)?;
     if t_last < t_end - 1e-6 {
         return Err(format!("history ends at t = {t_last} < t_end = {t_end}"));
     }
@@ -1253,7 +1249,7 @@ fn couette_hookean(tier: Tier) -> CaseOutcome {
             };
             my_seeds.push(seed);
             let text = couette_scene_text_vr(solver, t_end, across, nf, ss, seed, vr);
-            let res = timed_channel_run(&text, t_end, "couette", |h| couette_error(h, &model));
+            let res = timed_channel_run(&text, t_end, |h| couette_error(h, &model));
             match res {
                 Ok((eu, et, noise, wall)) => {
                     errs.push(eu + et);

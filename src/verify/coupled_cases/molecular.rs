@@ -534,23 +534,19 @@ pub fn molecular(tier: Tier) -> CaseOutcome {
             ));
         }
     }
-    // history.csv of the real driver carries the molecular columns at the probes.
+    // The real driver's history table (the one history.csv is written from) carries the
+    // molecular columns at the probes.
     {
         let m = Model::fene(b, 2);
         let mut spec = Spec::polymer("couette", "channel_1d", 4, re, wi, beta, m, 16);
         spec.molecular = true;
         spec.t_end = 0.01;
         let sc = spec.scene();
-        let dir = std::env::temp_dir().join(format!("chainsph_coupled_mol_{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        let res = crate::run::channel::run(&sc, &dir, &mut crate::run::Silent);
-        let header = std::fs::read_to_string(dir.join("history.csv")).unwrap_or_default();
-        let first = header.lines().next().unwrap_or("").to_string();
+        let (res, tables) = crate::run::channel::collect(&sc, &mut crate::run::Silent);
         let ok = res.is_ok()
             && ["stretch_y0.5", "orientation_angle_y0.5", "thickness_y0.5"]
                 .iter()
-                .all(|c| first.split(',').any(|h| h.trim() == *c));
-        let _ = std::fs::remove_dir_all(&dir);
+                .all(|c| tables.history.has(c));
         out.checks.push(Check::abs(
             "history.csv has stretch/orientation_angle/thickness probe columns (1 = yes)",
             if ok { 1.0 } else { 0.0 },

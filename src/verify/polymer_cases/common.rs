@@ -1,5 +1,5 @@
 //! Shared machinery of the polymer-core cases: scene text, running the real homogeneous
-//! driver into a temporary directory, the exact discrete second-moment recursion of the
+//! driver with its history kept in memory, the exact discrete second-moment recursion of the
 //! Hookean schemes, and a coupled-noise (common random numbers, optionally antithetic)
 //! multi-level runner for step-size studies.
 
@@ -143,15 +143,12 @@ pub fn read_csv(path: &Path) -> CsvData {
     CsvData::read(path).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Run a homogeneous scene through the real driver (`crate::run::homogeneous::run`) into a
-/// temporary directory and read `history.csv` back. Returns the run error, if any, together
-/// with whatever rows were written.
+/// Run a homogeneous scene through the real driver loop (`crate::run::homogeneous::collect`)
+/// and keep `history.csv` in memory, rounded exactly as the file is written and read back
+/// (`significant_figures`), so the values are those of the file. Returns the run error, if
+/// any, together with whatever rows were taken.
 pub fn run_scene(spec: &SceneSpec) -> (Result<crate::run::RunSummary, RunError>, CsvData) {
-    let sc = spec.scene();
-    let dir = temp_dir("case");
-    let res = crate::run::homogeneous::run(&sc, dir.path(), &mut Silent);
-    let data = read_csv(&dir.path().join("history.csv"));
-    (res, data)
+    crate::run::homogeneous::collect(&spec.scene(), &mut Silent)
 }
 
 /// Reference data file of this crate.

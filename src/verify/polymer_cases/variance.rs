@@ -664,9 +664,9 @@ fn centreline(text: &str) -> (Vec<f64>, Vec<f64>) {
         Ok(_) => panic!("not a channel scene:\n{text}"),
         Err(e) => panic!("scene rejected: {e}\n{text}"),
     };
-    let dir = temp_dir("cv_channel");
-    crate::run::channel::run(&sc, dir.path(), &mut crate::run::Silent).expect("channel run");
-    let h = read_csv(&dir.path().join("history.csv"));
+    let (res, tables) = crate::run::channel::collect(&sc, &mut crate::run::Silent);
+    res.expect("channel run");
+    let h = tables.history;
     (h.col("t"), h.col("u_y0.5"))
 }
 

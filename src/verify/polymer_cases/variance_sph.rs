@@ -31,11 +31,11 @@ fn centreline(text: &str) -> (Vec<f64>, Vec<f64>, f64) {
         Ok(_) => panic!("not a channel scene:\n{text}"),
         Err(e) => panic!("scene rejected: {e}\n{text}"),
     };
-    let dir = temp_dir("cv_sph");
     let t0 = Instant::now();
-    crate::run::channel::run(&sc, dir.path(), &mut crate::run::Silent).expect("channel run");
+    let (res, tables) = crate::run::channel::collect(&sc, &mut crate::run::Silent);
+    res.expect("channel run");
     let wall = t0.elapsed().as_secs_f64();
-    let h = read_csv(&dir.path().join("history.csv"));
+    let h = tables.history;
     (h.col("t"), h.col("u_y0.5"), wall)
 }
 

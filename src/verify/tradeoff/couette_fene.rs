@@ -241,7 +241,7 @@ pub fn run(tier: Tier) -> CaseOutcome {
         let mut failure = None;
         for &s in &seeds {
             let text = scene_text(solver, T_END, across, nf, ss, s, vr);
-            let r = timed_channel_run(&text, T_END, "couette_fene", |h| error(h, &reference));
+            let r = timed_channel_run(&text, T_END, |h| error(h, &reference));
             match r {
                 Ok(v) => res.push(v),
                 Err(e) => {
