@@ -3,7 +3,7 @@
 //! halves measured alone: the Newtonian SPH step, and the field update with the same
 //! per-particle velocity gradients. The coupling overhead is coupled / (SPH + fields).
 
-use chainsph::coupling::PolymerCoupling;
+use chainsph::coupling::{PolymerCoupling, Solver};
 use chainsph::run::channel::ChannelRun;
 use chainsph::scene::{parse_scene, Scene};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};

@@ -27,7 +27,7 @@
 //! | 3 coupling | [`channel1d`] | the 1-D finite-difference channel reference solver |
 //! | 4 parameters | [`scene`] | TOML scene files: parse, validate (every message names key, value, range), the physics fingerprint |
 //! | 5 output | [`output`] | CSV at fixed significant figures, VTU, the checkpoint envelope, figure/table specifications and PNG rendering |
-//! | 6 drivers | [`run`] | the homogeneous and channel drivers, `--check`, checkpoint/resume, stop requests, progress, run errors |
+//! | 6 drivers | [`run`] | the one run loop ([`run::driver`]: output schedule, observers — CSV tables, in-memory collector, VTU, stability monitor — checkpoint/resume, stop requests, progress) used by the homogeneous and channel drivers; `--check`; run errors |
 //! | 7 verification | [`verify`], [`report`] | the verification cases and the report that renders them |
 //! | 8 CLI | `main.rs` | the `chainsph` command line (anyhow only here) |
 //!

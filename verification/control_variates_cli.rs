@@ -292,14 +292,8 @@ fn control_variate_leaves_the_main_fields_alone() {
     let o = run_to_end(&scene, &out, 2, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let none = outputs(&out);
-    for c in [
-        "stretch",
-        "stretch_se",
-        "orientation_angle",
-        "orientation_angle_se",
-        "thickness",
-        "thickness_se",
-    ] {
+    // the molecular columns (names as the library writes them)
+    for c in chainsph::polymer::observables::MolecularEstimate::COLUMNS {
         assert_eq!(
             column(&r.history, c),
             column(&none.history, c),

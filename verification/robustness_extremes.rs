@@ -14,6 +14,7 @@ use util::TempDir;
 use std::path::Path;
 use std::process::Command;
 
+use chainsph::coupling::Solver;
 use chainsph::polymer::Spring;
 use chainsph::run::channel::ChannelRun;
 use chainsph::scene::{parse_scene, ChannelScene, Scene};

@@ -79,8 +79,18 @@ pub struct MolecularEstimate {
 }
 
 impl MolecularEstimate {
-    /// The output columns in order: stretch, its SE, orientation angle, its SE, thickness,
-    /// its SE.
+    /// Names of the output columns of [`MolecularEstimate::columns`], in order.
+    pub const COLUMNS: [&'static str; 6] = [
+        "stretch",
+        "stretch_se",
+        "orientation_angle",
+        "orientation_angle_se",
+        "thickness",
+        "thickness_se",
+    ];
+
+    /// The output columns in order ([`MolecularEstimate::COLUMNS`]): stretch, its SE,
+    /// orientation angle, its SE, thickness, its SE.
     pub fn columns(&self) -> [f64; 6] {
         [
             self.stretch,

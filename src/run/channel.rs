@@ -27,11 +27,11 @@ use crate::coupling::{
 };
 use crate::output::CsvTable;
 use crate::run::driver::{
-    drive, Checkpoints, Collector, CsvObserver, Driven, Observer, Plan, Sample, Schedule, TableSpec,
+    drive, Collector, CsvObserver, Driven, Observer, Plan, Sample, Schedule, TableSpec,
 };
 use crate::run::{
     EscapedParticle, Monitor, NonFiniteAt, RestoreError, RunError, RunOptions, RunSummary,
-    StabilityRecord, CHECKPOINT_FILE,
+    StabilityRecord,
 };
 use crate::scene::{ChannelKind, ChannelScene, ChannelSolver, KernelChoice};
 use crate::sph::channel::{ChannelConfig, ChannelSim};
@@ -307,50 +307,11 @@ impl ChannelRun {
         }
     }
 
-    /// Simulated time (L/U).
-    pub fn time(&self) -> f64 {
-        match self {
-            ChannelRun::Sph(c) => c.sim.time(),
-            ChannelRun::OneD(c) => c.t,
-        }
-    }
-
-    /// Flow time step (L/U).
-    pub fn dt(&self) -> f64 {
-        match self {
-            ChannelRun::Sph(c) => c.sim.dt(),
-            ChannelRun::OneD(c) => c.dt,
-        }
-    }
-
-    /// Steps taken.
-    pub fn steps(&self) -> u64 {
-        match self {
-            ChannelRun::Sph(c) => c.sim.step_count(),
-            ChannelRun::OneD(c) => c.steps,
-        }
-    }
-
     /// The polymer coupling, if any.
     pub fn polymer(&self) -> Option<&PolymerCoupling> {
         match self {
             ChannelRun::Sph(c) => c.polymer.as_ref(),
             ChannelRun::OneD(c) => c.polymer.as_ref(),
-        }
-    }
-
-    /// One flow step (and the polymer update it triggers).
-    pub fn step(&mut self) -> Result<(), RunError> {
-        match self {
-            ChannelRun::OneD(c) => {
-                let t = c.t;
-                c.step().map_err(|source| RunError::Polymer {
-                    t,
-                    units: "L/U",
-                    source,
-                })
-            }
-            ChannelRun::Sph(c) => Ok(c.step()?),
         }
     }
 
@@ -554,17 +515,62 @@ impl ChannelRun {
             ChannelRun::Sph { .. } => "channel_sph",
         }
     }
+}
+
+impl Solver for ChannelRun {
+    type State = ChannelState;
+    type Error = RunError;
+    type RestoreError = RestoreError;
+
+    /// Simulated time (L/U).
+    fn time(&self) -> f64 {
+        match self {
+            ChannelRun::Sph(c) => c.sim.time(),
+            ChannelRun::OneD(c) => c.t,
+        }
+    }
+
+    /// Flow time step (L/U).
+    fn dt(&self) -> f64 {
+        match self {
+            ChannelRun::Sph(c) => c.sim.dt(),
+            ChannelRun::OneD(c) => c.dt,
+        }
+    }
+
+    /// Steps taken.
+    fn steps(&self) -> u64 {
+        match self {
+            ChannelRun::Sph(c) => c.sim.step_count(),
+            ChannelRun::OneD(c) => c.steps,
+        }
+    }
+
+    /// One flow step (and the polymer update it triggers).
+    fn step(&mut self) -> Result<(), RunError> {
+        match self {
+            ChannelRun::OneD(c) => {
+                let t = c.t;
+                c.step().map_err(|source| RunError::Polymer {
+                    t,
+                    units: "L/U",
+                    source,
+                })
+            }
+            ChannelRun::Sph(c) => Ok(c.step()?),
+        }
+    }
 
     /// A copy of the evolving state.
-    pub fn state(&self) -> ChannelState {
+    fn state(&self) -> ChannelState {
         match self {
             ChannelRun::OneD(c) => ChannelState::OneD(Solver::state(c.as_ref())),
             ChannelRun::Sph(c) => ChannelState::Sph(Solver::state(c.as_ref())),
         }
     }
 
-    /// Continue from a state taken by [`ChannelRun::state`] for the same scene.
-    pub fn restore(&mut self, s: ChannelState) -> Result<(), RestoreError> {
+    /// Continue from a state taken by [`Solver::state`] for the same scene.
+    fn restore(&mut self, s: ChannelState) -> Result<(), RestoreError> {
         match (self, s) {
             (ChannelRun::OneD(c), ChannelState::OneD(s)) => Ok(Solver::restore(c.as_mut(), s)?),
             (ChannelRun::Sph(c), ChannelState::Sph(s)) => Ok(Solver::restore(c.as_mut(), s)?),
@@ -580,69 +586,30 @@ impl ChannelRun {
     }
 }
 
-/// A [`ChannelRun`] with the scene it samples frames for: the [`Driven`] solver of channel
-/// scenes (time in L/U).
-pub struct ChannelDrive<'a> {
-    pub scene: &'a ChannelScene,
-    /// Profile bins (SPH: `output.bins`; 1-D: the cells).
-    pub bins: usize,
-    pub run: ChannelRun,
-}
-
-impl<'a> ChannelDrive<'a> {
-    /// Build the solver a scene asks for.
-    pub fn new(scene: &'a ChannelScene) -> Result<Self, RunError> {
-        Ok(ChannelDrive {
-            scene,
-            bins: match scene.solver {
-                ChannelSolver::Sph => scene.bins,
-                ChannelSolver::Channel1d => scene.particles_across,
-            },
-            run: ChannelRun::new(scene)?,
-        })
+/// Profile bins of a channel scene's frames (SPH: `output.bins`; 1-D: the cells).
+pub fn frame_bins(scene: &ChannelScene) -> usize {
+    match scene.solver {
+        ChannelSolver::Sph => scene.bins,
+        ChannelSolver::Channel1d => scene.particles_across,
     }
 }
 
-impl Solver for ChannelDrive<'_> {
-    type State = ChannelState;
-    type Error = RunError;
-    type RestoreError = RestoreError;
-
-    fn time(&self) -> f64 {
-        self.run.time()
-    }
-    fn dt(&self) -> f64 {
-        self.run.dt()
-    }
-    fn steps(&self) -> u64 {
-        self.run.steps()
-    }
-    fn step(&mut self) -> Result<(), RunError> {
-        self.run.step()
-    }
-    fn state(&self) -> ChannelState {
-        self.run.state()
-    }
-    fn restore(&mut self, s: ChannelState) -> Result<(), RestoreError> {
-        self.run.restore(s)
-    }
-}
-
-impl Driven for ChannelDrive<'_> {
+impl Driven for ChannelRun {
     type Frame = Frame;
+    type Context = ChannelScene;
 
     fn name(&self) -> &'static str {
-        self.run.solver_name()
+        self.solver_name()
     }
-    fn frame(&mut self) -> Frame {
-        self.run.frame(self.scene, self.bins)
+    fn frame(&mut self, scene: &ChannelScene) -> Frame {
+        ChannelRun::frame(self, scene, frame_bins(scene))
     }
     /// No non-finite value reaches the output ([`check_frame`]).
     fn check(&self, f: &Frame) -> Result<(), RunError> {
-        check_frame(&self.run, f)
+        check_frame(self, f)
     }
     fn mean_sweeps(&self) -> f64 {
-        self.run.polymer().map(|p| p.sweeps.mean()).unwrap_or(0.0)
+        self.polymer().map(|p| p.sweeps.mean()).unwrap_or(0.0)
     }
 }
 
@@ -681,7 +648,7 @@ pub struct StabilityMonitor {
 }
 
 impl StabilityMonitor {
-    pub fn new(limit: f64) -> Self {
+    fn new(limit: f64) -> Self {
         StabilityMonitor {
             limit,
             record: StabilityRecord::default(),
@@ -689,9 +656,9 @@ impl StabilityMonitor {
     }
 }
 
-impl Observer<ChannelDrive<'_>> for StabilityMonitor {
-    fn observe(&mut self, s: &Sample<'_, ChannelDrive<'_>>) -> Result<(), RunError> {
-        let ChannelRun::Sph(c) = &s.solver.run else {
+impl Observer<ChannelRun> for StabilityMonitor {
+    fn observe(&mut self, s: &Sample<'_, ChannelRun>) -> Result<(), RunError> {
+        let ChannelRun::Sph(c) = s.solver else {
             return Ok(());
         };
         let (sim, f) = (&c.sim, s.frame);
@@ -741,9 +708,9 @@ pub struct VtuObserver {
     dir: PathBuf,
 }
 
-impl Observer<ChannelDrive<'_>> for VtuObserver {
-    fn observe(&mut self, s: &Sample<'_, ChannelDrive<'_>>) -> Result<(), RunError> {
-        let ChannelRun::Sph(c) = &s.solver.run else {
+impl Observer<ChannelRun> for VtuObserver {
+    fn observe(&mut self, s: &Sample<'_, ChannelRun>) -> Result<(), RunError> {
+        let ChannelRun::Sph(c) = s.solver else {
             return Ok(());
         };
         let k = s.index as usize;
@@ -824,35 +791,26 @@ pub fn run_with(
     opts: &RunOptions,
 ) -> Result<RunSummary, RunError> {
     let started = Instant::now();
-    let mut drive_ = ChannelDrive::new(scene)?;
-    announce(scene, &drive_.run, monitor);
+    let mut run = ChannelRun::new(scene)?;
+    announce(scene, &run, monitor);
     std::fs::create_dir_all(out_dir).map_err(|e| RunError::io(out_dir, e))?;
     let sig = scene.significant_figures;
     let mut profile = CsvObserver::new(out_dir.join("profile.csv"), profile_table(scene), sig);
     let mut history = CsvObserver::new(out_dir.join("history.csv"), history_table(scene), sig);
-    let sph = matches!(drive_.run, ChannelRun::Sph(_));
+    let sph = matches!(run, ChannelRun::Sph(_));
     let mut stability = StabilityMonitor::new(scene.transverse_velocity_limit);
     let mut vtu = VtuObserver {
         dir: out_dir.to_path_buf(),
     };
-    let mut observers: Vec<&mut dyn Observer<ChannelDrive<'_>>> = vec![&mut profile, &mut history];
+    let mut observers: Vec<&mut dyn Observer<ChannelRun>> = vec![&mut profile, &mut history];
     if sph {
         observers.push(&mut stability);
         if scene.vtk {
             observers.push(&mut vtu);
         }
     }
-    let plan = Plan {
-        schedule: schedule(scene),
-        checkpoints: Some(Checkpoints {
-            path: out_dir.join(CHECKPOINT_FILE),
-            fingerprint: &scene.fingerprint,
-            every: opts.checkpoint_every,
-            resume: opts.resume,
-        }),
-        started,
-    };
-    let mut summary = drive(&mut drive_, plan, &mut observers, monitor)?;
+    let plan = Plan::in_dir(schedule(scene), out_dir, &scene.fingerprint, opts, started);
+    let mut summary = drive(&mut run, scene, plan, &mut observers, monitor)?;
     drop(observers);
     if sph {
         summary.stability = Some(stability.record);
@@ -877,26 +835,22 @@ pub fn collect(
     monitor: &mut dyn Monitor,
 ) -> (Result<RunSummary, RunError>, ChannelTables) {
     let started = Instant::now();
-    let mut drive_ = match ChannelDrive::new(scene) {
-        Ok(d) => d,
+    let mut run = match ChannelRun::new(scene) {
+        Ok(r) => r,
         Err(e) => return (Err(e), ChannelTables::default()),
     };
-    announce(scene, &drive_.run, monitor);
+    announce(scene, &run, monitor);
     let round = Some(scene.significant_figures);
     let mut profile = Collector::new("profile.csv", profile_table(scene), round);
     let mut history = Collector::new("history.csv", history_table(scene), round);
-    let sph = matches!(drive_.run, ChannelRun::Sph(_));
+    let sph = matches!(run, ChannelRun::Sph(_));
     let mut stability = StabilityMonitor::new(scene.transverse_velocity_limit);
-    let mut observers: Vec<&mut dyn Observer<ChannelDrive<'_>>> = vec![&mut profile, &mut history];
+    let mut observers: Vec<&mut dyn Observer<ChannelRun>> = vec![&mut profile, &mut history];
     if sph {
         observers.push(&mut stability);
     }
-    let plan = Plan {
-        schedule: schedule(scene),
-        checkpoints: None,
-        started,
-    };
-    let mut res = drive(&mut drive_, plan, &mut observers, monitor);
+    let plan = Plan::in_memory(schedule(scene), started);
+    let mut res = drive(&mut run, scene, plan, &mut observers, monitor);
     drop(observers);
     if let (Ok(s), true) = (&mut res, sph) {
         s.stability = Some(stability.record);

@@ -10,6 +10,7 @@ use std::time::{Duration, Instant};
 use super::channel::ChannelRun;
 use super::homogeneous::{history_row_cv, HomogeneousState};
 use crate::coupling::stress_prefactor;
+use crate::coupling::Solver;
 use crate::polymer::Spring;
 use crate::run::RunError;
 use crate::scene::{

@@ -18,7 +18,7 @@ use crate::coupling::Solver;
 use crate::output::{fmt_sig, CsvOut, CsvTable};
 use crate::run::{
     read_checkpoint, stop_requested, truncate_output, write_checkpoint, CheckpointHeader, Monitor,
-    RestoreError, RunError, RunSummary, StopReason,
+    RestoreError, RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE,
 };
 use crate::scene::Fingerprint;
 
@@ -26,11 +26,14 @@ use crate::scene::Fingerprint;
 pub trait Driven: Solver<Error = RunError> {
     /// What observers receive at an output time.
     type Frame;
+    /// What frames are sampled with besides the solver (the channel scene: bins, probes,
+    /// molecular columns; `()` when the solver holds all it needs).
+    type Context: ?Sized;
     /// The solver's name in checkpoints and messages (`"homogeneous"`, `"channel_1d"`,
     /// `"channel_sph"`).
     fn name(&self) -> &'static str;
     /// The frame at the current time (called once per output time, in order).
-    fn frame(&mut self) -> Self::Frame;
+    fn frame(&mut self, ctx: &Self::Context) -> Self::Frame;
     /// Stability diagnosis of a frame before any observer sees it (default: none).
     fn check(&self, _frame: &Self::Frame) -> Result<(), RunError> {
         Ok(())
@@ -156,13 +159,45 @@ pub struct Plan<'a> {
     pub started: Instant,
 }
 
+impl<'a> Plan<'a> {
+    /// A run writing into `out_dir`: checkpoints in `out_dir/checkpoint.bin` as `opts` ask.
+    pub fn in_dir(
+        schedule: Schedule,
+        out_dir: &Path,
+        fingerprint: &'a Fingerprint,
+        opts: &RunOptions,
+        started: Instant,
+    ) -> Self {
+        Plan {
+            schedule,
+            checkpoints: Some(Checkpoints {
+                path: out_dir.join(CHECKPOINT_FILE),
+                fingerprint,
+                every: opts.checkpoint_every,
+                resume: opts.resume,
+            }),
+            started,
+        }
+    }
+
+    /// A run without checkpoints (in memory).
+    pub fn in_memory(schedule: Schedule, started: Instant) -> Self {
+        Plan {
+            schedule,
+            checkpoints: None,
+            started,
+        }
+    }
+}
+
 /// Take a frame, check it, hand it to every observer in order.
 fn emit<S: Driven>(
     solver: &mut S,
+    ctx: &S::Context,
     index: u64,
     observers: &mut [&mut dyn Observer<S>],
 ) -> Result<(), RunError> {
-    let frame = solver.frame();
+    let frame = solver.frame(ctx);
     solver.check(&frame)?;
     let sample = Sample {
         index,
@@ -225,12 +260,13 @@ where
 }
 
 /// Run `solver` to the end of the plan's schedule (or a stop request), handing every output
-/// frame to `observers` in order. A fresh run starts with frame 0 (the initial state); a
+/// frame (sampled with `ctx`) to `observers` in order. A fresh run starts with frame 0 (the initial state); a
 /// resumed one continues after the checkpoint's last frame, so its files end up
 /// byte-identical to an uninterrupted run's. The summary has no stability record
 /// (the scene driver adds its monitor's).
 pub fn drive<S: Driven>(
     solver: &mut S,
+    ctx: &S::Context,
     plan: Plan<'_>,
     observers: &mut [&mut dyn Observer<S>],
     monitor: &mut dyn Monitor,
@@ -248,7 +284,7 @@ where
         for o in observers.iter_mut() {
             o.open(None)?;
         }
-        emit(solver, 0, observers)?;
+        emit(solver, ctx, 0, observers)?;
     }
     let total = schedule.total_steps(solver.dt());
     let every = ck.and_then(|c| c.every);
@@ -257,7 +293,7 @@ where
     while schedule.running(solver, eps) {
         solver.step()?;
         if schedule.due(solver, next, eps) {
-            emit(solver, next, observers)?;
+            emit(solver, ctx, next, observers)?;
             next = schedule.after(solver, next, eps);
             monitor.progress(solver.steps(), total);
             if let (Some(nc), Some(every), Some(ck)) = (next_ckpt, every, ck) {
@@ -457,10 +493,11 @@ mod tests {
 
     impl Driven for Clock {
         type Frame = f64;
+        type Context = ();
         fn name(&self) -> &'static str {
             "clock"
         }
-        fn frame(&mut self) -> f64 {
+        fn frame(&mut self, _: &()) -> f64 {
             self.time()
         }
         fn mean_sweeps(&self) -> f64 {
@@ -481,12 +518,8 @@ mod tests {
     fn frames(dt: f64, schedule: Schedule) -> Vec<(u64, u64)> {
         let mut clock = Clock { dt, steps: 0 };
         let mut seen = Seen::default();
-        let plan = Plan {
-            schedule,
-            checkpoints: None,
-            started: Instant::now(),
-        };
-        drive(&mut clock, plan, &mut [&mut seen], &mut Silent).expect("clock run");
+        let plan = Plan::in_memory(schedule, Instant::now());
+        drive(&mut clock, &(), plan, &mut [&mut seen], &mut Silent).expect("clock run");
         seen.0
     }
 

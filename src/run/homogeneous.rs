@@ -8,14 +8,13 @@ use std::time::Instant;
 
 use crate::coupling::Solver;
 use crate::output::CsvTable;
+use crate::polymer::observables::MolecularEstimate;
 use crate::polymer::snapshot::{restore_control, restore_fields, ControlSnapshot, ShapeMismatch};
 use crate::polymer::{
     observables, ChainIntegrator, ConfigFields, ControlVariate, Mat3, NoiseTable, SweepStats, ZERO3,
 };
-use crate::run::driver::{
-    drive, Checkpoints, Collector, CsvObserver, Driven, Plan, Schedule, TableSpec,
-};
-use crate::run::{Monitor, RunError, RunOptions, RunSummary, CHECKPOINT_FILE};
+use crate::run::driver::{drive, Collector, CsvObserver, Driven, Plan, Schedule, TableSpec};
+use crate::run::{Monitor, RunError, RunOptions, RunSummary};
 use crate::scene::{FlowType, HomogeneousScene};
 
 /// Column names of `history.csv`.
@@ -42,16 +41,7 @@ pub fn history_header(molecular: bool) -> Vec<String> {
     .map(|s| s.to_string())
     .collect();
     if molecular {
-        for s in [
-            "stretch",
-            "stretch_se",
-            "orientation_angle",
-            "orientation_angle_se",
-            "thickness",
-            "thickness_se",
-        ] {
-            h.push(s.to_string());
-        }
+        h.extend(MolecularEstimate::COLUMNS.iter().map(|s| s.to_string()));
     }
     h
 }
@@ -259,13 +249,14 @@ pub struct HomogeneousFrame {
 
 impl Driven for HomogeneousRun<'_> {
     type Frame = HomogeneousFrame;
+    type Context = ();
 
     fn name(&self) -> &'static str {
         SOLVER
     }
     /// The history row at the current time; `mean_sweeps` is the mean over the chain-steps
     /// since the previous frame (0 at t = 0).
-    fn frame(&mut self) -> HomogeneousFrame {
+    fn frame(&mut self, _: &()) -> HomogeneousFrame {
         let now = self.state.sweeps;
         let window = SweepStats {
             chains: now.chains - self.sweeps_at_frame.chains,
@@ -364,17 +355,8 @@ pub fn run_with(
         history_table(scene),
         scene.significant_figures,
     );
-    let plan = Plan {
-        schedule: schedule(scene),
-        checkpoints: Some(Checkpoints {
-            path: out_dir.join(CHECKPOINT_FILE),
-            fingerprint: &scene.fingerprint,
-            every: opts.checkpoint_every,
-            resume: opts.resume,
-        }),
-        started,
-    };
-    drive(&mut run, plan, &mut [&mut history], monitor)
+    let plan = Plan::in_dir(schedule(scene), out_dir, &scene.fingerprint, opts, started);
+    drive(&mut run, &(), plan, &mut [&mut history], monitor)
 }
 
 /// Run a homogeneous scene in memory: the summary (or the error) and the `history.csv`
@@ -393,11 +375,7 @@ pub fn collect(
         history_table(scene),
         Some(scene.significant_figures),
     );
-    let plan = Plan {
-        schedule: schedule(scene),
-        checkpoints: None,
-        started,
-    };
-    let res = drive(&mut run, plan, &mut [&mut history], monitor);
+    let plan = Plan::in_memory(schedule(scene), started);
+    let res = drive(&mut run, &(), plan, &mut [&mut history], monitor);
     (res, history.into_table())
 }

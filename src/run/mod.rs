@@ -1,5 +1,8 @@
-//! The drivers: a validated scene in, a solver stepped to `t_end`, rows to the output files.
+//! The drivers: a validated scene in, a solver stepped to `t_end`, frames to the observers.
 //!
+//! * [`driver`]: the one run loop every scene kind goes through (output schedule, stability
+//!   hook, observers, checkpoint/resume, stop requests, progress) and the table observers
+//!   (CSV file or in-memory collector).
 //! * [`homogeneous`]: one material point in a prescribed flow (`history.csv`).
 //! * [`channel`]: Couette / Poiseuille on SPH ([`crate::coupling::CoupledChannel`]) or the
 //!   1-D solver (`profile.csv`, `history.csv`, VTU snapshots).

@@ -31,6 +31,7 @@ mod couette_fene;
 
 use super::{Case, CaseOutcome, Check, Figure, Series, Style, Table, Tier};
 use crate::analytic::oldroyd_couette::OldroydCouette;
+use crate::coupling::Solver;
 use crate::output::CsvTable;
 use crate::polymer::observables;
 use crate::run::Silent;

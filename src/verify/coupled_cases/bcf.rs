@@ -5,6 +5,7 @@
 
 use super::common::*;
 use crate::analytic::fene_equilibrium::{var_fqx2, var_fqxqy};
+use crate::coupling::Solver;
 use crate::coupling::{kappa2, PolymerCoupling};
 use crate::polymer::{Mat3, Spring};
 use crate::run::channel::{sph_config, ChannelRun};

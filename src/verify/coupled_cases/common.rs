@@ -7,6 +7,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::coupling::PolymerCoupling;
+use crate::coupling::Solver;
 use crate::polymer::Spring;
 use crate::run::channel::{ChannelRun, Frame};
 use crate::scene::{self, ChannelScene, Scene};

@@ -25,6 +25,7 @@
 
 use super::common::*;
 use crate::analytic::waters_king::WatersKing;
+use crate::coupling::Solver;
 use crate::run::channel::ChannelRun;
 use crate::stats::MeanSe;
 use crate::verify::{CaseOutcome, Check, Tier};

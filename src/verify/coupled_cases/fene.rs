@@ -18,6 +18,7 @@
 //! for the uniform Couette stress). No tolerance is computed from the run under test.
 use super::common::*;
 use super::startup::{committed_1d_bound, committed_sph_bound, DIV_REL, SAFETY};
+use crate::coupling::Solver;
 use crate::polymer::Mat3;
 use crate::run::homogeneous::HomogeneousState;
 use crate::scene::HomogeneousScene;

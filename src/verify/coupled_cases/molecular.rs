@@ -14,6 +14,7 @@
 
 use super::common::*;
 use crate::coupling::kappa2;
+use crate::coupling::Solver;
 use crate::polymer::{observables, ChainIntegrator, Mat3, Spring, ZERO3};
 use crate::run::channel::ChannelRun;
 use crate::run::homogeneous::HomogeneousState;

@@ -26,6 +26,7 @@
 use super::common::*;
 use crate::analytic::oldroyd_couette::{OldroydCouette, WeightConvention};
 use crate::analytic::waters_king::WatersKing;
+use crate::coupling::Solver;
 use crate::verify::{CaseOutcome, Check, Tier};
 
 /// Safety factor on the measured Newtonian discretisation error (≤ 2 per the issue).

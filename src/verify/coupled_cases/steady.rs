@@ -12,6 +12,7 @@
 use super::common::*;
 use super::startup::SAFETY;
 use crate::coupling::PolymerCoupling;
+use crate::coupling::Solver;
 use crate::polymer::{Mat3, ZERO3};
 use crate::run::channel::ChannelRun;
 use crate::stats::MeanSe;

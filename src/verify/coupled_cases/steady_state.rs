@@ -17,6 +17,7 @@
 //! equations with the same polymer core) is the reference of the SPH values.
 
 use super::common::*;
+use crate::coupling::Solver;
 use crate::stats::t_quantile;
 use crate::verify::{CaseOutcome, Check, Tier};
 

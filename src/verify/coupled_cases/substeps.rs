@@ -15,6 +15,7 @@
 use std::time::Instant;
 
 use super::common::*;
+use crate::coupling::Solver;
 use crate::stats::{weighted_linear_fit, MeanSe};
 use crate::verify::{CaseOutcome, Check, Tier};
 
