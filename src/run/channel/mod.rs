@@ -8,7 +8,8 @@
 //!   with `[observables] molecular = true`; angle in degrees).
 //! * `history.csv`: one row per output time: `t`, the total wall shear stress
 //!   (β u_y + τ_p,xy) at both walls, and the profile quantities at the probe heights
-//!   (linear interpolation between bin centres), with suffix `_y<height>`.
+//!   (quadratic interpolation between bin centres, [`interp_weights`]), with suffix
+//!   `_y<height>`.
 //!
 //! Output rows are written when the simulated time first reaches each multiple of
 //! `output_interval` (SPH steps are not shortened to land on it: the `t` column is the
@@ -17,9 +18,21 @@
 //! Bin averages of τ_p over SPH particles: the fields are driven by shared noise (BCF
 //! rule), so particle estimates in one bin are strongly correlated; the bin SE is the mean
 //! of the particles' SEs (conservative), not divided by √(count).
+//!
+//! Files: [`frame`] (profile data and CSV schema), [`stability`] (frame check and the
+//! transverse-velocity monitor); here the solver, its set-up from the scene, the observers'
+//! list and the entry points ([`run_with`], [`collect`]).
+
+mod frame;
+mod stability;
+
+pub use frame::{history_header, interp_weights, profile_header, qinterp, Frame};
+pub use stability::StabilityMonitor;
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+use stability::check_frame;
 
 use crate::channel1d::{Channel1d, Channel1dConfig, Channel1dState};
 use crate::coupling::{
@@ -29,157 +42,10 @@ use crate::output::CsvTable;
 use crate::run::driver::{
     drive, Collector, CsvObserver, Driven, Observer, Plan, Sample, Schedule, TableSpec,
 };
-use crate::run::{
-    EscapedParticle, Monitor, NonFiniteAt, RestoreError, RunError, RunOptions, RunSummary,
-    StabilityRecord,
-};
+use crate::run::{Monitor, RestoreError, RunError, RunOptions, RunSummary};
 use crate::scene::{ChannelKind, ChannelScene, ChannelSolver, KernelChoice};
 use crate::sph::channel::{ChannelConfig, ChannelSim};
 use crate::sph::kernel::Kernel;
-
-/// Profile data at one output time (bin centres).
-#[derive(Debug, Clone, Default)]
-pub struct Frame {
-    pub t: f64,
-    pub y: Vec<f64>,
-    pub u: Vec<f64>,
-    pub v: Vec<f64>,
-    pub rho: Vec<f64>,
-    pub p: Vec<f64>,
-    /// Per bin: τxx, τyy, τxy, SE τxy, N1, SE N1 (η₀U/L). Empty for Newtonian runs.
-    pub tau: Vec<[f64; 6]>,
-    /// Per bin: stretch, orientation angle (deg), thickness. Empty unless molecular.
-    pub mol: Vec<[f64; 3]>,
-    /// Total shear stress at the bottom and top walls.
-    pub wall: (f64, f64),
-}
-
-/// Quadratic (3-point Lagrange) interpolation weights `[(index, weight)]` at `at` on the
-/// increasing abscissae `y` (the three points nearest to `at`; linear or constant for fewer
-/// points). Exact for quadratic profiles such as steady Poiseuille flow, where linear
-/// interpolation between bin centres would be off by u''Δ²/8 (0.4 % of U at the centreline
-/// with 16 bins).
-pub fn interp_weights(y: &[f64], at: f64) -> Vec<(usize, f64)> {
-    let n = y.len();
-    if n == 1 {
-        return vec![(0, 1.0)];
-    }
-    if n == 2 {
-        let w = (at - y[0]) / (y[1] - y[0]);
-        return vec![(0, 1.0 - w), (1, w)];
-    }
-    let mut j = 0;
-    for k in 0..n {
-        if (y[k] - at).abs() < (y[j] - at).abs() {
-            j = k;
-        }
-    }
-    let j0 = j.clamp(1, n - 2) - 1;
-    let (a, b, c) = (y[j0], y[j0 + 1], y[j0 + 2]);
-    vec![
-        (j0, (at - b) * (at - c) / ((a - b) * (a - c))),
-        (j0 + 1, (at - a) * (at - c) / ((b - a) * (b - c))),
-        (j0 + 2, (at - a) * (at - b) / ((c - a) * (c - b))),
-    ]
-}
-
-/// Quadratic interpolation of `v(y)` at `at` (see [`interp_weights`]).
-pub fn qinterp(y: &[f64], v: &[f64], at: f64) -> f64 {
-    interp_weights(y, at).iter().map(|&(j, w)| w * v[j]).sum()
-}
-
-/// Polymer columns of a frame (per bin: [`Frame::tau`]), η₀U/L.
-const TAU_COLS: [&str; 6] = [
-    "tau_p_xx",
-    "tau_p_yy",
-    "tau_p_xy",
-    "tau_p_xy_se",
-    "n1",
-    "n1_se",
-];
-/// Molecular columns of a frame (per bin: [`Frame::mol`]).
-const MOL_COLS: [&str; 3] = ["stretch", "orientation_angle", "thickness"];
-
-fn polymer_cols(molecular: bool) -> Vec<&'static str> {
-    let mut c = TAU_COLS.to_vec();
-    if molecular {
-        c.extend(MOL_COLS);
-    }
-    c
-}
-
-/// Column names of `profile.csv`.
-pub fn profile_header(polymer: bool, molecular: bool) -> Vec<String> {
-    let mut h: Vec<String> = ["t", "y", "u", "v", "rho", "p"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    if polymer {
-        h.extend(polymer_cols(molecular).iter().map(|s| s.to_string()));
-    }
-    h
-}
-
-/// Column names of `history.csv`.
-pub fn history_header(polymer: bool, molecular: bool, probes: &[f64]) -> Vec<String> {
-    let mut h: Vec<String> = ["t", "wall_shear_stress_bottom", "wall_shear_stress_top"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    for y in probes {
-        h.push(format!("u_y{y}"));
-        if polymer {
-            for c in polymer_cols(molecular) {
-                h.push(format!("{c}_y{y}"));
-            }
-        }
-    }
-    h
-}
-
-impl Frame {
-    fn profile_rows(&self) -> Vec<Vec<f64>> {
-        (0..self.y.len())
-            .map(|i| {
-                let mut r = vec![
-                    self.t,
-                    self.y[i],
-                    self.u[i],
-                    self.v[i],
-                    self.rho[i],
-                    self.p[i],
-                ];
-                if !self.tau.is_empty() {
-                    r.extend_from_slice(&self.tau[i]);
-                }
-                if !self.mol.is_empty() {
-                    r.extend_from_slice(&self.mol[i]);
-                }
-                r
-            })
-            .collect()
-    }
-
-    fn history_row(&self, probes: &[f64]) -> Vec<f64> {
-        let mut r = vec![self.t, self.wall.0, self.wall.1];
-        let col = |k: usize, src: &Vec<[f64; 6]>| src.iter().map(|a| a[k]).collect::<Vec<_>>();
-        let colm = |k: usize| self.mol.iter().map(|a| a[k]).collect::<Vec<_>>();
-        for &yp in probes {
-            r.push(qinterp(&self.y, &self.u, yp));
-            if !self.tau.is_empty() {
-                for k in 0..6 {
-                    r.push(qinterp(&self.y, &col(k, &self.tau), yp));
-                }
-            }
-            if !self.mol.is_empty() {
-                for k in 0..3 {
-                    r.push(qinterp(&self.y, &colm(k), yp));
-                }
-            }
-        }
-        r
-    }
-}
 
 /// Per-point polymer output (τ in η₀U/L with SEs, and molecular info) for `points`.
 fn point_polymer(pc: &PolymerCoupling, molecular: bool) -> (Vec<[f64; 6]>, Vec<[f64; 3]>) {
@@ -413,92 +279,6 @@ impl ChannelRun {
     }
 }
 
-/// Refuse to write a frame with a non-finite value: an unstable SPH run whose particles have
-/// left their layers leaves profile bins empty (their averages are 0/0), and no NaN row may
-/// reach the output. The run stops with a diagnosis (step, bin or cell, its height, the
-/// quantity and, for SPH, the fluid particle farthest outside the channel) instead, keeping
-/// every row written before.
-fn check_frame(run: &ChannelRun, f: &Frame) -> Result<(), RunError> {
-    let mut bad: Option<(usize, &'static str, f64)> = None;
-    'bins: for k in 0..f.y.len() {
-        let mut vals: Vec<(&'static str, f64)> = vec![
-            ("u", f.u[k]),
-            ("v", f.v[k]),
-            ("rho", f.rho[k]),
-            ("p", f.p[k]),
-        ];
-        if let Some(t) = f.tau.get(k) {
-            vals.extend(TAU_COLS.iter().copied().zip(t.iter().copied()));
-        }
-        if let Some(m) = f.mol.get(k) {
-            vals.extend(MOL_COLS.iter().copied().zip(m.iter().copied()));
-        }
-        for (q, v) in vals {
-            if !v.is_finite() {
-                bad = Some((k, q, v));
-                break 'bins;
-            }
-        }
-    }
-    let step = run.steps();
-    let t = f.t;
-    let unstable = |at| Err(RunError::NonFinite { step, t, at });
-    let Some((k, quantity, value)) = bad else {
-        for (quantity, value) in [
-            ("wall_shear_stress_bottom", f.wall.0),
-            ("wall_shear_stress_top", f.wall.1),
-        ] {
-            if !value.is_finite() {
-                return unstable(NonFiniteAt::Wall { quantity, value });
-            }
-        }
-        return Ok(());
-    };
-    let y = f.y[k];
-    match run {
-        ChannelRun::OneD(_) => unstable(NonFiniteAt::Cell {
-            cell: k,
-            y,
-            quantity,
-            value,
-        }),
-        ChannelRun::Sph(c) => {
-            let sim = &c.sim;
-            let p = sim.particles();
-            let (xs, ys) = (p.x(), p.y());
-            let nf = sim.fluid_count();
-            let nb = f.y.len();
-            let bin_of = |yy: f64| {
-                let b = yy * nb as f64;
-                if b <= 0.0 {
-                    0
-                } else {
-                    (b as usize).min(nb - 1)
-                }
-            };
-            let particles = (0..nf).filter(|&i| bin_of(ys[i]) == k).count();
-            let escaped = (0..nf)
-                .map(|i| (i, (-ys[i]).max(ys[i] - 1.0)))
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-                .filter(|&(_, d)| d > 0.0 || d.is_nan())
-                .map(|(i, d)| EscapedParticle {
-                    index: i,
-                    x: xs[i],
-                    y: ys[i],
-                    distance: d,
-                });
-            unstable(NonFiniteAt::Bin {
-                bin: k,
-                y,
-                quantity,
-                value,
-                particles,
-                escaped,
-            })
-        }
-    }
-}
-
 /// The evolving state of a [`ChannelRun`] (serialisable: checkpoints).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[allow(clippy::large_enum_variant)]
@@ -634,71 +414,6 @@ fn schedule(scene: &ChannelScene) -> Schedule {
     Schedule::Time {
         interval: scene.output_interval,
         t_end: scene.t_end,
-    }
-}
-
-/// The stability monitor of an SPH run (an observer after the CSV tables, so the frame that
-/// trips it is kept in `profile.csv` and `history.csv` and no VTU snapshot is written for
-/// it): records the largest bin-averaged |v| and particle |ρ/ρ₀ − 1| at the output times,
-/// and stops the run when |v| exceeds `sph.transverse_velocity_limit`, naming the bin and
-/// its fastest particle.
-pub struct StabilityMonitor {
-    limit: f64,
-    pub record: StabilityRecord,
-}
-
-impl StabilityMonitor {
-    fn new(limit: f64) -> Self {
-        StabilityMonitor {
-            limit,
-            record: StabilityRecord::default(),
-        }
-    }
-}
-
-impl Observer<ChannelRun> for StabilityMonitor {
-    fn observe(&mut self, s: &Sample<'_, ChannelRun>) -> Result<(), RunError> {
-        let ChannelRun::Sph(c) = s.solver else {
-            return Ok(());
-        };
-        let (sim, f) = (&c.sim, s.frame);
-        let rec = &mut self.record;
-        rec.max_density_deviation = rec.max_density_deviation.max(sim.max_density_deviation());
-        let worst =
-            f.v.iter()
-                .enumerate()
-                .map(|(k, v)| (k, v.abs()))
-                .max_by(|a, b| a.1.total_cmp(&b.1));
-        let Some((k, v)) = worst else {
-            return Ok(());
-        };
-        rec.max_transverse_velocity = rec.max_transverse_velocity.max(v);
-        if v <= self.limit {
-            return Ok(());
-        }
-        // The fluid particle of that bin with the largest |v_y|.
-        let p = sim.particles();
-        let nb = f.y.len();
-        let (mut best, mut best_v) = (0usize, -1.0f64);
-        for i in 0..sim.fluid_count() {
-            let b = ((p.y()[i] * nb as f64).floor().max(0.0) as usize).min(nb - 1);
-            if b == k && p.vy()[i].abs() > best_v {
-                best = i;
-                best_v = p.vy()[i].abs();
-            }
-        }
-        Err(RunError::Unstable {
-            step: s.solver.steps(),
-            t: f.t,
-            bin: k,
-            y: f.y[k],
-            value: v,
-            limit: self.limit,
-            particle: best,
-            px: p.x()[best],
-            py: p.y()[best],
-            pv: p.vy()[best],
-        })
     }
 }
 
