@@ -19,7 +19,7 @@
 //! rule), so particle estimates in one bin are strongly correlated; the bin SE is the mean
 //! of the particles' SEs (conservative), not divided by √(count).
 //!
-//! Files: [`frame`] (profile data and CSV schema), [`stability`] (frame check and the
+//! Files: `frame.rs` (profile data and CSV schema), `stability.rs` (frame check and the
 //! transverse-velocity monitor); here the solver, its set-up from the scene, the observers'
 //! list and the entry points ([`run_with`], [`collect`]).
 
@@ -384,7 +384,7 @@ impl Driven for ChannelRun {
     fn frame(&mut self, scene: &ChannelScene) -> Frame {
         ChannelRun::frame(self, scene, frame_bins(scene))
     }
-    /// No non-finite value reaches the output ([`check_frame`]).
+    /// No non-finite value reaches the output (`stability::check_frame`).
     fn check(&self, f: &Frame) -> Result<(), RunError> {
         check_frame(self, f)
     }
