@@ -12,6 +12,7 @@
 //! steps here (the speed it is for).
 
 use super::common::*;
+use crate::coupling::Solver;
 use crate::output::plot::{figure, line};
 use crate::run::channel::ChannelRun;
 use crate::verify::{CaseOutcome, Check, Tier};
