@@ -498,6 +498,11 @@ fn equilibrium_q2(scheme: Scheme, dt: f64, nf: usize, seed: u64) -> MeanSe {
     MeanSe::from_samples(&per_chain)
 }
 
+/// The resolved-bias check runs where the table's bias 2 − ⟨Q²⟩ is at least this many table
+/// SEs ([`SOMASI_TABLE_SE`]), so that "> 3 SE" has power (≥ 5: a correct scheme fails it
+/// with probability ≤ 2 % at the table's SE).
+const BIAS_RESOLVABLE: f64 = 5.0;
+
 /// Equilibrium Δt bias of ⟨Q²⟩ for a FENE chain, M = 4, b = 10 (METHOD.md §3.3).
 pub fn equilibrium_bias(tier: Tier) -> CaseOutcome {
     let mut out = CaseOutcome::default();
@@ -536,14 +541,20 @@ pub fn equilibrium_bias(tier: Tier) -> CaseOutcome {
                 tv,
                 tol,
             ));
-            if scheme == Scheme::SemiImplicit {
-                // The backward-Euler spring bias is negative and resolved.
+            // The backward-Euler spring bias is negative and resolved, checked where the
+            // table's bias is at least BIAS_RESOLVABLE table SEs (dt >= 0.05): at dt = 0.025 the
+            // expected bias 0.0096 is 3.7 SE of the full tier's N_f = 20000, so "> 3 SE" would
+            // fail about a quarter of the time at a correct scheme (it did once, 2026-12-15:
+            // 0.0067 vs 3 SE = 0.0078, while 1.9933 agreed with the table's 1.9904).
+            if scheme == Scheme::SemiImplicit && 2.0 - tv >= BIAS_RESOLVABLE * SOMASI_TABLE_SE {
                 out.checks.push(Check::at_least(
                     format!("{lab}: bias 2 - <Q^2> (> 3 SE: negative bias resolved)"),
                     2.0 - m.mean,
                     3.0 * m.se,
                     0.0,
                 ));
+            }
+            if scheme == Scheme::SemiImplicit {
                 bias_dt.push(dt);
                 bias.push(2.0 - m.mean);
             }
