@@ -81,7 +81,14 @@ fn convergence(tier: Tier) -> CaseOutcome {
         for (d, e) in dx.iter().zip(&errs) {
             table.rows.push(vec![code, t, *d, *e]);
         }
-        let fit = loglog_fit(&dx, &errs);
+        // The order is fitted over 10–40 across. At 80 across (full tier) the errors level off
+        // at ~2e-4 U in both flows (measured 2026-12-15: Couette 3.54e-4 → 1.95e-4,
+        // Poiseuille 2.77e-4 → 2.03e-4 from 40 to 80 across), a resolution-independent floor
+        // of the same size as the weak-compressibility error (Ma² = (U/c)² = 1 % of the
+        // 1e-2-scale transient velocity change); a fit through it measured 1.38 / 0.88.
+        // 80 across is held by its committed ceiling instead.
+        let n_fit = ny.iter().filter(|&&n| n <= 40).count();
+        let fit = loglog_fit(&dx[..n_fit], &errs[..n_fit]);
         let (lo, hi) = fit.slope_ci(0.95);
         headline.push(format!(
             "{kind:?} order {:.2} (95% CI [{lo:.2}, {hi:.2}])",
@@ -114,6 +121,9 @@ fn convergence(tier: Tier) -> CaseOutcome {
                 (ChannelKind::Poiseuille, 10) => Some(1.7e-3),
                 (ChannelKind::Poiseuille, 20) => Some(6.1e-4),
                 (ChannelKind::Poiseuille, 40) => Some(3.6e-4),
+                // 80 across (full tier): 1.3× the measurement of 2026-12-15 (1.95e-4, 2.03e-4).
+                (ChannelKind::Couette, 80) => Some(2.6e-4),
+                (ChannelKind::Poiseuille, 80) => Some(2.7e-4),
                 _ => None,
             };
             if let Some(c) = ceiling {
@@ -203,7 +213,7 @@ pub fn cases() -> Vec<Case> {
         name: "sph_newtonian_convergence",
         requirement: "The SPH solver shall converge in space for Newtonian start-up Couette (order >= 1.5) and Poiseuille (order >= 1.0) flow, with max bin errors below committed per-resolution ceilings and <= 2 % of U at 40 particles across during the transient.",
         reference: "Exact Fourier series of start-up Couette and Poiseuille flow (src/analytic/newtonian.rs, derived and PDE-checked independently of SPH).",
-        tolerance: "Order >= 1.5 (Couette, measured 1.65) and >= 1.0 (Poiseuille, measured 1.12 with the quadratic wall-velocity extension, whose errors are 2.6-8x smaller than Morris's per-pair extension at 10-40 across); per-resolution ceilings 1.3x the errors measured 2026-12-15; a clipped wall extension (Morris beta_max = 1.5) gives first-order slip of O(1e-2) and fails the ceilings. The 2 % bound at 40 across is the issue's transient threshold; measured 0.03 %.",
+        tolerance: "Order >= 1.5 (Couette, measured 1.65) and >= 1.0 (Poiseuille, measured 1.12 with the quadratic wall-velocity extension, whose errors are 2.6-8x smaller than Morris's per-pair extension at 10-40 across); per-resolution ceilings 1.3x the errors measured 2026-12-15 (full tier: 80 across too; the order is fitted over 10-40 across because at 80 the errors level off at ~2e-4 U, a resolution-independent floor the size of the weak-compressibility error, which made a 10-80 fit read 1.38 / 0.88); a clipped wall extension (Morris beta_max = 1.5) gives first-order slip of O(1e-2) and fails the ceilings. The 2 % bound at 40 across is the issue's transient threshold; measured 0.03 %.",
         run: convergence,
     }]
 }
