@@ -294,6 +294,22 @@ impl ChainIntegrator {
                             break;
                         }
                     }
+                    {
+                        let mut q = s.qn.clone();
+                        if let Some(it) = self.chain_continuation(
+                            dt,
+                            &ctx.kn1,
+                            b,
+                            &s.base,
+                            &mut q,
+                            scale,
+                            &mut s.newton,
+                        ) {
+                            s.qnew.copy_from_slice(&q);
+                            sweeps += it;
+                            return self.write_chain(qx, qy, qz, s, sweeps);
+                        }
+                    }
                     if self.implicit_flow {
                         let mut q = s.qn.clone();
                         if let Some(it) = self.chain_homotopy(

@@ -34,9 +34,12 @@
 
 pub(crate) mod batch;
 pub(crate) mod chain_step;
+pub(crate) mod continuation;
 pub(crate) mod lanes;
 pub(crate) mod mat3;
 pub(crate) mod newton;
+#[cfg(test)]
+mod explore_tmp;
 
 pub use chain_step::Scratch;
 pub use mat3::{Mat3, ZERO3};

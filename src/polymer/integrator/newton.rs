@@ -34,7 +34,7 @@ pub(crate) struct NewtonWork {
 
 /// **R** from forces `f` and connectors `q` = Q(f) into `r`, the neighbour coupling scaled
 /// by `lam` (1 for the real equations, < 1 on the homotopy path); returns ‖**R**‖².
-fn force_residual(
+pub(super) fn force_residual(
     k: &Mat3,
     a_th: f64,
     lam: f64,
@@ -120,7 +120,7 @@ impl ChainIntegrator {
             w.v[i] = [f * q[0], f * q[1], f * q[2]];
             w.q[i] = q_of(w.v[i]);
         }
-        let it = self.newton_core(&k, a_th, 1.0, b, base, self.tol * scale, w)?;
+        let it = self.newton_core(&k, a_th, 1.0, b, base, self.tol * scale, MAX_NEWTON, w)?;
         q0.copy_from_slice(&w.q);
         Some(it)
     }
@@ -129,7 +129,7 @@ impl ChainIntegrator {
     /// (connectors `w.q`), to ‖**R**‖ ≤ `tol_abs` + round-off floor. Leaves the solution in
     /// `w.v`, `w.q`; returns the iteration count.
     #[allow(clippy::too_many_arguments)]
-    fn newton_core(
+    pub(super) fn newton_core(
         &self,
         k: &Mat3,
         a_th: f64,
@@ -137,6 +137,7 @@ impl ChainIntegrator {
         b: f64,
         base: &[[f64; 3]],
         tol_abs: f64,
+        max_it: u32,
         w: &mut NewtonWork,
     ) -> Option<u32> {
         let ns = w.q.len();
@@ -151,7 +152,7 @@ impl ChainIntegrator {
             return None;
         }
         let inside = |q: &[[f64; 3]]| q.iter().all(|v| dot(*v, *v) < b);
-        for it in 0..MAX_NEWTON {
+        for it in 0..max_it {
             // half the tolerance: R in the force unknowns has no pole round-off, and the
             // re-evaluation from the stored Q (fixed_point_residual) adds up to its floor
             let target = (0.5 * tol_abs).powi(2);
@@ -243,7 +244,7 @@ impl ChainIntegrator {
         }
         let target = (0.5 * tol_abs).powi(2);
         if r2 <= target && inside(&w.q) {
-            return Some(MAX_NEWTON);
+            return Some(max_it);
         }
         None
     }
@@ -293,10 +294,143 @@ impl ChainIntegrator {
             } else {
                 1e-6 * scale
             };
-            total += self.newton_core(&k, a_th, lam, b, base, tol_abs, w)?;
+            total += self.newton_core(&k, a_th, lam, b, base, tol_abs, MAX_NEWTON, w)?;
         }
         q0.copy_from_slice(&w.q);
         Some(total)
+    }
+}
+
+impl ChainIntegrator {
+    /// Homotopy in the flow: solve **R**ₜ = (I − tK)**Q** + aθA**F** − **b** = 0 for t from 0
+    /// to 1 in the force unknowns. At t = 0 **R**₀ is the gradient of the strictly convex
+    /// Σᵢ U*(**F**ᵢ) + ½aθ**F**ᵀA**F** − **b**·**F** (U* the conjugate of the FENE potential,
+    /// ∇U*(**F**) = **Q**(**F**)), so its Jacobian G + aθA is symmetric positive definite and
+    /// damped Newton reaches its unique root from anywhere; t then rises with an adaptive
+    /// step (doubled after a success, halved after a failed Newton solve of ≤ `HOM_IT`
+    /// iterations), each solve starting from the last accepted root. The path of roots
+    /// cannot leave the admissible set (‖A**F**‖ → ∞ at the bound), so it reaches t = 1
+    /// unless it folds back (a singular Jacobian on the path; then `None`). Intermediate
+    /// roots to 1e-6·`scale`, the last to the corrector tolerance. Starts from the forces of
+    /// `q0` (any admissible chain; Qⁿ) and writes the solution into `q0`.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn chain_flow_homotopy(
+        &self,
+        dt: f64,
+        kn1: &Mat3,
+        b: f64,
+        base: &[[f64; 3]],
+        q0: &mut [[f64; 3]],
+        scale: f64,
+        w: &mut NewtonWork,
+    ) -> Option<u32> {
+        let ns = q0.len();
+        w.prepare(ns);
+        let a_th = 0.25 * dt * self.scheme.theta();
+        for i in 0..ns {
+            let q = q0[i];
+            let f = 1.0 / (1.0 - dot(q, q) / b);
+            w.v[i] = [f * q[0], f * q[1], f * q[2]];
+            w.q[i] = q_of_force(w.v[i], b);
+        }
+        let loose = 1e-6 * scale;
+        let mut total = self.newton_core(&ZERO3, a_th, 1.0, b, base, loose, MAX_NEWTON, w)?;
+        let (mut t, mut h) = (0.0f64, 1.0f64);
+        let mut saved_v = w.v.clone();
+        let mut saved_q = w.q.clone();
+        while t < 1.0 {
+            let tn = (t + h).min(1.0);
+            let mut k = ZERO3;
+            for i in 0..3 {
+                for j in 0..3 {
+                    k[i][j] = tn * 0.5 * dt * kn1[i][j];
+                }
+            }
+            let tol_abs = if tn >= 1.0 { self.tol * scale } else { loose };
+            match self.newton_core(&k, a_th, 1.0, b, base, tol_abs, HOM_IT, w) {
+                Some(it) => {
+                    total += it;
+                    t = tn;
+                    h *= 2.0;
+                    saved_v.copy_from_slice(&w.v);
+                    saved_q.copy_from_slice(&w.q);
+                }
+                None => {
+                    total += HOM_IT;
+                    w.v.copy_from_slice(&saved_v);
+                    w.q.copy_from_slice(&saved_q);
+                    h *= 0.5;
+                    if h < HOM_MIN_STEP {
+                        return None;
+                    }
+                }
+            }
+        }
+        q0.copy_from_slice(&w.q);
+        Some(total)
+    }
+}
+
+/// Newton iterations allowed per continuation step of [`ChainIntegrator::chain_flow_homotopy`]
+/// before the step is halved.
+const HOM_IT: u32 = 25;
+
+/// Smallest continuation step in t before the flow homotopy gives up (a fold of the path).
+const HOM_MIN_STEP: f64 = 1e-7;
+
+/// **Q**(**F**) = g**F**, g = 2/(1 + √(1 + 4|**F**|²/b)): the connector of force **F**
+/// (the root of q/(1 − q²/b) = |**F**|), so |**Q**| < √b for every **F**.
+#[inline]
+pub(super) fn q_of_force(f: [f64; 3], b: f64) -> [f64; 3] {
+    let g = 2.0 / (1.0 + (1.0 + 4.0 * dot(f, f) / b).sqrt());
+    [g * f[0], g * f[1], g * f[2]]
+}
+
+impl NewtonWork {
+    /// Forces of the current iterate.
+    pub(super) fn forces(&self) -> &[[f64; 3]] {
+        &self.v
+    }
+    /// Forces of the current iterate, to overwrite (then `set_connectors_from_forces`).
+    pub(super) fn v_mut(&mut self) -> &mut [[f64; 3]] {
+        &mut self.v
+    }
+    /// Connectors of the current iterate.
+    pub(super) fn connectors(&self) -> &[[f64; 3]] {
+        &self.q
+    }
+    /// Iterate from admissible connectors: **F** = f(Q)**Q**, then **Q** = **Q**(**F**).
+    pub(super) fn set_from_connectors(&mut self, q0: &[[f64; 3]], b: f64) {
+        for (i, q) in q0.iter().enumerate() {
+            let f = 1.0 / (1.0 - dot(*q, *q) / b);
+            self.v[i] = [f * q[0], f * q[1], f * q[2]];
+        }
+        self.set_connectors_from_forces(b);
+    }
+    /// **Q**ᵢ = **Q**(**F**ᵢ) for the stored forces.
+    pub(super) fn set_connectors_from_forces(&mut self, b: f64) {
+        for i in 0..self.v.len() {
+            self.q[i] = q_of_force(self.v[i], b);
+        }
+    }
+    pub(super) fn prepare(&mut self, ns: usize) {
+        for v in [
+            &mut self.q,
+            &mut self.r,
+            &mut self.rp,
+            &mut self.step,
+            &mut self.trial,
+            &mut self.rtrial,
+            &mut self.v,
+            &mut self.vtrial,
+        ] {
+            v.clear();
+            v.resize(ns, [0.0; 3]);
+        }
+        for v in [&mut self.jac, &mut self.dinv] {
+            v.clear();
+            v.resize(ns, ZERO3);
+        }
     }
 }
 

@@ -720,3 +720,47 @@ pub fn dt_range(tier: Tier) -> CaseOutcome {
     out.headline = format!("dt = 1e-5 .. 0.5: {}", heads.join("; "));
     out
 }
+
+#[cfg(test)]
+mod dump_tmp {
+    use super::*;
+    #[test]
+    #[ignore]
+    fn dump_failing_chain() {
+        let b = 2.0;
+        let spring = Spring::Fene { b };
+        let beads = 4usize;
+        let nf = 1000;
+        let mut spec = SceneSpec::shear(1000.0, spring, beads, nf, Scheme::SemiImplicit);
+        spec.dt = 0.1;
+        spec.t_end = 30.0;
+        spec.output_interval = 0.1;
+        spec.seed = 6000 + beads as u64;
+        let sc = spec.scene();
+        let integ = sc.polymer.integrator();
+        let mut st = HomogeneousState::new(&sc);
+        let ns = beads - 1;
+        let mut nfail = 0;
+        while st.step < sc.steps {
+            let before = st.fields.clone();
+            if let Err(e) = st.advance(&sc, &integ) {
+                println!("ERR {e}");
+                // find field from message
+                let s = e.to_string();
+                let fld: usize = s.split("field ").nth(1).unwrap().split(':').next().unwrap().trim().parse().unwrap();
+                let r = fld * ns..(fld + 1) * ns;
+                println!("step {} field {fld}", st.step);
+                println!("q0x = {:?}", &before.qx[r.clone()]);
+                println!("q0y = {:?}", &before.qy[r.clone()]);
+                println!("q0z = {:?}", &before.qz[r.clone()]);
+                println!("db = {:?}", st.noise.field(fld));
+                // skip: restore before, and replace that field by its old state to continue
+                nfail += 1;
+                if nfail > 5 { break; }
+                st.fields = before;
+                // perturb nothing; just stop
+                break;
+            }
+        }
+    }
+}
