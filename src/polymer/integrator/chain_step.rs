@@ -6,6 +6,30 @@ use super::{ChainIntegrator, Scheme, StepContext};
 use crate::polymer::fene::{fene_flow_solve, fene_root};
 use crate::polymer::spring::Spring;
 
+/// Predicted remaining sweeps beyond which a FENE chain goes to the chain Newton
+/// ([`sweep_is_slow`]). One Newton iteration (block-tridiagonal solve, line search, scalar)
+/// costs several lane-batched sweeps, and Newton needs 1–3 iterations from a sweep iterate.
+/// Measured 2026-12-15, 1 thread, shared machine, µs per chain-step (N = ∞ / 12 / 6 / 3):
+/// FENE b = 2 M = 4 Wi = 1000 Δt = 0.1: 44 / 24 / 48 / 40 (N = ∞: 29 sweeps per step, most
+/// at the round-off floor); b = 10 M = 4 Wi = 1 Δt = 0.5: 3.5 / 2.8 / 6.6 / 3.9;
+/// Δt = 0.1: 1.5 / 1.1 / 2.1 / 1.6; b = 50 M = 10 Wi = 10 Δt = 0.01: 3.9 / 3.9 / 4.8 / 3.8
+/// (noisy to ±30 % on the shared machine; N = 12 is never worse than the sweep alone).
+const SWITCH_SWEEPS: f64 = 12.0;
+
+/// Whether the Gauss–Seidel sweep hands a FENE chain to the chain Newton after `sweeps`
+/// sweeps (from the third): it stopped contracting (ρ = ε/ε_prev ≥ 1), or at its measured
+/// contraction ρ it would need more than N further sweeps to bring the
+/// fixed-point residual `res` below `lim`: ln(res/lim) > N·ln(1/ρ), N = `SWITCH_SWEEPS`.
+/// The sweep's own test is unchanged, so a chain the sweep converges in time is unchanged.
+#[inline(always)]
+pub(crate) fn sweep_is_slow(sweeps: u32, eps: f64, eps_prev: f64, res: f64, lim: f64) -> bool {
+    if sweeps < 3 {
+        return false;
+    }
+    let rho = eps / eps_prev;
+    rho >= 1.0 || (res / lim).ln() > -rho.ln() * SWITCH_SWEEPS
+}
+
 /// Reusable per-thread work arrays, one entry per spring.
 #[derive(Debug, Clone, Default)]
 pub struct Scratch {
@@ -18,6 +42,8 @@ pub struct Scratch {
     fnew: Vec<[f64; 3]>,
     pub(crate) lanes: super::lanes::LaneScratch,
     newton: super::newton::NewtonWork,
+    /// Work copy of a chain for the Newton starts.
+    qwork: Vec<[f64; 3]>,
 }
 
 impl Scratch {
@@ -215,6 +241,7 @@ impl ChainIntegrator {
         // solve, or zero), so one sweep is exact.
         let single = ns == 1 && (self.implicit_flow || ctx.kn1_zero);
         let mut sweeps = 0u32;
+        let mut eps_prev = f64::INFINITY;
         loop {
             sweeps += 1;
             let mut eps2 = 0.0;
@@ -266,77 +293,60 @@ impl ChainIntegrator {
             if res < self.tol * scale {
                 break;
             }
-            // The iterate stopped moving but its residual did not fall: stiff neighbours
-            // (aθ‖J‖ ≳ 1), where the sweep contracts slowly: Newton on the chain.
+            // Hand the chain to Newton on the whole chain (FENE) when the sweep stopped
+            // moving with the residual above tolerance (stiff neighbours, aθ‖J‖ ≳ 1, or a
+            // residual at its round-off floor: f ≳ 10³), contracts too slowly to be the
+            // cheaper solve (`sweep_is_slow`), or reached the cap.
             let stiff = eps < self.tol * scale;
-            if stiff || sweeps >= self.max_sweeps {
-                // the sweep stopped contracting: Newton on the whole chain (FENE)
+            let slow = matches!(sp, Spring::Fene { .. })
+                && self.implicit_flow
+                && sweep_is_slow(sweeps, eps, eps_prev, res, self.tol * scale);
+            eps_prev = eps;
+            if stiff || slow || sweeps >= self.max_sweeps {
                 if let Spring::Fene { b } = sp {
-                    let inside = |q: &[[f64; 3]]| q.iter().all(|v| dot(*v, *v) < b);
-                    let from_sweep = inside(&s.qnew);
-                    for start in [from_sweep, false] {
-                        let mut q: Vec<[f64; 3]> =
-                            if start { s.qnew.clone() } else { s.qn.clone() };
-                        if let Some(it) = self.chain_newton(
-                            dt,
-                            &ctx.kn1,
-                            b,
-                            &s.base,
-                            &mut q,
-                            scale,
-                            &mut s.newton,
-                        ) {
-                            s.qnew.copy_from_slice(&q);
-                            sweeps += it;
-                            return self.write_chain(qx, qy, qz, s, sweeps);
-                        }
-                        if !start {
-                            break;
-                        }
-                    }
-                    {
-                        let mut q = s.qn.clone();
-                        if let Some(it) = self.chain_continuation(
-                            dt,
-                            &ctx.kn1,
-                            b,
-                            &s.base,
-                            &mut q,
-                            scale,
-                            &mut s.newton,
-                        ) {
-                            s.qnew.copy_from_slice(&q);
-                            sweeps += it;
-                            return self.write_chain(qx, qy, qz, s, sweeps);
-                        }
-                    }
-                    if self.implicit_flow {
-                        let mut q = s.qn.clone();
-                        if let Some(it) = self.chain_homotopy(
-                            dt,
-                            &ctx.kn1,
-                            &ctx.flow,
-                            b,
-                            &s.base,
-                            &mut q,
-                            scale,
-                            &mut s.newton,
-                        ) {
-                            s.qnew.copy_from_slice(&q);
-                            sweeps += it;
-                            return self.write_chain(qx, qy, qz, s, sweeps);
-                        }
+                    if let Some(it) = self.chain_fallback(ctx, b, s, scale) {
+                        return self.write_chain(qx, qy, qz, s, sweeps + it);
                     }
                 }
                 return Err(ChainFail::NotConverged {
                     sweeps,
-                    residual: eps / scale,
+                    residual: res / scale,
                 });
             }
             std::mem::swap(&mut s.qold, &mut s.qnew);
             std::mem::swap(&mut s.fold, &mut s.fnew);
         }
         self.write_chain(qx, qy, qz, s, sweeps)
+    }
+
+    /// The FENE chain solves after the sweep (the sweep's iterate in `s.qnew`, time n in
+    /// `s.qn`): Newton on the chain from the sweep's iterate (if every spring is inside
+    /// √b), then from **Q**ⁿ, then pseudo-arclength continuation in the flow strength
+    /// ([`super::continuation`], which follows the roots through folds of the path). The
+    /// solution goes to `s.qnew`; returns the iterations (linear solves) used.
+    fn chain_fallback(&self, ctx: &StepContext, b: f64, s: &mut Scratch, scale: f64) -> Option<u32> {
+        let inside = s.qnew.iter().all(|v| dot(*v, *v) < b);
+        let starts: &[bool] = if inside { &[true, false] } else { &[false] };
+        let mut q = std::mem::take(&mut s.qwork);
+        for &from_sweep in starts {
+            q.clear();
+            q.extend_from_slice(if from_sweep { &s.qnew } else { &s.qn });
+            if let Some(it) =
+                self.chain_newton(ctx.dt, &ctx.kn1, b, &s.base, &mut q, scale, &mut s.newton)
+            {
+                s.qnew.copy_from_slice(&q);
+                s.qwork = q;
+                return Some(it);
+            }
+        }
+        q.clear();
+        q.extend_from_slice(&s.qn);
+        let r = self.chain_continuation(ctx.dt, &ctx.kn1, b, &s.base, &mut q, scale, &mut s.newton);
+        if r.is_some() {
+            s.qnew.copy_from_slice(&q);
+        }
+        s.qwork = q;
+        r
     }
 
     /// Check and write the corrected chain `s.qnew`.

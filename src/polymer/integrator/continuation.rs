@@ -31,14 +31,19 @@
 //! wins over the block-tridiagonal structure.
 
 use super::mat3::{dot, Mat3};
-use super::newton::{force_residual, q_of_force, NewtonWork};
+use super::newton::{force_residual, q_of_force, NewtonWork, MAX_NEWTON};
 use super::ChainIntegrator;
 use nalgebra::{DMatrix, DVector};
 
 /// Corrector iterations per continuation step before the step is halved.
 const CORRECTOR_IT: usize = 8;
-/// Continuation steps before giving up.
-const MAX_STEPS: usize = 5000;
+/// The passes of the continuation: (smallest cosine of the angle between consecutive
+/// tangents of an accepted step, step budget). Measured 2026-12-15 on four chains the
+/// sweep and Newton could not solve (b = 2, M = 4, Wi = 1000, Δt = 0.1): with cos ≥ 0.99
+/// three reach t = 1 in 260–560 linear solves and one cycles on a closed branch it jumped
+/// to (t between 0.63 and 0.81 for 5000 steps); with 0.999 all four reach it (580–1590
+/// solves, the same roots as with 0.9999 at 1440–4100).
+const PASSES: [(f64, usize); 2] = [(0.99, 300), (0.999, 5000)];
 /// Smallest arclength step, relative to the metric scale σ, before giving up.
 const MIN_STEP: f64 = 1e-9;
 
@@ -79,7 +84,7 @@ impl Curve<'_> {
         let f = self.forces(x);
         let q: Vec<[f64; 3]> = f.iter().map(|v| q_of_force(*v, self.b)).collect();
         let mut r = vec![[0.0; 3]; self.ns];
-        force_residual(&self.k_at(self.t(x)), self.a_th, 1.0, self.base, &f, &q, &mut r);
+        force_residual(&self.k_at(self.t(x)), self.a_th, self.base, &f, &q, &mut r);
         DVector::from_iterator(3 * self.ns, r.into_iter().flatten())
     }
 
@@ -175,7 +180,7 @@ impl ChainIntegrator {
         w.prepare(ns);
         w.set_from_connectors(q0, b);
         let loose = 1e-8 * scale;
-        let mut count = self.newton_core(&[[0.0; 3]; 3], a_th, 1.0, b, base, loose, 100, w)?;
+        let mut count = self.newton_core(&[[0.0; 3]; 3], a_th, b, base, loose, MAX_NEWTON, w)?;
         let fnorm = w.forces().iter().map(|v| dot(*v, *v)).sum::<f64>().sqrt();
         let cv = Curve {
             ns,
@@ -185,46 +190,92 @@ impl ChainIntegrator {
             base,
             sigma: fnorm.max(1.0),
         };
-        let mut x = DVector::zeros(n + 1);
+        let mut x0 = DVector::zeros(n + 1);
         for (i, v) in w.forces().iter().enumerate() {
             for c in 0..3 {
-                x[3 * i + c] = v[c];
+                x0[3 * i + c] = v[c];
             }
         }
+        // a fast pass with a loose turning test first (any root it reaches is a root: the
+        // polish at t = 1 checks it), then a careful one that cannot jump between branches
+        for (min_cos, max_steps) in PASSES {
+            let (r, c) = self.follow(&cv, &x0, min_cos, max_steps, scale, w);
+            count += c;
+            if r {
+                q0.copy_from_slice(w.connectors());
+                return Some(count);
+            }
+        }
+        None
+    }
+
+    /// Follow the curve of `cv` from its t = 0 root `x0` until the polish at t = 1
+    /// succeeds (solution in `w`, returns true) or the step budget is spent; also returns
+    /// the linear solves used.
+    fn follow(
+        &self,
+        cv: &Curve,
+        x0: &DVector<f64>,
+        min_cos: f64,
+        max_steps: usize,
+        scale: f64,
+        w: &mut NewtonWork,
+    ) -> (bool, u32) {
+        let (ns, b, a_th, k, base) = (cv.ns, cv.b, cv.a_th, cv.k, cv.base);
+        let n = 3 * ns;
+        let loose = 1e-8 * scale;
+        let mut count = 0u32;
+        let mut x = x0.clone();
         let mut tau = DVector::zeros(n + 1);
         tau[n] = 1.0;
         let mut h = 0.1 * cv.sigma;
-        for _ in 0..MAX_STEPS {
-            let tnew = cv.tangent(&x, &tau)?;
-            count += 1;
-            // predictor, corrector on the hyperplane ⟂ τ through the predicted point
-            let xp = &x + h * &tnew;
+        let Some(mut t_here) = cv.tangent(&x, &tau) else {
+            return (false, 1);
+        };
+        count += 1;
+        for _step in 0..max_steps {
+            #[cfg(test)]
+            if std::env::var("CDBG").is_ok() {
+                eprintln!("cont step {_step} t {:.6} h {h:.3e} F0 {:.3} {:.3}", cv.t(&x), x[0], x[1]);
+            }
+            // predictor along the tangent, Newton corrector on the hyperplane ⟂ τ through the
+            // predicted point; the step is rejected (halved) unless the corrector contracts
+            // (each correction ≤ half the previous, the first ≤ h/2) and the tangent turns by
+            // less than ~8° (so the corrector cannot land on another branch of the curve)
+            let xp = &x + h * &t_here;
             let mut xc = xp.clone();
             let mut ok = false;
+            let mut last = 0.5 * h;
             for _ in 0..CORRECTOR_IT {
                 let r = cv.residual(&xc);
                 let mut rhs = DVector::zeros(n + 1);
                 for j in 0..n {
                     rhs[j] = -r[j];
                 }
-                rhs[n] = -tnew.dot(&(&xc - &xp));
-                let d = cv.bordered(&xc, &tnew).lu().solve(&rhs);
+                rhs[n] = -t_here.dot(&(&xc - &xp));
+                let d = cv.bordered(&xc, &t_here).lu().solve(&rhs);
                 count += 1;
                 let Some(d) = d else { break };
-                if !d.iter().all(|v| v.is_finite()) {
+                let dn = d.norm();
+                if !dn.is_finite() || dn > last {
                     break;
                 }
+                last = 0.5 * dn;
                 xc += &d;
-                // on the curve, and not jumped to another part of it (distance ≤ the step)
                 if cv.residual(&xc).norm() <= loose {
-                    ok = (&xc - &xp).norm() <= h;
+                    ok = true;
                     break;
                 }
             }
-            if !ok {
+            let t_next = if ok { cv.tangent(&xc, &t_here) } else { None };
+            count += u32::from(ok);
+            let turn_ok = t_next
+                .as_ref()
+                .is_some_and(|tn| tn.dot(&t_here) >= min_cos);
+            if !turn_ok {
                 h *= 0.5;
                 if h < MIN_STEP * cv.sigma {
-                    return None;
+                    return (false, count);
                 }
                 continue;
             }
@@ -238,23 +289,22 @@ impl ChainIntegrator {
                 }
                 w.set_connectors_from_forces(b);
                 if let Some(it) =
-                    self.newton_core(&k, a_th, 1.0, b, base, self.tol * scale, 100, w)
+                    self.newton_core(&k, a_th, b, base, self.tol * scale, MAX_NEWTON, w)
                 {
-                    q0.copy_from_slice(w.connectors());
-                    return Some(count + it);
+                    return (true, count + it);
                 }
                 // too far from the root on the curve: shorter steps near t = 1
-                count += 100;
+                count += MAX_NEWTON;
                 h *= 0.25;
                 if h < MIN_STEP * cv.sigma {
-                    return None;
+                    return (false, count);
                 }
                 continue;
             }
             x = xc;
-            tau = tnew;
+            t_here = t_next.expect("checked");
             h *= 1.5;
         }
-        None
+        (false, count)
     }
 }

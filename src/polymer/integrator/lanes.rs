@@ -21,6 +21,7 @@
 //! without writing; the caller reruns its chains on the scalar path, which reports the error.
 
 use super::mat3::Mat3;
+use super::chain_step::sweep_is_slow;
 use super::{ChainIntegrator, Scheme, StepContext};
 use crate::polymer::fene::{fene_root, FeneSolve, FlowPoly, SafeNewton, S_RULE};
 use crate::polymer::spring::Spring;
@@ -198,8 +199,9 @@ impl ChainIntegrator {
     }
 
     /// Advance `W` consecutive chains (slices of `W·(M−1)` connectors, increments
-    /// `W·3(M−1)`) by one step. Returns the sweeps per lane, or `None` (nothing written) if
-    /// any lane failed.
+    /// `W·3(M−1)`) by one step. Returns the sweeps per lane; `None` for a lane that the
+    /// scalar path must redo (nothing written for it): it failed, or its sweep stalled or
+    /// contracted too slowly (the scalar path then goes to the chain Newton).
     pub(crate) fn step_lanes(
         &self,
         ctx: &StepContext,
@@ -208,7 +210,7 @@ impl ChainIntegrator {
         qz: &mut [f64],
         db: &[f64],
         s: &mut LaneScratch,
-    ) -> Option<[u32; W]> {
+    ) -> [Option<u32>; W] {
         #[cfg(target_arch = "x86_64")]
         {
             if std::is_x86_feature_detected!("avx2") {
@@ -229,7 +231,7 @@ impl ChainIntegrator {
         qz: &mut [f64],
         db: &[f64],
         s: &mut LaneScratch,
-    ) -> Option<[u32; W]> {
+    ) -> [Option<u32>; W] {
         self.lanes_body(ctx, qx, qy, qz, db, s)
     }
 
@@ -242,7 +244,7 @@ impl ChainIntegrator {
         qz: &mut [f64],
         db: &[f64],
         s: &mut LaneScratch,
-    ) -> Option<[u32; W]> {
+    ) -> [Option<u32>; W] {
         let ns = qx.len() / W;
         s.ensure(ns);
         let dt = ctx.dt;
@@ -291,12 +293,12 @@ impl ChainIntegrator {
                     bad |= !v.is_finite() || v > 1e200 || (!hook && v >= b);
                 }
                 if bad {
-                    return None;
+                    return [None; W];
                 }
                 s.qnew[i] = q;
             }
             self.scatter(qx, qy, qz, s);
-            return Some([0; W]);
+            return [Some(0); W];
         }
         let theta = self.scheme.theta();
         let c_own = 2.0 * a * theta;
@@ -365,11 +367,11 @@ impl ChainIntegrator {
                     bad |= !v.is_finite() || v > 1e200;
                 }
                 if bad {
-                    return None;
+                    return [None; W];
                 }
             }
             self.scatter(qx, qy, qz, s);
-            return Some([1; W]);
+            return [Some(1); W];
         }
         if hook {
             // Hookean without factors (not produced by `context`, kept for safety): predictor.
@@ -392,6 +394,8 @@ impl ChainIntegrator {
         }
         let mut done = [false; W];
         let mut sweeps = [0u32; W];
+        let mut eps_prev = [f64::INFINITY; W];
+        let mut handoff = [false; W];
         loop {
             let mut eps2 = [0.0; W];
             for i in 0..ns {
@@ -494,22 +498,26 @@ impl ChainIntegrator {
                 }
                 sweeps[l] += 1;
                 let eps = eps2[l].sqrt();
-                if !eps.is_finite() {
-                    return None;
-                }
+                let res = res2[l].sqrt();
+                let lim = self.tol * scale[l];
                 // the scalar path's test: converged when this iterate's fixed-point residual
                 // is within tolerance
-                if res2[l].sqrt() < self.tol * scale[l] {
+                if eps.is_finite() && res < lim {
                     done[l] = true;
-                } else if eps < self.tol * scale[l] {
-                    // stopped moving, residual not within tolerance (stiff neighbours): the
-                    // scalar path decides (round-off floor, or Newton on the chain)
-                    return None;
-                } else if sweeps[l] >= self.max_sweeps {
-                    return None;
+                } else if !eps.is_finite()
+                    || eps < lim
+                    || sweeps[l] >= self.max_sweeps
+                    || (!hook && sweep_is_slow(sweeps[l], eps, eps_prev[l], res, lim))
+                {
+                    // non-finite, stopped moving with the residual above tolerance (stiff
+                    // neighbours), at the cap, or contracting too slowly: the scalar path
+                    // redoes this lane (Newton on the chain, or the error)
+                    done[l] = true;
+                    handoff[l] = true;
                 } else {
                     all = false;
                 }
+                eps_prev[l] = eps;
             }
             if all {
                 break;
@@ -519,14 +527,44 @@ impl ChainIntegrator {
         }
         for i in 0..ns {
             let q2 = dot_l(&s.qnew[i], &s.qnew[i]);
-            for &v in &q2 {
+            for (l, &v) in q2.iter().enumerate() {
                 if !v.is_finite() || v > 1e200 {
-                    return None;
+                    handoff[l] = true;
                 }
             }
         }
-        self.scatter(qx, qy, qz, s);
-        Some(sweeps)
+        self.scatter_lanes(qx, qy, qz, s, &handoff);
+        let mut out = [None; W];
+        for l in 0..W {
+            if !handoff[l] {
+                out[l] = Some(sweeps[l]);
+            }
+        }
+        out
+    }
+
+    /// [`Self::scatter`] for the lanes not handed off.
+    #[inline(always)]
+    fn scatter_lanes(
+        &self,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        s: &LaneScratch,
+        skip: &[bool; W],
+    ) {
+        let ns = s.qnew.len();
+        for i in 0..ns {
+            for l in 0..W {
+                if skip[l] {
+                    continue;
+                }
+                let idx = l * ns + i;
+                qx[idx] = s.qnew[i][0][l];
+                qy[idx] = s.qnew[i][1][l];
+                qz[idx] = s.qnew[i][2][l];
+            }
+        }
     }
 
     #[inline(always)]
@@ -660,10 +698,15 @@ mod tests {
                     let mut noise = NoiseTable::new(W, &integ.chain);
                     noise.fill(2, 0, 0.05, &integ.chain);
                     let mut s = LaneScratch::default();
-                    let sw = integ
-                        .step_lanes(&ctx, &mut f1.qx, &mut f1.qy, &mut f1.qz, &noise.db, &mut s)
-                        .expect("lanes");
-                    assert_eq!(sw, [1; W]);
+                    let sw = integ.step_lanes(
+                        &ctx,
+                        &mut f1.qx,
+                        &mut f1.qy,
+                        &mut f1.qz,
+                        &noise.db,
+                        &mut s,
+                    );
+                    assert_eq!(sw, [Some(1); W]);
                     for l in 0..W {
                         let r = l * ns..(l + 1) * ns;
                         let res = integ.fixed_point_residual(

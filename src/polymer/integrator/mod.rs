@@ -33,7 +33,7 @@
 //! Hookean springs have s constant: one precomputed 3×3 inverse, no root solve.
 
 pub(crate) mod batch;
-pub(crate) mod chain_step;
+pub mod chain_step;
 pub(crate) mod continuation;
 pub(crate) mod lanes;
 pub(crate) mod mat3;
@@ -410,31 +410,32 @@ impl ChainIntegrator {
             for ch in (first..full).step_by(W) {
                 let r = ch * ns..(ch + W) * ns;
                 let nz = &noise[ch * 3 * ns..(ch + W) * 3 * ns];
-                match self.step_lanes(
+                let res = self.step_lanes(
                     ctx,
                     &mut qx[r.clone()],
                     &mut qy[r.clone()],
                     &mut qz[r],
                     nz,
                     &mut scratch.lanes,
-                ) {
-                    Some(sw) => {
-                        for v in sw {
+                );
+                for (l, v) in res.into_iter().enumerate() {
+                    match v {
+                        Some(sw) => {
                             stats.chains += 1;
-                            stats.sweeps += v as u64;
-                            stats.max_sweeps = stats.max_sweeps.max(v);
+                            stats.sweeps += sw as u64;
+                            stats.max_sweeps = stats.max_sweeps.max(sw);
                         }
+                        // the scalar path redoes this chain (Newton, or names the error)
+                        None => self.scalar_range(
+                            ctx,
+                            [&mut qx[..], &mut qy[..], &mut qz[..]],
+                            noise,
+                            (first_field, step, point),
+                            ch + l..ch + l + 1,
+                            scratch,
+                            &mut stats,
+                        )?,
                     }
-                    // a lane failed: the scalar path redoes these chains and names the error
-                    None => self.scalar_range(
-                        ctx,
-                        [&mut qx[..], &mut qy[..], &mut qz[..]],
-                        noise,
-                        (first_field, step, point),
-                        ch..ch + W,
-                        scratch,
-                        &mut stats,
-                    )?,
                 }
             }
             first = full;

@@ -1,18 +1,24 @@
-//! Newton's method on a whole FENE chain: the fallback of the Gauss–Seidel corrector when the
-//! sweep stops contracting (very stiff springs next to each other: b = 2, Wi = 1000,
-//! Δt = 0.1 λ_H).
+//! Newton's method on a whole FENE chain: where the Gauss–Seidel sweep stalls or contracts
+//! slowly (stiff neighbours, aθf ≳ 1: b = 2, Wi = 1000, Δt = 0.1 λ_H), the corrector's
+//! chain solve.
 //!
-//! The corrector's fixed point (module docs of [`super`]) is **R**(**Q**) = 0 with
+//! The corrector's fixed point (module docs of [`super`]) is **R** = 0 with
 //!
 //!   **R**ᵢ = (I − K)**Q**ᵢ + aθ(2**F**ᵢ − **F**ᵢ₋₁ − **F**ᵢ₊₁) − **b**ᵢ,  K = ½Δtκⁿ⁺¹,
 //!
-//! **b**ᵢ the iterate-independent part of Γ. Its Jacobian is block-tridiagonal in the springs,
-//! with Jⱼ = ∂**F**ⱼ/∂**Q**ⱼ = fⱼI + (2fⱼ²/b)**Q**ⱼ**Q**ⱼᵀ:
-//! diagonal I − K + 2aθJᵢ, off-diagonal −aθJᵢ±₁. One block-Thomas solve (3×3 blocks) per
-//! iteration gives the Newton step; a backtracking line search halves it until every spring
-//! stays strictly inside |**Q**| < √b and ‖**R**‖ decreases (Armijo, 1e-4), so the iterate
-//! never leaves the admissible set. Converged when ‖**R**‖ ≤ tol·max(1, ‖**Q**ⁿ‖), the scale
-//! of the sweep's own test ([`ChainIntegrator::fixed_point_residual`] is the same quantity).
+//! **b**ᵢ the iterate-independent part of Γ. **Unknowns: the spring forces F**ᵢ, with
+//! **Q**ᵢ = **Q**(**F**ᵢ) = g**F**ᵢ, g = 2/(1 + √(1 + 4|**F**|²/b)) ([`q_of_force`], the
+//! inverse of **F** = f(Q)**Q**): every **F** ∈ ℝ³ is admissible and |**Q**| < √b by
+//! construction, and near the bound, where the connector Jacobian fI + (2f²/b)**QQ**ᵀ has
+//! entries ~f² (10⁶ at f = 10³) and one ulp of **Q** moves **R** by ~εaθf²|Q|, the force
+//! Jacobian stays O(1): diagonal (I − K)Gᵢ + 2aθI, off-diagonal −aθI, Gᵢ = ∂**Q**ᵢ/∂**F**ᵢ
+//! (norm ≤ 1/fᵢ near the bound). One block-Thomas solve (3×3 blocks, scalar off-diagonal)
+//! per iteration; a backtracking line search halves the step until ‖**R**‖ decreases
+//! (Armijo, 1e-4). Converged when ‖**R**‖ ≤ ½tol·max(1, ‖**Q**ⁿ‖) evaluated in the force
+//! unknowns (no pole round-off there); the stored connectors then satisfy the fixed point
+//! to tol·max(1, ‖**Q**ⁿ‖) plus the round-off floor of re-evaluating **F** = f(Q)**Q**
+//! ([`ChainIntegrator::fixed_point_residual_floor`]). Where Newton stalls at a minimum of
+//! ‖**R**‖ that is not a root, [`super::continuation`] takes over.
 
 use super::mat3::{dot, inv, mm, mv, Mat3, ZERO3};
 use super::ChainIntegrator;
@@ -32,12 +38,10 @@ pub(crate) struct NewtonWork {
     rtrial: Vec<[f64; 3]>,
 }
 
-/// **R** from forces `f` and connectors `q` = Q(f) into `r`, the neighbour coupling scaled
-/// by `lam` (1 for the real equations, < 1 on the homotopy path); returns ‖**R**‖².
+/// **R** from forces `f` and connectors `q` = Q(f) into `r`; returns ‖**R**‖².
 pub(super) fn force_residual(
     k: &Mat3,
     a_th: f64,
-    lam: f64,
     base: &[[f64; 3]],
     f: &[[f64; 3]],
     q: &[[f64; 3]],
@@ -55,18 +59,15 @@ pub(super) fn force_residual(
             if i + 1 < ns {
                 nb += f[i + 1][c];
             }
-            r[i][c] = q[i][c] - kq[c] + a_th * (2.0 * f[i][c] - lam * nb) - base[i][c];
+            r[i][c] = q[i][c] - kq[c] + a_th * (2.0 * f[i][c] - nb) - base[i][c];
         }
         n2 += dot(r[i], r[i]);
     }
     n2
 }
 
-/// Steps of λ on the homotopy path of [`ChainIntegrator::chain_homotopy`].
-const HOMOTOPY_STEPS: u32 = 8;
-
 /// Newton iteration cap (each iteration is one block solve plus a short line search).
-const MAX_NEWTON: u32 = 100;
+pub(super) const MAX_NEWTON: u32 = 100;
 
 impl ChainIntegrator {
     /// Solve the FENE chain's corrector equations by safeguarded Newton from `q0` (every
@@ -83,24 +84,7 @@ impl ChainIntegrator {
         scale: f64,
         w: &mut NewtonWork,
     ) -> Option<u32> {
-        let ns = q0.len();
-        for v in [
-            &mut w.q,
-            &mut w.r,
-            &mut w.rp,
-            &mut w.step,
-            &mut w.trial,
-            &mut w.rtrial,
-            &mut w.v,
-            &mut w.vtrial,
-        ] {
-            v.clear();
-            v.resize(ns, [0.0; 3]);
-        }
-        for v in [&mut w.jac, &mut w.dinv] {
-            v.clear();
-            v.resize(ns, ZERO3);
-        }
+        w.prepare(q0.len());
         let a_th = 0.25 * dt * self.scheme.theta();
         let mut k = ZERO3;
         for i in 0..3 {
@@ -108,32 +92,23 @@ impl ChainIntegrator {
                 k[i][j] = 0.5 * dt * kn1[i][j];
             }
         }
-        // unknowns: the spring forces Fᵢ (every F ∈ ℝ³ is admissible), Qᵢ = g(|Fᵢ|²)Fᵢ with
-        // g = 2/(1 + √(1 + 4|F|²/b)) (the root of q/(1 − q²/b) = |F|), so |Q| < √b always
-        let q_of = |f: [f64; 3]| {
-            let g = 2.0 / (1.0 + (1.0 + 4.0 * dot(f, f) / b).sqrt());
-            [g * f[0], g * f[1], g * f[2]]
-        };
-        for i in 0..ns {
-            let q = q0[i];
-            let f = 1.0 / (1.0 - dot(q, q) / b);
-            w.v[i] = [f * q[0], f * q[1], f * q[2]];
-            w.q[i] = q_of(w.v[i]);
-        }
-        let it = self.newton_core(&k, a_th, 1.0, b, base, self.tol * scale, MAX_NEWTON, w)?;
+        // unknowns: the spring forces Fᵢ (every F ∈ ℝ³ is admissible), Qᵢ = g(|Fᵢ|²)Fᵢ
+        // ([`q_of_force`]), so |Q| < √b always
+        w.set_from_connectors(q0, b);
+        let it = self.newton_core(&k, a_th, b, base, self.tol * scale, MAX_NEWTON, w)?;
         q0.copy_from_slice(&w.q);
         Some(it)
     }
 
-    /// Newton iterations on the chain equations with coupling `lam`, from the forces in `w.v`
-    /// (connectors `w.q`), to ‖**R**‖ ≤ `tol_abs` + round-off floor. Leaves the solution in
-    /// `w.v`, `w.q`; returns the iteration count.
+    /// At most `max_it` Newton iterations on the chain equations with K = `k` (½Δtκⁿ⁺¹, or a
+    /// fraction of it on the continuation path), from the forces in `w.v` (connectors
+    /// `w.q`), to ‖**R**‖ ≤ `tol_abs`/2 in the force unknowns. Leaves the iterate in `w.v`,
+    /// `w.q`; returns the iteration count, or `None` if it did not converge.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn newton_core(
         &self,
         k: &Mat3,
         a_th: f64,
-        lam: f64,
         b: f64,
         base: &[[f64; 3]],
         tol_abs: f64,
@@ -142,12 +117,9 @@ impl ChainIntegrator {
     ) -> Option<u32> {
         let ns = w.q.len();
         let k = *k;
-        let q_of = |f: [f64; 3]| {
-            let g = 2.0 / (1.0 + (1.0 + 4.0 * dot(f, f) / b).sqrt());
-            [g * f[0], g * f[1], g * f[2]]
-        };
-        let e_nb = lam * a_th;
-        let mut r2 = force_residual(&k, a_th, lam, base, &w.v, &w.q, &mut w.r);
+        let q_of = |f: [f64; 3]| q_of_force(f, b);
+        let e_nb = a_th;
+        let mut r2 = force_residual(&k, a_th, base, &w.v, &w.q, &mut w.r);
         if !r2.is_finite() {
             return None;
         }
@@ -224,7 +196,7 @@ impl ChainIntegrator {
                     w.vtrial[i] = f;
                     w.trial[i] = q_of(f);
                 }
-                let rt2 = force_residual(&k, a_th, lam, base, &w.vtrial, &w.trial, &mut w.rtrial);
+                let rt2 = force_residual(&k, a_th, base, &w.vtrial, &w.trial, &mut w.rtrial);
                 let target = (0.5 * tol_abs).powi(2);
                 if rt2.is_finite()
                     && (rt2 <= target || rt2.sqrt() <= (1.0 - 1e-4 * alpha) * r2.sqrt())
@@ -248,135 +220,7 @@ impl ChainIntegrator {
         }
         None
     }
-
-    /// Homotopy in the neighbour coupling: λ = 0 decouples the springs (each solves
-    /// (I − K)**Q** + 2aθ**F** = **b**ᵢ, the dumbbell equation, uniquely, by the s-form solve
-    /// `fene_flow_solve` with Γ = **b**ᵢ, c = 2aθ); λ then rises to 1 in `HOMOTOPY_STEPS`
-    /// steps, each a Newton solve from the previous one (loose tolerance 1e-6 on the way, the
-    /// corrector's at λ = 1). The last resort when Newton from the sweep's iterate and from
-    /// **Q**ⁿ both stall. Writes the solution into `q0`.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn chain_homotopy(
-        &self,
-        dt: f64,
-        kn1: &Mat3,
-        op: &crate::polymer::fene::FlowPoly,
-        b: f64,
-        base: &[[f64; 3]],
-        q0: &mut [[f64; 3]],
-        scale: f64,
-        w: &mut NewtonWork,
-    ) -> Option<u32> {
-        let ns = q0.len();
-        let a_th = 0.25 * dt * self.scheme.theta();
-        let mut k = ZERO3;
-        for i in 0..3 {
-            for j in 0..3 {
-                k[i][j] = 0.5 * dt * kn1[i][j];
-            }
-        }
-        for i in 0..ns {
-            let q =
-                crate::polymer::fene::fene_flow_solve(op, base[i], 2.0 * a_th, b, 1.0 + 2.0 * a_th);
-            let f = 1.0 / (1.0 - dot(q, q) / b);
-            if !f.is_finite() || f <= 0.0 {
-                return None;
-            }
-            w.v[i] = [f * q[0], f * q[1], f * q[2]];
-            let g = 2.0 / (1.0 + (1.0 + 4.0 * dot(w.v[i], w.v[i]) / b).sqrt());
-            w.q[i] = [g * w.v[i][0], g * w.v[i][1], g * w.v[i][2]];
-        }
-        let mut total = 0;
-        for j in 1..=HOMOTOPY_STEPS {
-            let lam = j as f64 / HOMOTOPY_STEPS as f64;
-            let tol_abs = if j == HOMOTOPY_STEPS {
-                self.tol * scale
-            } else {
-                1e-6 * scale
-            };
-            total += self.newton_core(&k, a_th, lam, b, base, tol_abs, MAX_NEWTON, w)?;
-        }
-        q0.copy_from_slice(&w.q);
-        Some(total)
-    }
 }
-
-impl ChainIntegrator {
-    /// Homotopy in the flow: solve **R**ₜ = (I − tK)**Q** + aθA**F** − **b** = 0 for t from 0
-    /// to 1 in the force unknowns. At t = 0 **R**₀ is the gradient of the strictly convex
-    /// Σᵢ U*(**F**ᵢ) + ½aθ**F**ᵀA**F** − **b**·**F** (U* the conjugate of the FENE potential,
-    /// ∇U*(**F**) = **Q**(**F**)), so its Jacobian G + aθA is symmetric positive definite and
-    /// damped Newton reaches its unique root from anywhere; t then rises with an adaptive
-    /// step (doubled after a success, halved after a failed Newton solve of ≤ `HOM_IT`
-    /// iterations), each solve starting from the last accepted root. The path of roots
-    /// cannot leave the admissible set (‖A**F**‖ → ∞ at the bound), so it reaches t = 1
-    /// unless it folds back (a singular Jacobian on the path; then `None`). Intermediate
-    /// roots to 1e-6·`scale`, the last to the corrector tolerance. Starts from the forces of
-    /// `q0` (any admissible chain; Qⁿ) and writes the solution into `q0`.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn chain_flow_homotopy(
-        &self,
-        dt: f64,
-        kn1: &Mat3,
-        b: f64,
-        base: &[[f64; 3]],
-        q0: &mut [[f64; 3]],
-        scale: f64,
-        w: &mut NewtonWork,
-    ) -> Option<u32> {
-        let ns = q0.len();
-        w.prepare(ns);
-        let a_th = 0.25 * dt * self.scheme.theta();
-        for i in 0..ns {
-            let q = q0[i];
-            let f = 1.0 / (1.0 - dot(q, q) / b);
-            w.v[i] = [f * q[0], f * q[1], f * q[2]];
-            w.q[i] = q_of_force(w.v[i], b);
-        }
-        let loose = 1e-6 * scale;
-        let mut total = self.newton_core(&ZERO3, a_th, 1.0, b, base, loose, MAX_NEWTON, w)?;
-        let (mut t, mut h) = (0.0f64, 1.0f64);
-        let mut saved_v = w.v.clone();
-        let mut saved_q = w.q.clone();
-        while t < 1.0 {
-            let tn = (t + h).min(1.0);
-            let mut k = ZERO3;
-            for i in 0..3 {
-                for j in 0..3 {
-                    k[i][j] = tn * 0.5 * dt * kn1[i][j];
-                }
-            }
-            let tol_abs = if tn >= 1.0 { self.tol * scale } else { loose };
-            match self.newton_core(&k, a_th, 1.0, b, base, tol_abs, HOM_IT, w) {
-                Some(it) => {
-                    total += it;
-                    t = tn;
-                    h *= 2.0;
-                    saved_v.copy_from_slice(&w.v);
-                    saved_q.copy_from_slice(&w.q);
-                }
-                None => {
-                    total += HOM_IT;
-                    w.v.copy_from_slice(&saved_v);
-                    w.q.copy_from_slice(&saved_q);
-                    h *= 0.5;
-                    if h < HOM_MIN_STEP {
-                        return None;
-                    }
-                }
-            }
-        }
-        q0.copy_from_slice(&w.q);
-        Some(total)
-    }
-}
-
-/// Newton iterations allowed per continuation step of [`ChainIntegrator::chain_flow_homotopy`]
-/// before the step is halved.
-const HOM_IT: u32 = 25;
-
-/// Smallest continuation step in t before the flow homotopy gives up (a fold of the path).
-const HOM_MIN_STEP: f64 = 1e-7;
 
 /// **Q**(**F**) = g**F**, g = 2/(1 + √(1 + 4|**F**|²/b)): the connector of force **F**
 /// (the root of q/(1 − q²/b) = |**F**|), so |**Q**| < √b for every **F**.

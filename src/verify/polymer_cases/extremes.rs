@@ -730,7 +730,7 @@ mod dump_tmp {
         let b = 2.0;
         let spring = Spring::Fene { b };
         let beads = 4usize;
-        let nf = 1000;
+        let nf: usize = std::env::var("NF").ok().and_then(|v| v.parse().ok()).unwrap_or(1000);
         let mut spec = SceneSpec::shear(1000.0, spring, beads, nf, Scheme::SemiImplicit);
         spec.dt = 0.1;
         spec.t_end = 30.0;
