@@ -324,7 +324,13 @@ impl ChainIntegrator {
     /// √b), then from **Q**ⁿ, then pseudo-arclength continuation in the flow strength
     /// ([`super::continuation`], which follows the roots through folds of the path). The
     /// solution goes to `s.qnew`; returns the iterations (linear solves) used.
-    fn chain_fallback(&self, ctx: &StepContext, b: f64, s: &mut Scratch, scale: f64) -> Option<u32> {
+    fn chain_fallback(
+        &self,
+        ctx: &StepContext,
+        b: f64,
+        s: &mut Scratch,
+        scale: f64,
+    ) -> Option<u32> {
         let inside = s.qnew.iter().all(|v| dot(*v, *v) < b);
         let starts: &[bool] = if inside { &[true, false] } else { &[false] };
         let mut q = std::mem::take(&mut s.qwork);

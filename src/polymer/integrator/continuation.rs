@@ -42,8 +42,9 @@ const CORRECTOR_IT: usize = 8;
 /// sweep and Newton could not solve (b = 2, M = 4, Wi = 1000, Δt = 0.1): with cos ≥ 0.99
 /// three reach t = 1 in 260–560 linear solves and one cycles on a closed branch it jumped
 /// to (t between 0.63 and 0.81 for 5000 steps); with 0.999 all four reach it (580–1590
-/// solves, the same roots as with 0.9999 at 1440–4100).
-const PASSES: [(f64, usize); 2] = [(0.99, 300), (0.999, 5000)];
+/// solves, the same roots as with 0.9999 at 1440–4100). The full tier (10⁷ chain-steps)
+/// met a chain at step 244 that neither of the first two passes solved, hence the third.
+const PASSES: [(f64, usize); 3] = [(0.99, 300), (0.999, 5000), (0.9999, 20000)];
 /// Smallest arclength step, relative to the metric scale σ, before giving up.
 const MIN_STEP: f64 = 1e-9;
 
@@ -233,11 +234,7 @@ impl ChainIntegrator {
             return (false, 1);
         };
         count += 1;
-        for _step in 0..max_steps {
-            #[cfg(test)]
-            if std::env::var("CDBG").is_ok() {
-                eprintln!("cont step {_step} t {:.6} h {h:.3e} F0 {:.3} {:.3}", cv.t(&x), x[0], x[1]);
-            }
+        for _ in 0..max_steps {
             // predictor along the tangent, Newton corrector on the hyperplane ⟂ τ through the
             // predicted point; the step is rejected (halved) unless the corrector contracts
             // (each correction ≤ half the previous, the first ≤ h/2) and the tangent turns by
@@ -269,9 +266,7 @@ impl ChainIntegrator {
             }
             let t_next = if ok { cv.tangent(&xc, &t_here) } else { None };
             count += u32::from(ok);
-            let turn_ok = t_next
-                .as_ref()
-                .is_some_and(|tn| tn.dot(&t_here) >= min_cos);
+            let turn_ok = t_next.as_ref().is_some_and(|tn| tn.dot(&t_here) >= min_cos);
             if !turn_ok {
                 h *= 0.5;
                 if h < MIN_STEP * cv.sigma {
@@ -306,5 +301,238 @@ impl ChainIntegrator {
             h *= 1.5;
         }
         (false, count)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Scheme, Scratch, StepContext, ZERO3};
+    use super::*;
+    use crate::polymer::Spring;
+
+    /// Four chains (x, y, z connectors at time n; increments) on which the quick tier of
+    /// `polymer_extreme_strong_flow` (FENE b = 2, M = 4, Wi = 1000, Δt = 0.1, N_f = 1000 and
+    /// 10 000, seed 6004) stopped before the continuation existed: step 54 field 665,
+    /// step 58 field 859, step 33 field 8, full tier step 34 field 9342.
+    type Fixture = ([f64; 3], [f64; 3], [f64; 3], [f64; 9]);
+    const CHAINS: [Fixture; 4] = [
+        (
+            [-1.3745175485958459, 1.4110065257268727, 1.4103610769522588],
+            [
+                -0.061951502531297616,
+                0.0427811889563836,
+                0.06269613663931556,
+            ],
+            [
+                -0.06553438750489125,
+                -0.012516032760128805,
+                0.010197662076807001,
+            ],
+            [
+                -0.2700411582743953,
+                0.013686931219170093,
+                0.03225132862633501,
+                -0.3921225899757519,
+                -0.191528599024778,
+                0.09192018019998259,
+                0.6800625791562867,
+                -0.07008697589070285,
+                -0.26160325539971774,
+            ],
+        ),
+        (
+            [-1.4094894577045523, -1.4106727949884712, -1.409178542230755],
+            [
+                -0.05819913597855905,
+                -0.03626980909319738,
+                -0.04806552139006139,
+            ],
+            [
+                -0.014981417444537275,
+                -0.016417143867431653,
+                0.004767375325734729,
+            ],
+            [
+                -0.09109508462122312,
+                0.4376430434723975,
+                0.039031649081947006,
+                -0.018431328917734288,
+                0.06747723492923993,
+                0.04967494374390821,
+                0.2862647234161545,
+                -0.14544498198848763,
+                -0.14636968169949213,
+            ],
+        ),
+        (
+            [1.3931581780348448, 1.401627950039519, 1.4040463809189636],
+            [
+                0.07172392344814185,
+                0.06801851659957685,
+                0.08309997752263946,
+            ],
+            [
+                -0.11129565897734844,
+                -0.037939200704946316,
+                -0.03991559480217619,
+            ],
+            [
+                0.3519225173925104,
+                -0.14730060446862098,
+                0.03140580718420249,
+                -0.011338532531152579,
+                -0.23039670529435888,
+                -0.08153622379095625,
+                0.02532763208968386,
+                -0.15888890018421964,
+                -0.16324489048674914,
+            ],
+        ),
+        (
+            [-0.5831132298527146, 1.3910397505897165, 1.3851482177492527],
+            [
+                -0.0041478920922982925,
+                0.11744502410396986,
+                0.10779912338217269,
+            ],
+            [
+                -0.27227073870428653,
+                0.1136443154072174,
+                -0.13716263761463787,
+            ],
+            [
+                0.15622634668507462,
+                0.7394316653347485,
+                0.07051773112350003,
+                0.24761835566624962,
+                -0.7621238259804171,
+                -0.2540579086203057,
+                -0.16299238956478998,
+                -0.2209076086093607,
+                0.32828254748953,
+            ],
+        ),
+    ];
+
+    const B: f64 = 2.0;
+    const DT: f64 = 0.1;
+
+    fn setup() -> (ChainIntegrator, StepContext, Mat3) {
+        let integ = ChainIntegrator::new(Spring::Fene { b: B }, 4, Scheme::SemiImplicit);
+        let mut k = ZERO3;
+        k[0][1] = 1000.0;
+        let ctx = integ.context(&k, &k, DT, 0, 0).expect("context");
+        (integ, ctx, k)
+    }
+
+    /// **b**ᵢ of the semi-implicit corrector (θ = 1: Qⁿ + ½Δtκ·Qⁿ + ΔB), as in step_chain.
+    fn base_of(k: &Mat3, c: &Fixture) -> Vec<[f64; 3]> {
+        (0..3)
+            .map(|i| {
+                let q = [c.0[i], c.1[i], c.2[i]];
+                let mut r = [0.0; 3];
+                for a in 0..3 {
+                    let kq: f64 = (0..3).map(|j| k[a][j] * q[j]).sum();
+                    r[a] = q[a] + 0.5 * DT * kq + c.3[3 * i + a];
+                }
+                r
+            })
+            .collect()
+    }
+
+    fn scale_of(c: &Fixture) -> f64 {
+        (0..3)
+            .map(|i| c.0[i] * c.0[i] + c.1[i] * c.1[i] + c.2[i] * c.2[i])
+            .sum::<f64>()
+            .sqrt()
+            .max(1.0)
+    }
+
+    /// residual / (tol + floor) of a candidate step result and its max |Q|/√b
+    fn judge(
+        integ: &ChainIntegrator,
+        ctx: &StepContext,
+        c: &Fixture,
+        q: &[[f64; 3]],
+    ) -> (f64, f64) {
+        let (x, y, z): (Vec<f64>, Vec<f64>, Vec<f64>) = (
+            q.iter().map(|v| v[0]).collect(),
+            q.iter().map(|v| v[1]).collect(),
+            q.iter().map(|v| v[2]).collect(),
+        );
+        let q0 = [&c.0[..], &c.1[..], &c.2[..]];
+        let q1 = [&x[..], &y[..], &z[..]];
+        let r = integ.fixed_point_residual(ctx, q0, q1, &c.3);
+        let fl = integ.fixed_point_residual_floor(ctx, q0, q1);
+        let ratio = q.iter().map(|v| dot(*v, *v).sqrt()).fold(0.0, f64::max) / B.sqrt();
+        (r / (integ.tol + fl), ratio)
+    }
+
+    /// On the first fixture chain Newton from Qⁿ stalls (a minimum of ‖R‖ that is not a
+    /// root: spring 1 must flip), and the continuation reaches the corrector's fixed point:
+    /// residual ≤ tol + floor, every |Q| < √b (measured 2026-12-15: 262 linear solves).
+    #[test]
+    fn continuation_solves_a_chain_where_newton_stalls() {
+        let (integ, ctx, k) = setup();
+        let c = &CHAINS[0];
+        let base = base_of(&k, c);
+        let q0: Vec<[f64; 3]> = (0..3).map(|i| [c.0[i], c.1[i], c.2[i]]).collect();
+        let mut w = NewtonWork::default();
+        let mut q = q0.clone();
+        let newton = integ.chain_newton(DT, &k, B, &base, &mut q, scale_of(c), &mut w);
+        assert!(newton.is_none(), "Newton from Q^n was expected to stall");
+        let mut q = q0.clone();
+        integ
+            .chain_continuation(DT, &k, B, &base, &mut q, scale_of(c), &mut w)
+            .expect("continuation reaches t = 1");
+        let (r, ratio) = judge(&integ, &ctx, c, &q);
+        assert!(r <= 1.0, "residual / (tol + floor) = {r}");
+        assert!(ratio < 1.0, "max |Q|/sqrt(b) = {ratio}");
+        // spring 1 flipped (Q_x from +1.41 to about -1.39)
+        assert!(q[1][0] < -1.0, "spring 1: {:?}", q[1]);
+    }
+
+    /// The whole corrector (`step_chain`: sweep, Newton, continuation) solves all four
+    /// fixture chains to residual ≤ tol + floor with every |Q| < √b (measured 2026-12-15:
+    /// max |Q|/√b 0.982–0.994, floor/tol ≤ 1.6e-3, so the bound is essentially tol).
+    #[test]
+    fn corrector_solves_the_stiff_fixture_chains() {
+        let (integ, ctx, _) = setup();
+        for (n, c) in CHAINS.iter().enumerate() {
+            let (mut x, mut y, mut z) = (c.0, c.1, c.2);
+            let mut s = Scratch::default();
+            s.ensure(3);
+            integ
+                .step_chain(&ctx, &mut x, &mut y, &mut z, &c.3, &mut s)
+                .ok()
+                .unwrap_or_else(|| panic!("chain {n}: corrector failed"));
+            let q: Vec<[f64; 3]> = (0..3).map(|i| [x[i], y[i], z[i]]).collect();
+            let (r, ratio) = judge(&integ, &ctx, c, &q);
+            assert!(r <= 1.0, "chain {n}: residual / (tol + floor) = {r}");
+            assert!(ratio < 1.0, "chain {n}: max |Q|/sqrt(b) = {ratio}");
+        }
+    }
+
+    /// The residual check can fail: a root of the chain with one force perturbed by one part
+    /// in 10⁶ is rejected (residual / (tol + floor) ≫ 1), as is a spring clamped below √b.
+    #[test]
+    fn residual_check_rejects_a_perturbed_root() {
+        let (integ, ctx, _) = setup();
+        let c = &CHAINS[1];
+        let (mut x, mut y, mut z) = (c.0, c.1, c.2);
+        let mut s = Scratch::default();
+        s.ensure(3);
+        integ
+            .step_chain(&ctx, &mut x, &mut y, &mut z, &c.3, &mut s)
+            .ok()
+            .expect("corrector");
+        let mut q: Vec<[f64; 3]> = (0..3).map(|i| [x[i], y[i], z[i]]).collect();
+        assert!(judge(&integ, &ctx, c, &q).0 <= 1.0);
+        q[1][1] *= 1.0 + 1e-6;
+        let (r, _) = judge(&integ, &ctx, c, &q);
+        assert!(r > 100.0, "perturbed: residual / (tol + floor) = {r}");
+        let mut q2 = q.clone();
+        q2[0] = [0.99 * B.sqrt(), 0.0, 0.0];
+        assert!(judge(&integ, &ctx, c, &q2).0 > 1e6);
     }
 }

@@ -20,8 +20,8 @@
 //! On any failure (non-convergence, over-extension, non-finite) the batch returns `None`
 //! without writing; the caller reruns its chains on the scalar path, which reports the error.
 
-use super::mat3::Mat3;
 use super::chain_step::sweep_is_slow;
+use super::mat3::Mat3;
 use super::{ChainIntegrator, Scheme, StepContext};
 use crate::polymer::fene::{fene_root, FeneSolve, FlowPoly, SafeNewton, S_RULE};
 use crate::polymer::spring::Spring;
@@ -698,14 +698,8 @@ mod tests {
                     let mut noise = NoiseTable::new(W, &integ.chain);
                     noise.fill(2, 0, 0.05, &integ.chain);
                     let mut s = LaneScratch::default();
-                    let sw = integ.step_lanes(
-                        &ctx,
-                        &mut f1.qx,
-                        &mut f1.qy,
-                        &mut f1.qz,
-                        &noise.db,
-                        &mut s,
-                    );
+                    let sw = integ
+                        .step_lanes(&ctx, &mut f1.qx, &mut f1.qy, &mut f1.qz, &noise.db, &mut s);
                     assert_eq!(sw, [Some(1); W]);
                     for l in 0..W {
                         let r = l * ns..(l + 1) * ns;

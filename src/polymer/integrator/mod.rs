@@ -33,13 +33,11 @@
 //! Hookean springs have s constant: one precomputed 3×3 inverse, no root solve.
 
 pub(crate) mod batch;
-pub mod chain_step;
+pub(crate) mod chain_step;
 pub(crate) mod continuation;
 pub(crate) mod lanes;
 pub(crate) mod mat3;
 pub(crate) mod newton;
-#[cfg(test)]
-mod explore_tmp;
 
 pub use chain_step::Scratch;
 pub use mat3::{Mat3, ZERO3};

@@ -99,6 +99,7 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
         let mut ratios = Vec::new();
         let mut txy = Vec::new();
         let mut worst_res = 0.0f64;
+        let mut worst_floor = 0.0f64;
         let ns = beads - 1;
         while st.step < sc.steps {
             let before = st.fields.clone();
@@ -142,6 +143,7 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
                     ],
                 );
                 worst_res = worst_res.max(res / (integ.tol + floor));
+                worst_floor = worst_floor.max(floor / integ.tol);
             }
             let r = max_ratio(&st.fields, b);
             worst = worst.max(r);
@@ -152,45 +154,39 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
             txy.push(s.tau[3]);
         }
         let lab = format!("semi-implicit M={beads}");
-        if beads == 2 {
-            out.checks.push(ran_ok(
-                &format!("{lab}: {steps} steps"),
-                &err.clone().map_or(Ok(()), Err),
-            ));
-        } else {
-            // Known limitation (reported): for chains the Gauss–Seidel sweep over springs stops
-            // contracting when neighbouring springs are this stiff (f ~ 1e3, a·F_neighbour ≫ √b),
-            // and the block-tridiagonal Newton fallback (polymer/integrator/newton.rs: from the
-            // sweep's iterate, from Qⁿ, then a homotopy in the neighbour coupling) rescues most
-            // chains (the quick tier now stops at step 54 of 300 instead of step 17) but not
-            // all (its line search stalls at ‖R‖ ~ 1e-2; the Jacobian (I − K)∂Q/∂F + 2aθ can be
-            // singular at K = ½Δtκ = 50); the run must then stop cleanly with the
-            // non-convergence diagnosis.
-            let clean = err
-                .as_ref()
-                .is_none_or(|e| e.contains("did not converge") && e.contains("max_sweeps"));
-            out.checks.push(Check::abs(
-                format!("{lab}: completes or stops with the corrector non-convergence diagnosis (1 = yes)"),
-                if clean { 1.0 } else { 0.0 },
-                1.0,
-                0.0,
-            ));
-            if let Some(e) = &err {
-                heads.push(format!("{lab}: STOPPED after {} steps: {e}", st.step));
-            }
+        // Dumbbells and 4-bead chains must both complete: for chains the sweep hands the
+        // stiff springs (aθf ~ 25–75, residual at its round-off floor) to the force-unknown
+        // Newton, and the chains where Newton stalls (a spring flipped by the shear, roots
+        // not unique, folds on the path) to pseudo-arclength continuation in the flow
+        // (polymer/integrator/continuation.rs). Mutation (2026-12-15): without the
+        // continuation the quick tier stops at step 0 (field 591: Newton from the sweep's
+        // iterate and from Qⁿ both stall).
+        out.checks.push(ran_ok(
+            &format!("{lab}: {steps} steps"),
+            &err.clone().map_or(Ok(()), Err),
+        ));
+        if let Some(e) = &err {
+            heads.push(format!("{lab}: STOPPED after {} steps: {e}", st.step));
         }
-        // Every completed step: the bound is the corrector's own tolerance (1e-10, scaled by
-        // max(1, ‖Qⁿ‖)) plus the
-        // round-off floor of evaluating the residual of an f64 state (8εaθ f²|Q|, ~1e-10 at
-        // f ~ 3e3 here; `ChainIntegrator::fixed_point_residual_floor`), which both the sweep's
-        // and the Newton's stopping tests guarantee. Reported as residual / (tol + floor).
+        // |Q| < √b at every step (by construction of every solve; checked, not assumed)
+        out.checks.push(Check::at_most(
+            format!("{lab}: max over steps, fields and springs of |Q|/sqrt(b) (must stay < 1)"),
+            worst,
+            1.0 - 1e-12,
+            0.0,
+        ));
+        // Every step: the bound is the corrector's own tolerance (1e-10, scaled by
+        // max(1, ‖Qⁿ‖)) plus the round-off floor of evaluating the residual of an f64 state
+        // (8εaθ(Σᵢ(fᵢ²|Qᵢ|)²)^½, up to ~4e-10 at f ~ 3e3 here, above the tolerance itself;
+        // `ChainIntegrator::fixed_point_residual_floor`), which the sweep's stopping test
+        // (residual < tol) and the Newton's (residual in the force unknowns < tol/2, no pole
+        // round-off) both guarantee. Reported as residual / (tol + floor).
         out.checks.push(Check::at_most(
             format!("{lab}: max over steps and fields of residual / (tol + round-off floor)"),
             worst_res,
             1.0,
             0.0,
         ));
-        // (|Q| < √b holds by construction of the solves; reported in the headline only.)
         out.checks.push(Check::abs(
             format!("{lab}: stress finite at every step (1 = yes)"),
             if all_finite { 1.0 } else { 0.0 },
@@ -198,7 +194,7 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
             0.0,
         ));
         heads.push(format!(
-            "{lab}: max |Q|/sqrt(b) = 1 - {:.2e}, max relative fixed-point residual {worst_res:.1e}, mean sweeps {:.2}",
+            "{lab}: max |Q|/sqrt(b) = 1 - {:.2e}, max residual/(tol + floor) {worst_res:.3}, max floor/tol {worst_floor:.2}, mean sweeps (and Newton iterations, linear solves) {:.2}",
             1.0 - worst,
             st.sweeps.mean()
         ));
@@ -719,48 +715,4 @@ pub fn dt_range(tier: Tier) -> CaseOutcome {
     }
     out.headline = format!("dt = 1e-5 .. 0.5: {}", heads.join("; "));
     out
-}
-
-#[cfg(test)]
-mod dump_tmp {
-    use super::*;
-    #[test]
-    #[ignore]
-    fn dump_failing_chain() {
-        let b = 2.0;
-        let spring = Spring::Fene { b };
-        let beads = 4usize;
-        let nf: usize = std::env::var("NF").ok().and_then(|v| v.parse().ok()).unwrap_or(1000);
-        let mut spec = SceneSpec::shear(1000.0, spring, beads, nf, Scheme::SemiImplicit);
-        spec.dt = 0.1;
-        spec.t_end = 30.0;
-        spec.output_interval = 0.1;
-        spec.seed = 6000 + beads as u64;
-        let sc = spec.scene();
-        let integ = sc.polymer.integrator();
-        let mut st = HomogeneousState::new(&sc);
-        let ns = beads - 1;
-        let mut nfail = 0;
-        while st.step < sc.steps {
-            let before = st.fields.clone();
-            if let Err(e) = st.advance(&sc, &integ) {
-                println!("ERR {e}");
-                // find field from message
-                let s = e.to_string();
-                let fld: usize = s.split("field ").nth(1).unwrap().split(':').next().unwrap().trim().parse().unwrap();
-                let r = fld * ns..(fld + 1) * ns;
-                println!("step {} field {fld}", st.step);
-                println!("q0x = {:?}", &before.qx[r.clone()]);
-                println!("q0y = {:?}", &before.qy[r.clone()]);
-                println!("q0z = {:?}", &before.qz[r.clone()]);
-                println!("db = {:?}", st.noise.field(fld));
-                // skip: restore before, and replace that field by its old state to continue
-                nfail += 1;
-                if nfail > 5 { break; }
-                st.fields = before;
-                // perturb nothing; just stop
-                break;
-            }
-        }
-    }
 }
