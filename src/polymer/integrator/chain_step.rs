@@ -415,21 +415,22 @@ impl ChainIntegrator {
     }
 }
 
+/// Rounding of **R**'s O(|**Q**|) terms (**Q**, **Q**ⁿ, the flow terms, Δ**B**) when it is
+/// evaluated again from stored values, on the tolerance's scale (relative to
+/// max(1, ‖**Q**ⁿ‖)): a committed 8ε (1.8·10⁻¹⁵, 2·10⁻⁵ of the default tolerance). A sweep
+/// that stopped just inside the tolerance showed 1.000002 × tol on re-evaluation (2·10⁻¹⁶ on
+/// this scale; 2026-12-15, FENE b = 10, M = 4, Δt = 10⁻⁴, full tier of `polymer_dt_range`).
+pub const EVAL_FLOOR: f64 = 8.0 * f64::EPSILON;
+
 impl ChainIntegrator {
-    /// Round-off floor of the fixed-point residual of connectors `q`:
+    /// Round-off floor of the fixed-point residual of FENE connectors `q` (0 for Hookean):
     /// evaluating 1 − Q²/b loses ~2ε absolute, so **F** = f**Q** carries a relative error
     /// ~2εf and **R**ᵢ (coefficients 2aθ, aθ, aθ) ~8εaθ fᵢ|**F**ᵢ|; no f64 state does better
     /// (one ulp of **Q** moves **R** by aθ‖J‖ε|Q| ≈ 2εaθ f²Q²/b · |Q|). Returns
-    /// 8εaθ(Σᵢ(fᵢ²|**Q**ᵢ|)²)^½ — negligible unless f ≳ 10³ (e.g. b = 2, Wi = 1000) — plus,
-    /// for any spring, 4ε‖**Q**‖: the rounding of **R**'s O(|**Q**|) terms (**Q**, **Q**ⁿ, the
-    /// flow terms, Δ**B**) when it is evaluated again from stored values. That part is
-    /// 10⁻⁵ of the default tolerance at ‖Q‖ ~ 2; it is what a sweep that stopped just inside
-    /// the tolerance can show on re-evaluation (measured 2026-12-15: 1.000002 × tol, FENE
-    /// b = 10, M = 4, Δt = 10⁻⁴, full tier of `polymer_dt_range`).
+    /// 8εaθ(Σᵢ(fᵢ²|**Q**ᵢ|)²)^½ — negligible unless f ≳ 10³ (e.g. b = 2, Wi = 1000).
     pub(crate) fn residual_floor(&self, dt: f64, q: &[[f64; 3]]) -> f64 {
-        let eval = 4.0 * f64::EPSILON * q.iter().map(|v| dot(*v, *v)).sum::<f64>().sqrt();
         let Spring::Fene { b } = self.spring else {
-            return eval;
+            return 0.0;
         };
         let a_th = 0.25 * dt * self.scheme.theta();
         let mut s2 = 0.0;
@@ -439,11 +440,12 @@ impl ChainIntegrator {
             let t = f * f * q2.sqrt();
             s2 += t * t;
         }
-        eval + 8.0 * f64::EPSILON * a_th * s2.sqrt()
+        8.0 * f64::EPSILON * a_th * s2.sqrt()
     }
 
     /// [`Self::fixed_point_residual`]'s round-off floor on the same scale: the tolerance a
-    /// step can be held to is `tol + fixed_point_residual_floor` (see `residual_floor`).
+    /// step can be held to is `tol + fixed_point_residual_floor` (see `residual_floor`),
+    /// plus the committed [`EVAL_FLOOR`] for re-evaluating **R** from stored values.
     pub fn fixed_point_residual_floor(
         &self,
         ctx: &StepContext,
@@ -457,7 +459,7 @@ impl ChainIntegrator {
             n2 += q0[0][i] * q0[0][i] + q0[1][i] * q0[1][i] + q0[2][i] * q0[2][i];
             q.push([q1[0][i], q1[1][i], q1[2][i]]);
         }
-        self.residual_floor(ctx.dt, &q) / n2.sqrt().max(1.0)
+        EVAL_FLOOR + self.residual_floor(ctx.dt, &q) / n2.sqrt().max(1.0)
     }
 
     /// Fixed-point residual of one chain's step (not for Euler): with **R**ᵢ =

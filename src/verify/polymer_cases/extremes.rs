@@ -74,6 +74,9 @@ fn fixed_point_residual(
 /// FENE b = 2, Wi = 1000, Δt = 0.1: the semi-implicit scheme keeps |Q| < √b at every step
 /// with finite stress; explicit Euler either stays valid or stops with the over-extension
 /// diagnosis, never a NaN in the output.
+/// Ceiling of the residual's round-off floor in `strong_flow`, in units of the tolerance.
+const FLOOR_CEILING: f64 = 5.0;
+
 pub fn strong_flow(tier: Tier) -> CaseOutcome {
     let (nf, steps) = match tier {
         Tier::Quick => (1_000, 300),
@@ -186,6 +189,15 @@ pub fn strong_flow(tier: Tier) -> CaseOutcome {
             worst_res,
             1.0,
             0.0,
+        ));
+        // The floor is a round-off bound computed from the state, so it is capped by a
+        // committed ceiling: 5 × tol, 1.35× the largest measured (3.69 × tol, full tier,
+        // 2026-12-15); a solve drifting closer to the bound cannot widen its own allowance.
+        out.checks.push(Check::at_most(
+            format!("{lab}: max round-off floor / tol (committed ceiling)"),
+            worst_floor,
+            0.0,
+            FLOOR_CEILING,
         ));
         out.checks.push(Check::abs(
             format!("{lab}: stress finite at every step (1 = yes)"),
