@@ -183,8 +183,13 @@ pub fn convention(tier: Tier) -> CaseOutcome {
             s.dt = Some(dt);
             // independent noise per run
             s.seed = 21 + k as u64;
-            // 6 longest relaxation times (Hookean bound) after the (fast, E = Wi/Re = 0.2) start-up.
-            s.t_end = ((6.0 * crate::analytic::rouse::longest_relaxation(m.beads) * wi + 0.1)
+            // 10 longest relaxation times (Hookean bound) after the (fast, E = Wi/Re = 0.2)
+            // start-up. The start-up memory left in tau_p's profile, from the exact Oldroyd-B
+            // series (OldroydCouette, 8 cells, measured once 2026-12-15): M = 2 relative spread
+            // 2.6e-3 at 6 lambda_1 (the full tier measured 1.97e-3 +- 1.7e-4, so the 1e-3
+            // allowance below failed on a real deterministic effect), 5.6e-4 at 8, 4.8e-5 at
+            // 10 lambda_1; M = 3: 5.6e-5 at 6, 3.4e-7 at 10; M = 5: < 1e-9.
+            s.t_end = ((10.0 * crate::analytic::rouse::longest_relaxation(m.beads) * wi + 0.1)
                 / (dt * sub as f64))
                 .ceil()
                 * dt
@@ -221,7 +226,8 @@ pub fn convention(tier: Tier) -> CaseOutcome {
             ));
         }
         // τ_p uniform: every cell equals the middle one within 4 paired SE + 1e-3 relative
-        // (start-up memory e^{-6} ≈ 2.5e-3 of a start-up difference that is itself ≪ τ_p).
+        // (20x the exact Oldroyd-B start-up memory left at 10 lambda_1, 4.8e-5 for M = 2,
+        // see t_end above; at 6 lambda_1 it was 2.6e-3 and the full tier failed).
         out.checks.push(Check::abs(
             format!("{lab}: max_j |tau_p,xy(y_j) - tau_p,xy(mid)|"),
             r.spread,
