@@ -12,6 +12,7 @@ mod coverage;
 mod fene;
 mod molecular;
 mod newtonian;
+mod paper;
 mod startup;
 mod steady;
 mod steady_state;
@@ -113,6 +114,13 @@ pub fn cases() -> Vec<Case> {
             reference: "The same scene under the default total-viscosity rule (METHOD.md §4.5) with substeps = n and the same dt_Q = n dt_T (identical initial fields, Wiener tables and polymer step count), and the Oldroyd-B series in the figure.",
             tolerance: "Committed constants (2x the one-time measurement of 2026-12-15, 2 threads; never from the run judged): max |u_S - u_T| <= 3.2e-3 U (measured 1.59e-3 quick and full, at t <= 0.1 where the start-up shear wave is sharp), max |tau_S - tau_T| <= 7.5e-3 (measured 3.76e-3 quick, 2.48e-3 full); the large-step run's largest bin-averaged |v| <= 1e-3 U sqrt(2000/N_f) (the steady-state case's bound; measured 2.3e-4); the rule gives >= 9x fewer flow steps here (eta_0/eta_s = 10 less the polymer term; measured 10). The runs share noise, initial fields and polymer step count, so the difference is the flow solver's O(dt) time error, not statistics: the bounds are 1/8 (u) and 1/20 (tau) of the statistical error of one such run against the Oldroyd-B series at N_f = 1000 (1.3e-2 in u, 5.5e-2 SE in tau_p). The rule keeps a margin: the same scene (N_f = 1000, substeps 1) runs stably at 3x the CFL limit (dt = 1.19e-3, 3.8x the solvent rule) and is stopped by the stability monitor at 4x (1.58e-3, |v| = 0.11 U at t = 0.05), i.e. the real limit is set by the solvent and the sound speed, 38-51x above the total rule.",
             run: viscous_limit::solvent_limit,
+        },
+        Case {
+            name: "paper_fene_chains",
+            requirement: "The paper's start-up channel flows (Xu & Yu 2016; METHOD.md §6.1), Couette and Poiseuille at (Re, Wi, beta) = (0.1, 1, 0.1), FENE dumbbells b = 10 and 50 and FENE chains M = 3, 5, 10 (b = 50 per spring), computed by SPH (16 across, N_f = 500 with the Hookean control variate, solvent viscous limit, dt_Q <= 2e-3, t <= 3) shall agree with a converged 1-D reference at every comparison time t = 0.25 ... 3: u at the probes (Couette 0.25, 0.5, 0.75; Poiseuille 0.5, 0.25) and tau_p,xy at y = 0.5 / 0.25; the reference's error bars (2 SE) shall be smaller than the figures' symbols (<= 0.015 U and <= 1.5 % of max |tau_p,xy|). The report gives the histories, profiles at t = 0.5, 1, 2, 3, the molecular observables (stretch, orientation angle, thickness) vs t and across the channel with all M in one figure each, the FENE-free Oldroyd-B/Rouse curve for contrast, and each run's cost and accuracy. Quick tier: 12 across, N_f = 50, FENE b = 50 M = 2, 3, t <= 0.5.",
+            reference: "The 1-D channel solver (channel1d.rs, verified against the Oldroyd-B and Waters-King series and paired with SPH in coupled_fene_sph_vs_1d): same resolution, N_f, control and dt_Q bound, the mean of 8 independent seeds (2..9, none shared with the SPH run), SE over the seeds.",
+            tolerance: "Per comparison: 2 x (the committed Newtonian start-up bounds of both solvers at this resolution, window from t = beta * 0.25; re-measured each run against the ceilings) x max(1, |u|) for u (+ SPH's div(tau_p) bound, 1 % of the polymer share in Poiseuille), and 2 (1 - beta) C_true (eps_kappa SPH + eps_kappa 1-D) for tau_p, as in coupled_fene_sph_vs_1d; plus k sqrt(SD^2 + SE_ref^2) with k the Student-t factor at 7 dof for +-4 normal SE, SD the single-run SD (u: the 1-D seeds' SD at the same setting; tau_p: the SPH run's own per-field SE). Error-bar bounds committed (a symbol is ~1.5 % of the plot height). A wrong G_p, b or a missing control correction moves tau_p by O(G_p) and u by O(0.1), far outside.",
+            run: paper::fene_chains,
         },
     ]
 }

@@ -106,6 +106,8 @@ pub struct Spec {
     /// `[sph] viscous_limit = "solvent"` (false: the default total-viscosity limit).
     pub solvent_viscous_limit: bool,
     pub molecular: bool,
+    /// `[polymer] variance_reduction = "hookean"` (false: none).
+    pub hookean_control: bool,
 }
 
 impl Spec {
@@ -137,6 +139,7 @@ impl Spec {
             dt: None,
             solvent_viscous_limit: false,
             molecular: false,
+            hookean_control: false,
         }
     }
 
@@ -158,6 +161,7 @@ impl Spec {
             dt: None,
             solvent_viscous_limit: false,
             molecular: false,
+            hookean_control: false,
         }
     }
 
@@ -196,6 +200,9 @@ impl Spec {
                 self.scale.key(),
                 self.substeps
             ));
+            if self.hookean_control {
+                s.push_str("variance_reduction = \"hookean\"\n");
+            }
             if self.molecular {
                 s.push_str("\n[observables]\nmolecular = true\n");
             }
