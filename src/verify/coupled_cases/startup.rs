@@ -605,6 +605,8 @@ pub(super) fn committed_1d_bound(kind: &str, n: usize, re: f64, t_from: f64) -> 
         // 1.390e-4, 5.360e-4.
         ("couette", 16, 100, 50) => (2.3e-3, 7.8e-3),
         ("poiseuille", 16, 100, 250) => (1.7e-4, 6.5e-4),
+        // full tier of `paper::fene_chains`, measured 2026-12-15: 2.587e-4, 8.270e-4.
+        ("couette", 16, 100, 250) => (3.4e-4, 1.1e-3),
         _ => panic!(
             "no committed 1-D Newtonian error bound for {kind}, {n} cells, Re = {re}, t_from = {t_from}: measure it once (common::newtonian_error) and add it to committed_1d_bound"
         ),
@@ -651,6 +653,9 @@ pub(super) fn committed_sph_bound(kind: &str, n: usize, re: f64, t_from: f64) ->
         // 1.424e-3, 1.074e-2; Poiseuille 0.025: 7.408e-4, 1.369e-3.
         ("couette", 16, 100, 50) => (1.85e-3, 1.4e-2),
         ("poiseuille", 16, 100, 250) => (9.6e-4, 1.8e-3),
+        // full tier of `paper::fene_chains` (16 across, window from 0.025, t_end 3), measured
+        // 2026-12-15: 1.557e-4, 1.370e-3.
+        ("couette", 16, 100, 250) => (2.0e-4, 1.8e-3),
         _ => panic!(
             "no committed SPH Newtonian error bound for {kind}, {n} across, Re = {re}, t_from = {t_from}: measure it once (common::newtonian_error) and add it to committed_sph_bound"
         ),
@@ -856,6 +861,8 @@ mod measure {
             // the full tier of `fene::sph_vs_1d`
             ("couette", 16, 0.005, 2.0, vec![0.25, 0.5, 0.75, 0.5]),
             ("poiseuille", 16, 0.025, 2.0, vec![0.5, 0.25]),
+            // the full tier of `paper::fene_chains`
+            ("couette", 16, 0.025, 3.0, vec![0.25, 0.5, 0.75, 0.5]),
         ] {
             for solver in ["sph", "channel_1d"] {
                 let e = newtonian_error(kind, solver, n, 0.1, t_from, t_end, &probes);

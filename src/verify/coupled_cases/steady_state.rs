@@ -134,6 +134,12 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
     );
     base.substeps = st.substeps;
     base.t_end = st.t_end;
+    // The solvent viscous limit (README "SPH time step"; coupled_solvent_viscous_limit). At 12
+    // and 16 across (Re = 1) the CFL limit binds under either rule, so the quick tier's
+    // results are identical to the total rule's (checked 2026-12-15: every value of the case
+    // equal); at 40 across (full tier) it halves the flow steps (Δt 7.8e-5 -> 1.56e-4 L/U,
+    // Δt_Q 1.56e-3 -> 3.12e-3 with substeps 20, still below the quick tier's 4.3e-3).
+    base.solvent_viscous_limit = true;
     let times: Vec<f64> = (1..=(st.t_end / OUTPUT).round() as usize)
         .map(|k| k as f64 * OUTPUT)
         .collect();
@@ -384,8 +390,9 @@ pub fn to_steady_state(tier: Tier) -> CaseOutcome {
             run_set(&pois(fene50, 1.0, false), &st_f, &mut out, &mut heads);
         }
         Tier::Full => {
-            // The case at 40 across (N_f = 200 so that 8 seeds fit in ≈ 25 min on 2
-            // cores; Δt_Q = 1.6·10⁻³ with substeps 20 is below the quick tier's 4.3·10⁻³).
+            // The case at 40 across (N_f = 200; 8 seeds took 7129 s of runs with the
+            // total-viscosity rule, about half with the solvent rule; Δt_Q = 3.1·10⁻³ with
+            // substeps 20 is below the quick tier's 4.3·10⁻³).
             let fine = Settings {
                 n: 40,
                 fields: 200,
