@@ -29,9 +29,9 @@
 //! (ε_κ,SPH + ε_κ,1D)), plus k·√(SD² + SE_ref²) with k the Student-t factor at 7 dof for the
 //! level of ±4 normal SE.
 //!
-//! **Error bars smaller than the symbols.** The reference's 2 SE must stay below `BAR_U`
-//! (u, in U) and `BAR_TAU` × the largest |τ_p,xy| of the curve: a symbol of the report's
-//! figures is about 1.5 % of the plot height.
+//! **Error bars smaller than the symbols.** The reference's 2 SE must stay below `BAR_FRAC`
+//! (1.5 %, the size of a symbol of the report's figures relative to the plot height) of the
+//! range the curve spans, for every u probe and for τ_p,xy.
 use super::common::*;
 use super::startup::{committed_1d_bound, committed_sph_bound, DIV_REL, SAFETY};
 use crate::analytic::oldroyd_couette::{OldroydCouette, WeightConvention};
@@ -47,10 +47,9 @@ const DTQ: f64 = 2e-3;
 /// First comparison time (L/U): the Newtonian window starts at β·T_FIRST = 0.025, the window
 /// of the committed bounds at both resolutions (thinner early layers are not compared).
 const T_FIRST: f64 = 0.25;
-/// Largest allowed 2 SE of the reference velocity (U).
-const BAR_U: f64 = 0.015;
-/// Largest allowed 2 SE of the reference τ_p,xy relative to the curve's largest |τ_p,xy|.
-const BAR_TAU: f64 = 0.015;
+/// Largest allowed 2 SE of the reference curve, as a fraction of the range the curve spans
+/// (max − min over the output times): the size of a symbol in the report's figures.
+const BAR_FRAC: f64 = 0.015;
 
 /// One flow of the paper set.
 struct Flow {
@@ -84,6 +83,10 @@ struct Setting {
     fields: usize,
     ref_seeds: u64,
     t_end: f64,
+    /// Output every `out_fine` up to `t_fine` (the early elastic oscillations), then every
+    /// `out_dt`.
+    out_fine: f64,
+    t_fine: f64,
     out_dt: f64,
     marks: Vec<f64>,
     profile_times: Vec<f64>,
@@ -99,6 +102,8 @@ fn setting(tier: Tier) -> Setting {
             fields: 50,
             ref_seeds: 8,
             t_end: 0.5,
+            out_fine: 0.025,
+            t_fine: 0.25,
             out_dt: 0.05,
             marks: vec![0.25, 0.5],
             profile_times: vec![0.25, 0.5],
@@ -110,6 +115,8 @@ fn setting(tier: Tier) -> Setting {
             fields: 500,
             ref_seeds: 8,
             t_end: 3.0,
+            out_fine: 0.025,
+            t_fine: 1.0,
             out_dt: 0.1,
             marks: vec![0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0],
             profile_times: vec![0.5, 1.0, 2.0, 3.0],
@@ -171,8 +178,7 @@ fn spec_for(solver: &'static str, flow: &Flow, m: Model, st: &Setting, seed: u64
 }
 
 fn record(spec: &Spec, flow: &Flow, st: &Setting) -> Record {
-    let n_out = (st.t_end / st.out_dt).round() as usize;
-    let times: Vec<f64> = (1..=n_out).map(|i| i as f64 * st.out_dt).collect();
+    let times = sample_times(st.out_fine, st.t_fine, st.out_dt, st.t_end);
     let mut samples = Vec::new();
     let mut profiles = Vec::new();
     let mut dt_q = 0.0;
@@ -290,7 +296,15 @@ pub fn fene_chains(tier: Tier) -> CaseOutcome {
 
         // All runs of this flow in parallel: per model the SPH run (seed 1) and the reference
         // seeds 2..=ref_seeds+1 of the 1-D solver.
-        let jobs: Vec<(usize, &'static str, u64)> = (0..st.models.len())
+        // The b = 10 dumbbells only in Couette (the paper's FENE-dumbbell case); Poiseuille
+        // is the chain case (METHOD.md §6.1 cases 2 and 4), with the b = 50 dumbbell as M = 2.
+        let models: Vec<Model> = st
+            .models
+            .iter()
+            .copied()
+            .filter(|m| flow.kind == "couette" || *m != Model::fene(10.0, 2))
+            .collect();
+        let jobs: Vec<(usize, &'static str, u64)> = (0..models.len())
             .flat_map(|mi| {
                 std::iter::once((mi, "sph", 1))
                     .chain((2..=st.ref_seeds + 1).map(move |s| (mi, "channel_1d", s)))
@@ -299,12 +313,12 @@ pub fn fene_chains(tier: Tier) -> CaseOutcome {
         let idx: Vec<u64> = (0..jobs.len() as u64).collect();
         let mut recs: Vec<Option<Record>> = replicas(&idx, |j| {
             let (mi, solver, seed) = jobs[j as usize];
-            let spec = spec_for(solver, flow, st.models[mi], &st, seed);
+            let spec = spec_for(solver, flow, models[mi], &st, seed);
             Some(record(&spec, flow, &st))
         });
         let mut sph_all = Vec::new();
         let mut ref_all = Vec::new();
-        for (mi, m) in st.models.iter().enumerate() {
+        for (mi, m) in models.iter().enumerate() {
             let mut sph = None;
             let mut refs = Vec::new();
             for (j, &(mj, solver, _)) in jobs.iter().enumerate() {
@@ -324,7 +338,7 @@ pub fn fene_chains(tier: Tier) -> CaseOutcome {
             sph_all.push(sph);
             ref_all.push(refs);
         }
-        influence_of_m(&mut out, flow, &st, &sph_all, &ref_all);
+        influence_of_m(&mut out, flow, &models, &sph_all, &ref_all);
     }
     out.tables.push(table(
         "paper_cost_accuracy",
@@ -404,13 +418,15 @@ fn compare(
     let mut worst = (0.0f64, String::new());
     let (mut su, mut su_sd, mut nus) = (0.0, 0.0, 0usize);
     let (mut stau, mut stau_se, mut ntau) = (0.0, 0.0, 0usize);
-    let mut bar_u = 0.0f64;
-    let mut bar_tau = 0.0f64;
+    // Largest 2 SE of a reference curve relative to the range it spans.
+    let bar = |c: &[MeanSe]| -> f64 {
+        let hi = c.iter().map(|m| m.mean).fold(f64::NEG_INFINITY, f64::max);
+        let lo = c.iter().map(|m| m.mean).fold(f64::INFINITY, f64::min);
+        c.iter().map(|m| 2.0 * m.se).fold(0.0, f64::max) / (hi - lo)
+    };
+    let bar_u = u_ref.iter().map(|c| bar(c)).fold(0.0, f64::max);
+    let bar_tau = bar(&tau_ref);
     for (i, s) in sph.samples.iter().enumerate() {
-        for q in 0..nu {
-            bar_u = bar_u.max(2.0 * u_ref[q][i].se);
-        }
-        bar_tau = bar_tau.max(2.0 * tau_ref[i].se);
         if !is_mark(s.t_nominal, &st.marks) {
             continue;
         }
@@ -456,15 +472,15 @@ fn compare(
     // exercises the code path).
     if st.bars {
         out.checks.push(Check::at_most(
-            format!("{lab}: largest 2 SE of the reference u over t [U]"),
+            format!("{lab}: largest 2 SE of the reference u / the range of its curve"),
             bar_u,
-            BAR_U,
+            BAR_FRAC,
             0.0,
         ));
         out.checks.push(Check::at_most(
-            format!("{lab}: largest 2 SE of the reference tau_p_xy / max|tau_p_xy|"),
-            bar_tau / tau_max,
-            BAR_TAU,
+            format!("{lab}: largest 2 SE of the reference tau_p_xy / the range of its curve"),
+            bar_tau,
+            BAR_FRAC,
             0.0,
         ));
     }
@@ -574,7 +590,7 @@ fn compare(
     let mut us = Vec::new();
     for (q, &yp) in flow.u_probes.iter().enumerate() {
         us.push(points(
-            format!("SPH u(y={yp}) (±2 SE of one run)"),
+            format!("SPH u(y={yp}) (bars: one run)"),
             t.clone(),
             sph.samples.iter().map(|s| s.u[q]).collect(),
             u_ref[q].iter().map(sd).collect(),
@@ -605,7 +621,7 @@ fn compare(
     ));
     let mut ts = vec![
         points(
-            format!("SPH tau_p,xy(y={tp}) (±2 SE)"),
+            format!("SPH tau_p,xy(y={tp})"),
             t.clone(),
             sph.samples.iter().map(|s| s.tau).collect(),
             sph.samples.iter().map(|s| s.tau_se).collect(),
@@ -710,7 +726,7 @@ fn compare(
         .push(table(format!("paper_profiles_{tag}"), pcols));
     out.figures.push(figure(
         format!("paper_profile_u_{tag}"),
-        format!("{lab}: velocity across the channel (bars ±2 SE of one run)"),
+        format!("{lab}: velocity across the channel (SPH bars: one run)"),
         "y [L]",
         "u [U]",
         false,
@@ -731,7 +747,7 @@ fn compare(
 fn influence_of_m(
     out: &mut CaseOutcome,
     flow: &Flow,
-    st: &Setting,
+    models: &[Model],
     sph: &[Record],
     refs: &[Vec<Record>],
 ) {
@@ -739,7 +755,7 @@ fn influence_of_m(
     for (c, (name, axis)) in MOL_NAMES.iter().enumerate() {
         let mut sv = Vec::new();
         let mut sp = Vec::new();
-        for (mi, m) in st.models.iter().enumerate() {
+        for (mi, m) in models.iter().enumerate() {
             let r = &refs[mi];
             let t: Vec<f64> = sph[mi].samples.iter().map(|s| s.t).collect();
             let nt = t.len();
@@ -747,7 +763,7 @@ fn influence_of_m(
                 .map(|i| over_refs(r, |x| x.samples[i].mol[c]))
                 .collect();
             sv.push(points(
-                format!("SPH {} (±2 SD of one run)", m.label()),
+                format!("SPH {} (bars: one run)", m.label()),
                 t.clone(),
                 sph[mi].samples.iter().map(|s| s.mol[c]).collect(),
                 ms.iter().map(|m| m.se * (m.n as f64).sqrt()).collect(),
