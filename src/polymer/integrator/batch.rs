@@ -9,6 +9,11 @@ use crate::polymer::error::PolymerError;
 /// that their division/dependency latencies overlap.
 pub(crate) const LANES: usize = super::lanes::W;
 
+/// Dumbbells per lock-step group in [`ChainIntegrator::fene_dumbbells_direct`]: several
+/// AVX2 registers of independent lanes, so that the Newton iteration's dependency chain
+/// (Horner, division) overlaps across registers.
+pub(crate) const DLANES: usize = 8;
+
 impl ChainIntegrator {
     /// Whether [`Self::dumbbells_direct`] handles this step: dumbbells (one spring) with
     /// explicit Euler (any spring law), or Hookean dumbbells with the implicit flow term.
@@ -89,6 +94,123 @@ impl ChainIntegrator {
             qx[i] = r[0];
             qy[i] = r[1];
             qz[i] = r[2];
+        }
+        n
+    }
+
+    /// FENE dumbbells with the implicit flow term (semi-implicit / trapezoidal) in one loop
+    /// over groups of [`DLANES`] connectors, the spring solve in lock step over the group
+    /// ([`super::fene_x::fene_x_lanes`], the x-form of the s-form Newton of the scalar path):
+    /// **Γ** = (1 − 2(1 − θ)a f(Qⁿ))**Q**ⁿ + ½Δt κⁿ·**Q**ⁿ + Δ**B**, then (sI − K)**Q** = **Γ**,
+    /// s = 1 + c f(Q), c = 2aθ (METHOD.md §3.1), guess x = c f(Qⁿ). The tail group is padded
+    /// with zero connectors and noise (their root is x = c, found at once).
+    ///
+    /// Stops before the first group with a lane that did not converge or is not finite and
+    /// returns its first chain (unwritten): the scalar path redoes the rest and names any
+    /// error. Returns `n` if all were advanced. Compiled for AVX2 when the CPU has it.
+    pub(crate) fn fene_dumbbells_direct(
+        &self,
+        ctx: &StepContext,
+        b: f64,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+    ) -> usize {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+                return unsafe { self.fene_dumbbells_direct_avx2(ctx, b, qx, qy, qz, db) };
+            }
+        }
+        self.fene_dumbbells_direct_body(ctx, b, qx, qy, qz, db)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn fene_dumbbells_direct_avx2(
+        &self,
+        ctx: &StepContext,
+        b: f64,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+    ) -> usize {
+        self.fene_dumbbells_direct_body(ctx, b, qx, qy, qz, db)
+    }
+
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn fene_dumbbells_direct_body(
+        &self,
+        ctx: &StepContext,
+        b: f64,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+    ) -> usize {
+        const N: usize = DLANES;
+        let dt = ctx.dt;
+        let a = 0.25 * dt;
+        let theta = self.scheme.theta();
+        let c = 2.0 * a * theta;
+        let cex = 2.0 * (1.0 - theta) * a;
+        let hdt = 0.5 * dt;
+        let inv_b = 1.0 / b;
+        let k = &ctx.kn;
+        let n = qx.len();
+        let mut i0 = 0;
+        while i0 < n {
+            let m = N.min(n - i0);
+            let mut q = [[0.0; N]; 3];
+            let mut d = [[0.0; N]; 3];
+            if m == N {
+                q[0].copy_from_slice(&qx[i0..i0 + N]);
+                q[1].copy_from_slice(&qy[i0..i0 + N]);
+                q[2].copy_from_slice(&qz[i0..i0 + N]);
+                for l in 0..N {
+                    for cc in 0..3 {
+                        d[cc][l] = db[3 * (i0 + l) + cc];
+                    }
+                }
+            } else {
+                for l in 0..m {
+                    q[0][l] = qx[i0 + l];
+                    q[1][l] = qy[i0 + l];
+                    q[2][l] = qz[i0 + l];
+                    for cc in 0..3 {
+                        d[cc][l] = db[3 * (i0 + l) + cc];
+                    }
+                }
+            }
+            let mut g = [[0.0; N]; 3];
+            let mut x0 = [0.0; N];
+            for l in 0..N {
+                let (q0, q1, q2) = (q[0][l], q[1][l], q[2][l]);
+                let f = 1.0 / (1.0 - (q0 * q0 + q1 * q1 + q2 * q2) * inv_b);
+                let ex = 1.0 - cex * f;
+                for cc in 0..3 {
+                    let kq = k[cc][0] * q0 + k[cc][1] * q1 + k[cc][2] * q2;
+                    g[cc][l] = ex * q[cc][l] + hdt * kq + d[cc][l];
+                }
+                x0[l] = c * f;
+            }
+            let (qn, ok) = super::fene_x::fene_x_lanes(&ctx.flow, &ctx.flow_x, &g, c, b, &x0);
+            let mut good = true;
+            for l in 0..N {
+                let r2 = qn[0][l] * qn[0][l] + qn[1][l] * qn[1][l] + qn[2][l] * qn[2][l];
+                good &= ok[l] && r2.is_finite();
+            }
+            if !good {
+                return i0;
+            }
+            qx[i0..i0 + m].copy_from_slice(&qn[0][..m]);
+            qy[i0..i0 + m].copy_from_slice(&qn[1][..m]);
+            qz[i0..i0 + m].copy_from_slice(&qn[2][..m]);
+            i0 += m;
         }
         n
     }

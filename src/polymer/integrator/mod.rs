@@ -35,6 +35,7 @@
 pub(crate) mod batch;
 pub(crate) mod chain_step;
 pub(crate) mod continuation;
+pub(crate) mod fene_x;
 pub(crate) mod lanes;
 pub(crate) mod mat3;
 pub(crate) mod newton;
@@ -127,6 +128,8 @@ pub struct StepContext {
     pub(crate) hook_inv: Mat3,
     /// The implicit flow operator sI − K (FENE solves).
     pub(crate) flow: FlowPoly,
+    /// The same operator's polynomials in x = s − 1 (the lock-step lane solve, `fene_x`).
+    pub(crate) flow_x: fene_x::FlowX,
     /// Hookean chains (M ≥ 3; dumbbells keep their exact one-chain path, faster for one
     /// spring) with the implicit flow term: block-elimination factors Pᵢ of
     /// the linear corrector system (see `lanes`); empty otherwise.
@@ -201,6 +204,7 @@ impl ChainIntegrator {
             kn1_zero: kn1.iter().all(|r| r.iter().all(|&v| v == 0.0)),
             hook_inv: ZERO3,
             flow: FlowPoly::default(),
+            flow_x: fene_x::FlowX::new(&FlowPoly::default()),
             hook_factors: Vec::new(),
         };
         if self.scheme == Scheme::Euler {
@@ -268,6 +272,7 @@ impl ChainIntegrator {
             t2,
             t3,
         };
+        ctx.flow_x = fene_x::FlowX::new(&ctx.flow);
         Ok(ctx)
     }
 }
@@ -352,14 +357,26 @@ impl ChainIntegrator {
         let mut stats = SweepStats::default();
         let nchains = qx.len() / ns;
         let mut first = 0;
+        if let (1, true, Spring::Fene { b }, true) = (
+            ns,
+            self.implicit_flow && self.scheme != Scheme::Euler,
+            self.spring,
+            use_lanes,
+        ) {
+            // FENE dumbbells, lock-step lanes; a group that fails goes to the paths below.
+            first = self.fene_dumbbells_direct(ctx, b, qx, qy, qz, noise);
+            stats.chains += first as u64;
+            stats.sweeps += first as u64;
+            stats.max_sweeps = stats.max_sweeps.max(u32::from(first > 0));
+        }
         if let (1, true, Spring::Fene { b }) = (
             ns,
             self.implicit_flow && self.scheme != Scheme::Euler,
             self.spring,
         ) {
             // FENE dumbbells: batched, one sweep each (exact, see the fast path in step_chain).
-            let full = nchains / LANES * LANES;
-            for ch in (0..full).step_by(LANES) {
+            let full = (nchains - first) / LANES * LANES + first;
+            for ch in (first..full).step_by(LANES) {
                 let r = ch..ch + LANES;
                 if let Some(l) = self.fene_dumbbells(
                     ctx,
@@ -378,9 +395,9 @@ impl ChainIntegrator {
                     });
                 }
             }
-            stats.chains += full as u64;
-            stats.sweeps += full as u64;
-            stats.max_sweeps = stats.max_sweeps.max(u32::from(full > 0));
+            stats.chains += (full - first) as u64;
+            stats.sweeps += (full - first) as u64;
+            stats.max_sweeps = stats.max_sweeps.max(u32::from(full > first));
             first = full;
         }
         if use_lanes && self.dumbbells_direct_apply() {

@@ -1,0 +1,242 @@
+//! The FENE spring solve with the implicit flow term for `N` lanes in lock step, written so
+//! that every statement is one vector operation over the lanes (no per-lane branches: the
+//! bracket, the bisection fallback and the convergence mask are selects).
+//!
+//! The equation is that of [`crate::polymer::fene`]'s s-form (METHOD.md §3.1/§3.2:
+//! (sI − K)**Q** = **Γ**, s = 1 + c f(Q)), in the unknown x = s − 1 = c f(Q) ∈ [c, ∞) instead
+//! of s (x keeps the digits that s − 1 loses when s ≈ 1). With s = 1 + x,
+//!
+//!   **v**(x) = adj(sI − K)**Γ** = **A** + x**B** + x²**C**,  **A** = **Γ** + adj1**Γ** + adj2**Γ**,
+//!   **B** = 2**Γ** + adj1**Γ**, **C** = **Γ**;  D(x) = det(sI − K) (cubic, per step context),
+//!
+//!   P(x) = b(x − c)E(x) − x V(x) = 0,  E = D² (degree 6, per context), V = |**v**|² (quartic,
+//!   five coefficients per spring),
+//!
+//! with P(c) = −cV(c) ≤ 0 and P → +∞: the same polynomial as the s-form (times nothing: it
+//! *is* P(s) at s = 1 + x). Safeguarded Newton from the caller's guess, with the s-form's
+//! bracket and stopping rule ([`S_RULE`]: a Newton step ≤ 1e-9 x, or a bracket below 4ε),
+//! and **Q** = **v**(x)/D(x) guarded as in `FeneSolve::q`. Per iteration two Horner
+//! evaluations with derivative (12 + 8 FMAs) and one division, no square root.
+//!
+//! A lane that has not stopped after [`MAX_IT`] iterations is reported (`ok = false`): the
+//! caller redoes it on the scalar path.
+
+use crate::polymer::fene::{FlowPoly, S_RULE};
+
+/// Iteration cap of the lock-step Newton (the scalar s-form allows 300; a lane that needs
+/// more than this goes to the scalar path). Measured 2026-12-15, FENE b = 50, Wi = 1,
+/// Δt = 1e-3, time-n guess: 2–3 iterations.
+pub(crate) const MAX_IT: usize = 60;
+
+/// Per-context polynomial coefficients of the x-form (module docs), lowest power first.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct FlowX {
+    /// D(1 + x), degree 3.
+    pub d: [f64; 4],
+    /// E(x) = D(1 + x)², degree 6.
+    pub e: [f64; 7],
+}
+
+impl FlowX {
+    /// From det(sI − K) = s³ − t1 s² + t2 s − t3.
+    pub(crate) fn new(op: &FlowPoly) -> Self {
+        let (t1, t2, t3) = (op.t1, op.t2, op.t3);
+        // Taylor shift s = 1 + x
+        let d = [
+            1.0 - t1 + t2 - t3,
+            3.0 - 2.0 * t1 + t2,
+            3.0 - t1,
+            1.0,
+        ];
+        let mut e = [0.0; 7];
+        for i in 0..4 {
+            for j in 0..4 {
+                e[i + j] += d[i] * d[j];
+            }
+        }
+        FlowX { d, e }
+    }
+}
+
+/// Solve the x-form for `N` lanes of **Γ** (`g[component][lane]`) from the guesses `x0`
+/// (x = c f; an inadmissible guess starts at c(1 + 1e-3), as the s-form). Returns **Q** per
+/// lane and whether the lane converged within [`MAX_IT`].
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+pub(crate) fn fene_x_lanes<const N: usize>(
+    op: &FlowPoly,
+    fx: &FlowX,
+    g: &[[f64; N]; 3],
+    c: f64,
+    b: f64,
+    x0: &[f64; N],
+) -> ([[f64; N]; 3], [bool; N]) {
+    let m1 = &op.adj1;
+    let m2 = &op.adj2;
+    let mut av = [[0.0; N]; 3];
+    let mut bv = [[0.0; N]; 3];
+    for k in 0..3 {
+        for l in 0..N {
+            let (g0, g1, g2) = (g[0][l], g[1][l], g[2][l]);
+            let u = m1[k][0] * g0 + m1[k][1] * g1 + m1[k][2] * g2;
+            let w = m2[k][0] * g0 + m2[k][1] * g1 + m2[k][2] * g2;
+            av[k][l] = g[k][l] + u + w;
+            bv[k][l] = 2.0 * g[k][l] + u;
+        }
+    }
+    // V(x) = v0 + v1 x + v2 x² + v3 x³ + v4 x⁴
+    let mut v = [[0.0; N]; 5];
+    for l in 0..N {
+        let (a0, a1, a2) = (av[0][l], av[1][l], av[2][l]);
+        let (b0, b1, b2) = (bv[0][l], bv[1][l], bv[2][l]);
+        let (c0, c1, c2) = (g[0][l], g[1][l], g[2][l]);
+        v[0][l] = a0 * a0 + a1 * a1 + a2 * a2;
+        v[1][l] = 2.0 * (a0 * b0 + a1 * b1 + a2 * b2);
+        v[2][l] = (b0 * b0 + b1 * b1 + b2 * b2) + 2.0 * (a0 * c0 + a1 * c1 + a2 * c2);
+        v[3][l] = 2.0 * (b0 * c0 + b1 * c1 + b2 * c2);
+        v[4][l] = c0 * c0 + c1 * c1 + c2 * c2;
+    }
+    let e = &fx.e;
+    let mut x = [0.0; N];
+    let mut lo = [c; N];
+    let mut hi = [f64::INFINITY; N];
+    let mut done = [false; N];
+    for l in 0..N {
+        let ok = x0[l] > c && x0[l].is_finite();
+        x[l] = if ok { x0[l] } else { c * (1.0 + 1e-3) };
+    }
+    let tiny = 4.0 * f64::EPSILON;
+    for _ in 0..MAX_IT {
+        let mut all = true;
+        for l in 0..N {
+            let xv = x[l];
+            // E, E' and V, V' by Horner
+            let mut ev = e[6];
+            let mut de = 0.0;
+            for k in (0..6).rev() {
+                de = de * xv + ev;
+                ev = ev * xv + e[k];
+            }
+            let mut vv = v[4][l];
+            let mut dv = 0.0;
+            for k in (0..4).rev() {
+                dv = dv * xv + vv;
+                vv = vv * xv + v[k][l];
+            }
+            let xe = xv - c;
+            let pv = b * xe * ev - xv * vv;
+            let pp = b * ev + b * xe * de - vv - xv * dv;
+            // the update of `SafeNewton::update`, as selects
+            let zero = pv == 0.0;
+            let nhi = if pv > 0.0 { xv } else { hi[l] };
+            let nlo = if pv > 0.0 { lo[l] } else { xv };
+            let step = if pp > 0.0 { pv / pp } else { f64::NAN };
+            let at_floor = step.abs() <= tiny * xv;
+            let xn_newton = xv - step;
+            let newton = xn_newton > nlo && xn_newton < nhi;
+            let bis = if nhi < f64::INFINITY {
+                0.5 * (nlo + nhi)
+            } else {
+                2.0 * nlo
+            };
+            let xn = if newton { xn_newton } else { bis };
+            let conv = (newton && (xn - xv).abs() <= S_RULE.step_tol * xn)
+                || (nhi < f64::INFINITY && (nhi - nlo) <= S_RULE.bracket_tol * nhi);
+            let stop_here = zero || at_floor;
+            let d = done[l];
+            x[l] = if d || stop_here { xv } else { xn };
+            lo[l] = if d { lo[l] } else { nlo };
+            hi[l] = if d { hi[l] } else { nhi };
+            let dn = d || stop_here || conv;
+            done[l] = dn;
+            all &= dn;
+        }
+        if all {
+            break;
+        }
+    }
+    let d = &fx.d;
+    let mut q = [[0.0; N]; 3];
+    for l in 0..N {
+        let xv = x[l];
+        let dd = ((d[3] * xv + d[2]) * xv + d[1]) * xv + d[0];
+        let id = 1.0 / dd;
+        let mut r = [0.0; 3];
+        for k in 0..3 {
+            r[k] = (av[k][l] + xv * (bv[k][l] + xv * g[k][l])) * id;
+        }
+        let rn2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+        // guard |Q| < √b against round-off (FeneSolve::q)
+        let lim = (b * (1.0 - c / xv)).min(b * (1.0 - 2e-15));
+        let sc = if rn2 >= b { (lim / rn2).sqrt() } else { 1.0 };
+        for k in 0..3 {
+            q[k][l] = r[k] * sc;
+        }
+    }
+    (q, done)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::polymer::fene::fene_flow_solve;
+    use crate::polymer::integrator::mat3::ZERO3;
+    use crate::polymer::integrator::{ChainIntegrator, Scheme};
+    use crate::polymer::spring::Spring;
+
+    /// The lock-step x-form agrees with the scalar s-form `fene_flow_solve` to 1e-13 relative
+    /// (of max(1, |Q|)) over b = 2…1000, |Γ| = 1e-3…300, shear / extension / no flow,
+    /// Δt = 1e-3…0.1, and converges in every lane.
+    #[test]
+    fn x_form_matches_the_s_form() {
+        let mut shear = ZERO3;
+        shear[0][1] = 20.0;
+        let mut ext = ZERO3;
+        ext[0][0] = 2.0;
+        ext[1][1] = -1.0;
+        ext[2][2] = -1.0;
+        for k in [ZERO3, shear, ext] {
+            for dt in [1e-3, 0.01, 0.1] {
+                for b in [2.0, 10.0, 50.0, 1000.0] {
+                    let integ = ChainIntegrator::new(Spring::Fene { b }, 2, Scheme::SemiImplicit);
+                    let ctx = integ.context(&k, &k, dt, 0, 0).expect("context");
+                    let c = 0.5 * dt;
+                    let fx = FlowX::new(&ctx.flow);
+                    for gn in [1e-3, 0.3, 1.0, 3.0, 30.0, 300.0] {
+                        let mut g = [[0.0; 4]; 3];
+                        let mut x0 = [0.0; 4];
+                        for l in 0..4 {
+                            let t = 0.7 * l as f64 + 0.3;
+                            g[0][l] = gn * t.cos();
+                            g[1][l] = gn * t.sin() * 0.6;
+                            g[2][l] = gn * t.sin() * 0.8;
+                            x0[l] = c * (1.0 + l as f64);
+                        }
+                        let (q, ok) = fene_x_lanes(&ctx.flow, &fx, &g, c, b, &x0);
+                        for l in 0..4 {
+                            assert!(ok[l], "b {b} gn {gn} dt {dt} lane {l}");
+                            let r = fene_flow_solve(
+                                &ctx.flow,
+                                [g[0][l], g[1][l], g[2][l]],
+                                c,
+                                b,
+                                1.0 + x0[l],
+                            );
+                            let n = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+                            let qn2 = q[0][l] * q[0][l] + q[1][l] * q[1][l] + q[2][l] * q[2][l];
+                            assert!(qn2 < b);
+                            for a in 0..3 {
+                                assert!(
+                                    (q[a][l] - r[a]).abs() <= 1e-13 * n.max(1.0),
+                                    "b {b} gn {gn} dt {dt} k {k:?}: {} vs {}",
+                                    q[a][l],
+                                    r[a]
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
