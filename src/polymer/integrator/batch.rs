@@ -199,10 +199,10 @@ impl ChainIntegrator {
                 x0[l] = c * f;
             }
             let (qn, ok) = super::fene_x::fene_x_lanes(&ctx.flow, &ctx.flow_x, &g, c, b, &x0);
-            let mut good = true;
+            let mut good = ok;
             for l in 0..N {
                 let r2 = qn[0][l] * qn[0][l] + qn[1][l] * qn[1][l] + qn[2][l] * qn[2][l];
-                good &= ok[l] && r2.is_finite();
+                good &= r2.is_finite();
             }
             if !good {
                 return i0;

@@ -18,7 +18,9 @@
 //! and **Q** = **v**(x)/D(x) guarded as in `FeneSolve::q`. Per iteration two Horner
 //! evaluations with derivative (12 + 8 FMAs) and one division, no square root.
 //!
-//! A lane that has not stopped after [`MAX_IT`] iterations is reported (`ok = false`): the
+//! All lanes iterate until every lane has met the stopping rule (a converged lane's Newton
+//! step is at round-off, so it stays put), which keeps the updates plain selects; if that has
+//! not happened after [`MAX_IT`] iterations the group is reported (`ok = false`) and the
 //! caller redoes it on the scalar path.
 
 use crate::polymer::fene::{FlowPoly, S_RULE};
@@ -42,12 +44,7 @@ impl FlowX {
     pub(crate) fn new(op: &FlowPoly) -> Self {
         let (t1, t2, t3) = (op.t1, op.t2, op.t3);
         // Taylor shift s = 1 + x
-        let d = [
-            1.0 - t1 + t2 - t3,
-            3.0 - 2.0 * t1 + t2,
-            3.0 - t1,
-            1.0,
-        ];
+        let d = [1.0 - t1 + t2 - t3, 3.0 - 2.0 * t1 + t2, 3.0 - t1, 1.0];
         let mut e = [0.0; 7];
         for i in 0..4 {
             for j in 0..4 {
@@ -60,7 +57,7 @@ impl FlowX {
 
 /// Solve the x-form for `N` lanes of **Γ** (`g[component][lane]`) from the guesses `x0`
 /// (x = c f; an inadmissible guess starts at c(1 + 1e-3), as the s-form). Returns **Q** per
-/// lane and whether the lane converged within [`MAX_IT`].
+/// lane and whether every lane met the stopping rule within [`MAX_IT`] iterations.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
 pub(crate) fn fene_x_lanes<const N: usize>(
@@ -70,7 +67,7 @@ pub(crate) fn fene_x_lanes<const N: usize>(
     c: f64,
     b: f64,
     x0: &[f64; N],
-) -> ([[f64; N]; 3], [bool; N]) {
+) -> ([[f64; N]; 3], bool) {
     let m1 = &op.adj1;
     let m2 = &op.adj2;
     let mut av = [[0.0; N]; 3];
@@ -100,56 +97,53 @@ pub(crate) fn fene_x_lanes<const N: usize>(
     let mut x = [0.0; N];
     let mut lo = [c; N];
     let mut hi = [f64::INFINITY; N];
-    let mut done = [false; N];
     for l in 0..N {
         let ok = x0[l] > c && x0[l].is_finite();
         x[l] = if ok { x0[l] } else { c * (1.0 + 1e-3) };
     }
-    let tiny = 4.0 * f64::EPSILON;
+    // Every lane iterates until all have met the stopping rule (a converged lane's Newton
+    // step is at round-off: it stays put), so the state updates are plain selects.
+    let mut all = false;
     for _ in 0..MAX_IT {
-        let mut all = true;
+        all = true;
         for l in 0..N {
             let xv = x[l];
             // E, E' and V, V' by Horner
             let mut ev = e[6];
-            let mut de = 0.0;
+            let mut de = 0.0f64;
             for k in (0..6).rev() {
-                de = de * xv + ev;
-                ev = ev * xv + e[k];
+                de = de.mul_add(xv, ev);
+                ev = ev.mul_add(xv, e[k]);
             }
             let mut vv = v[4][l];
-            let mut dv = 0.0;
+            let mut dv = 0.0f64;
             for k in (0..4).rev() {
-                dv = dv * xv + vv;
-                vv = vv * xv + v[k][l];
+                dv = dv.mul_add(xv, vv);
+                vv = vv.mul_add(xv, v[k][l]);
             }
             let xe = xv - c;
             let pv = b * xe * ev - xv * vv;
             let pp = b * ev + b * xe * de - vv - xv * dv;
             // the update of `SafeNewton::update`, as selects
-            let zero = pv == 0.0;
-            let nhi = if pv > 0.0 { xv } else { hi[l] };
-            let nlo = if pv > 0.0 { lo[l] } else { xv };
-            let step = if pp > 0.0 { pv / pp } else { f64::NAN };
-            let at_floor = step.abs() <= tiny * xv;
+            let pos = pv > 0.0;
+            let nhi = if pos { xv } else { hi[l] };
+            let nlo = if pos { lo[l] } else { xv };
+            let step = pv / pp;
             let xn_newton = xv - step;
-            let newton = xn_newton > nlo && xn_newton < nhi;
+            let newton = (pp > 0.0) & (xn_newton >= nlo) & (xn_newton <= nhi);
             let bis = if nhi < f64::INFINITY {
                 0.5 * (nlo + nhi)
             } else {
                 2.0 * nlo
             };
             let xn = if newton { xn_newton } else { bis };
-            let conv = (newton && (xn - xv).abs() <= S_RULE.step_tol * xn)
-                || (nhi < f64::INFINITY && (nhi - nlo) <= S_RULE.bracket_tol * nhi);
-            let stop_here = zero || at_floor;
-            let d = done[l];
-            x[l] = if d || stop_here { xv } else { xn };
-            lo[l] = if d { lo[l] } else { nlo };
-            hi[l] = if d { hi[l] } else { nhi };
-            let dn = d || stop_here || conv;
-            done[l] = dn;
-            all &= dn;
+            // non-short-circuit `&`/`|`: keeps the lanes one vector expression
+            let conv = (newton & (step.abs() <= S_RULE.step_tol * xn))
+                | ((nhi < f64::INFINITY) & ((nhi - nlo) <= S_RULE.bracket_tol * nhi));
+            x[l] = xn;
+            lo[l] = nlo;
+            hi[l] = nhi;
+            all &= conv;
         }
         if all {
             break;
@@ -157,23 +151,50 @@ pub(crate) fn fene_x_lanes<const N: usize>(
     }
     let d = &fx.d;
     let mut q = [[0.0; N]; 3];
+    let mut id = [0.0; N];
     for l in 0..N {
         let xv = x[l];
-        let dd = ((d[3] * xv + d[2]) * xv + d[1]) * xv + d[0];
-        let id = 1.0 / dd;
-        let mut r = [0.0; 3];
-        for k in 0..3 {
-            r[k] = (av[k][l] + xv * (bv[k][l] + xv * g[k][l])) * id;
-        }
-        let rn2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-        // guard |Q| < √b against round-off (FeneSolve::q)
-        let lim = (b * (1.0 - c / xv)).min(b * (1.0 - 2e-15));
-        let sc = if rn2 >= b { (lim / rn2).sqrt() } else { 1.0 };
-        for k in 0..3 {
-            q[k][l] = r[k] * sc;
+        id[l] = 1.0 / (((d[3] * xv + d[2]) * xv + d[1]) * xv + d[0]);
+    }
+    for k in 0..3 {
+        for l in 0..N {
+            let xv = x[l];
+            q[k][l] = (av[k][l] + xv * (bv[k][l] + xv * g[k][l])) * id[l];
         }
     }
-    (q, done)
+    // guard |Q| < √b against round-off (FeneSolve::q), computed in every lane and selected
+    let mut sc = [1.0; N];
+    for l in 0..N {
+        let rn2 = q[0][l] * q[0][l] + q[1][l] * q[1][l] + q[2][l] * q[2][l];
+        let lim = (b * (1.0 - c / x[l])).min(b * (1.0 - 2e-15));
+        let s = (lim / rn2).sqrt();
+        sc[l] = if rn2 >= b { s } else { 1.0 };
+    }
+    for k in 0..3 {
+        for l in 0..N {
+            q[k][l] *= sc[l];
+        }
+    }
+    (q, all)
+}
+
+/// [`fene_x_lanes`] for the chain lanes (`W` = 4), compiled on its own for AVX2 + FMA
+/// (inlined into the large lane kernel, LLVM left parts of it scalar).
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+pub(crate) unsafe fn fene_x4_avx2(
+    op: &FlowPoly,
+    fx: &FlowX,
+    g: &[[f64; 4]; 3],
+    c: f64,
+    b: f64,
+    x0: &[f64; 4],
+) -> ([[f64; 4]; 3], bool) {
+    fene_x_lanes(op, fx, g, c, b, x0)
 }
 
 #[cfg(test)]
@@ -214,7 +235,7 @@ mod tests {
                         }
                         let (q, ok) = fene_x_lanes(&ctx.flow, &fx, &g, c, b, &x0);
                         for l in 0..4 {
-                            assert!(ok[l], "b {b} gn {gn} dt {dt} lane {l}");
+                            assert!(ok, "b {b} gn {gn} dt {dt} lane {l}");
                             let r = fene_flow_solve(
                                 &ctx.flow,
                                 [g[0][l], g[1][l], g[2][l]],

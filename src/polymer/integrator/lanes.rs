@@ -21,9 +21,10 @@
 //! without writing; the caller reruns its chains on the scalar path, which reports the error.
 
 use super::chain_step::sweep_is_slow;
+use super::fene_x::{fene_x_lanes, FlowX};
 use super::mat3::Mat3;
 use super::{ChainIntegrator, Scheme, StepContext};
-use crate::polymer::fene::{fene_root, FeneSolve, FlowPoly, SafeNewton, S_RULE};
+use crate::polymer::fene::{FeneSolve, FlowPoly, SafeNewton, S_RULE};
 use crate::polymer::spring::Spring;
 
 /// Lanes (chains) per batch.
@@ -73,6 +74,24 @@ fn af_l(f: &[V3], i: usize) -> V3 {
     r
 }
 
+/// The lane path's spring solve: the separately compiled AVX2 kernel when `W` = 4 and the
+/// CPU has AVX2 + FMA (checked once per batch by the caller's dispatch), else the generic one.
+#[inline(always)]
+fn fene_x_w(op: &FlowPoly, fx: &FlowX, g: &V3, c: f64, b: f64, x0: &Lane) -> (V3, bool) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if W == 4 && std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            let g4: &[[f64; 4]; 3] = (g as &dyn std::any::Any).downcast_ref().expect("W = 4");
+            let x4: &[f64; 4] = (x0 as &dyn std::any::Any).downcast_ref().expect("W = 4");
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+            let (q4, ok) = unsafe { super::fene_x::fene_x4_avx2(op, fx, g4, c, b, x4) };
+            let q: &V3 = (&q4 as &dyn std::any::Any).downcast_ref().expect("W = 4");
+            return (*q, ok);
+        }
+    }
+    fene_x_lanes(op, fx, g, c, b, x0)
+}
+
 /// Per-thread work arrays of the lane path, one entry per spring.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct LaneScratch {
@@ -120,18 +139,6 @@ pub(crate) fn hookean_factors(d_inv: &Mat3, e: f64, ns: usize) -> Vec<Mat3> {
         p.push(inv(&m));
     }
     p
-}
-
-/// The q-form FENE root in every unmasked lane (the scalar [`fene_root`] per lane).
-#[inline(always)]
-fn fene_root_lanes(gn: &Lane, c: f64, b: f64, guess: &Lane, skip: &[bool; W]) -> Lane {
-    let mut q = [0.0; W];
-    for l in 0..W {
-        if !skip[l] && gn[l] != 0.0 {
-            q[l] = fene_root(gn[l], c, b, guess[l]);
-        }
-    }
-    q
 }
 
 /// The s-form FENE flow solve in every unmasked lane, iterations interleaved over the lanes
@@ -213,8 +220,8 @@ impl ChainIntegrator {
     ) -> [Option<u32>; W] {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked just above).
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
                 return unsafe { self.step_lanes_avx2(ctx, qx, qy, qz, db, s) };
             }
         }
@@ -222,7 +229,7 @@ impl ChainIntegrator {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     unsafe fn step_lanes_avx2(
         &self,
         ctx: &StepContext,
@@ -396,6 +403,8 @@ impl ChainIntegrator {
         let mut sweeps = [0u32; W];
         let mut eps_prev = [f64::INFINITY; W];
         let mut handoff = [false; W];
+        // lanes whose lock-step spring solve did not converge (the scalar path redoes them)
+        let mut solve_fail = [false; W];
         loop {
             let mut eps2 = [0.0; W];
             for i in 0..ns {
@@ -426,34 +435,20 @@ impl ChainIntegrator {
                         mv_l(&ctx.hook_inv, &g)
                     }
                 } else {
+                    // guess: the previous iterate's x = c f(Q_old) (the scalar path's s-form
+                    // guess 1 + c f, clamped alike); K = 0 is the cubic, the same solve
                     let qo2 = dot_l(&s.qold[i], &s.qold[i]);
-                    let mut guess = [0.0; W];
+                    let mut x0 = [0.0; W];
                     for l in 0..W {
-                        guess[l] = qo2[l].sqrt();
+                        x0[l] = c_own / (1.0 - (qo2[l] / b).min(1.0 - 1e-16));
                     }
-                    if ctx.k_zero {
-                        let gn2 = dot_l(&g, &g);
-                        let mut gn = [0.0; W];
+                    let (q, ok) = fene_x_w(&ctx.flow, &ctx.flow_x, &g, c_own, b, &x0);
+                    if !ok {
                         for l in 0..W {
-                            gn[l] = gn2[l].sqrt();
+                            solve_fail[l] |= !done[l];
                         }
-                        let qr = fene_root_lanes(&gn, c_own, b, &guess, &done);
-                        let mut q = Z;
-                        for l in 0..W {
-                            let sc = if gn[l] == 0.0 { 0.0 } else { qr[l] / gn[l] };
-                            for c in 0..3 {
-                                q[c][l] = g[c][l] * sc;
-                            }
-                        }
-                        q
-                    } else {
-                        let mut sg = [0.0; W];
-                        for l in 0..W {
-                            sg[l] =
-                                1.0 + c_own / (1.0 - (guess[l] * guess[l] / b).min(1.0 - 1e-16));
-                        }
-                        fene_flow_lanes(&ctx.flow, &g, c_own, b, &sg, &done)
                     }
+                    q
                 };
                 let q2 = dot_l(&q, &q);
                 let mut fnew = Z;
@@ -502,7 +497,10 @@ impl ChainIntegrator {
                 let lim = self.tol * scale[l];
                 // the scalar path's test: converged when this iterate's fixed-point residual
                 // is within tolerance
-                if eps.is_finite() && res < lim {
+                if solve_fail[l] {
+                    done[l] = true;
+                    handoff[l] = true;
+                } else if eps.is_finite() && res < lim {
                     done[l] = true;
                 } else if !eps.is_finite()
                     || eps < lim
