@@ -74,19 +74,16 @@ fn af_l(f: &[V3], i: usize) -> V3 {
     r
 }
 
-/// The lane path's spring solve: the separately compiled AVX2 kernel when `W` = 4 and the
-/// CPU has AVX2 + FMA (checked once per batch by the caller's dispatch), else the generic one.
+/// The lane path's spring solve: the separately compiled AVX2 + FMA kernel when the CPU has
+/// them (`W` = 4 is one AVX2 register; changing `W` needs the kernel's width changed too),
+/// else the generic one (the same arithmetic: `mul_add` is exact either way).
 #[inline(always)]
 fn fene_x_w(op: &FlowPoly, fx: &FlowX, g: &V3, c: f64, b: f64, x0: &Lane) -> (V3, bool) {
     #[cfg(target_arch = "x86_64")]
     {
-        if W == 4 && std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            let g4: &[[f64; 4]; 3] = (g as &dyn std::any::Any).downcast_ref().expect("W = 4");
-            let x4: &[f64; 4] = (x0 as &dyn std::any::Any).downcast_ref().expect("W = 4");
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            let (q4, ok) = unsafe { super::fene_x::fene_x4_avx2(op, fx, g4, c, b, x4) };
-            let q: &V3 = (&q4 as &dyn std::any::Any).downcast_ref().expect("W = 4");
-            return (*q, ok);
+            return unsafe { super::fene_x::fene_x4_avx2(op, fx, g, c, b, x0) };
         }
     }
     fene_x_lanes(op, fx, g, c, b, x0)
