@@ -25,9 +25,11 @@
 
 use crate::polymer::fene::{FlowPoly, S_RULE};
 
-/// Iteration cap of the lock-step Newton (the scalar s-form allows 300; a lane that needs
-/// more than this goes to the scalar path). Measured 2026-12-15, FENE b = 50, Wi = 1,
-/// Δt = 1e-3, time-n guess: 2–3 iterations.
+/// Iteration cap of the lock-step Newton (the scalar s-form allows 300; a group that needs
+/// more than this goes to the scalar path). Measured 2026-12-15, FENE b = 50, shear Wi = 1,
+/// Δt = 1e-3 λ_H (the bench setting): dumbbells from the time-n guess 2–3 iterations per
+/// group of 8 (3 in the first step, 2 once the fields are stretched); M = 10 chains from the
+/// previous sweep's iterate 1.7–2.0 per group of 4, averaged over the sweeps.
 pub(crate) const MAX_IT: usize = 60;
 
 /// Per-context polynomial coefficients of the x-form (module docs), lowest power first.

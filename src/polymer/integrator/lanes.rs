@@ -17,6 +17,11 @@
 //! Two 3×3 products per spring and no sweeps; the Gauss–Seidel iteration converges to the
 //! same solution (to its tolerance), counted as one sweep.
 //!
+//! FENE springs: each sweep's spring solve is the lock-step x-form Newton of
+//! [`super::fene_x`] over the `W` lanes (vector code, one division per iteration), from the
+//! previous iterate's x = c f(Q); a group whose solve does not stop within its cap hands
+//! its unfinished lanes to the scalar path.
+//!
 //! On any failure (non-convergence, over-extension, non-finite) the batch returns `None`
 //! without writing; the caller reruns its chains on the scalar path, which reports the error.
 
@@ -140,10 +145,11 @@ pub(crate) fn hookean_factors(d_inv: &Mat3, e: f64, ns: usize) -> Vec<Mat3> {
 
 /// The s-form FENE flow solve in every unmasked lane, iterations interleaved over the lanes
 /// (the scalar `fene_flow_solve` per lane: same start, updates and stopping rule; a lane
-/// that has converged is skipped). Measured 2026-12-15: a lock-step variant with per-lane
-/// selects was not vectorised by LLVM and ran 1.5–2× slower, so the interleaved form stays.
-/// FENE spring solves with the implicit flow term for `W` lanes at once (the one-spring
-/// s-Newton of `fene::fene_flow_solve`, per lane, interleaved); lanes in `skip` are left 0.
+/// that has converged is skipped; lanes in `skip` are left 0), so its results are bitwise
+/// those of the scalar path. Used by the reference path's dumbbell batch
+/// (`fene_dumbbells`); the lane-batched paths use the lock-step x-form of
+/// [`super::fene_x`] instead (vector code: the earlier lock-step attempt here failed to
+/// vectorise because of its per-lane `done` mask stores and short-circuit conditions).
 #[inline(always)]
 pub(crate) fn fene_flow_lanes(
     op: &FlowPoly,
@@ -595,7 +601,8 @@ mod tests {
 
     /// Lane-batched and scalar reference paths agree to 1e-12 relative (of max(1, |Q|)) on the
     /// same fields and noise over 5 steps, for every spring law, scheme and M = 2, 3, 5, 10,
-    /// with 13 fields (three full batches and a scalar remainder). The corrector tolerance is
+    /// with 13 fields (chains: three full batches of `W` and a scalar remainder; FENE
+    /// dumbbells: one lock-step group of 8 and a zero-padded tail group of 5). The corrector tolerance is
     /// lowered to 1e-13 here because the Hookean lane path solves its linear system exactly
     /// while the scalar sweep stops within the tolerance.
     #[test]
