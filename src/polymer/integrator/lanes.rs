@@ -684,6 +684,35 @@ mod tests {
         }
     }
 
+    /// A FENE dumbbell group whose lock-step solve fails (here a NaN noise increment in field
+    /// 10, the third lane of the second group of 8) is left to the reference path, which names
+    /// that field; the first group is written.
+    #[test]
+    fn fene_dumbbell_group_failure_goes_to_the_reference_path() {
+        let sp = Spring::Fene { b: 50.0 };
+        let integ = ChainIntegrator::new(sp, 2, Scheme::SemiImplicit);
+        let nf = 20;
+        let mut k = ZERO3;
+        k[0][1] = 1.0;
+        let ctx = integ.context(&k, &k, 0.01, 0, 0).expect("context");
+        let mut f = ConfigFields::equilibrium(1, nf, &integ.chain, &sp, 3);
+        let f0 = f.clone();
+        let mut noise = NoiseTable::new(nf, &integ.chain);
+        noise.fill(9, 0, 0.01, &integ.chain);
+        noise.db[3 * 10 + 1] = f64::NAN;
+        let mut sc = Scratch::default();
+        let r = integ.step_chains(
+            &ctx, &mut f.qx, &mut f.qy, &mut f.qz, &noise.db, 0, 0, 0, &mut sc,
+        );
+        match r {
+            Err(crate::polymer::PolymerError::NonFinite { field, .. }) => assert_eq!(field, 10),
+            other => panic!("expected NonFinite at field 10, got {other:?}"),
+        }
+        for j in 0..8 {
+            assert_ne!(f.qx[j], f0.qx[j], "first group written");
+        }
+    }
+
     /// The Hookean block elimination satisfies the corrector's fixed point to round-off
     /// (residual ≤ 1e-13; entries O(1), ~30 operations per spring), M = 3 and 10, both
     /// implicit schemes, with and without flow.
