@@ -17,13 +17,19 @@
 //! Two 3×3 products per spring and no sweeps; the Gauss–Seidel iteration converges to the
 //! same solution (to its tolerance), counted as one sweep.
 //!
+//! FENE springs: each sweep's spring solve is the lock-step x-form Newton of
+//! [`super::fene_x`] over the `W` lanes (vector code, one division per iteration), from the
+//! previous iterate's x = c f(Q); a group whose solve does not stop within its cap hands
+//! its unfinished lanes to the scalar path.
+//!
 //! On any failure (non-convergence, over-extension, non-finite) the batch returns `None`
 //! without writing; the caller reruns its chains on the scalar path, which reports the error.
 
 use super::chain_step::sweep_is_slow;
+use super::fene_x::{fene_x_lanes, FlowX};
 use super::mat3::Mat3;
 use super::{ChainIntegrator, Scheme, StepContext};
-use crate::polymer::fene::{fene_root, FeneSolve, FlowPoly, SafeNewton, S_RULE};
+use crate::polymer::fene::{FeneSolve, FlowPoly, SafeNewton, S_RULE};
 use crate::polymer::spring::Spring;
 
 /// Lanes (chains) per batch.
@@ -71,6 +77,21 @@ fn af_l(f: &[V3], i: usize) -> V3 {
         }
     }
     r
+}
+
+/// The lane path's spring solve: the separately compiled AVX2 + FMA kernel when the CPU has
+/// them (`W` = 4 is one AVX2 register; changing `W` needs the kernel's width changed too),
+/// else the generic one (the same arithmetic: `mul_add` is exact either way).
+#[inline(always)]
+fn fene_x_w(op: &FlowPoly, fx: &FlowX, g: &V3, c: f64, b: f64, x0: &Lane) -> (V3, bool) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+            return unsafe { super::fene_x::fene_x4_avx2(op, fx, g, c, b, x0) };
+        }
+    }
+    fene_x_lanes(op, fx, g, c, b, x0)
 }
 
 /// Per-thread work arrays of the lane path, one entry per spring.
@@ -122,24 +143,13 @@ pub(crate) fn hookean_factors(d_inv: &Mat3, e: f64, ns: usize) -> Vec<Mat3> {
     p
 }
 
-/// The q-form FENE root in every unmasked lane (the scalar [`fene_root`] per lane).
-#[inline(always)]
-fn fene_root_lanes(gn: &Lane, c: f64, b: f64, guess: &Lane, skip: &[bool; W]) -> Lane {
-    let mut q = [0.0; W];
-    for l in 0..W {
-        if !skip[l] && gn[l] != 0.0 {
-            q[l] = fene_root(gn[l], c, b, guess[l]);
-        }
-    }
-    q
-}
-
 /// The s-form FENE flow solve in every unmasked lane, iterations interleaved over the lanes
 /// (the scalar `fene_flow_solve` per lane: same start, updates and stopping rule; a lane
-/// that has converged is skipped). Measured 2026-12-15: a lock-step variant with per-lane
-/// selects was not vectorised by LLVM and ran 1.5–2× slower, so the interleaved form stays.
-/// FENE spring solves with the implicit flow term for `W` lanes at once (the one-spring
-/// s-Newton of `fene::fene_flow_solve`, per lane, interleaved); lanes in `skip` are left 0.
+/// that has converged is skipped; lanes in `skip` are left 0), so its results are bitwise
+/// those of the scalar path. Used by the reference path's dumbbell batch
+/// (`fene_dumbbells`); the lane-batched paths use the lock-step x-form of
+/// [`super::fene_x`] instead (vector code: the earlier lock-step attempt here failed to
+/// vectorise because of its per-lane `done` mask stores and short-circuit conditions).
 #[inline(always)]
 pub(crate) fn fene_flow_lanes(
     op: &FlowPoly,
@@ -213,8 +223,8 @@ impl ChainIntegrator {
     ) -> [Option<u32>; W] {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::is_x86_feature_detected!("avx2") {
-                // SAFETY: the CPU supports AVX2 (checked just above).
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
                 return unsafe { self.step_lanes_avx2(ctx, qx, qy, qz, db, s) };
             }
         }
@@ -222,7 +232,7 @@ impl ChainIntegrator {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     unsafe fn step_lanes_avx2(
         &self,
         ctx: &StepContext,
@@ -396,6 +406,8 @@ impl ChainIntegrator {
         let mut sweeps = [0u32; W];
         let mut eps_prev = [f64::INFINITY; W];
         let mut handoff = [false; W];
+        // lanes whose lock-step spring solve did not converge (the scalar path redoes them)
+        let mut solve_fail = [false; W];
         loop {
             let mut eps2 = [0.0; W];
             for i in 0..ns {
@@ -426,34 +438,20 @@ impl ChainIntegrator {
                         mv_l(&ctx.hook_inv, &g)
                     }
                 } else {
+                    // guess: the previous iterate's x = c f(Q_old) (the scalar path's s-form
+                    // guess 1 + c f, clamped alike); K = 0 is the cubic, the same solve
                     let qo2 = dot_l(&s.qold[i], &s.qold[i]);
-                    let mut guess = [0.0; W];
+                    let mut x0 = [0.0; W];
                     for l in 0..W {
-                        guess[l] = qo2[l].sqrt();
+                        x0[l] = c_own / (1.0 - (qo2[l] / b).min(1.0 - 1e-16));
                     }
-                    if ctx.k_zero {
-                        let gn2 = dot_l(&g, &g);
-                        let mut gn = [0.0; W];
+                    let (q, ok) = fene_x_w(&ctx.flow, &ctx.flow_x, &g, c_own, b, &x0);
+                    if !ok {
                         for l in 0..W {
-                            gn[l] = gn2[l].sqrt();
+                            solve_fail[l] |= !done[l];
                         }
-                        let qr = fene_root_lanes(&gn, c_own, b, &guess, &done);
-                        let mut q = Z;
-                        for l in 0..W {
-                            let sc = if gn[l] == 0.0 { 0.0 } else { qr[l] / gn[l] };
-                            for c in 0..3 {
-                                q[c][l] = g[c][l] * sc;
-                            }
-                        }
-                        q
-                    } else {
-                        let mut sg = [0.0; W];
-                        for l in 0..W {
-                            sg[l] =
-                                1.0 + c_own / (1.0 - (guess[l] * guess[l] / b).min(1.0 - 1e-16));
-                        }
-                        fene_flow_lanes(&ctx.flow, &g, c_own, b, &sg, &done)
                     }
+                    q
                 };
                 let q2 = dot_l(&q, &q);
                 let mut fnew = Z;
@@ -502,7 +500,10 @@ impl ChainIntegrator {
                 let lim = self.tol * scale[l];
                 // the scalar path's test: converged when this iterate's fixed-point residual
                 // is within tolerance
-                if eps.is_finite() && res < lim {
+                if solve_fail[l] {
+                    done[l] = true;
+                    handoff[l] = true;
+                } else if eps.is_finite() && res < lim {
                     done[l] = true;
                 } else if !eps.is_finite()
                     || eps < lim
@@ -600,7 +601,8 @@ mod tests {
 
     /// Lane-batched and scalar reference paths agree to 1e-12 relative (of max(1, |Q|)) on the
     /// same fields and noise over 5 steps, for every spring law, scheme and M = 2, 3, 5, 10,
-    /// with 13 fields (three full batches and a scalar remainder). The corrector tolerance is
+    /// with 13 fields (chains: three full batches of `W` and a scalar remainder; FENE
+    /// dumbbells: one lock-step group of 8 and a zero-padded tail group of 5). The corrector tolerance is
     /// lowered to 1e-13 here because the Hookean lane path solves its linear system exactly
     /// while the scalar sweep stops within the tolerance.
     #[test]
@@ -679,6 +681,35 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// A FENE dumbbell group whose lock-step solve fails (here a NaN noise increment in field
+    /// 10, the third lane of the second group of 8) is left to the reference path, which names
+    /// that field; the first group is written.
+    #[test]
+    fn fene_dumbbell_group_failure_goes_to_the_reference_path() {
+        let sp = Spring::Fene { b: 50.0 };
+        let integ = ChainIntegrator::new(sp, 2, Scheme::SemiImplicit);
+        let nf = 20;
+        let mut k = ZERO3;
+        k[0][1] = 1.0;
+        let ctx = integ.context(&k, &k, 0.01, 0, 0).expect("context");
+        let mut f = ConfigFields::equilibrium(1, nf, &integ.chain, &sp, 3);
+        let f0 = f.clone();
+        let mut noise = NoiseTable::new(nf, &integ.chain);
+        noise.fill(9, 0, 0.01, &integ.chain);
+        noise.db[3 * 10 + 1] = f64::NAN;
+        let mut sc = Scratch::default();
+        let r = integ.step_chains(
+            &ctx, &mut f.qx, &mut f.qy, &mut f.qz, &noise.db, 0, 0, 0, &mut sc,
+        );
+        match r {
+            Err(crate::polymer::PolymerError::NonFinite { field, .. }) => assert_eq!(field, 10),
+            other => panic!("expected NonFinite at field 10, got {other:?}"),
+        }
+        for j in 0..8 {
+            assert_ne!(f.qx[j], f0.qx[j], "first group written");
         }
     }
 

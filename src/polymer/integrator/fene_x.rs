@@ -1,0 +1,265 @@
+//! The FENE spring solve with the implicit flow term for `N` lanes in lock step, written so
+//! that every statement is one vector operation over the lanes (no per-lane branches: the
+//! bracket, the bisection fallback and the convergence mask are selects).
+//!
+//! The equation is that of [`crate::polymer::fene`]'s s-form (METHOD.md §3.1/§3.2:
+//! (sI − K)**Q** = **Γ**, s = 1 + c f(Q)), in the unknown x = s − 1 = c f(Q) ∈ [c, ∞) instead
+//! of s (x keeps the digits that s − 1 loses when s ≈ 1). With s = 1 + x,
+//!
+//!   **v**(x) = adj(sI − K)**Γ** = **A** + x**B** + x²**C**,  **A** = **Γ** + adj1**Γ** + adj2**Γ**,
+//!   **B** = 2**Γ** + adj1**Γ**, **C** = **Γ**;  D(x) = det(sI − K) (cubic, per step context),
+//!
+//!   P(x) = b(x − c)E(x) − x V(x) = 0,  E = D² (degree 6, per context), V = |**v**|² (quartic,
+//!   five coefficients per spring),
+//!
+//! with P(c) = −cV(c) ≤ 0 and P → +∞: the same polynomial as the s-form (times nothing: it
+//! *is* P(s) at s = 1 + x). Safeguarded Newton from the caller's guess, with the s-form's
+//! bracket and stopping rule ([`S_RULE`]: a Newton step ≤ 1e-9 x, or a bracket below 4ε),
+//! and **Q** = **v**(x)/D(x) guarded as in `FeneSolve::q`. Per iteration two Horner
+//! evaluations with derivative (12 + 8 FMAs) and one division, no square root.
+//!
+//! All lanes iterate until every lane has met the stopping rule (a converged lane's Newton
+//! step is at round-off, so it stays put), which keeps the updates plain selects; if that has
+//! not happened after [`MAX_IT`] iterations the group is reported (`ok = false`) and the
+//! caller redoes it on the scalar path.
+
+use crate::polymer::fene::{FlowPoly, S_RULE};
+
+/// Iteration cap of the lock-step Newton (the scalar s-form allows 300; a group that needs
+/// more than this goes to the scalar path). Measured 2026-12-15, FENE b = 50, shear Wi = 1,
+/// Δt = 1e-3 λ_H (the bench setting): dumbbells from the time-n guess 2–3 iterations per
+/// group of 8 (3 in the first step, 2 once the fields are stretched); M = 10 chains from the
+/// previous sweep's iterate 1.7–2.0 per group of 4, averaged over the sweeps.
+pub(crate) const MAX_IT: usize = 60;
+
+/// Per-context polynomial coefficients of the x-form (module docs), lowest power first.
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct FlowX {
+    /// D(1 + x), degree 3.
+    pub d: [f64; 4],
+    /// E(x) = D(1 + x)², degree 6.
+    pub e: [f64; 7],
+}
+
+impl FlowX {
+    /// From det(sI − K) = s³ − t1 s² + t2 s − t3.
+    pub(crate) fn new(op: &FlowPoly) -> Self {
+        let (t1, t2, t3) = (op.t1, op.t2, op.t3);
+        // Taylor shift s = 1 + x
+        let d = [1.0 - t1 + t2 - t3, 3.0 - 2.0 * t1 + t2, 3.0 - t1, 1.0];
+        let mut e = [0.0; 7];
+        for i in 0..4 {
+            for j in 0..4 {
+                e[i + j] += d[i] * d[j];
+            }
+        }
+        FlowX { d, e }
+    }
+}
+
+/// Solve the x-form for `N` lanes of **Γ** (`g[component][lane]`) from the guesses `x0`
+/// (x = c f; an inadmissible guess starts at c(1 + 1e-3), as the s-form). Returns **Q** per
+/// lane and whether every lane met the stopping rule within [`MAX_IT`] iterations.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+pub(crate) fn fene_x_lanes<const N: usize>(
+    op: &FlowPoly,
+    fx: &FlowX,
+    g: &[[f64; N]; 3],
+    c: f64,
+    b: f64,
+    x0: &[f64; N],
+) -> ([[f64; N]; 3], bool) {
+    let m1 = &op.adj1;
+    let m2 = &op.adj2;
+    let mut av = [[0.0; N]; 3];
+    let mut bv = [[0.0; N]; 3];
+    for k in 0..3 {
+        for l in 0..N {
+            let (g0, g1, g2) = (g[0][l], g[1][l], g[2][l]);
+            let u = m1[k][0] * g0 + m1[k][1] * g1 + m1[k][2] * g2;
+            let w = m2[k][0] * g0 + m2[k][1] * g1 + m2[k][2] * g2;
+            av[k][l] = g[k][l] + u + w;
+            bv[k][l] = 2.0 * g[k][l] + u;
+        }
+    }
+    // V(x) = v0 + v1 x + v2 x² + v3 x³ + v4 x⁴
+    let mut v = [[0.0; N]; 5];
+    for l in 0..N {
+        let (a0, a1, a2) = (av[0][l], av[1][l], av[2][l]);
+        let (b0, b1, b2) = (bv[0][l], bv[1][l], bv[2][l]);
+        let (c0, c1, c2) = (g[0][l], g[1][l], g[2][l]);
+        v[0][l] = a0 * a0 + a1 * a1 + a2 * a2;
+        v[1][l] = 2.0 * (a0 * b0 + a1 * b1 + a2 * b2);
+        v[2][l] = (b0 * b0 + b1 * b1 + b2 * b2) + 2.0 * (a0 * c0 + a1 * c1 + a2 * c2);
+        v[3][l] = 2.0 * (b0 * c0 + b1 * c1 + b2 * c2);
+        v[4][l] = c0 * c0 + c1 * c1 + c2 * c2;
+    }
+    let e = &fx.e;
+    let mut x = [0.0; N];
+    let mut lo = [c; N];
+    let mut hi = [f64::INFINITY; N];
+    for l in 0..N {
+        let ok = x0[l] > c && x0[l].is_finite();
+        x[l] = if ok { x0[l] } else { c * (1.0 + 1e-3) };
+    }
+    // Every lane iterates until all have met the stopping rule (a converged lane's Newton
+    // step is at round-off: it stays put), so the state updates are plain selects.
+    let mut all = false;
+    for _ in 0..MAX_IT {
+        all = true;
+        for l in 0..N {
+            let xv = x[l];
+            // E, E' and V, V' by Horner
+            let mut ev = e[6];
+            let mut de = 0.0f64;
+            for k in (0..6).rev() {
+                de = de.mul_add(xv, ev);
+                ev = ev.mul_add(xv, e[k]);
+            }
+            let mut vv = v[4][l];
+            let mut dv = 0.0f64;
+            for k in (0..4).rev() {
+                dv = dv.mul_add(xv, vv);
+                vv = vv.mul_add(xv, v[k][l]);
+            }
+            let xe = xv - c;
+            let pv = b * xe * ev - xv * vv;
+            let pp = b * ev + b * xe * de - vv - xv * dv;
+            // the update of `SafeNewton::update`, as selects
+            let pos = pv > 0.0;
+            let nhi = if pos { xv } else { hi[l] };
+            let nlo = if pos { lo[l] } else { xv };
+            let step = pv / pp;
+            let xn_newton = xv - step;
+            let newton = (pp > 0.0) & (xn_newton >= nlo) & (xn_newton <= nhi);
+            let bis = if nhi < f64::INFINITY {
+                0.5 * (nlo + nhi)
+            } else {
+                2.0 * nlo
+            };
+            let xn = if newton { xn_newton } else { bis };
+            // non-short-circuit `&`/`|`: keeps the lanes one vector expression
+            let conv = (newton & (step.abs() <= S_RULE.step_tol * xn))
+                | ((nhi < f64::INFINITY) & ((nhi - nlo) <= S_RULE.bracket_tol * nhi));
+            x[l] = xn;
+            lo[l] = nlo;
+            hi[l] = nhi;
+            all &= conv;
+        }
+        if all {
+            break;
+        }
+    }
+    let d = &fx.d;
+    let mut q = [[0.0; N]; 3];
+    let mut id = [0.0; N];
+    for l in 0..N {
+        let xv = x[l];
+        id[l] = 1.0 / (((d[3] * xv + d[2]) * xv + d[1]) * xv + d[0]);
+    }
+    for k in 0..3 {
+        for l in 0..N {
+            let xv = x[l];
+            q[k][l] = (av[k][l] + xv * (bv[k][l] + xv * g[k][l])) * id[l];
+        }
+    }
+    // guard |Q| < √b against round-off (FeneSolve::q), computed in every lane and selected
+    let mut sc = [1.0; N];
+    for l in 0..N {
+        let rn2 = q[0][l] * q[0][l] + q[1][l] * q[1][l] + q[2][l] * q[2][l];
+        let lim = (b * (1.0 - c / x[l])).min(b * (1.0 - 2e-15));
+        let s = (lim / rn2).sqrt();
+        sc[l] = if rn2 >= b { s } else { 1.0 };
+    }
+    for k in 0..3 {
+        for l in 0..N {
+            q[k][l] *= sc[l];
+        }
+    }
+    (q, all)
+}
+
+/// [`fene_x_lanes`] for the chain lanes (`W` = 4), compiled on its own for AVX2 + FMA
+/// (inlined into the large lane kernel, LLVM left parts of it scalar).
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline(never)]
+pub(crate) unsafe fn fene_x4_avx2(
+    op: &FlowPoly,
+    fx: &FlowX,
+    g: &[[f64; 4]; 3],
+    c: f64,
+    b: f64,
+    x0: &[f64; 4],
+) -> ([[f64; 4]; 3], bool) {
+    fene_x_lanes(op, fx, g, c, b, x0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::polymer::fene::fene_flow_solve;
+    use crate::polymer::integrator::mat3::ZERO3;
+    use crate::polymer::integrator::{ChainIntegrator, Scheme};
+    use crate::polymer::spring::Spring;
+
+    /// The lock-step x-form agrees with the scalar s-form `fene_flow_solve` to 1e-13 relative
+    /// (of max(1, |Q|)) over b = 2…1000, |Γ| = 1e-3…300, shear / extension / no flow,
+    /// Δt = 1e-3…0.1, and converges in every lane.
+    #[test]
+    fn x_form_matches_the_s_form() {
+        let mut shear = ZERO3;
+        shear[0][1] = 20.0;
+        let mut ext = ZERO3;
+        ext[0][0] = 2.0;
+        ext[1][1] = -1.0;
+        ext[2][2] = -1.0;
+        for k in [ZERO3, shear, ext] {
+            for dt in [1e-3, 0.01, 0.1] {
+                for b in [2.0, 10.0, 50.0, 1000.0] {
+                    let integ = ChainIntegrator::new(Spring::Fene { b }, 2, Scheme::SemiImplicit);
+                    let ctx = integ.context(&k, &k, dt, 0, 0).expect("context");
+                    let c = 0.5 * dt;
+                    let fx = FlowX::new(&ctx.flow);
+                    for gn in [1e-3, 0.3, 1.0, 3.0, 30.0, 300.0] {
+                        let mut g = [[0.0; 4]; 3];
+                        let mut x0 = [0.0; 4];
+                        for l in 0..4 {
+                            let t = 0.7 * l as f64 + 0.3;
+                            g[0][l] = gn * t.cos();
+                            g[1][l] = gn * t.sin() * 0.6;
+                            g[2][l] = gn * t.sin() * 0.8;
+                            x0[l] = c * (1.0 + l as f64);
+                        }
+                        let (q, ok) = fene_x_lanes(&ctx.flow, &fx, &g, c, b, &x0);
+                        for l in 0..4 {
+                            assert!(ok, "b {b} gn {gn} dt {dt} lane {l}");
+                            let r = fene_flow_solve(
+                                &ctx.flow,
+                                [g[0][l], g[1][l], g[2][l]],
+                                c,
+                                b,
+                                1.0 + x0[l],
+                            );
+                            let n = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+                            let qn2 = q[0][l] * q[0][l] + q[1][l] * q[1][l] + q[2][l] * q[2][l];
+                            assert!(qn2 < b);
+                            for a in 0..3 {
+                                assert!(
+                                    (q[a][l] - r[a]).abs() <= 1e-13 * n.max(1.0),
+                                    "b {b} gn {gn} dt {dt} k {k:?}: {} vs {}",
+                                    q[a][l],
+                                    r[a]
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
