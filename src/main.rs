@@ -134,10 +134,16 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
                 known.join(", ")
             );
         }
-        all.iter()
-            .filter(|c| names.iter().any(|n| n == c.name))
-            .cloned()
-            .collect()
+        // in the order given (a long run can put the cases it needs first)
+        let mut v: Vec<_> = Vec::new();
+        for n in names {
+            if let Some(c) = all.iter().find(|c| c.name == n.as_str()) {
+                if !v.iter().any(|x: &chainsph::verify::Case| x.name == c.name) {
+                    v.push(c.clone());
+                }
+            }
+        }
+        v
     };
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let mut info = chainsph::report::RunInfo::collect();
@@ -147,7 +153,8 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     let mut outcomes = Vec::with_capacity(selected.len());
-    for c in selected {
+    let names_sel: Vec<String> = selected.iter().map(|c| c.name.to_string()).collect();
+    for (k, c) in selected.into_iter().enumerate() {
         pb.set_message(c.name);
         if pb.is_hidden() {
             eprintln!("running {} ({:?} tier) ...", c.name, tier);
@@ -170,6 +177,16 @@ fn verify(tier: TierArg, out: &Path, names: &[String], list: bool) -> Result<()>
         }
         pb.inc(1);
         outcomes.push((c, o));
+        // Rewrite the report after every case but the last (written below): a run stopped
+        // later keeps what finished, and the index names the cases without a result.
+        if k + 1 < names_sel.len() {
+            let mut partial = info.clone();
+            partial.unix_seconds = chainsph::report::RunInfo::collect().unix_seconds;
+            partial.not_run = names_sel[k + 1..].to_vec();
+            if let Err(e) = chainsph::report::write_report_with(&outcomes, tier, out, &partial) {
+                eprintln!("warning: partial report not written: {e:#}");
+            }
+        }
     }
     pb.finish_and_clear();
     // the commit and machine as the run started (a long run must not pick up the HEAD of a

@@ -21,9 +21,9 @@ fn coupled_fene_core_vs_homogeneous() {
 }
 
 /// Requirement: the paper's start-up channel flows of FENE dumbbells and chains, SPH with the
-/// Hookean control against a converged 1-D reference (8 independent seeds), with the
+/// Hookean control against a converged 1-D reference (independent seeds), with the
 /// molecular observables and profiles. Reference: the 1-D solver. Tolerance: 2 × the two
-/// solvers' committed Newtonian errors + k·√(SD² + SE_ref²) (Student-t, 7 dof, ±4 SE level).
+/// solvers' committed Newtonian errors + k·√(SD² + SE_ref²) (Student-t at the reference's dof, ±4 SE level).
 #[test]
 fn paper_fene_chains() {
     chainsph::verify::assert_case("paper_fene_chains");

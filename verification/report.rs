@@ -152,6 +152,7 @@ fn report_writes_index_csv_and_png() {
         git: Some("0123abcd".into()),
         cpus: 2,
         cpu_model: None,
+        not_run: Vec::new(),
     };
     let summary =
         write_report_with(&[(case, out)], Tier::Quick, dir.path(), &info).expect("report written");
@@ -182,6 +183,25 @@ fn report_writes_index_csv_and_png() {
             "index.md lacks {needle:?}:\n{index}"
         );
     }
+    assert!(
+        !index.contains("Not run"),
+        "a complete run names no missing case:\n{index}"
+    );
+    // A stopped `verify` run (the report is rewritten after every case) names the selected
+    // cases without a result.
+    let partial = RunInfo {
+        not_run: vec!["later_case_a".into(), "later_case_b".into()],
+        ..info.clone()
+    };
+    let pdir = tempfile::tempdir().expect("temporary directory");
+    let (case2, out2) = synthetic();
+    write_report_with(&[(case2, out2)], Tier::Quick, pdir.path(), &partial)
+        .expect("partial report written");
+    let pindex = std::fs::read_to_string(pdir.path().join("index.md")).expect("index.md");
+    assert!(
+        pindex.contains("**Not run**") && pindex.contains("later_case_a, later_case_b"),
+        "partial report lacks the not-run line:\n{pindex}"
+    );
     // the summary table row of the case, with the escaped pipe of the tolerance text kept out
     assert!(
         index.lines().any(|l| l.starts_with("| [synthetic_decay]")),
@@ -244,6 +264,7 @@ fn failing_and_unrenderable_cases_are_reported_not_fatal() {
         git: None,
         cpus: 1,
         cpu_model: None,
+        not_run: Vec::new(),
     };
     let summary =
         write_report_with(&[(case, out)], Tier::Full, dir.path(), &info).expect("report written");
@@ -301,6 +322,7 @@ fn report_rerenders_from_its_stored_data() {
         git: Some("0123abcd".into()),
         cpus: 2,
         cpu_model: Some("test CPU".into()),
+        not_run: Vec::new(),
     };
     write_report_with(&[(case, out.clone())], Tier::Full, a.path(), &info).expect("report written");
     let first = tree(a.path());

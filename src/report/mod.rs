@@ -105,6 +105,10 @@ pub struct RunInfo {
     pub cpus: usize,
     /// CPU model from /proc/cpuinfo, if readable.
     pub cpu_model: Option<String>,
+    /// Cases selected for the run that have not run (yet): `verify` rewrites the report after
+    /// every case, so a run that is stopped keeps the finished cases and names the others.
+    #[serde(default)]
+    pub not_run: Vec<String>,
 }
 
 impl RunInfo {
@@ -157,6 +161,7 @@ impl RunInfo {
             git,
             cpus,
             cpu_model,
+            not_run: Vec::new(),
         }
     }
 
@@ -513,6 +518,14 @@ pub fn write_report_with(
         outcomes.len(),
         total_wall
     );
+    if !info.not_run.is_empty() {
+        let _ = writeln!(
+            md,
+            "* **Not run** (the run was stopped or is still going; {} selected cases have no result here): {}\n",
+            info.not_run.len(),
+            info.not_run.join(", ")
+        );
+    }
     let _ = writeln!(
         md,
         "Wall times are measured on the machine above while other work may share it; they are reported, never asserted. \

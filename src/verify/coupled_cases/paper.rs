@@ -11,7 +11,8 @@
 //!   35× the fields' worth of variance for M = 5 in shear at Wi = 1), the solvent viscous
 //!   limit and a polymer step Δt_Q ≤ `DTQ`;
 //! - the reference: the 1-D channel solver at the same resolution, N_f, control and Δt_Q bound
-//!   for 8 other seeds (2…9), independent of the SPH run. Its mean over the seeds is the
+//!   for R other seeds (2…R+1; R = 160 for dumbbells, 32 for M = 3, 8 for M = 5, 10 in the
+//!   full tier, see `setting`), independent of the SPH run. Its mean over the seeds is the
 //!   reference curve, with the SE over the seeds (a true SE: independent replicas).
 //!
 //! **SE of the single SPH run.** Its τ_p SE is the per-field SE of its own corrected samples.
@@ -26,7 +27,7 @@
 //! (`startup::committed_sph_bound`, `committed_1d_bound`, window from t_from = β·`T_FIRST`;
 //! re-measured each run and checked against the ceilings) times `SAFETY`, as in
 //! `coupled_fene_sph_vs_1d` (u: (ε_SPH + ε_div + ε_1D)·max(1, |u|); τ_p: (1 − β)·C_true/C_used ·
-//! (ε_κ,SPH + ε_κ,1D)), plus k·√(SD² + SE_ref²) with k the Student-t factor at 7 dof for the
+//! (ε_κ,SPH + ε_κ,1D)), plus k·√(SD² + SE_ref²) with k the Student-t factor at R − 1 dof for the
 //! level of ±4 normal SE.
 //!
 //! **Error bars smaller than the symbols.** The reference's 2 SE must stay below `BAR_FRAC`
@@ -81,7 +82,8 @@ fn flows() -> Vec<Flow> {
 struct Setting {
     n: usize,
     fields: usize,
-    ref_seeds: u64,
+    /// Reference seeds for dumbbells, 3-bead chains and longer chains.
+    ref_seeds: [u64; 3],
     t_end: f64,
     /// Output every `out_fine` up to `t_fine` (the early elastic oscillations), then every
     /// `out_dt`.
@@ -100,7 +102,7 @@ fn setting(tier: Tier) -> Setting {
         Tier::Quick => Setting {
             n: 12,
             fields: 50,
-            ref_seeds: 8,
+            ref_seeds: [8, 8, 8],
             t_end: 0.5,
             out_fine: 0.025,
             t_fine: 0.25,
@@ -113,7 +115,13 @@ fn setting(tier: Tier) -> Setting {
         Tier::Full => Setting {
             n: 16,
             fields: 500,
-            ref_seeds: 8,
+            // The 1-D reference is cheap (1-3 s per seed for dumbbells and M = 3), so it gets
+            // the seeds its error bars need: with 8 seeds the full tier measured (2026-12-15)
+            // 2 SE / range = 5.8 % (Couette b = 10 dumbbell tau_p, where the Hookean control
+            // helps least), 3.5-3.7 % (Poiseuille M = 2 u and tau_p), 2.2 % (Poiseuille M = 3),
+            // <= 1.4 % elsewhere; SE falls as seeds^(-1/2), so 160 / 32 seeds bring these to
+            // 1.3 % / 1.1 %, below the 1.5 % of `BAR_FRAC`.
+            ref_seeds: [160, 32, 8],
             t_end: 3.0,
             out_fine: 0.025,
             t_fine: 1.0,
@@ -129,6 +137,16 @@ fn setting(tier: Tier) -> Setting {
             ],
             bars: true,
         },
+    }
+}
+
+impl Setting {
+    fn seeds(&self, m: &Model) -> u64 {
+        match m.beads {
+            2 => self.ref_seeds[0],
+            3 => self.ref_seeds[1],
+            _ => self.ref_seeds[2],
+        }
     }
 }
 
@@ -270,7 +288,6 @@ const MOL_NAMES: [(&str, &str); 3] = [
 pub fn fene_chains(tier: Tier) -> CaseOutcome {
     let mut out = CaseOutcome::default();
     let st = setting(tier);
-    let k = crate::stats::t_factor(st.ref_seeds as f64 - 1.0, 4.0);
     let mut heads = Vec::new();
     // Trade-off table: one row per (flow, model).
     let mut cost: Vec<Vec<f64>> = vec![Vec::new(); 13];
@@ -295,7 +312,7 @@ pub fn fene_chains(tier: Tier) -> CaseOutcome {
         ceiling_checks(&mut out, &format!("{} 1-D", flow.kind), &e_d_meas, &e_d);
 
         // All runs of this flow in parallel: per model the SPH run (seed 1) and the reference
-        // seeds 2..=ref_seeds+1 of the 1-D solver.
+        // seeds 2..=seeds+1 of the 1-D solver.
         // The b = 10 dumbbells only in Couette (the paper's FENE-dumbbell case); Poiseuille
         // is the chain case (METHOD.md §6.1 cases 2 and 4), with the b = 50 dumbbell as M = 2.
         let models: Vec<Model> = st
@@ -304,10 +321,11 @@ pub fn fene_chains(tier: Tier) -> CaseOutcome {
             .copied()
             .filter(|m| flow.kind == "couette" || *m != Model::fene(10.0, 2))
             .collect();
+        let seeds: Vec<u64> = models.iter().map(|m| st.seeds(m)).collect();
         let jobs: Vec<(usize, &'static str, u64)> = (0..models.len())
             .flat_map(|mi| {
                 std::iter::once((mi, "sph", 1))
-                    .chain((2..=st.ref_seeds + 1).map(move |s| (mi, "channel_1d", s)))
+                    .chain((2..=seeds[mi] + 1).map(move |s| (mi, "channel_1d", s)))
             })
             .collect();
         let idx: Vec<u64> = (0..jobs.len() as u64).collect();
@@ -333,7 +351,19 @@ pub fn fene_chains(tier: Tier) -> CaseOutcome {
             }
             let sph = sph.expect("SPH run");
             compare(
-                &mut out, flow, m, &st, &sph, &refs, k, &e_s, &e_d, &mut cost, fi, &mut heads,
+                &mut out,
+                flow,
+                m,
+                &st,
+                &sph,
+                &refs,
+                // Student-t factor at the reference's degrees of freedom, ±4 normal SE level
+                crate::stats::t_factor(refs.len() as f64 - 1.0, 4.0),
+                &e_s,
+                &e_d,
+                &mut cost,
+                fi,
+                &mut heads,
             );
             sph_all.push(sph);
             ref_all.push(refs);
