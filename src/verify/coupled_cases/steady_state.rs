@@ -135,10 +135,11 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
     base.substeps = st.substeps;
     base.t_end = st.t_end;
     // The solvent viscous limit (README "SPH time step"; coupled_solvent_viscous_limit). At 12
-    // and 16 across (Re = 1) the CFL limit binds under either rule, so the quick tier's
-    // results are identical to the total rule's (checked 2026-12-15: every value of the case
-    // equal); at 40 across (full tier) it halves the flow steps (Δt 7.8e-5 -> 1.56e-4 L/U,
-    // Δt_Q 1.56e-3 -> 3.12e-3 with substeps 20, still below the quick tier's 4.3e-3).
+    // across (Re = 1, quick tier) the CFL limit binds under either rule, so the results are
+    // identical to the total rule's (checked 2026-12-15: every value of the case equal). Full
+    // tier: at 16 across Δt grows by at most 1.13× (Hookean: viscous 4.88e-4 -> CFL 5.52e-4
+    // L/U); at 40 across it doubles (7.8e-5 -> 1.56e-4 L/U; Δt_Q 1.56e-3 -> 3.12e-3 with
+    // substeps 20, still below the quick tier's 4.3e-3).
     base.solvent_viscous_limit = true;
     let times: Vec<f64> = (1..=(st.t_end / OUTPUT).round() as usize)
         .map(|k| k as f64 * OUTPUT)

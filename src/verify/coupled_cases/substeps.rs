@@ -67,7 +67,10 @@ pub fn trade(tier: Tier) -> CaseOutcome {
     let m = Model::hookean(2);
     let (n, nf, seeds, t_wall): (usize, usize, u64, f64) = match tier {
         Tier::Quick => (12, 1000, 24, 0.5),
-        Tier::Full => (20, 2000, 24, 1.0),
+        // Full tier 64 seeds: at 20 cells the lag at n = 5 is smaller (D_5 = -1.6e-4 U) and
+        // with 24 seeds it was resolved at only 2.90 SE (2026-12-15, full report), below the
+        // check's 3; 64 seeds give ~4.7 SE (SE ∝ seeds^-1/2).
+        Tier::Full => (20, 2000, 64, 1.0),
     };
     let subs = [1usize, 5, 10, 20, 50, 100];
     let times: Vec<f64> = (1..=((WINDOW / DT_SAMPLE).round() as usize))
