@@ -172,18 +172,32 @@ struct Record {
     substeps: usize,
 }
 
-/// The scene of one run: the largest substeps with Δt_Q = substeps·Δt ≤ `DTQ` (Δt of the SPH
-/// solvent rule depends on the substeps, so each candidate is set up and asked).
-fn spec_for(solver: &'static str, flow: &Flow, m: Model, st: &Setting, seed: u64) -> Spec {
+/// The scene of one run (model, solver, seed) with the given substeps.
+fn spec_for(
+    solver: &'static str,
+    flow: &Flow,
+    m: Model,
+    st: &Setting,
+    seed: u64,
+    substeps: usize,
+) -> Spec {
     let mut s = Spec::polymer(flow.kind, solver, st.n, RE, WI, BETA, m, st.fields);
     s.seed = seed;
     s.t_end = st.t_end;
     s.solvent_viscous_limit = true;
     s.hookean_control = true;
     s.molecular = true;
+    s.substeps = substeps;
+    s
+}
+
+/// The largest substeps with Δt_Q = substeps·Δt ≤ `DTQ` (Δt of the SPH solvent rule depends
+/// on the substeps, so each candidate is set up and asked; Δt does not depend on the seed, so
+/// this runs once per solver and model).
+fn substeps_for(solver: &'static str, flow: &Flow, m: Model, st: &Setting) -> usize {
     let mut best = 1;
     for sub in 1..=64 {
-        s.substeps = sub;
+        let s = spec_for(solver, flow, m, st, 1, sub);
         let dt = new_run(&s.scene(), &s).dt();
         if sub as f64 * dt <= DTQ * (1.0 + 1e-9) {
             best = sub;
@@ -191,8 +205,12 @@ fn spec_for(solver: &'static str, flow: &Flow, m: Model, st: &Setting, seed: u64
             break;
         }
     }
-    s.substeps = best;
-    s
+    best
+}
+
+/// One run's SD from the SE of a mean over independent runs.
+fn sd(ms: &MeanSe) -> f64 {
+    ms.se * (ms.n as f64).sqrt()
 }
 
 fn record(spec: &Spec, flow: &Flow, st: &Setting) -> Record {
@@ -328,10 +346,24 @@ pub fn fene_chains(tier: Tier) -> CaseOutcome {
                     .chain((2..=seeds[mi] + 1).map(move |s| (mi, "channel_1d", s)))
             })
             .collect();
+        let subs: Vec<(usize, usize)> = models
+            .iter()
+            .map(|&m| {
+                (
+                    substeps_for("sph", flow, m, &st),
+                    substeps_for("channel_1d", flow, m, &st),
+                )
+            })
+            .collect();
         let idx: Vec<u64> = (0..jobs.len() as u64).collect();
         let mut recs: Vec<Option<Record>> = replicas(&idx, |j| {
             let (mi, solver, seed) = jobs[j as usize];
-            let spec = spec_for(solver, flow, models[mi], &st, seed);
+            let sub = if solver == "sph" {
+                subs[mi].0
+            } else {
+                subs[mi].1
+            };
+            let spec = spec_for(solver, flow, models[mi], &st, seed, sub);
             Some(record(&spec, flow, &st))
         });
         let mut sph_all = Vec::new();
@@ -443,7 +475,6 @@ fn compare(
                 .collect()
         })
         .collect();
-    let sd = |ms: &MeanSe| ms.se * (ms.n as f64).sqrt();
     let tau_max = tau_ref.iter().map(|m| m.mean.abs()).fold(0.0, f64::max);
     let mut worst = (0.0f64, String::new());
     let (mut su, mut su_sd, mut nus) = (0.0, 0.0, 0usize);
@@ -796,7 +827,7 @@ fn influence_of_m(
                 format!("SPH {} (bars: one run)", m.label()),
                 t.clone(),
                 sph[mi].samples.iter().map(|s| s.mol[c]).collect(),
-                ms.iter().map(|m| m.se * (m.n as f64).sqrt()).collect(),
+                ms.iter().map(sd).collect(),
             ));
             sv.push(line(
                 format!("1-D reference {}", m.label()),
@@ -813,7 +844,7 @@ fn influence_of_m(
                 format!("SPH {} t={:.1}", m.label(), f.t),
                 f.y.clone(),
                 f.mol.iter().map(|a| a[c]).collect(),
-                pm.iter().map(|m| m.se * (m.n as f64).sqrt()).collect(),
+                pm.iter().map(sd).collect(),
             ));
             sp.push(line(
                 format!("1-D reference {}", m.label()),
