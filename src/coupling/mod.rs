@@ -199,14 +199,29 @@ impl PolymerCoupling {
     }
 
     /// Polymer stress (xx, yy, xy) in η₀U/L at every point, computed in parallel.
+    /// With a control variate of fixed coefficient the corrected means without their SEs
+    /// ([`ControlVariate::corrected_means_xx_yy_xy`]; the shared equilibrium control's means
+    /// once for all points): the full estimate with SEs cost 12x the Hookean dumbbell step
+    /// on the 1-D solver (measured 2026-12-15, tradeoff_couette_hookean full tier).
     pub fn stress_components(&self) -> Vec<[f64; 3]> {
         use rayon::prelude::*;
+        let shared = self
+            .control
+            .as_ref()
+            .filter(|cv| cv.shared_point())
+            .map(|cv| cv.control_means_xx_yy_xy(0));
         (0..self.points())
             .into_par_iter()
             .map(|p| {
-                let t = if self.control.is_some() {
-                    let e = self.estimate(p);
-                    [e.tau[0], e.tau[1], e.tau[3]]
+                let t = if let Some(cv) = &self.control {
+                    let ctrl = shared.unwrap_or_else(|| cv.control_means_xx_yy_xy(p));
+                    match cv.corrected_means_xx_yy_xy(&self.params.spring, &self.fields, p, ctrl) {
+                        Some(t) => t,
+                        None => {
+                            let e = self.estimate(p);
+                            [e.tau[0], e.tau[1], e.tau[3]]
+                        }
+                    }
                 } else {
                     let (qx, qy, qz) = self.fields.point(p);
                     observables::stress_means_xx_yy_xy(

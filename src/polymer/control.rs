@@ -49,7 +49,7 @@ use super::error::PolymerError;
 use super::fields::ConfigFields;
 use super::integrator::{ChainIntegrator, Mat3, Scheme, StepContext, SweepStats, ZERO3};
 use super::noise::NoiseTable;
-use super::observables::StressEstimate;
+use super::observables::{stress_means_xx_yy_xy, StressEstimate};
 use super::spring::Spring;
 
 /// Which control variate (scene key `polymer.variance_reduction`).
@@ -339,6 +339,43 @@ impl ControlVariate {
         }
     }
 
+    /// Means of the control fields' τ_xx, τ_yy, τ_xy at point `p` (n k T; the one shared
+    /// point for `Equilibrium`, see [`ControlVariate::shared_point`]).
+    pub fn control_means_xx_yy_xy(&self, p: usize) -> [f64; 3] {
+        let q = if self.shared_point() { 0 } else { p };
+        let (cx, cy, cz) = self.fields.point(q);
+        stress_means_xx_yy_xy(&self.integ.spring, self.fields.springs, cx, cy, cz)
+    }
+
+    /// Whether one point's control fields serve every point (`Equilibrium`).
+    pub fn shared_point(&self) -> bool {
+        self.fields.points == 1
+    }
+
+    /// The corrected τ_xx, τ_yy, τ_xy at point `p` (n k T) without standard errors, for the
+    /// coupling's every-step stress: with a fixed coefficient c, x̄ − c (ȳ − μ), which is the
+    /// mean of the corrected samples xₖ − c (yₖ − μ) of [`ControlVariate::corrected_stress`]
+    /// rearranged (equal to round-off), in one pass over the main fields and no allocation.
+    /// `ctrl` = [`ControlVariate::control_means_xx_yy_xy`] at `p` (computed once for a shared
+    /// point). None for [`Coefficient::Optimal`], whose c needs the covariances.
+    pub fn corrected_means_xx_yy_xy(
+        &self,
+        spring: &Spring,
+        main: &ConfigFields,
+        p: usize,
+        ctrl: [f64; 3],
+    ) -> Option<[f64; 3]> {
+        let Coefficient::Fixed(c) = self.coefficient else {
+            return None;
+        };
+        let (mx, my, mz) = main.point(p);
+        let x = stress_means_xx_yy_xy(spring, main.springs, mx, my, mz);
+        let mu = self.exact_mean(p);
+        let ns = self.fields.springs as f64;
+        let mu = [mu[0] - ns, mu[1] - ns, mu[3]];
+        Some([0, 1, 2].map(|i| x[i] - c * (ctrl[i] - mu[i])))
+    }
+
     /// Corrected stress estimate at point `p` of the main fields `main` (spring `spring`),
     /// SEs from the per-field corrected samples (see the module doc).
     pub fn corrected_stress(
@@ -590,6 +627,32 @@ mod tests {
             "{se} vs {}",
             e.tau_se[3]
         );
+    }
+
+    /// The coupling's fast corrected means equal the full estimate's τ (both kinds, c = 1 and
+    /// c = 0.7); the optimal coefficient has no fast form.
+    #[test]
+    fn fast_corrected_means_equal_the_estimate() {
+        for kind in [VarianceReduction::Hookean, VarianceReduction::Equilibrium] {
+            let (f, mut cv, sp) = sheared_fene(kind);
+            for c in [1.0, 0.7] {
+                cv.coefficient = Coefficient::Fixed(c);
+                let e = cv.corrected_stress(&sp, &f, 0);
+                let t = cv
+                    .corrected_means_xx_yy_xy(&sp, &f, 0, cv.control_means_xx_yy_xy(0))
+                    .unwrap();
+                for (a, b) in t.iter().zip([e.tau[0], e.tau[1], e.tau[3]]) {
+                    assert!(
+                        (a - b).abs() < 1e-12 * (1.0 + b.abs()),
+                        "{kind:?} c={c}: {a} vs {b}"
+                    );
+                }
+            }
+            cv.coefficient = Coefficient::Optimal;
+            assert!(cv
+                .corrected_means_xx_yy_xy(&sp, &f, 0, cv.control_means_xx_yy_xy(0))
+                .is_none());
+        }
     }
 
     /// A checkpoint snapshot restores the control exactly (through the checkpoint's serde

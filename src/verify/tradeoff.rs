@@ -56,14 +56,14 @@ pub fn cases() -> Vec<Case> {
         },
         Case {
             name: "tradeoff_couette_hookean",
-            requirement: "For start-up Couette flow of Hookean dumbbells at (Re, Wi, beta) = (0.1, 1, 0.1), the report shall give the error (RMS of u at y = 0.25, 0.5, 0.75 over the output times plus RMS of tau_p,xy(0.5)) and the wall time for a grid solver x particles_across x N_f x substeps (full: {sph, channel_1d} x {10, 20, 40} x {250, 1000, 4000} x {1, 10, 50} to t = 5, settings with a predicted run time above a budget listed as skipped; quick: channel_1d at 10 and 20 across plus one small SPH point, to t = 1), with its Pareto front and the cheapest settings reaching 1 % and 0.1 %; the error shall fall with N_f beyond 2 SE.",
+            requirement: "For start-up Couette flow of Hookean dumbbells at (Re, Wi, beta) = (0.1, 1, 0.1), the report shall give the error (RMS of u at y = 0.25, 0.5, 0.75 over the output times plus RMS of tau_p,xy(0.5)) and the wall time for a grid solver x particles_across x N_f x substeps (full, to t = 5: channel_1d x {10, 20, 40} x {250, 1000, 4000} x {1, 10, 50}, SPH with the solvent viscous limit x {10, 20} x {250, 1000} x {1, 10}, and the equilibrium control on channel_1d at 20 across and one SPH point; settings with a predicted run time above 10 s listed as skipped; quick: channel_1d at 10 and 20 across plus one small SPH point, to t = 1), with its Pareto front and the cheapest settings reaching 1 % and 0.1 %; the error shall fall with N_f beyond 2 SE.",
             reference: "Exact start-up Couette series of the Oldroyd-B fluid (the Hookean-dumbbell limit), analytic::oldroyd_couette::OldroydCouette::single_mode(0.1, 1, 0.1) with 600 Fourier terms (METHOD.md §7.4), itself checked against reference_data/oldroyd_couette_series_tables.md in verification/analytic_series.rs. Scales: U = 1 for u, eta0 U/L = 1 for tau_p (steady tau_p,xy = 1 - beta = 0.9).",
             tolerance: "Error and SE are the mean and standard error over independent replicas (different seeds; 4 quick, 3 full). (i) Best a-priori setting (channel_1d, finest resolution and most fields run, fewest substeps): error <= 3 x (its tau_p noise floor + the RMS tau_p SE of the replicas) + 4 x the resolution difference |E(N/2) - E(N)| (a Richardson-type allowance for the O(h^2) spatial error). (ii) Sum over (solver, resolution, substeps) of E(N_f min) - E(N_f max) >= 2 x its SE. Cheapest to reach a target = lowest measured wall time among the settings with error + 2 SE <= target.",
             run: couette_hookean,
         },
         Case {
             name: "tradeoff_couette_fene",
-            requirement: "For start-up Couette flow of FENE dumbbells (b = 50) at (Re, Wi, beta) = (0.1, 1, 0.1) to t = 1, the report shall give the error (RMS of u at y = 0.25, 0.5, 0.75 plus RMS of tau_p,xy(0.5)) and the wall time for a grid solver x particles_across x N_f x substeps x variance_reduction (none / hookean) (full: {channel_1d, sph} x {10, 20, 40} x {250, 1000, 4000} x {10, 50} x 2, budget-skipped settings listed; quick: channel_1d at 10 across with N_f 250 and 1000 and at 20 across with N_f 250, substeps 10, both reductions), with its Pareto front, the cheapest setting reaching 1 % (error + 2 SE) and its wall time, and per pair the variance and cost factors; the Hookean control shall lower the error beyond 2 SE (pooled) and the error shall fall with N_f without it.",
+            requirement: "For start-up Couette flow of FENE dumbbells (b = 50) at (Re, Wi, beta) = (0.1, 1, 0.1) to t = 1, the report shall give the error (RMS of u at y = 0.25, 0.5, 0.75 plus RMS of tau_p,xy(0.5)) and the wall time for a grid solver x particles_across x N_f x substeps x variance_reduction (none / hookean) (full: channel_1d x {10, 20, 40} x {250, 1000, 4000} x {10, 50} and SPH with the solvent viscous limit x {10, 20} x {250, 1000} x {10}, each without and with the control, settings predicted above 10 s per run listed as skipped; quick: channel_1d at 10 across with N_f 250 and 1000 and at 20 across with N_f 250, substeps 10, both reductions), with its Pareto front, the cheapest setting reaching 1 % (error + 2 SE) and its wall time, and per pair the variance and cost factors; the Hookean control shall lower the error beyond 2 SE (pooled) and the error shall fall with N_f without it.",
             reference: "reference_data/fene_couette_b50_re0.1_wi1_beta0.1.csv: a converged run of the project's 1-D solver (40 across, N_f = 10 000 with the Hookean control, substeps 50, mean of 4 seeds, SEs over the seeds; generation in reference_data/README.md). Not independent of the polymer core, which is verified against the Fokker-Planck solution in polymer_fene_startup and polymer_control_variates.",
             tolerance: "Error and SE are the mean and standard error over 3 replicas (seeds, the same with and without the control). (i) Sum over pairs of E(none) - E(hookean) >= 2 x its SE (SE of independent runs: conservative for paired seeds). (ii) Sum over groups of E(N_f min) - E(N_f max) without control >= 2 SE. (iii) Best a-priori setting with the control: error <= 3 x (its tau_p noise floor + the reference's RMS SE of u and tau + SE) + 4 x the resolution difference. Timing enters only the report.",
             run: couette_fene::run,
@@ -976,7 +976,19 @@ const COUETTE_BETA: f64 = 0.1;
 const COUETTE_OUT: f64 = 0.05;
 const PROBES: [f64; 3] = [0.25, 0.5, 0.75];
 
-/// The Couette scene text (like scenes/couette_hookean.toml).
+/// The `[sph]` line that selects the solvent viscous limit for SPH runs (README "SPH time
+/// step", verified against the total rule in `coupled_solvent_viscous_limit`): what the scenes
+/// use, 10x fewer flow steps here. Empty for the 1-D solver, which has its own time step.
+pub fn viscous_limit_line(solver: &str) -> &'static str {
+    if solver == "sph" {
+        "viscous_limit = \"solvent\"\n"
+    } else {
+        ""
+    }
+}
+
+/// The Couette scene text (like scenes/couette_hookean.toml; SPH with the solvent viscous
+/// limit).
 pub fn couette_scene_text(
     solver: &str,
     t_end: f64,
@@ -985,10 +997,11 @@ pub fn couette_scene_text(
     substeps: usize,
     seed: u64,
 ) -> String {
+    let vl = viscous_limit_line(solver);
     format!(
         "[scene]\nkind = \"couette\"\nsolver = \"{solver}\"\nt_end = {t_end:?}\noutput_interval = {COUETTE_OUT:?}\n\n\
          [flow]\nre = {COUETTE_RE:?}\nwi = {COUETTE_WI:?}\nbeta = {COUETTE_BETA:?}\n\n\
-         [sph]\nparticles_across = {across}\nkernel = \"quintic\"\n\n\
+         [sph]\nparticles_across = {across}\nkernel = \"quintic\"\n{vl}\n\
          [polymer]\nspring = \"hookean\"\nbeads = 2\nfields = {fields}\nintegrator = \"semi_implicit\"\nseed = {seed}\n\
          stress_scale = \"dumbbell\"\nsubsteps = {substeps}\n"
     )
@@ -1029,8 +1042,11 @@ fn vr_code(vr: &str) -> f64 {
 }
 
 /// Predicted wall time [s] of one run, from the flow step count and polymer work the scene
-/// implies (constants measured once on a 2-core development machine; used only to decide
-/// which settings a tier runs, never asserted).
+/// implies (constants measured once on this 2-core machine kind; used only to decide which
+/// settings a tier runs, never asserted). Polymer 10 ns per point-field step, re-measured
+/// 2026-12-15 after the lane kernels (Hookean dumbbells, 20 across, N_f = 1000, t = 5,
+/// substeps 1, machine shared with one build: 1-D 28.9 s wall against 24 s predicted; SPH
+/// with the solvent limit 29.4 s against 37 s; the old 25 ns predicted 54 s and 85 s).
 fn couette_predicted_seconds(sc: &scene::ChannelScene) -> Result<f64, String> {
     let run = crate::run::channel::ChannelRun::new(sc).map_err(|e| e.to_string())?;
     let steps = (sc.t_end / run.dt()).ceil();
@@ -1041,7 +1057,7 @@ fn couette_predicted_seconds(sc: &scene::ChannelScene) -> Result<f64, String> {
         ChannelSolver::Sph => 1.1e-6 * points + 20e-6,
         ChannelSolver::Channel1d => 0.1e-6 * points + 1e-6,
     };
-    Ok(steps * flow_per_step + updates * (40e-6 + 25e-9 * points * p.fields as f64))
+    Ok(steps * flow_per_step + updates * (40e-6 + 10e-9 * points * p.fields as f64))
 }
 
 fn couette_error(hist: &CsvTable, model: &OldroydCouette) -> Result<(f64, f64, f64, f64), String> {
@@ -1111,28 +1127,34 @@ pub fn couette_plan(tier: Tier) -> CouettePlan {
             }
         }
         Tier::Full => {
-            for solver in ["sph", "channel_1d"] {
-                for across in [10, 20, 40] {
-                    for nf in [250, 1000, 4000] {
-                        for ss in [1, 10, 50] {
-                            grid.push((solver, across, nf, ss, "none"));
-                        }
+            // The 1-D solver over the whole resolution x N_f x substeps grid; SPH (solvent
+            // viscous limit) at 10 and 20 across, N_f up to 1000, substeps 1 and 10: the
+            // 40-across and N_f = 4000 SPH points cost 1-5 min per run to t = 5, more than
+            // the tier's hour (issue 14) holds. The equilibrium control on the 1-D solver
+            // at 20 across (the quick tier's axis) and on one SPH point. The per-run budget
+            // then skips what the prediction puts above it.
+            for across in [10, 20, 40] {
+                for nf in [250, 1000, 4000] {
+                    for ss in [1, 10, 50] {
+                        grid.push(("channel_1d", across, nf, ss, "none"));
                     }
                 }
             }
-            for solver in ["sph", "channel_1d"] {
-                for across in [10, 20, 40] {
-                    for nf in [250, 1000, 4000] {
-                        for ss in [1, 10, 50] {
-                            grid.push((solver, across, nf, ss, "equilibrium"));
-                        }
+            for across in [10, 20] {
+                for nf in [250, 1000] {
+                    for ss in [1, 10] {
+                        grid.push(("sph", across, nf, ss, "none"));
                     }
                 }
             }
+            for nf in [250, 1000, 4000] {
+                grid.push(("channel_1d", 20, nf, 10, "equilibrium"));
+            }
+            grid.push(("sph", 20, 1000, 10, "equilibrium"));
             CouettePlan {
                 t_end: 5.0,
                 replicas: 3,
-                budget: 60.0,
+                budget: 10.0,
                 grid,
             }
         }

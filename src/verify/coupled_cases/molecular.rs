@@ -292,7 +292,9 @@ pub fn molecular(tier: Tier) -> CaseOutcome {
     let (re, wi, beta) = (0.1, 1.0, 0.1);
     let (n, nf, sub, t_end, t_steady) = match tier {
         Tier::Quick => (12, 200, 20, 5.0, 10.0),
-        Tier::Full => (20, 1000, 10, 10.0, 15.0),
+        // Substeps 20 as in the quick tier (Δt_Q ≈ 1e-3 L/U at 20 cells): with 10 the
+        // FENE M = 10 run alone took ~450 s, the case's critical path in the full tier.
+        Tier::Full => (20, 1000, 20, 10.0, 15.0),
     };
     let times = sample_times(0.05, 1.0, 0.25, t_end);
     let marks = [0.1, 0.25, 0.5, 1.0, 2.0, 3.0, 4.0, 5.0, 7.5, 10.0];

@@ -12,8 +12,9 @@ use std::path::Path;
 
 use super::{
     cheapest_reaching_2se, couette_predicted_seconds, grid_table, headline, pareto_figure,
-    pareto_front, pooled_difference, rms, timed_channel_run, variance_reduction_pairs, z_check,
-    ChannelSetting, GridPoint, SeedMap, COUETTE_BETA, COUETTE_OUT, COUETTE_RE, COUETTE_WI, PROBES,
+    pareto_front, pooled_difference, rms, timed_channel_run, variance_reduction_pairs,
+    viscous_limit_line, z_check, ChannelSetting, GridPoint, SeedMap, COUETTE_BETA, COUETTE_OUT,
+    COUETTE_RE, COUETTE_WI, PROBES,
 };
 use crate::output::CsvTable;
 use crate::scene::{self, Scene};
@@ -30,10 +31,11 @@ pub fn scene_text(
     seed: u64,
     vr: &str,
 ) -> String {
+    let vl = viscous_limit_line(solver);
     format!(
         "[scene]\nkind = \"couette\"\nsolver = \"{solver}\"\nt_end = {t_end:?}\noutput_interval = {COUETTE_OUT:?}\n\n\
          [flow]\nre = {COUETTE_RE:?}\nwi = {COUETTE_WI:?}\nbeta = {COUETTE_BETA:?}\n\n\
-         [sph]\nparticles_across = {across}\nkernel = \"quintic\"\n\n\
+         [sph]\nparticles_across = {across}\nkernel = \"quintic\"\n{vl}\n\
          [polymer]\nspring = \"fene\"\nb = 50.0\nbeads = 2\nfields = {fields}\nintegrator = \"semi_implicit\"\nseed = {seed}\n\
          stress_scale = \"dumbbell\"\nsubsteps = {substeps}\nvariance_reduction = \"{vr}\"\n"
     )
@@ -131,21 +133,32 @@ fn plan(tier: Tier) -> (Vec<ChannelSetting>, usize, f64) {
             (grid, 3, 1.6)
         }
         Tier::Full => {
+            // The 1-D solver over the whole resolution x N_f x substeps grid; SPH (solvent
+            // viscous limit) at 10 and 20 across with N_f up to 1000 and 10 substeps: the
+            // 40-across and N_f = 4000 SPH points cost 30-200 s per run and the tier's hour
+            // (issue 14) does not hold them. The per-run budget then skips what the
+            // prediction puts above it.
             for vr in ["none", "hookean"] {
-                for solver in ["channel_1d", "sph"] {
-                    for across in [10, 20, 40] {
-                        for nf in [250, 1000, 4000] {
-                            for ss in [10, 50] {
-                                grid.push((solver, across, nf, ss, vr));
-                            }
+                for across in [10, 20, 40] {
+                    for nf in [250, 1000, 4000] {
+                        for ss in [10, 50] {
+                            grid.push(("channel_1d", across, nf, ss, vr));
                         }
                     }
                 }
+                for across in [10, 20] {
+                    for nf in [250, 1000] {
+                        grid.push(("sph", across, nf, 10, vr));
+                    }
+                }
             }
-            (grid, 3, 60.0)
+            (grid, 3, FULL_BUDGET)
         }
     }
 }
+
+/// Full tier: settings predicted above this many seconds per run are skipped (listed).
+const FULL_BUDGET: f64 = 10.0;
 
 /// One replica: (RMS u error, RMS τ error, RMS τ SE, wall time).
 type Run = (f64, f64, f64, f64);
@@ -397,4 +410,35 @@ pub fn run(tier: Tier) -> CaseOutcome {
         ref_noise
     );
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `cargo test --release --lib couette_fene::tests::print_plan -- --ignored --nocapture`
+    #[test]
+    #[ignore = "diagnostic printout of the FENE Couette trade-off plan, asserts nothing"]
+    fn print_plan() {
+        for tier in [Tier::Quick, Tier::Full] {
+            let (grid, replicas, budget) = plan(tier);
+            let mut total = 0.0;
+            for (solver, across, nf, ss, vr) in grid {
+                let p = match scene::parse_scene(&scene_text(solver, T_END, across, nf, ss, 1, vr))
+                {
+                    Ok(Scene::Channel(c)) => couette_predicted_seconds(&c).unwrap_or(f64::NAN),
+                    _ => f64::NAN,
+                };
+                let run = p <= budget;
+                if run {
+                    total += p * replicas as f64;
+                }
+                println!(
+                    "{tier:?} {solver} N={across} N_f={nf} ss={ss} {vr}: predicted {p:.2} s {}",
+                    if run { "run" } else { "skip" }
+                );
+            }
+            println!("{tier:?}: predicted total {total:.0} s");
+        }
+    }
 }
