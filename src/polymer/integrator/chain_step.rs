@@ -236,6 +236,31 @@ impl ChainIntegrator {
                 s.fnn[i]
             };
         }
+        if matches!(sp, Spring::Fene { .. }) {
+            // Step 1b: the start is one explicit (Jacobi) step of the fixed-point map from
+            // the predictor (`jacobi_start`).
+            for i in 0..ns {
+                let kq = mv(&ctx.kn1, s.qold[i]);
+                let mut q = [0.0; 3];
+                for c in 0..3 {
+                    q[c] = s.base[i][c] + 0.5 * dt * kq[c] - c_nb * af(&s.fold, i, c);
+                }
+                s.qnew[i] = q;
+            }
+            for i in 0..ns {
+                let q = s.qnew[i];
+                let q2 = dot(q, q);
+                s.fnew[i] = match sp {
+                    Spring::Fene { b } if q2 >= b => s.fnn[i],
+                    _ => {
+                        let f = sp.factor(q2);
+                        [f * q[0], f * q[1], f * q[2]]
+                    }
+                };
+            }
+            std::mem::swap(&mut s.qold, &mut s.qnew);
+            std::mem::swap(&mut s.fold, &mut s.fnew);
+        }
         let scale = qnorm2.sqrt().max(1.0);
         // A dumbbell's Γ does not depend on the iterate (no neighbours; the flow term is in the
         // solve, or zero), so one sweep is exact.

@@ -344,6 +344,39 @@ impl ChainIntegrator {
             s.qold[i] = qp;
             s.fold[i] = fo;
         }
+        if !hook {
+            // Step 1b: the start is one Jacobi step of the fixed-point map from the
+            // predictor (module docs of `super`; the scalar path's arithmetic and order).
+            for i in 0..ns {
+                let kq = mv_l(&ctx.kn1, &s.qold[i]);
+                let afv = af_l(&s.fold, i);
+                let mut q = Z;
+                for c in 0..3 {
+                    for l in 0..W {
+                        q[c][l] = s.base[i][c][l] + 0.5 * dt * kq[c][l] - c_nb * afv[c][l];
+                    }
+                }
+                s.qnew[i] = q;
+            }
+            for i in 0..ns {
+                let q2 = dot_l(&s.qnew[i], &s.qnew[i]);
+                let mut fo = Z;
+                for l in 0..W {
+                    let ok = q2[l] < b;
+                    let fl = fac(q2[l]);
+                    for c in 0..3 {
+                        fo[c][l] = if ok {
+                            fl * s.qnew[i][c][l]
+                        } else {
+                            s.fnn[i][c][l]
+                        };
+                    }
+                }
+                s.fnew[i] = fo;
+            }
+            std::mem::swap(&mut s.qold, &mut s.qnew);
+            std::mem::swap(&mut s.fold, &mut s.fnew);
+        }
         if hook && !ctx.hook_factors.is_empty() {
             // Exact block elimination (module docs); y into qold, Q into qnew.
             let e = c_nb;

@@ -18,7 +18,18 @@
 //!   **Γ**ᵢ = **Q**ᵢⁿ + ½Δt κⁿ·**Q**ᵢⁿ − (1−θ)a(A**F**ⁿ)ᵢ + aθ(**F**ᵢ₋₁^new + **F**ᵢ₊₁^old) + Δ**B**ᵢ,
 //!
 //! with spring i − 1 already corrected in this sweep and spring i + 1 from the previous
-//! iterate (the predictor on the first sweep: step 1 → step 2 → step 3 of METHOD.md §3.1).
+//! iterate (the start on the first sweep: step 1 → step 2 → step 3 of METHOD.md §3.1).
+//! FENE chains start from one explicit (Jacobi) step of the fixed-point map from the
+//! predictor **Q**ᵖ, **Q**ᵢ⁰ = **Γ**ᵢ^base + ½Δtκⁿ⁺¹·**Q**ᵢᵖ − aθ(A**F**(**Q**ᵖ))ᵢ
+//! (**Γ**^base: the iterate-free part of **Γ**); Hookean chains from **Q**ᵖ. METHOD.md §3.1:
+//! the start changes only the iteration count, not the fixed point. The predictor misses
+//! the corrector by O(aθ f·Δ**B**) ~ Δt^{3/2}, set by this step's noise, which the
+//! Jacobi step removes to the next order; the previous step's correction is no better start
+//! (uncorrelated noise: √2 × the predictor's miss). Mean sweeps per step, FENE b = 50,
+//! start-up shear Wi = 1 from equilibrium to t = 1, 2000 fields, measured 2026-12-15
+//! (predictor → Jacobi start), semi-implicit / trapezoidal: Δt = 0.01, M = 3: 2 → 2 / 2 → 2;
+//! M = 5: 3 → 2.03 / 3 → 2; M = 10: 3 → 2.08 / 3 → 2; Δt = 0.002, M = 3: 2 → 1.07 / 2 → 1;
+//! M = 5: 2 → 1.24 / 2 → 1; M = 10: 2 → 1.37 / 2 → 1.
 //! Sweeps repeat until ε = (Σᵢ|**Q**ᵢ^new − **Q**ᵢ^old|²)^½ < tol·max(1, ‖**Q**ⁿ‖).
 //!
 //! **Decision (documented deviation in the sweep, not in the fixed point).** METHOD.md §3.1
