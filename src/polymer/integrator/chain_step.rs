@@ -560,6 +560,39 @@ mod tests {
         vec![ZERO3, shear, ext]
     }
 
+    /// The Jacobi start (module docs of `super`) saves sweeps: FENE b = 50, M = 5, start-up
+    /// shear Wi = 1, Δt = 0.002, 256 fields, 100 steps from equilibrium, both implicit
+    /// schemes (lane path). Measured 2026-12-15: mean sweeps 1.25 (semi-implicit) and 1.00
+    /// (trapezoidal) with the Jacobi start; 2.000 from the predictor (every chain takes
+    /// two). The bound 1.6 fails if the start reverts to the predictor.
+    #[test]
+    fn jacobi_start_saves_sweeps() {
+        use crate::polymer::{ConfigFields, NoiseTable};
+        let nf = 256;
+        let dt = 0.002;
+        for scheme in [Scheme::SemiImplicit, Scheme::Trapezoidal] {
+            let integ = ChainIntegrator::new(Spring::Fene { b: 50.0 }, 5, scheme);
+            let mut k = ZERO3;
+            k[0][1] = 1.0;
+            let ctx = integ.context(&k, &k, dt, 0, 0).expect("context");
+            let mut f = ConfigFields::equilibrium(1, nf, &integ.chain, &integ.spring, 1);
+            let mut noise = NoiseTable::new(nf, &integ.chain);
+            let mut total = super::super::SweepStats::default();
+            for step in 0..100 {
+                noise.fill(1, step, dt, &integ.chain);
+                let st = integ
+                    .advance(&mut f, std::slice::from_ref(&ctx), &noise, step)
+                    .expect("step");
+                total = total.merge(st);
+            }
+            assert!(
+                total.mean() <= 1.6,
+                "{scheme:?}: mean sweeps {}",
+                total.mean()
+            );
+        }
+    }
+
     /// A dumbbell's corrector is exact after one sweep (the flow term is in the solve and
     /// there are no neighbours): the returned state satisfies the fixed point to round-off
     /// (residual ≤ 1e-12; Γ and F are O(10²) at most here, ε·10² ≈ 2e-14), Hookean and FENE,
