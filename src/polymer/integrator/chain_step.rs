@@ -30,6 +30,34 @@ pub(crate) fn sweep_is_slow(sweeps: u32, eps: f64, eps_prev: f64, res: f64, lim:
     rho >= 1.0 || (res / lim).ln() > -rho.ln() * SWITCH_SWEEPS
 }
 
+/// Largest contraction estimate of the Jacobi step at which a FENE chain starts the
+/// corrector from it ([`jacobi_start_ok`]); above it the start is the predictor. At the
+/// scenes' settings (b = 50, Wi ≤ 10, Δt ≤ 0.01) the estimate is ≈ 0.01–0.1; it exceeds 1 in
+/// the stiff regime (b = 2, Wi = 1000, Δt = 0.1: f ~ 10³, ½Δt|κ| = 50), where the Jacobi
+/// step moves away from the fixed point.
+const JACOBI_RHO: f64 = 0.5;
+
+/// Whether a FENE chain starts the corrector from the Jacobi step (module docs of
+/// [`super`]): the step's linearised contraction 4aθ·maxᵢ kᵢ + ½Δt‖κⁿ⁺¹‖_F < `JACOBI_RHO`,
+/// with kᵢ = f + 2f²Qᵢ²/b the radial stiffness of spring i at time n (‖A‖ ≤ 4), `c_nb` = aθ,
+/// `half_dt_k` = ½Δt‖κⁿ⁺¹‖_F, `stiff` = maxᵢ kᵢ.
+#[inline(always)]
+pub(crate) fn jacobi_start_ok(c_nb: f64, half_dt_k: f64, stiff: f64) -> bool {
+    4.0 * c_nb * stiff + half_dt_k < JACOBI_RHO
+}
+
+/// ½Δt‖κ‖_F.
+#[inline(always)]
+pub(crate) fn half_dt_norm(dt: f64, k: &super::Mat3) -> f64 {
+    let mut n2 = 0.0;
+    for row in k {
+        for v in row {
+            n2 += v * v;
+        }
+    }
+    0.5 * dt * n2.sqrt()
+}
+
 /// Reusable per-thread work arrays, one entry per spring.
 #[derive(Debug, Clone, Default)]
 pub struct Scratch {
@@ -155,10 +183,15 @@ impl ChainIntegrator {
             return Ok(1);
         }
         let mut qnorm2 = 0.0;
+        // largest radial stiffness f + 2f²Q²/b at time n (FENE; for `jacobi_start_ok`)
+        let mut stiff = 0.0f64;
         // Time-n connectors and forces.
         for i in 0..ns {
             let q = [qx[i], qy[i], qz[i]];
             let f = sp.factor(dot(q, q));
+            if let Spring::Fene { b } = sp {
+                stiff = stiff.max(f + 2.0 * f * f * dot(q, q) / b);
+            }
             qnorm2 += dot(q, q);
             s.qn[i] = q;
             s.fnn[i] = [f * q[0], f * q[1], f * q[2]];
@@ -236,9 +269,11 @@ impl ChainIntegrator {
                 s.fnn[i]
             };
         }
-        if matches!(sp, Spring::Fene { .. }) {
+        if matches!(sp, Spring::Fene { .. })
+            && jacobi_start_ok(c_nb, half_dt_norm(dt, &ctx.kn1), stiff)
+        {
             // Step 1b: the start is one explicit (Jacobi) step of the fixed-point map from
-            // the predictor (`jacobi_start`).
+            // the predictor (module docs of `super`).
             for i in 0..ns {
                 let kq = mv(&ctx.kn1, s.qold[i]);
                 let mut q = [0.0; 3];

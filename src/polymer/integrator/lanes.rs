@@ -25,7 +25,7 @@
 //! On any failure (non-convergence, over-extension, non-finite) the batch returns `None`
 //! without writing; the caller reruns its chains on the scalar path, which reports the error.
 
-use super::chain_step::sweep_is_slow;
+use super::chain_step::{half_dt_norm, jacobi_start_ok, sweep_is_slow};
 use super::fene_x::{fene_x_lanes, FlowX};
 use super::mat3::Mat3;
 use super::{ChainIntegrator, Scheme, StepContext};
@@ -267,6 +267,8 @@ impl ChainIntegrator {
         let dbi = |l: usize, i: usize, c: usize| db[l * 3 * ns + 3 * i + c];
         // Time-n connectors and forces.
         let mut qnorm2 = [0.0; W];
+        // largest radial stiffness per lane (FENE; the scalar path's `stiff`)
+        let mut stiff = [0.0f64; W];
         for i in 0..ns {
             let mut q = Z;
             for l in 0..W {
@@ -280,6 +282,7 @@ impl ChainIntegrator {
             for l in 0..W {
                 qnorm2[l] += q2[l];
                 let fl = fac(q2[l]);
+                stiff[l] = stiff[l].max(fl + 2.0 * fl * fl * q2[l] / b);
                 for c in 0..3 {
                     f[c][l] = fl * q[c][l];
                 }
@@ -346,14 +349,21 @@ impl ChainIntegrator {
         }
         if !hook {
             // Step 1b: the start is one Jacobi step of the fixed-point map from the
-            // predictor (module docs of `super`; the scalar path's arithmetic and order).
+            // predictor (module docs of `super`; the scalar path's arithmetic and order),
+            // in the lanes that pass `jacobi_start_ok` (the others keep the predictor).
+            let hk = half_dt_norm(dt, &ctx.kn1);
+            let mut use_j = [false; W];
+            for l in 0..W {
+                use_j[l] = jacobi_start_ok(c_nb, hk, stiff[l]);
+            }
             for i in 0..ns {
                 let kq = mv_l(&ctx.kn1, &s.qold[i]);
                 let afv = af_l(&s.fold, i);
                 let mut q = Z;
                 for c in 0..3 {
                     for l in 0..W {
-                        q[c][l] = s.base[i][c][l] + 0.5 * dt * kq[c][l] - c_nb * afv[c][l];
+                        let j = s.base[i][c][l] + 0.5 * dt * kq[c][l] - c_nb * afv[c][l];
+                        q[c][l] = if use_j[l] { j } else { s.qold[i][c][l] };
                     }
                 }
                 s.qnew[i] = q;
@@ -365,7 +375,9 @@ impl ChainIntegrator {
                     let ok = q2[l] < b;
                     let fl = fac(q2[l]);
                     for c in 0..3 {
-                        fo[c][l] = if ok {
+                        fo[c][l] = if !use_j[l] {
+                            s.fold[i][c][l]
+                        } else if ok {
                             fl * s.qnew[i][c][l]
                         } else {
                             s.fnn[i][c][l]
