@@ -21,7 +21,9 @@
 //! iterate (the start on the first sweep: step 1 → step 2 → step 3 of METHOD.md §3.1).
 //! FENE chains start from one explicit (Jacobi) step of the fixed-point map from the
 //! predictor **Q**ᵖ, **Q**ᵢ⁰ = **Γ**ᵢ^base + ½Δtκⁿ⁺¹·**Q**ᵢᵖ − aθ(A**F**(**Q**ᵖ))ᵢ
-//! (**Γ**^base: the iterate-free part of **Γ**); Hookean chains from **Q**ᵖ. METHOD.md §3.1:
+//! (**Γ**^base: the iterate-free part of **Γ**), where that step contracts
+//! ([`chain_step::jacobi_start_ok`]: not in the stiff regime, e.g. b = 2, Wi = 1000, where
+//! the start stays **Q**ᵖ); Hookean chains from **Q**ᵖ. METHOD.md §3.1:
 //! the start changes only the iteration count, not the fixed point. The predictor misses
 //! the corrector by O(aθ f·Δ**B**) ~ Δt^{3/2}, set by this step's noise, which the
 //! Jacobi step removes to the next order; the previous step's correction is no better start
