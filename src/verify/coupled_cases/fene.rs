@@ -93,7 +93,9 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
     let mut out = CaseOutcome::default();
     let (n, nf, seeds, sub, t_end): (usize, usize, u64, usize, f64) = match tier {
         Tier::Quick => (12, 100, 8, 40, 0.5),
-        Tier::Full => (16, 250, 8, 20, 2.0),
+        // t ≤ 1.5 (was 2: 530 s of the full tier's hour, issue 14; the start-up and the
+        // elastic ringing are over by t ≈ 1, λ₁ = 1)
+        Tier::Full => (16, 250, 8, 20, 1.5),
     };
     let times: Vec<f64> = sample_times(0.025, 0.5, 0.25, t_end);
     let marks = [0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 1.0, 1.5, 2.0];
