@@ -71,9 +71,6 @@ struct Set {
 }
 
 struct Settings {
-    /// Only the transverse-velocity check (no 1-D runs, no steady-state values): for a set
-    /// whose SPH runs are too costly for the ≥ 8 seeds a statistical check needs.
-    stability_only: bool,
     n: usize,
     fields: usize,
     seeds_sph: usize,
@@ -151,11 +148,7 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
     let mut spec_1d = base.clone();
     spec_1d.solver = "channel_1d";
     spec_1d.dt = Some(dt_sph);
-    let seeds_1d: Vec<u64> = if st.stability_only {
-        Vec::new()
-    } else {
-        (1..=st.seeds_1d as u64).collect()
-    };
+    let seeds_1d: Vec<u64> = (1..=st.seeds_1d as u64).collect();
     let seeds_s: Vec<u64> = (1..=st.seeds_sph as u64).collect();
     let r1 = replicas(&seeds_1d, |s| {
         run_one(&spec_1d.clone().with_seed(s), &times, st.t_avg)
@@ -183,11 +176,6 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
         0.0,
         v_limit(st.fields),
     ));
-
-    if st.stability_only {
-        stability_report(set, st, &lab, &tag, &rs, v_max, out, heads);
-        return;
-    }
 
     // 2. Centreline velocity and wall stress.
     let uc_s: Vec<f64> = rs.iter().map(|r| r.u_c).collect();
@@ -339,64 +327,6 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
     ));
 }
 
-/// Headline, table and figure of a stability-only set: the largest |v| per output over the
-/// seeds and each seed's centreline velocity (no statistics: fewer than 8 seeds).
-#[allow(clippy::too_many_arguments)]
-fn stability_report(
-    set: &Set,
-    st: &Settings,
-    lab: &str,
-    tag: &str,
-    rs: &[RunStats],
-    v_max: f64,
-    out: &mut CaseOutcome,
-    heads: &mut Vec<String>,
-) {
-    let secs: f64 = rs.iter().map(|r| r.secs).sum();
-    let ucs: Vec<String> = rs.iter().map(|r| format!("{:.4}", r.u_c)).collect();
-    let walls: Vec<String> = rs.iter().map(|r| format!("{:.4}", r.wall)).collect();
-    heads.push(format!(
-        "{} {}, {} across ({} seeds, stability only): |v| <= {:.1e} U; per seed u_c {} and wall stress {}, time average t = {}…{} ({:.0} s of runs)",
-        set.kind,
-        set.model.label(),
-        st.n,
-        rs.len(),
-        v_max,
-        ucs.join(", "),
-        walls.join(", "),
-        st.t_avg,
-        st.t_end,
-        secs
-    ));
-    eprintln!("  {}", heads.last().map(String::as_str).unwrap_or(""));
-    let t = rs[0].t.clone();
-    let v_worst: Vec<f64> = (0..t.len())
-        .map(|i| rs.iter().map(|r| r.v_t[i]).fold(0.0, f64::max))
-        .collect();
-    let mut cols = vec![col("t [L/U]", t.clone())];
-    for (k, r) in rs.iter().enumerate() {
-        cols.push(col(&format!("u_c SPH seed {} [U]", k + 1), r.uc_t.clone()));
-    }
-    cols.push(col("max |v| SPH [U]", v_worst.clone()));
-    out.tables.push(table(format!("steady_{tag}"), cols));
-    let floor: Vec<f64> = v_worst.iter().map(|v| v.max(1e-12)).collect();
-    out.figures.push(figure(
-        format!("steady_{tag}_transverse_velocity"),
-        format!("Largest bin-averaged |v| over the seeds: {lab}"),
-        "t [L/U]",
-        "max |v| [U]",
-        false,
-        vec![
-            line("SPH", t, floor),
-            dashed(
-                "limit",
-                vec![0.0, st.t_end],
-                vec![v_limit(st.fields), v_limit(st.fields)],
-            ),
-        ],
-    ));
-}
-
 /// The case: start-up channel flows to steady state.
 pub fn to_steady_state(tier: Tier) -> CaseOutcome {
     let mut out = CaseOutcome::default();
@@ -443,7 +373,6 @@ pub fn to_steady_state(tier: Tier) -> CaseOutcome {
         Tier::Quick => {
             // t_end = 14 ≥ 10 λ₁ (λ₁ = Wi λ_H = 1 L/U), averages over 6…14.
             let st = Settings {
-                stability_only: false,
                 n: 12,
                 fields: 400,
                 seeds_sph: 8,
@@ -462,32 +391,31 @@ pub fn to_steady_state(tier: Tier) -> CaseOutcome {
             run_set(&pois(fene50, 1.0, false), &st_f, &mut out, &mut heads);
         }
         Tier::Full => {
-            // Sized for the full tier's hour (issue 14). The 40-across Hookean Poiseuille
-            // run checks stability only, 2 seeds (one per core) to t = 12: with 8 SPH / 32
-            // 1-D seeds to t = 20 it took 7129 s of runs under the total-viscosity rule
-            // (reports/full_steady_state: u_c 1.0155 ± 0.0120, wall 4.0009 ± 0.0021, |v| ≤
-            // 2.4e-4 U); the solvent rule doubles Δt there (7.8e-5 -> 1.56e-4 L/U; Δt_Q
-            // 3.1e-3 with substeps 20, below the quick tier's 4.3e-3).
+            // The issue's case at 40 across (N_f = 200, 460 particles; Δt_Q = 3.1·10⁻³ with
+            // substeps 20 is below the quick tier's 4.3·10⁻³). 8 seeds took 7129 s of runs
+            // with the code of reports/full_steady_state; measured 2026-12-15 after the
+            // kernel and SPH-loop work: 15 s per SPH run to t = 12 on the idle machine.
             let fine = Settings {
-                stability_only: true,
                 n: 40,
                 fields: 200,
-                seeds_sph: 2,
-                seeds_1d: 0,
+                seeds_sph: 8,
+                seeds_1d: 32,
                 substeps: 20,
                 t_avg: 6.0,
-                t_end: 12.0,
+                t_end: 20.0,
             };
             run_set(&pois(hookean, 1.0, true), &fine, &mut out, &mut heads);
             // FENE chains M = 5 (λ₁ = 5.24 λ_H) at 16 across in both flows, 8 seeds:
             // Wi = 0.2 gives λ₁ = 1.05 L/U, so t_end = 12 ≥ 10 λ₁ with averages over 6…12.
-            // Substeps 10 (Δt_Q = 5.5e-3 L/U = 0.028 λ_H; the 1-D reference shares it, so
-            // the paired checks see no coupling lag). The dumbbell sets of the quick tier
-            // (Hookean and FENE b = 50 Poiseuille at 12 across) are not repeated here;
-            // reports/full_steady_state holds them at 16 across (all PASS).
+            // Substeps 10 (was 5; Δt_Q = 5.5e-3 L/U = 0.028 λ_H, shared by the 1-D reference,
+            // so the paired checks see no coupling lag; Poiseuille u_c 0.2486 ± 0.0036 against
+            // 0.2386 ± 0.0036 at substeps 5, two independent-noise estimates 2 SE apart).
+            // The 16-across dumbbell sets (FENE b = 50 Poiseuille and Couette, Hookean
+            // Couette) were dropped for the full tier's hour (issue 14): the quick tier runs
+            // Hookean and FENE b = 50 Poiseuille at 12 across, and reports/full_steady_state
+            // holds all three at 16 across (PASS).
             let chain = Model::fene(50.0, 5);
             let st_c = Settings {
-                stability_only: false,
                 n: 16,
                 fields: 100,
                 seeds_sph: 8,
