@@ -1,7 +1,8 @@
 //! Spring-update throughput of the polymer core (Throughput::Elements = springs advanced).
 //!
 //! (a) one material point, 10 000 fields, noise generated every step (homogeneous scene);
-//! (b) 1000 points × 100 fields sharing one noise table per step (the SPH coupling).
+//! (b) 1000 points × 100 fields sharing one noise table per step (the SPH coupling), drawn
+//!     every step.
 //! Hookean Euler / semi-implicit / trapezoidal and FENE(b = 50) semi-implicit / trapezoidal,
 //! M = 2 and M = 10, simple shear Wi = 1, Δt = 1e-3 λ_H. Run with `RAYON_NUM_THREADS=1` for
 //! per-core numbers; `benches/stream.rs` gives the memory bound (48 bytes per update).
@@ -72,7 +73,6 @@ fn bench_shared_noise(c: &mut Criterion) {
             let integ = ChainIntegrator::new(spring, beads, scheme);
             let mut fields = ConfigFields::equilibrium(points, nf, &integ.chain, &spring, 1);
             let mut noise = NoiseTable::new(nf, &integ.chain);
-            noise.fill(1, 0, 1e-3, &integ.chain);
             // every point its own shear rate, as in a channel
             let ctx: Vec<_> = (0..points)
                 .map(|p| {
@@ -82,8 +82,19 @@ fn bench_shared_noise(c: &mut Criterion) {
                 })
                 .collect();
             g.throughput(Throughput::Elements((points * nf * (beads - 1)) as u64));
+            // One noise table per step shared by all points, as in the coupling (its cost,
+            // 1/points of the updates, is included). A table reused for every step would add
+            // the same increment each step: a drift that stretches the FENE chains towards
+            // √b and times the fallback solves instead of the flow.
+            let mut step = 0u64;
             g.bench_function(BenchmarkId::new(name, format!("M{beads}")), |b| {
-                b.iter(|| integ.advance(&mut fields, &ctx, &noise, 0).expect("step"))
+                b.iter(|| {
+                    noise.fill(1, step, 1e-3, &integ.chain);
+                    integ
+                        .advance(&mut fields, &ctx, &noise, step)
+                        .expect("step");
+                    step += 1;
+                })
             });
         }
     }
