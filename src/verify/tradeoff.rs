@@ -976,6 +976,10 @@ const COUETTE_BETA: f64 = 0.1;
 const COUETTE_OUT: f64 = 0.05;
 const PROBES: [f64; 3] = [0.25, 0.5, 0.75];
 
+/// Full tier of both Couette trade-offs: settings predicted above this many seconds per run
+/// are skipped (and listed as skipped), so the two cases fit the tier's hour.
+pub(crate) const COUETTE_FULL_BUDGET: f64 = 10.0;
+
 /// The `[sph]` line that selects the solvent viscous limit for SPH runs (README "SPH time
 /// step", verified against the total rule in `coupled_solvent_viscous_limit`): what the scenes
 /// use, 10x fewer flow steps here. Empty for the 1-D solver, which has its own time step.
@@ -1154,7 +1158,7 @@ pub fn couette_plan(tier: Tier) -> CouettePlan {
             CouettePlan {
                 t_end: 5.0,
                 replicas: 3,
-                budget: 10.0,
+                budget: COUETTE_FULL_BUDGET,
                 grid,
             }
         }

@@ -188,11 +188,12 @@ impl ChainIntegrator {
         // Time-n connectors and forces.
         for i in 0..ns {
             let q = [qx[i], qy[i], qz[i]];
-            let f = sp.factor(dot(q, q));
+            let q2 = dot(q, q);
+            let f = sp.factor(q2);
             if let Spring::Fene { b } = sp {
-                stiff = stiff.max(f + 2.0 * f * f * dot(q, q) / b);
+                stiff = stiff.max(f + 2.0 * f * f * q2 / b);
             }
-            qnorm2 += dot(q, q);
+            qnorm2 += q2;
             s.qn[i] = q;
             s.fnn[i] = [f * q[0], f * q[1], f * q[2]];
         }

@@ -13,8 +13,8 @@ use std::path::Path;
 use super::{
     cheapest_reaching_2se, couette_predicted_seconds, grid_table, headline, pareto_figure,
     pareto_front, pooled_difference, rms, timed_channel_run, variance_reduction_pairs,
-    viscous_limit_line, z_check, ChannelSetting, GridPoint, SeedMap, COUETTE_BETA, COUETTE_OUT,
-    COUETTE_RE, COUETTE_WI, PROBES,
+    viscous_limit_line, z_check, ChannelSetting, GridPoint, SeedMap, COUETTE_BETA,
+    COUETTE_FULL_BUDGET, COUETTE_OUT, COUETTE_RE, COUETTE_WI, PROBES,
 };
 use crate::output::CsvTable;
 use crate::scene::{self, Scene};
@@ -152,13 +152,10 @@ fn plan(tier: Tier) -> (Vec<ChannelSetting>, usize, f64) {
                     }
                 }
             }
-            (grid, 3, FULL_BUDGET)
+            (grid, 3, COUETTE_FULL_BUDGET)
         }
     }
 }
-
-/// Full tier: settings predicted above this many seconds per run are skipped (listed).
-const FULL_BUDGET: f64 = 10.0;
 
 /// One replica: (RMS u error, RMS τ error, RMS τ SE, wall time).
 type Run = (f64, f64, f64, f64);
@@ -410,35 +407,4 @@ pub fn run(tier: Tier) -> CaseOutcome {
         ref_noise
     );
     out
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// `cargo test --release --lib couette_fene::tests::print_plan -- --ignored --nocapture`
-    #[test]
-    #[ignore = "diagnostic printout of the FENE Couette trade-off plan, asserts nothing"]
-    fn print_plan() {
-        for tier in [Tier::Quick, Tier::Full] {
-            let (grid, replicas, budget) = plan(tier);
-            let mut total = 0.0;
-            for (solver, across, nf, ss, vr) in grid {
-                let p = match scene::parse_scene(&scene_text(solver, T_END, across, nf, ss, 1, vr))
-                {
-                    Ok(Scene::Channel(c)) => couette_predicted_seconds(&c).unwrap_or(f64::NAN),
-                    _ => f64::NAN,
-                };
-                let run = p <= budget;
-                if run {
-                    total += p * replicas as f64;
-                }
-                println!(
-                    "{tier:?} {solver} N={across} N_f={nf} ss={ss} {vr}: predicted {p:.2} s {}",
-                    if run { "run" } else { "skip" }
-                );
-            }
-            println!("{tier:?}: predicted total {total:.0} s");
-        }
-    }
 }
