@@ -2,13 +2,22 @@
 //!
 //! (a) one material point, 10 000 fields, noise generated every step (homogeneous scene);
 //! (b) 1000 points × 100 fields sharing one noise table per step (the SPH coupling), drawn
-//!     every step.
+//!     every step;
+//! (c) the noise table alone (normals per second).
 //! Hookean Euler / semi-implicit / trapezoidal and FENE(b = 50) semi-implicit / trapezoidal,
 //! M = 2 and M = 10, simple shear Wi = 1, Δt = 1e-3 λ_H. Run with `RAYON_NUM_THREADS=1` for
 //! per-core numbers; `benches/stream.rs` gives the memory bound (48 bytes per update).
 
 use chainsph::polymer::{ChainIntegrator, ConfigFields, Mat3, NoiseTable, Scheme, Spring, ZERO3};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use std::time::Instant;
+
+/// Run `f` on a worker of the global pool, as the solvers' step loops do
+/// (`chainsph::parallel::on_pool`): the timed loop's parallel calls then start on a worker
+/// instead of waking one from the bench thread at every call.
+fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    chainsph::parallel::on_pool(f)
+}
 
 fn shear() -> Mat3 {
     let mut k = ZERO3;
@@ -52,12 +61,18 @@ fn bench_single_point(c: &mut Criterion) {
             g.throughput(Throughput::Elements((nf * (beads - 1)) as u64));
             let mut step = 0u64;
             g.bench_function(BenchmarkId::new(name, format!("M{beads}")), |b| {
-                b.iter(|| {
-                    noise.fill(1, step, dt, &integ.chain);
-                    integ
-                        .advance(&mut fields, std::slice::from_ref(&ctx), &noise, step)
-                        .expect("step");
-                    step += 1;
+                b.iter_custom(|iters| {
+                    on_pool(|| {
+                        let t0 = Instant::now();
+                        for _ in 0..iters {
+                            noise.fill(1, step, dt, &integ.chain);
+                            integ
+                                .advance(&mut fields, std::slice::from_ref(&ctx), &noise, step)
+                                .expect("step");
+                            step += 1;
+                        }
+                        t0.elapsed()
+                    })
                 })
             });
         }
@@ -88,12 +103,18 @@ fn bench_shared_noise(c: &mut Criterion) {
             // √b and times the fallback solves instead of the flow.
             let mut step = 0u64;
             g.bench_function(BenchmarkId::new(name, format!("M{beads}")), |b| {
-                b.iter(|| {
-                    noise.fill(1, step, 1e-3, &integ.chain);
-                    integ
-                        .advance(&mut fields, &ctx, &noise, step)
-                        .expect("step");
-                    step += 1;
+                b.iter_custom(|iters| {
+                    on_pool(|| {
+                        let t0 = Instant::now();
+                        for _ in 0..iters {
+                            noise.fill(1, step, 1e-3, &integ.chain);
+                            integ
+                                .advance(&mut fields, &ctx, &noise, step)
+                                .expect("step");
+                            step += 1;
+                        }
+                        t0.elapsed()
+                    })
                 })
             });
         }
@@ -101,5 +122,30 @@ fn bench_shared_noise(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_single_point, bench_shared_noise);
+/// The noise table alone (normals per second): 10 000 fields, M = 2 and 10.
+fn bench_noise(c: &mut Criterion) {
+    let mut g = c.benchmark_group("noise_table_fill");
+    let nf = 10_000;
+    for beads in [2usize, 10] {
+        let chain = chainsph::polymer::Chain::new(beads);
+        let mut noise = NoiseTable::new(nf, &chain);
+        g.throughput(Throughput::Elements((nf * 3 * (beads - 1)) as u64));
+        let mut step = 0u64;
+        g.bench_function(BenchmarkId::new("normals", format!("M{beads}")), |b| {
+            b.iter_custom(|iters| {
+                on_pool(|| {
+                    let t0 = Instant::now();
+                    for _ in 0..iters {
+                        noise.fill(1, step, 1e-3, &chain);
+                        step += 1;
+                    }
+                    t0.elapsed()
+                })
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_single_point, bench_shared_noise, bench_noise);
 criterion_main!(benches);

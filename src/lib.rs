@@ -42,6 +42,7 @@ pub mod analytic;
 pub mod channel1d;
 pub mod coupling;
 pub mod output;
+pub mod parallel;
 pub mod polymer;
 pub mod report;
 pub mod run;

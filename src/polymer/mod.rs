@@ -10,6 +10,7 @@ pub mod fene;
 pub mod fields;
 pub mod integrator;
 pub mod noise;
+pub mod normal;
 pub mod observables;
 pub mod params;
 pub mod snapshot;

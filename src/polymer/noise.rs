@@ -4,14 +4,16 @@
 //! from the key by SplitMix64 mixing (Steele, Lea & Flood 2014). A field's increments at a
 //! step therefore depend only on (seed, step, field), never on which thread computes them
 //! or in which order: results are identical for any `RAYON_NUM_THREADS`
-//! (ARCHITECTURE.md, hoomd-rand pattern). Normals come from `rand_distr::StandardNormal`
-//! (a ziggurat sampler).
+//! (ARCHITECTURE.md, hoomd-rand pattern). The per-step tables draw their normals `LW`
+//! streams at a time with the vector ziggurat of [`super::normal`]; the one-stream paths
+//! (initial fields, reference studies) use `rand_distr::StandardNormal`.
 
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 use super::chain::Chain;
+use super::normal::{seed_state, splitmix64, LaneNormals, LW};
 
 /// What a stream is used for; keeps streams for different purposes disjoint.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -19,29 +21,28 @@ use super::chain::Chain;
 pub enum Purpose {
     /// Equilibrium sampling of the initial fields.
     Initial = 1,
-    /// Wiener increments of a time step.
+    /// Wiener increments of a time step, one stream per key (reference and study paths).
     Wiener = 2,
+    /// Wiener increments of a time step in a [`NoiseTable`]: one stream per lane of
+    /// [`LaneNormals`], keyed by (step, `LW` × block + lane).
+    WienerLanes = 3,
 }
 
-#[inline(always)]
-fn splitmix64(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
+/// The 64-bit key of the stream (seed, purpose, step, index): SplitMix64 mixing of each part
+/// in turn.
+pub fn key(seed: u64, purpose: Purpose, step: u64, index: u64) -> u64 {
+    let k0 = splitmix64(seed ^ 0x5851_F42D_4C95_7F2D);
+    let k1 = splitmix64(k0 ^ (purpose as u64));
+    let k2 = splitmix64(k1 ^ step);
+    splitmix64(k2 ^ index)
 }
 
 /// The generator for one (seed, purpose, step, field) key.
 pub fn stream(seed: u64, purpose: Purpose, step: u64, field: u64) -> Xoshiro256PlusPlus {
-    let k0 = splitmix64(seed ^ 0x5851_F42D_4C95_7F2D);
-    let k1 = splitmix64(k0 ^ (purpose as u64));
-    let k2 = splitmix64(k1 ^ step);
-    let k3 = splitmix64(k2 ^ field);
+    let st = seed_state(key(seed, purpose, step, field));
     let mut s = [0u8; 32];
-    let mut z = k3;
-    for chunk in s.chunks_exact_mut(8) {
-        z = splitmix64(z);
-        chunk.copy_from_slice(&z.to_le_bytes());
+    for (chunk, v) in s.chunks_exact_mut(8).zip(st) {
+        chunk.copy_from_slice(&v.to_le_bytes());
     }
     Xoshiro256PlusPlus::from_seed(s)
 }
@@ -70,7 +71,7 @@ pub fn chain_increments(rng: &mut Xoshiro256PlusPlus, chain: &Chain, dt: f64, db
 }
 
 /// Fields per random stream in a [`NoiseTable`] (amortises stream set-up).
-pub const FIELD_BLOCK: usize = 64;
+pub const FIELD_BLOCK: usize = 256;
 
 /// One step's table of Wiener increments for all fields, shared by every material point
 /// (the BCF rule, METHOD.md §2.2 rule 2). Layout: field-major, `3(M−1)` values per field.
@@ -93,21 +94,44 @@ impl NoiseTable {
     }
 
     /// Fill the table for step `step` with time step `dt` (λ_H units); parallel over blocks
-    /// of [`FIELD_BLOCK`] fields, each block drawn from its own stream keyed by
-    /// (seed, step, block): deterministic for any thread count, and a field's increments do
-    /// not depend on the total number of fields.
+    /// of [`FIELD_BLOCK`] fields. Block `blk` draws its normals from `LW` streams keyed by
+    /// (seed, step, `LW`·blk + j), lane j serving the block's fields j, j + `LW`, … in order
+    /// ([`LaneNormals`], vector code): deterministic for any thread count, and a field's
+    /// increments do not depend on the total number of fields. Each field's increments are
+    /// Δ**B**ᵢ = √(Δt̂/2)(Bᵢᵢ**ξ**ᵢ + Bᵢ,ᵢ₋₁**ξ**ᵢ₋₁), as in [`chain_increments`].
     pub fn fill(&mut self, seed: u64, step: u64, dt: f64, chain: &Chain) {
         use rayon::prelude::*;
         let stride = self.stride;
+        let amp = (0.5 * dt).sqrt();
+        let ns = chain.springs();
+        let diag: Vec<f64> = chain.noise_diag.iter().map(|d| d * amp).collect();
+        let sub: Vec<f64> = chain.noise_sub.iter().map(|s| s * amp).collect();
         self.db
             .par_chunks_mut(stride * FIELD_BLOCK)
             .enumerate()
-            .for_each(|(blk, db)| {
-                let mut rng = stream(seed, Purpose::Wiener, step, blk as u64);
-                for f in db.chunks_exact_mut(stride) {
-                    chain_increments(&mut rng, chain, dt, f);
-                }
-            });
+            .for_each_init(
+                || (LaneNormals::new(&[0; LW]), Vec::new()),
+                |(gen, xi): &mut (LaneNormals, Vec<[f64; LW]>), (blk, db)| {
+                    let fields = db.len() / stride;
+                    let rows = fields.div_ceil(LW);
+                    let keys: [u64; LW] = std::array::from_fn(|j| {
+                        key(seed, Purpose::WienerLanes, step, (LW * blk + j) as u64)
+                    });
+                    xi.resize(rows * stride, [0.0; LW]);
+                    gen.reseed(&keys);
+                    gen.fill(xi);
+                    for (f, out) in db.chunks_exact_mut(stride).enumerate() {
+                        let (r, j) = (f / LW, f % LW);
+                        let x = &xi[r * stride..(r + 1) * stride];
+                        for i in 0..ns {
+                            for c in 0..3 {
+                                let prev = if i > 0 { x[3 * (i - 1) + c][j] } else { 0.0 };
+                                out[3 * i + c] = diag[i] * x[3 * i + c][j] + sub[i] * prev;
+                            }
+                        }
+                    }
+                },
+            );
     }
 
     /// Increments of field `k`.

@@ -16,6 +16,7 @@ use std::time::Instant;
 
 use crate::coupling::Solver;
 use crate::output::{fmt_sig, CsvOut, CsvTable};
+use crate::parallel::on_pool;
 use crate::run::{
     read_checkpoint, stop_requested, truncate_output, write_checkpoint, CheckpointHeader, Monitor,
     RestoreError, RunError, RunOptions, RunSummary, StopReason, CHECKPOINT_FILE,
@@ -264,7 +265,7 @@ where
 /// resumed one continues after the checkpoint's last frame, so its files end up
 /// byte-identical to an uninterrupted run's. The summary has no stability record
 /// (the scene driver adds its monitor's).
-pub fn drive<S: Driven>(
+pub fn drive<S: Driven + Send>(
     solver: &mut S,
     ctx: &S::Context,
     plan: Plan<'_>,
@@ -291,7 +292,20 @@ where
     let mut next_ckpt = every.map(|d| solver.time() + d);
     let mut stop = StopReason::Completed;
     while schedule.running(solver, eps) {
-        solver.step()?;
+        // the steps up to the next output time (or stop) on a pool worker: the step's
+        // parallel loops then start there instead of each waking one (`on_pool`)
+        let to_output = |solver: &mut S| -> Result<(), RunError> {
+            loop {
+                solver.step()?;
+                if !schedule.running(solver, eps)
+                    || schedule.due(solver, next, eps)
+                    || stop_requested()
+                {
+                    return Ok(());
+                }
+            }
+        };
+        on_pool(|| to_output(solver))?;
         if schedule.due(solver, next, eps) {
             emit(solver, ctx, next, observers)?;
             next = schedule.after(solver, next, eps);

@@ -308,9 +308,12 @@ fn homogeneous_fields(state: &HomogeneousState, sc: &HomogeneousScene) -> Vec<[f
 }
 
 /// Committed bound of the local-rate deviation |Wi·κ_xy − Wi| in the core cells at T/2 and T
-/// (shared-noise stress fluctuations). Measured once (2026-12-15, quick tier, N_f = 250, four
-/// models, both cells): ≤ 4.4e-4 (FENE b = 10 M = 2 at T/2), typically 1e-4.
-const RATE_DEV_MAX: f64 = 6e-4;
+/// (shared-noise stress fluctuations, a random quantity). Measured once over seeds
+/// (2026-12-21, quick tier, N_f = 250, four models, both cells, both times, 11 seeds =
+/// 88 values, the vector-ziggurat noise): rms 2.7e-4, largest 8.9e-4 (FENE b = 10 M = 2,
+/// seed 1 — the suite's seed). The bound is 4.4 × the rms. (The first bound, 6e-4, was
+/// 1.4 × the largest of one seed's eight values and failed on the next noise realisation.)
+const RATE_DEV_MAX: f64 = 1.2e-3;
 /// Committed ceilings (τ_xy, N1 in nkT) of the paired core-cell difference at T/2, the
 /// start-up memory that decays by exp(−(T/2)/λ₁) until T. Measured once (2026-12-15, quick
 /// tier, four models, both cells): max |d_τ| = 8.3e-5 (± 2.0e-4), max |d_N1| = 7.3e-4

@@ -400,9 +400,11 @@ pub fn molecular(tier: Tier) -> CaseOutcome {
         .iter()
         .map(|s| s.v.last().expect("samples")[3])
         .collect();
+    // The two ensembles are independent runs: the SE of the difference is the root sum of
+    // squares (the sum used before overstated it up to √2).
     out.checks.push(Check::at_least(
         format!("FENE b={b}: angle(M=2) - angle(M=10) - 4 SE at t={t_end} [deg] (more elastic, more aligned)"),
-        fene_last[0] - fene_last[3] - 4.0 * (fene_se[0] + fene_se[3]),
+        fene_last[0] - fene_last[3] - 4.0 * fene_se[0].hypot(fene_se[3]),
         0.0,
         0.0,
     ));
