@@ -8,6 +8,18 @@ use chainsph::run::channel::ChannelRun;
 use chainsph::scene::{parse_scene, Scene};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 
+/// `iters` calls of `f` timed on a worker of the rayon pool, as the run loop steps
+/// (`chainsph::parallel::on_pool`).
+fn timed_on_pool(iters: u64, mut f: impl FnMut() + Send) -> std::time::Duration {
+    chainsph::parallel::on_pool(|| {
+        let t0 = std::time::Instant::now();
+        for _ in 0..iters {
+            f();
+        }
+        t0.elapsed()
+    })
+}
+
 fn scene(polymer: Option<(usize, &str)>) -> chainsph::scene::ChannelScene {
     let poly = match polymer {
         Some((m, spring)) => format!(
@@ -43,7 +55,9 @@ fn bench(c: &mut Criterion) {
         _ => unreachable!(),
     };
     g.throughput(Throughput::Elements(n_fluid as u64));
-    g.bench_function("sph_only", |b| b.iter(|| newton.step().expect("step")));
+    g.bench_function("sph_only", |b| {
+        b.iter_custom(|iters| timed_on_pool(iters, || newton.step().expect("step")))
+    });
     for (m, spring) in [(2usize, "hookean"), (2, "fene"), (10, "fene")] {
         let sc = scene(Some((m, spring)));
         let mut run = ChannelRun::new(&sc).expect("coupled");
@@ -53,7 +67,7 @@ fn bench(c: &mut Criterion) {
         let elements = (n_fluid * 1000 * (m - 1)) as u64;
         g.throughput(Throughput::Elements(elements));
         g.bench_function(BenchmarkId::new("coupled", format!("{spring}_M{m}")), |b| {
-            b.iter(|| run.step().expect("step"))
+            b.iter_custom(|iters| timed_on_pool(iters, || run.step().expect("step")))
         });
         // the field update alone, with the same κ at every particle as the coupled run has now
         let (kappa, p) = match &run {
@@ -68,9 +82,11 @@ fn bench(c: &mut Criterion) {
         g.bench_function(
             BenchmarkId::new("fields_only", format!("{spring}_M{m}")),
             |b| {
-                b.iter(|| {
-                    pc.after_flow_step(&kappa, dt).expect("fields");
-                    pc.stress_components()
+                b.iter_custom(|iters| {
+                    timed_on_pool(iters, || {
+                        pc.after_flow_step(&kappa, dt).expect("fields");
+                        std::hint::black_box(pc.stress_components());
+                    })
                 })
             },
         );

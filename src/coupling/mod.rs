@@ -24,7 +24,7 @@ use crate::polymer::observables::{self, MolecularEstimate, StressEstimate};
 use crate::polymer::snapshot::{restore_control, restore_fields, ControlSnapshot, ShapeMismatch};
 use crate::polymer::{
     ChainIntegrator, ConfigFields, ControlVariate, Mat3, NoiseTable, PolymerError, PolymerParams,
-    StressScale, SweepStats, ZERO3,
+    StepContext, StressScale, SweepStats, ZERO3,
 };
 
 /// The small interface every time-stepping solver of a scene offers to the drivers: the
@@ -173,13 +173,19 @@ impl PolymerCoupling {
                 }
             })
             .unzip();
-        let ctx: Result<Vec<_>, _> = (0..self.points())
-            .map(|p| {
-                self.integ
-                    .context(&kn[p], &kn1[p], dt_hat, self.poly_steps, p)
-            })
-            .collect();
-        let ctx = ctx?;
+        // contexts in parallel (a 3×3 inverse, the flow polynomial and the chain factors per
+        // point: serial, they were a tenth of a Hookean dumbbell step at 460 points on two
+        // threads); the first error in point order is reported
+        let ctx: Vec<Result<StepContext, PolymerError>> = {
+            use rayon::prelude::*;
+            let (integ, step) = (&self.integ, self.poly_steps);
+            (0..self.points())
+                .into_par_iter()
+                .with_min_len(16)
+                .map(|p| integ.context(&kn[p], &kn1[p], dt_hat, step, p))
+                .collect()
+        };
+        let ctx = ctx.into_iter().collect::<Result<Vec<_>, _>>()?;
         self.noise
             .fill(self.params.seed, self.poly_steps, dt_hat, &self.integ.chain);
         let st = self

@@ -116,7 +116,7 @@ pub fn stress(
     let mut n1 = Acc::default();
     let mut n2 = Acc::default();
     let mut q2a = Acc::default();
-    for k in 0..nf {
+    let sums = field_sums(nf, |k| {
         let mut t = [0.0f64; 6];
         let mut q2s = 0.0;
         for i in k * springs..(k + 1) * springs {
@@ -137,11 +137,15 @@ pub fn stress(
         n1.add(t[0] - t[1]);
         n2.add(t[1] - t[2]);
         q2a.add(q2s / springs as f64);
-    }
+        t
+    });
     let n = nf as f64;
     let mut out = StressEstimate::default();
     for c in 0..6 {
-        let (m, se) = acc[c].mean_se(n);
+        // the mean from the same sums as `stress_means_xx_yy_xy` (bitwise equal); the SE
+        // from the accumulator
+        let m = sums[c] / n;
+        let (_, se) = acc[c].mean_se(n);
         out.tau[c] = if c < 3 { m - springs as f64 } else { m };
         out.tau_se[c] = se;
     }
@@ -163,8 +167,7 @@ pub fn stress_means_xx_yy_xy(
     qz: &[f64],
 ) -> [f64; 3] {
     let nf = qx.len() / springs;
-    let mut acc = [0.0f64; 3];
-    for k in 0..nf {
+    let acc = field_sums(nf, |k| {
         let mut t = [0.0f64; 3];
         for i in k * springs..(k + 1) * springs {
             let (x, y, z) = (qx[i], qy[i], qz[i]);
@@ -173,13 +176,36 @@ pub fn stress_means_xx_yy_xy(
             t[1] += f * y * y;
             t[2] += f * x * y;
         }
-        for c in 0..3 {
-            acc[c] += t[c];
-        }
-    }
+        t
+    });
     let n = nf as f64;
     let m = springs as f64;
     [acc[0] / n - m, acc[1] / n - m, acc[2] / n]
+}
+
+/// Σₖ `per_field(k)` over k < `nf`, component by component, in four partial sums (field k
+/// into partial k mod 4, then (p₀ + p₁) + (p₂ + p₃)): a fixed order, so the same bits for
+/// any thread count, and four independent addition chains instead of one (the single
+/// running sum was latency-bound: a fifth of a Hookean M = 2 coupled step).
+#[inline(always)]
+fn field_sums<const C: usize>(nf: usize, mut per_field: impl FnMut(usize) -> [f64; C]) -> [f64; C] {
+    let mut p = [[0.0f64; 4]; C];
+    let full = nf / 4 * 4;
+    for k0 in (0..full).step_by(4) {
+        for l in 0..4 {
+            let t = per_field(k0 + l);
+            for c in 0..C {
+                p[c][l] += t[c];
+            }
+        }
+    }
+    for k in full..nf {
+        let t = per_field(k);
+        for c in 0..C {
+            p[c][k - full] += t[c];
+        }
+    }
+    std::array::from_fn(|c| (p[c][0] + p[c][1]) + (p[c][2] + p[c][3]))
 }
 
 /// Molecular stretch, orientation angle and thickness of the chains in `qx, qy, qz`.
