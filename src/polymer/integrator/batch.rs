@@ -35,8 +35,40 @@ impl ChainIntegrator {
     /// Processes chains in order and stops before the first one whose result is not finite
     /// (or, FENE Euler, over-extended), returning its index unwritten: the scalar path then
     /// redoes it and names the error. Returns `chains` if all were advanced.
-    #[inline]
+    /// Compiled for AVX2 when the CPU has it (no FMA contraction: the same bits either way).
     pub(crate) fn dumbbells_direct(
+        &self,
+        ctx: &StepContext,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+    ) -> usize {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::is_x86_feature_detected!("avx2") {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                return unsafe { self.dumbbells_direct_avx2(ctx, qx, qy, qz, db) };
+            }
+        }
+        self.dumbbells_direct_body(ctx, qx, qy, qz, db)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn dumbbells_direct_avx2(
+        &self,
+        ctx: &StepContext,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+    ) -> usize {
+        self.dumbbells_direct_body(ctx, qx, qy, qz, db)
+    }
+
+    #[inline(always)]
+    fn dumbbells_direct_body(
         &self,
         ctx: &StepContext,
         qx: &mut [f64],
@@ -46,56 +78,49 @@ impl ChainIntegrator {
     ) -> usize {
         let dt = ctx.dt;
         let a = 0.25 * dt;
-        let n = qx.len();
         let k = &ctx.kn;
-        if self.scheme == super::Scheme::Euler {
-            let sp = self.spring;
-            for i in 0..n {
-                let q = [qx[i], qy[i], qz[i]];
-                let f = sp.factor(dot(q, q));
-                let kq = mv(k, q);
-                let mut r = [0.0; 3];
-                for c in 0..3 {
-                    r[c] = q[c] + dt * kq[c] - a * (2.0 * (f * q[c])) + db[3 * i + c];
-                }
-                let r2 = dot(r, r);
-                let over = match sp {
-                    crate::polymer::spring::Spring::Fene { b } => r2 >= b,
-                    crate::polymer::spring::Spring::Hookean => false,
-                };
-                if !r2.is_finite() || r2 > 1e200 || over {
-                    return i;
-                }
-                qx[i] = r[0];
-                qy[i] = r[1];
-                qz[i] = r[2];
-            }
-            return n;
-        }
+        let sp = self.spring;
         let theta = self.scheme.theta();
         let ex = 1.0 - 2.0 * (1.0 - theta) * a;
         let inv = 1.0 / (1.0 + 2.0 * a * theta);
-        for i in 0..n {
-            let q = [qx[i], qy[i], qz[i]];
-            let kq = mv(k, q);
-            let mut g = [0.0; 3];
-            for c in 0..3 {
-                g[c] = ex * q[c] + 0.5 * dt * kq[c] + db[3 * i + c];
-            }
-            let r = if ctx.k_zero {
-                [g[0] * inv, g[1] * inv, g[2] * inv]
-            } else {
-                mv(&ctx.hook_inv, g)
-            };
-            let r2 = dot(r, r);
-            if !r2.is_finite() || r2 > 1e200 {
-                return i;
-            }
-            qx[i] = r[0];
-            qy[i] = r[1];
-            qz[i] = r[2];
+        let hdt = 0.5 * dt;
+        let p = &ctx.hook_inv;
+        use crate::polymer::spring::Spring;
+        // one loop per case, so that each compiles without branches inside
+        match (self.scheme == super::Scheme::Euler, sp) {
+            (true, Spring::Hookean) => direct_loop(qx, qy, qz, db, |q, d| {
+                let kq = mv(k, q);
+                let mut v = [0.0; 3];
+                for c in 0..3 {
+                    v[c] = q[c] + dt * kq[c] - a * (2.0 * q[c]) + d[c];
+                }
+                (v, false)
+            }),
+            (true, Spring::Fene { b }) => direct_loop(qx, qy, qz, db, |q, d| {
+                let f = sp.factor(dot(q, q));
+                let kq = mv(k, q);
+                let mut v = [0.0; 3];
+                for c in 0..3 {
+                    v[c] = q[c] + dt * kq[c] - a * (2.0 * (f * q[c])) + d[c];
+                }
+                (v, dot(v, v) >= b)
+            }),
+            _ if ctx.k_zero => direct_loop(qx, qy, qz, db, |q, d| {
+                let mut v = [0.0; 3];
+                for c in 0..3 {
+                    v[c] = (ex * q[c] + d[c]) * inv;
+                }
+                (v, false)
+            }),
+            _ => direct_loop(qx, qy, qz, db, |q, d| {
+                let kq = mv(k, q);
+                let mut g = [0.0; 3];
+                for c in 0..3 {
+                    g[c] = ex * q[c] + hdt * kq[c] + d[c];
+                }
+                (mv(p, g), false)
+            }),
         }
-        n
     }
 
     /// FENE dumbbells with the implicit flow term (semi-implicit / trapezoidal) in one loop
@@ -257,6 +282,58 @@ impl ChainIntegrator {
         }
         bad
     }
+}
+
+/// The dumbbell loop of [`ChainIntegrator::dumbbells_direct`] for one update rule
+/// `step(Q, ΔB) → (Q_new, over-extended)`, in blocks of 64 connectors: each block's results
+/// go to a local buffer with one "bad" flag (no early exit inside the loop, so it compiles
+/// to vector code) and are written only if all are good; otherwise the good ones before the
+/// first bad one (not finite, beyond 1e200, or over-extended) are written and its index
+/// returned. Returns `qx.len()` if all were advanced.
+#[inline(always)]
+fn direct_loop(
+    qx: &mut [f64],
+    qy: &mut [f64],
+    qz: &mut [f64],
+    db: &[f64],
+    step: impl Fn([f64; 3], [f64; 3]) -> ([f64; 3], bool),
+) -> usize {
+    const BLOCK: usize = 64;
+    let n = qx.len();
+    let mut r = [[0.0f64; BLOCK]; 3];
+    let mut bad = [false; BLOCK];
+    let mut i0 = 0;
+    while i0 < n {
+        let m = BLOCK.min(n - i0);
+        let mut any = false;
+        for l in 0..m {
+            let i = i0 + l;
+            let (v, over) = step(
+                [qx[i], qy[i], qz[i]],
+                [db[3 * i], db[3 * i + 1], db[3 * i + 2]],
+            );
+            let r2 = dot(v, v);
+            let b_l = !(r2 <= 1e200) | over;
+            bad[l] = b_l;
+            any |= b_l;
+            for c in 0..3 {
+                r[c][l] = v[c];
+            }
+        }
+        let good = if any {
+            bad[..m].iter().position(|&x| x).unwrap_or(m)
+        } else {
+            m
+        };
+        qx[i0..i0 + good].copy_from_slice(&r[0][..good]);
+        qy[i0..i0 + good].copy_from_slice(&r[1][..good]);
+        qz[i0..i0 + good].copy_from_slice(&r[2][..good]);
+        if good < m {
+            return i0 + good;
+        }
+        i0 += m;
+    }
+    n
 }
 
 /// Split `points × fields` chains into work items that never cross a point boundary:
