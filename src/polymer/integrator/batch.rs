@@ -313,7 +313,7 @@ fn direct_loop(
                 [db[3 * i], db[3 * i + 1], db[3 * i + 2]],
             );
             let r2 = dot(v, v);
-            let b_l = !(r2 <= 1e200) | over;
+            let b_l = !r2.is_finite() | (r2 > 1e200) | over;
             bad[l] = b_l;
             any |= b_l;
             for c in 0..3 {
