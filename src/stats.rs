@@ -190,6 +190,20 @@ pub fn t_quantile(dof: f64, level: f64) -> f64 {
     }
 }
 
+/// Normal-SE multiplier for a family of `n` checks at family-wise false-alarm probability
+/// `alpha` (Bonferroni: each check two-sided at alpha/n, k = Φ⁻¹(1 − alpha/(2n))), never
+/// below `floor`. E.g. n = 3556, alpha = 1e-3: 5.14; n = 1: 3.29. NaN for n = 0 or alpha
+/// outside (0, 1).
+pub fn family_factor(n: usize, alpha: f64, floor: f64) -> f64 {
+    if n == 0 || !(alpha > 0.0 && alpha < 1.0) {
+        return f64::NAN;
+    }
+    match Normal::new(0.0, 1.0) {
+        Ok(d) => d.inverse_cdf(1.0 - alpha / (2.0 * n as f64)).max(floor),
+        Err(_) => f64::NAN,
+    }
+}
+
 /// Student-t multiplier with the same two-sided tail probability as `z` normal standard
 /// errors: t_ν⁻¹(Φ(z)) for ν = `dof` degrees of freedom (a mean over R replicas has
 /// ν = R − 1). E.g. z = 4 (two-sided 6.3e-5): 5.48 at ν = 15, → 4 as ν → ∞. NaN for dof < 1 or non-finite z.
@@ -392,6 +406,15 @@ pub fn chi_square_gof_with_dof(counts: &[f64], expected: &[f64], dof: usize) -> 
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn family_factor_is_the_bonferroni_normal_quantile() {
+        // Φ⁻¹(1 − 1e-3/2) = 3.2905, Φ⁻¹(1 − 1e-3/7112) = 5.136 (n = 3556)
+        assert!((family_factor(1, 1e-3, 0.0) - 3.2905).abs() < 1e-3);
+        assert!((family_factor(3556, 1e-3, 0.0) - 5.136).abs() < 1e-3);
+        assert_eq!(family_factor(1, 1e-3, 4.0), 4.0);
+        assert!(family_factor(0, 1e-3, 4.0).is_nan());
+    }
 
     #[test]
     fn t_factor_matches_tables_and_normal_limit() {

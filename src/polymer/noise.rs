@@ -140,3 +140,70 @@ impl NoiseTable {
         &self.db[k * self.stride..(k + 1) * self.stride]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The table's increments have the covariance ½Δt̂ Aᵢₖ δ_cd of the chain's Wiener
+    /// increments (A the Rouse matrix, METHOD.md §2.1), no correlation between fields
+    /// (neighbours in a lane, f and f + `LW`, and across lanes, f and f + 1) or between
+    /// consecutive steps, each within 4.5 SE. M = 10, 2048 fields, 100 steps:
+    /// 2·10⁵ chain increments per moment.
+    #[test]
+    fn table_covariance_and_independence() {
+        let chain = Chain::new(10);
+        let ns = chain.springs();
+        let a = chain.rouse_matrix();
+        let (nf, steps, dt) = (2048usize, 100u64, 0.02);
+        let mut t = NoiseTable::new(nf, &chain);
+        let mut prev = NoiseTable::new(nf, &chain);
+        let s = 0.5 * dt;
+        // sums of normalised products and their squares
+        let mut acc: Vec<(String, f64, f64, f64, f64)> = Vec::new(); // name, expected, sum, sum2, n
+        let mut add = |name: &str, expect: f64, x: f64| {
+            if let Some(e) = acc.iter_mut().find(|e| e.0 == name) {
+                e.2 += x;
+                e.3 += x * x;
+                e.4 += 1.0;
+            } else {
+                acc.push((name.to_string(), expect, x, x * x, 1.0));
+            }
+        };
+        for step in 0..steps {
+            std::mem::swap(&mut t, &mut prev);
+            t.fill(7, step, dt, &chain);
+            for f in 0..nf {
+                let x = t.field(f);
+                for c in 0..3 {
+                    for i in [0, 4, 8] {
+                        for k in [i, (i + 1).min(ns - 1), (i + 3).min(ns - 1)] {
+                            let name = format!("A[{i}][{k}]");
+                            add(&name, a[i][k], x[3 * i + c] * x[3 * k + c] / s);
+                        }
+                    }
+                    if f + LW < nf {
+                        let y = t.field(f + LW);
+                        add("field f, f+LW", 0.0, x[3 * 2 + c] * y[3 * 2 + c] / s);
+                    }
+                    if f + 1 < nf {
+                        let y = t.field(f + 1);
+                        add("field f, f+1", 0.0, x[3 * 5 + c] * y[3 * 5 + c] / s);
+                    }
+                    if step > 0 {
+                        let y = prev.field(f);
+                        add("step n, n+1", 0.0, x[3 * 7 + c] * y[3 * 7 + c] / s);
+                    }
+                }
+            }
+        }
+        for (name, expect, s1, s2, n) in acc {
+            let mean = s1 / n;
+            let se = ((s2 / n - mean * mean) / n).sqrt();
+            assert!(
+                (mean - expect).abs() < 4.5 * se,
+                "{name}: {mean} vs {expect} (SE {se})"
+            );
+        }
+    }
+}

@@ -37,7 +37,7 @@ pub fn cases() -> Vec<Case> {
             name: "polymer_hookean_startup",
             requirement: "Hookean dumbbells and chains (M = 2, 3, 5, 10) in start-up shear at Wi = 1 and 10 shall reproduce tau_xy(t) and N1(t) of the exact Rouse normal-mode solution at every output time.",
             reference: "analytic::rouse::startup_shear (METHOD.md §7.2), exact; the semi-implicit scheme's exact discrete mean from the Rouse-mode second-moment recursion (common::hookean_discrete_moments) for the bias.",
-            tolerance: "4 SE (over N_f chains) plus |exact discrete-scheme mean - exact solution|, the scheme's O(dt) bias computed exactly; dt = 0.01 (Wi = 1) and 0.0025 (Wi = 10) keep that bias well below 4 SE (headline).",
+            tolerance: "k SE (over N_f chains) plus |exact discrete-scheme mean - exact solution|, the scheme's O(dt) bias computed exactly; k = the family-wise normal quantile for all the case's checks at false-alarm probability 1e-3, at least 4 (stats::family_factor: 5.14 full tier, 4.81 quick); dt = 0.01 (Wi = 1) and 0.0025 (Wi = 10) keep that bias well below 4 SE (headline).",
             run: startup::hookean,
         },
         Case {

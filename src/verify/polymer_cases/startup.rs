@@ -40,18 +40,36 @@ pub fn hookean(tier: Tier) -> CaseOutcome {
     let mut max_z_disc = 0.0f64;
     let mut max_bias_over_4se = 0.0f64;
     let mut figs = Vec::new();
-    for (wi, dt, out_dt) in [(1.0, 0.01, 0.1), (10.0, 0.0025, 0.05)] {
+    let configs = [(1.0, 0.01, 0.1), (10.0, 0.0025, 0.05)];
+    let t_end_of = |wi: f64, out_dt: f64, beads: usize| -> f64 {
+        let l1 = rouse::relaxation_times(beads)[0];
+        let t_end: f64 = match (tier, wi > 1.0) {
+            (Tier::Quick, false) => 4.0,
+            (Tier::Quick, true) => 2.0,
+            (Tier::Full, false) => (3.0 * l1).max(5.0),
+            (Tier::Full, true) => (1.5 * l1).max(3.0),
+        };
+        (t_end / out_dt).round() * out_dt
+    };
+    // The SE multiplier for the whole family of checks (τ_xy and N1 at every output time of
+    // every configuration) at family-wise false-alarm probability 1e-3, at least 4. The
+    // per-check 4 SE of before let the family's largest |z| decide: measured 2026-12-21
+    // (full tier, 3556 checks, four seed sets): max |z| 2.66, 3.04, 3.11, 4.39 (the last
+    // failed 20 checks of one correlated M = 10, Wi = 10 excursion; the earlier generator's
+    // realisation gave 3.58).
+    let family: usize = configs
+        .iter()
+        .flat_map(|&(wi, _, out_dt)| {
+            [2usize, 3, 5, 10]
+                .map(|m| 2 * ((t_end_of(wi, out_dt, m) / out_dt).round() as usize + 1))
+        })
+        .sum();
+    let k = crate::stats::family_factor(family, 1e-3, 4.0);
+    for (wi, dt, out_dt) in configs {
         let mut s_txy = Vec::new();
         let mut s_n1 = Vec::new();
         for (mi, beads) in [2usize, 3, 5, 10].into_iter().enumerate() {
-            let l1 = rouse::relaxation_times(beads)[0];
-            let t_end: f64 = match (tier, wi > 1.0) {
-                (Tier::Quick, false) => 4.0,
-                (Tier::Quick, true) => 2.0,
-                (Tier::Full, false) => (3.0 * l1).max(5.0),
-                (Tier::Full, true) => (1.5 * l1).max(3.0),
-            };
-            let t_end = (t_end / out_dt).round() * out_dt;
+            let t_end = t_end_of(wi, out_dt, beads);
             let mut spec = SceneSpec::shear(wi, Spring::Hookean, beads, nf, Scheme::SemiImplicit);
             spec.t_end = t_end;
             spec.dt = dt;
@@ -79,13 +97,13 @@ pub fn hookean(tier: Tier) -> CaseOutcome {
                     format!("{lab}: tau_xy"),
                     bd.txy[r],
                     txy,
-                    4.0 * bd.txy_se[r] + (dtxy - txy).abs(),
+                    k * bd.txy_se[r] + (dtxy - txy).abs(),
                 ));
                 out.checks.push(Check::abs(
                     format!("{lab}: N1"),
                     bd.n1[r],
                     n1,
-                    4.0 * bd.n1_se[r] + (dn1 - n1).abs(),
+                    k * bd.n1_se[r] + (dn1 - n1).abs(),
                 ));
                 if r > 0 {
                     max_z_exact = max_z_exact
@@ -147,7 +165,7 @@ pub fn hookean(tier: Tier) -> CaseOutcome {
     }
     out.figures = figs;
     out.headline = format!(
-        "max |z| vs exact Rouse {max_z_exact:.2}, vs exact discrete-scheme mean {max_z_disc:.2}; max dt-bias/(4 SE) = {max_bias_over_4se:.3} ({} checks)",
+        "max |z| vs exact Rouse {max_z_exact:.2}, vs exact discrete-scheme mean {max_z_disc:.2} (family threshold {k:.2} SE); max dt-bias/(4 SE) = {max_bias_over_4se:.3} ({} checks)",
         out.checks.len()
     );
     out
