@@ -14,9 +14,11 @@
 //!
 //! with P(c) = −cV(c) ≤ 0 and P → +∞: the same polynomial as the s-form (times nothing: it
 //! *is* P(s) at s = 1 + x). Safeguarded Newton from the caller's guess, with the s-form's
-//! bracket and stopping rule ([`S_RULE`]: a Newton step ≤ 1e-9 x, or a bracket below 4ε),
-//! and **Q** = **v**(x)/D(x) guarded as in `FeneSolve::q`. Per iteration two Horner
-//! evaluations with derivative (12 + 8 FMAs) and one division, no square root.
+//! bracket and stopping rules ([`S_RULE`]: a Newton step ≤ 1e-9 x, or a bracket below 4ε;
+//! and [`PREDICTED_TOL`]: Newton's predicted error after the step below ε x), and
+//! **Q** = **v**(x)/D(x) guarded as in `FeneSolve::q`. Per iteration a cubic and a quartic
+//! Horner evaluation with first and second derivative (8 + 11 FMAs) and one division, no
+//! square root.
 //!
 //! All lanes iterate until every lane has met the stopping rule (a converged lane's Newton
 //! step is at round-off, so it stays put), which keeps the updates plain selects; if that has
@@ -32,13 +34,22 @@ use crate::polymer::fene::{FlowPoly, S_RULE};
 /// previous sweep's iterate 1.7–2.0 per group of 4, averaged over the sweeps.
 pub(crate) const MAX_IT: usize = 60;
 
+/// The predicted-error stop: after a Newton step s from x, the error of x − s is
+/// |P''(ξ)| s²/(2P'(x)) (Taylor, ξ between x and the root); the solve stops when that,
+/// with P'' taken at x, is at most ε·x_new, i.e. |P''| s² ≤ `PREDICTED_TOL`·x_new·P' with
+/// `PREDICTED_TOL` = 2ε. The step rule alone ([`S_RULE`]: |s| ≤ 1e-9 x) needs one more
+/// iteration whose step only confirms the round-off: measured 2026-12-21, FENE b = 50,
+/// shear Wi = 1, Δt = 1e-3 λ_H (the bench setting), every dumbbell group took 3 iterations
+/// with the step rule (second step ~1e-8 x, error after it ~1e-20 x) and 2.06 with this
+/// one; M = 10 chains went from 1.95 to 1.00 per solve. At Δt = 1e-2 λ_H: dumbbells 3 → 3,
+/// M = 10 chains 1.75 → 1.40.
+pub(crate) const PREDICTED_TOL: f64 = 2.0 * f64::EPSILON;
+
 /// Per-context polynomial coefficients of the x-form (module docs), lowest power first.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct FlowX {
-    /// D(1 + x), degree 3.
+    /// D(1 + x), degree 3 (E = D² is formed from it in the iteration).
     pub d: [f64; 4],
-    /// E(x) = D(1 + x)², degree 6.
-    pub e: [f64; 7],
 }
 
 impl FlowX {
@@ -47,13 +58,7 @@ impl FlowX {
         let (t1, t2, t3) = (op.t1, op.t2, op.t3);
         // Taylor shift s = 1 + x
         let d = [1.0 - t1 + t2 - t3, 3.0 - 2.0 * t1 + t2, 3.0 - t1, 1.0];
-        let mut e = [0.0; 7];
-        for i in 0..4 {
-            for j in 0..4 {
-                e[i + j] += d[i] * d[j];
-            }
-        }
-        FlowX { d, e }
+        FlowX { d }
     }
 }
 
@@ -95,7 +100,7 @@ pub(crate) fn fene_x_lanes<const N: usize>(
         v[3][l] = 2.0 * (b0 * c0 + b1 * c1 + b2 * c2);
         v[4][l] = c0 * c0 + c1 * c1 + c2 * c2;
     }
-    let e = &fx.e;
+    let d = &fx.d;
     let mut x = [0.0; N];
     let mut lo = [c; N];
     let mut hi = [f64::INFINITY; N];
@@ -110,22 +115,31 @@ pub(crate) fn fene_x_lanes<const N: usize>(
         all = true;
         for l in 0..N {
             let xv = x[l];
-            // E, E' and V, V' by Horner
-            let mut ev = e[6];
-            let mut de = 0.0f64;
-            for k in (0..6).rev() {
-                de = de.mul_add(xv, ev);
-                ev = ev.mul_add(xv, e[k]);
+            // D, D', D''/2 by Horner; E = D², E' = 2DD', E'' = 2(D'² + DD'')
+            let mut dv = d[3];
+            let mut d1 = 0.0f64;
+            let mut d2 = 0.0f64;
+            for k in (0..3).rev() {
+                d2 = d2.mul_add(xv, d1);
+                d1 = d1.mul_add(xv, dv);
+                dv = dv.mul_add(xv, d[k]);
             }
+            let ev = dv * dv;
+            let de = 2.0 * dv * d1;
+            let dde = 2.0 * d1.mul_add(d1, 2.0 * dv * d2);
+            // V, V', V''/2 by Horner
             let mut vv = v[4][l];
-            let mut dv = 0.0f64;
+            let mut v1 = 0.0f64;
+            let mut v2 = 0.0f64;
             for k in (0..4).rev() {
-                dv = dv.mul_add(xv, vv);
+                v2 = v2.mul_add(xv, v1);
+                v1 = v1.mul_add(xv, vv);
                 vv = vv.mul_add(xv, v[k][l]);
             }
             let xe = xv - c;
             let pv = b * xe * ev - xv * vv;
-            let pp = b * ev + b * xe * de - vv - xv * dv;
+            let pp = b * ev + b * xe * de - vv - xv * v1;
+            let ppp = 2.0 * b * de + b * xe * dde - 2.0 * v1 - 2.0 * xv * v2;
             // the update of `SafeNewton::update`, as selects
             let pos = pv > 0.0;
             let nhi = if pos { xv } else { hi[l] };
@@ -139,8 +153,12 @@ pub(crate) fn fene_x_lanes<const N: usize>(
                 2.0 * nlo
             };
             let xn = if newton { xn_newton } else { bis };
+            // [`PREDICTED_TOL`]: Newton's error after the step, |P''| s²/(2P'), within
+            // ε x_new (the iteration that would only confirm it is skipped)
+            let predicted = newton & (ppp.abs() * step * step <= PREDICTED_TOL * xn * pp);
             // non-short-circuit `&`/`|`: keeps the lanes one vector expression
             let conv = (newton & (step.abs() <= S_RULE.step_tol * xn))
+                | predicted
                 | ((nhi < f64::INFINITY) & ((nhi - nlo) <= S_RULE.bracket_tol * nhi));
             x[l] = xn;
             lo[l] = nlo;
@@ -151,7 +169,6 @@ pub(crate) fn fene_x_lanes<const N: usize>(
             break;
         }
     }
-    let d = &fx.d;
     let mut q = [[0.0; N]; 3];
     let mut id = [0.0; N];
     for l in 0..N {
@@ -164,17 +181,25 @@ pub(crate) fn fene_x_lanes<const N: usize>(
             q[k][l] = (av[k][l] + xv * (bv[k][l] + xv * g[k][l])) * id[l];
         }
     }
-    // guard |Q| < √b against round-off (FeneSolve::q), computed in every lane and selected
-    let mut sc = [1.0; N];
+    // guard |Q| < √b against round-off (FeneSolve::q): rare, so computed only when a lane
+    // needs it (keeps the division and square root off the common path)
+    let mut rn2 = [0.0; N];
+    let mut over = false;
     for l in 0..N {
-        let rn2 = q[0][l] * q[0][l] + q[1][l] * q[1][l] + q[2][l] * q[2][l];
-        let lim = (b * (1.0 - c / x[l])).min(b * (1.0 - 2e-15));
-        let s = (lim / rn2).sqrt();
-        sc[l] = if rn2 >= b { s } else { 1.0 };
+        rn2[l] = q[0][l] * q[0][l] + q[1][l] * q[1][l] + q[2][l] * q[2][l];
+        over |= rn2[l] >= b;
     }
-    for k in 0..3 {
+    if over {
         for l in 0..N {
-            q[k][l] *= sc[l];
+            let lim = (b * (1.0 - c / x[l])).min(b * (1.0 - 2e-15));
+            let sc = if rn2[l] >= b {
+                (lim / rn2[l]).sqrt()
+            } else {
+                1.0
+            };
+            for k in 0..3 {
+                q[k][l] *= sc;
+            }
         }
     }
     (q, all)
