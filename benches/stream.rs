@@ -3,9 +3,35 @@
 //! (a connector update moves 48 bytes: three f64 read, three written). Throughput::Bytes counts
 //! bytes read + written (copy 16 B, triad 24 B per element; write-allocate traffic not counted,
 //! as in STREAM). Run with `RAYON_NUM_THREADS=1` next to `polymer_step`.
+//!
+//! `triad_pool` runs the same triad split over the rayon pool (every core at
+//! `RAYON_NUM_THREADS` unset): the bound the 2-thread coupled step is measured against.
+//! `*_12MB` repeats both on three 4 MiB arrays, the size of the field arrays of the
+//! `coupled_step` bench (460 points × 1000 Hookean dumbbells: 11 MB), which may sit in the
+//! last-level cache.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use rayon::prelude::*;
 use std::hint::black_box;
+
+/// out = x + s·y, serially.
+fn triad(out: &mut [f64], a: &[f64], b: &[f64]) {
+    let s = black_box(3.0);
+    for ((o, x), y) in out.iter_mut().zip(a).zip(b) {
+        *o = x + s * y;
+    }
+}
+
+/// The triad in 64 Ki-element chunks over the rayon pool, timed on a pool worker.
+fn triad_pool(out: &mut [f64], a: &[f64], b: &[f64]) {
+    const CH: usize = 1 << 16;
+    chainsph::parallel::on_pool(|| {
+        out.par_chunks_mut(CH)
+            .zip(a.par_chunks(CH))
+            .zip(b.par_chunks(CH))
+            .for_each(|((o, x), y)| triad(o, x, y));
+    });
+}
 
 /// 2²⁴ f64 = 128 MiB per array.
 const N: usize = 1 << 24;
@@ -23,16 +49,22 @@ fn bench(c: &mut Criterion) {
             black_box(&out);
         })
     });
-    g.throughput(Throughput::Bytes((24 * N) as u64));
-    g.bench_function("triad", |bn| {
-        bn.iter(|| {
-            let s = black_box(3.0);
-            for ((o, x), y) in out.iter_mut().zip(&a).zip(&b) {
-                *o = x + s * y;
-            }
-            black_box(&out);
-        })
-    });
+    for (name, n) in [("", N), ("_12MB", 1 << 19)] {
+        let (a, b, out) = (&a[..n], &b[..n], &mut out[..n]);
+        g.throughput(Throughput::Bytes((24 * n) as u64));
+        g.bench_function(format!("triad{name}"), |bn| {
+            bn.iter(|| {
+                triad(out, black_box(a), black_box(b));
+                black_box(&out);
+            })
+        });
+        g.bench_function(format!("triad_pool{name}"), |bn| {
+            bn.iter(|| {
+                triad_pool(out, black_box(a), black_box(b));
+                black_box(&out);
+            })
+        });
+    }
     g.finish();
 }
 

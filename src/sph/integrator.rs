@@ -35,7 +35,7 @@
 //!
 //! **Parallelism.** The per-particle loops (neighbour update, rates, `κ`) are gathers over
 //! particles, run on the rayon pool when there are at least
-//! `PAR_MIN_PARTICLES` (1024, `neighbors.rs`) particles and more than one thread; each
+//! `PAR_MIN_PARTICLES` (128, `neighbors.rs`) particles and more than one thread; each
 //! particle's sums run sequentially over its pairs in ascending neighbour index, so results
 //! are bit-identical for any thread count. The `O(N)` kick–drift and the guard are serial.
 

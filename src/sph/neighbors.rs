@@ -273,12 +273,16 @@ pub(crate) fn use_parallel(n: usize) -> bool {
     n >= PAR_MIN_PARTICLES && rayon::current_num_threads() > 1
 }
 
-/// Smallest particle count for which the per-particle gather loops go parallel. Measured
-/// 2026-12-15 (`benches/coupled_step.rs`, 40 across = 460 particles, 2 threads, idle
-/// machine): an SPH step took 337 µs with these loops parallel and 175–187 µs serial (1
-/// thread: 183 µs), so below ~10³ particles the dispatch costs more than it saves; the
-/// polymer fields, which dominate a coupled step, stay parallel over points at any size.
-pub(crate) const PAR_MIN_PARTICLES: usize = 1024;
+/// Smallest particle count for which the per-particle gather loops go parallel. First set
+/// to 1024 on 2026-12-15, when every parallel call from the main thread cost two thread
+/// wake-ups (an SPH step at 460 particles took 337 µs parallel against 175–187 µs serial).
+/// Since the run loop steps on a pool worker (`crate::parallel::on_pool`), measured
+/// 2026-12-21 on 2 cores: the SPH step at 460 particles (`benches/coupled_step.rs`
+/// `sph_only`, 40 across) takes 156–219 µs (median of 4: 166) parallel against 272–287 µs
+/// serial; the default scene (260 particles) runs 3 % faster in wall time with these loops
+/// parallel (`farm-bench`, 3 pairs, ratio 0.969, identical CSVs). Not measured below 260;
+/// 128 keeps the tiniest test scenes serial.
+pub(crate) const PAR_MIN_PARTICLES: usize = 128;
 
 /// Run `body` over the items of a rayon indexed iterator `$par` or of its serial twin `$ser`
 /// (same item type), choosing with [`use_parallel`].
