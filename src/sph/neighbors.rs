@@ -277,11 +277,12 @@ pub(crate) fn use_parallel(n: usize) -> bool {
 /// to 1024 on 2026-12-15, when every parallel call from the main thread cost two thread
 /// wake-ups (an SPH step at 460 particles took 337 µs parallel against 175–187 µs serial).
 /// Since the run loop steps on a pool worker (`crate::parallel::on_pool`), measured
-/// 2026-12-21 on 2 cores: the SPH step at 460 particles (`benches/coupled_step.rs`
-/// `sph_only`, 40 across) takes 156–219 µs (median of 4: 166) parallel against 272–287 µs
-/// serial; the default scene (260 particles) runs 3 % faster in wall time with these loops
-/// parallel (`farm-bench`, 3 pairs, ratio 0.969, identical CSVs). Not measured below 260;
-/// 128 keeps the tiniest test scenes serial.
+/// 2026-12-21 on 2 cores (`benches/coupled_step.rs` `sph_only`, 40 across = 460 particles,
+/// alternating builds): while the host was slow, 156–219 µs (median of 4: 166) with these
+/// loops parallel against 272–287 µs serial; while it was fast, 85–132 µs against 104–114,
+/// and the coupled Hookean step 785–913 µs against 748–852, a wash. The default scene (260
+/// particles, `farm-bench --vs`, two sets of 3 pairs) gave wall ratios 0.969 and 1.058.
+/// Results are identical either way; 128 keeps the tiniest test scenes serial.
 pub(crate) const PAR_MIN_PARTICLES: usize = 128;
 
 /// Run `body` over the items of a rayon indexed iterator `$par` or of its serial twin `$ser`

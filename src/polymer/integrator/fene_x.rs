@@ -31,7 +31,8 @@ use crate::polymer::fene::{FlowPoly, S_RULE};
 /// more than this goes to the scalar path). Measured 2026-12-15, FENE b = 50, shear Wi = 1,
 /// Δt = 1e-3 λ_H (the bench setting): dumbbells from the time-n guess 2–3 iterations per
 /// group of 8 (3 in the first step, 2 once the fields are stretched); M = 10 chains from the
-/// previous sweep's iterate 1.7–2.0 per group of 4, averaged over the sweeps.
+/// previous sweep's iterate 1.7–2.0 per group of 4, averaged over the sweeps (with the step
+/// rule alone; 2.06 and 1.00 with the predicted-error stop, [`PREDICTED_TOL`]).
 pub(crate) const MAX_IT: usize = 60;
 
 /// The predicted-error stop: after a Newton step s from x, the error of x − s is
