@@ -223,7 +223,7 @@ impl ChainIntegrator {
                 }
                 x0[l] = c * f;
             }
-            let (qn, ok) = super::fene_x::fene_x_lanes(&ctx.flow, &ctx.flow_x, &g, c, b, &x0);
+            let (qn, _, ok) = super::fene_x::fene_x_lanes(&ctx.flow, &ctx.flow_x, &g, c, b, &x0);
             let mut good = ok;
             for l in 0..N {
                 let r2 = qn[0][l] * qn[0][l] + qn[1][l] * qn[1][l] + qn[2][l] * qn[2][l];

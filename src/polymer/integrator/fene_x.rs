@@ -65,7 +65,10 @@ impl FlowX {
 
 /// Solve the x-form for `N` lanes of **Γ** (`g[component][lane]`) from the guesses `x0`
 /// (x = c f; an inadmissible guess starts at c(1 + 1e-3), as the s-form). Returns **Q** per
-/// lane and whether every lane met the stopping rule within [`MAX_IT`] iterations.
+/// lane, its spring factor f(Q) = x/c (the root satisfies |**Q**|² = b(1 − c/x) exactly, so
+/// the caller needs no division 1/(1 − Q²/b) on its critical path; a lane the guard rescaled
+/// gets f of the rescaled **Q**), and whether every lane met the stopping rule within
+/// [`MAX_IT`] iterations.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
 pub(crate) fn fene_x_lanes<const N: usize>(
@@ -75,7 +78,7 @@ pub(crate) fn fene_x_lanes<const N: usize>(
     c: f64,
     b: f64,
     x0: &[f64; N],
-) -> ([[f64; N]; 3], bool) {
+) -> ([[f64; N]; 3], [f64; N], bool) {
     let m1 = &op.adj1;
     let m2 = &op.adj2;
     let mut av = [[0.0; N]; 3];
@@ -182,6 +185,11 @@ pub(crate) fn fene_x_lanes<const N: usize>(
             q[k][l] = (av[k][l] + xv * (bv[k][l] + xv * g[k][l])) * id[l];
         }
     }
+    let inv_c = 1.0 / c;
+    let mut f = [0.0; N];
+    for l in 0..N {
+        f[l] = x[l] * inv_c;
+    }
     // guard |Q| < √b against round-off (FeneSolve::q): rare, so computed only when a lane
     // needs it (keeps the division and square root off the common path)
     let mut rn2 = [0.0; N];
@@ -192,18 +200,19 @@ pub(crate) fn fene_x_lanes<const N: usize>(
     }
     if over {
         for l in 0..N {
-            let lim = (b * (1.0 - c / x[l])).min(b * (1.0 - 2e-15));
-            let sc = if rn2[l] >= b {
-                (lim / rn2[l]).sqrt()
-            } else {
-                1.0
-            };
-            for k in 0..3 {
-                q[k][l] *= sc;
+            if rn2[l] >= b {
+                let lim = (b * (1.0 - c / x[l])).min(b * (1.0 - 2e-15));
+                let sc = (lim / rn2[l]).sqrt();
+                let mut r2 = 0.0;
+                for k in 0..3 {
+                    q[k][l] *= sc;
+                    r2 += q[k][l] * q[k][l];
+                }
+                f[l] = 1.0 / (1.0 - r2 / b);
             }
         }
     }
-    (q, all)
+    (q, f, all)
 }
 
 /// [`fene_x_lanes`] for the chain lanes (`W` = 4), compiled on its own for AVX2 + FMA
@@ -221,7 +230,7 @@ pub(crate) unsafe fn fene_x4_avx2(
     c: f64,
     b: f64,
     x0: &[f64; 4],
-) -> ([[f64; 4]; 3], bool) {
+) -> ([[f64; 4]; 3], [f64; 4], bool) {
     fene_x_lanes(op, fx, g, c, b, x0)
 }
 
@@ -235,7 +244,7 @@ mod tests {
 
     /// The lock-step x-form agrees with the scalar s-form `fene_flow_solve` to 1e-13 relative
     /// (of max(1, |Q|)) over b = 2…1000, |Γ| = 1e-3…300, shear / extension / no flow,
-    /// Δt = 1e-3…0.1, and converges in every lane.
+    /// Δt = 1e-3…0.1, converges in every lane, and returns f(Q) = x/c to 1e-13 f².
     #[test]
     fn x_form_matches_the_s_form() {
         let mut shear = ZERO3;
@@ -261,7 +270,7 @@ mod tests {
                             g[2][l] = gn * t.sin() * 0.8;
                             x0[l] = c * (1.0 + l as f64);
                         }
-                        let (q, ok) = fene_x_lanes(&ctx.flow, &fx, &g, c, b, &x0);
+                        let (q, f, ok) = fene_x_lanes(&ctx.flow, &fx, &g, c, b, &x0);
                         for l in 0..4 {
                             assert!(ok, "b {b} gn {gn} dt {dt} lane {l}");
                             let r = fene_flow_solve(
@@ -274,6 +283,14 @@ mod tests {
                             let n = (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
                             let qn2 = q[0][l] * q[0][l] + q[1][l] * q[1][l] + q[2][l] * q[2][l];
                             assert!(qn2 < b);
+                            // f = x/c is the spring factor of the returned Q (the condition
+                            // of 1/(1 − Q²/b) grows like f, hence the tolerance ∝ f²)
+                            let fac = 1.0 / (1.0 - qn2 / b);
+                            assert!(
+                                (f[l] - fac).abs() <= 1e-13 * fac * fac,
+                                "b {b} gn {gn} dt {dt}: f {} vs {fac}",
+                                f[l]
+                            );
                             for a in 0..3 {
                                 assert!(
                                     (q[a][l] - r[a]).abs() <= 1e-13 * n.max(1.0),

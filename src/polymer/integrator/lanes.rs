@@ -83,7 +83,7 @@ fn af_l(f: &[V3], i: usize) -> V3 {
 /// them (`W` = 4 is one AVX2 register; changing `W` needs the kernel's width changed too),
 /// else the generic one (the same arithmetic: `mul_add` is exact either way).
 #[inline(always)]
-fn fene_x_w(op: &FlowPoly, fx: &FlowX, g: &V3, c: f64, b: f64, x0: &Lane) -> (V3, bool) {
+fn fene_x_w(op: &FlowPoly, fx: &FlowX, g: &V3, c: f64, b: f64, x0: &Lane) -> (V3, Lane, bool) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
@@ -471,16 +471,17 @@ impl ChainIntegrator {
                         }
                     }
                 }
-                let q = if hook {
+                // Q and its spring factor f(Q) (the FENE solve returns f = x/c: no division)
+                let (q, fq) = if hook {
                     if ctx.k_zero {
                         let sc = 1.0 / (1.0 + c_own);
                         let mut q = g;
                         for v in q.iter_mut().flatten() {
                             *v *= sc;
                         }
-                        q
+                        (q, [1.0; W])
                     } else {
-                        mv_l(&ctx.hook_inv, &g)
+                        (mv_l(&ctx.hook_inv, &g), [1.0; W])
                     }
                 } else {
                     // guess: the previous iterate's x = c f(Q_old) (the scalar path's s-form
@@ -490,19 +491,18 @@ impl ChainIntegrator {
                     for l in 0..W {
                         x0[l] = c_own / (1.0 - (qo2[l] / b).min(1.0 - 1e-16));
                     }
-                    let (q, ok) = fene_x_w(&ctx.flow, &ctx.flow_x, &g, c_own, b, &x0);
+                    let (q, fq, ok) = fene_x_w(&ctx.flow, &ctx.flow_x, &g, c_own, b, &x0);
                     if !ok {
                         for l in 0..W {
                             solve_fail[l] |= !done[l];
                         }
                     }
-                    q
+                    (q, fq)
                 };
-                let q2 = dot_l(&q, &q);
                 let mut fnew = Z;
                 let mut qnew = Z;
                 for l in 0..W {
-                    let fl = fac(q2[l]);
+                    let fl = fq[l];
                     let mut d2 = 0.0;
                     for c in 0..3 {
                         let d = q[c][l] - s.qold[i][c][l];
