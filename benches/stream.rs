@@ -22,7 +22,9 @@ fn triad(out: &mut [f64], a: &[f64], b: &[f64]) {
     }
 }
 
-/// The triad in 64 Ki-element chunks over the rayon pool, timed on a pool worker.
+/// The triad in 64 Ki-element chunks over the rayon pool. The hand-over to the pool
+/// (`on_pool`, one per call) is inside the timed call: at 12 MB it is visible (on 1 thread
+/// `triad_pool_12MB` read 307 µs against the serial triad's 190, 2026-12-21).
 fn triad_pool(out: &mut [f64], a: &[f64], b: &[f64]) {
     const CH: usize = 1 << 16;
     chainsph::parallel::on_pool(|| {
