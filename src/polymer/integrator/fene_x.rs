@@ -284,10 +284,12 @@ mod tests {
                             let qn2 = q[0][l] * q[0][l] + q[1][l] * q[1][l] + q[2][l] * q[2][l];
                             assert!(qn2 < b);
                             // f = x/c is the spring factor of the returned Q (the condition
-                            // of 1/(1 − Q²/b) grows like f, hence the tolerance ∝ f²)
+                            // of 1/(1 − Q²/b) grows like f, hence the tolerance ∝ f², scaled
+                            // by the reference's f so it cannot grow with a worse lane result)
                             let fac = 1.0 / (1.0 - qn2 / b);
+                            let fref = 1.0 / (1.0 - n * n / b);
                             assert!(
-                                (f[l] - fac).abs() <= 1e-13 * fac * fac,
+                                (f[l] - fac).abs() <= 1e-13 * fref * fref,
                                 "b {b} gn {gn} dt {dt}: f {} vs {fac}",
                                 f[l]
                             );
