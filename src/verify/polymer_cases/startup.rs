@@ -163,6 +163,13 @@ pub fn hookean(tier: Tier) -> CaseOutcome {
             s_n1,
         ));
     }
+    // the family size above is derived from the output grid ahead of the runs: it must be
+    // the number of checks the runs produced, or k would belong to another family
+    assert_eq!(
+        out.checks.len(),
+        family,
+        "polymer_hookean_startup: family size"
+    );
     out.figures = figs;
     out.headline = format!(
         "max |z| vs exact Rouse {max_z_exact:.2}, vs exact discrete-scheme mean {max_z_disc:.2} (family threshold {k:.2} SE); max dt-bias/(4 SE) = {max_bias_over_4se:.3} ({} checks)",
