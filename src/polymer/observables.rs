@@ -158,7 +158,15 @@ pub fn stress(
 /// The mean Kramers stress components the flow needs, (τ_xx, τ_yy, τ_xy) in n k T, of the
 /// chains in `qx, qy, qz`: [`stress`]'s means with the same arithmetic in the same order (so
 /// bitwise equal to them), without the SEs, normal-stress differences and other components
-/// that only the outputs need. The coupled step calls it after every polymer step.
+/// that only the outputs need. The coupled step calls it after every polymer step, for the
+/// main fields and for a control variate's.
+///
+/// Per field k the sums tₖ = Σᵢ f(Qᵢ²)(XᵢXᵢ, YᵢYᵢ, XᵢYᵢ) over its springs in order, then
+/// [`field_sums`]' four partials (field k into partial k mod 4), so four consecutive fields
+/// are the four lanes of one vector. Dumbbells take an AVX2 loop when the CPU has it
+/// ([`dumbbell_blocks_avx2`]): the compiler's own code for this pass was scalar and 128-bit
+/// with bounds checks, 46 % of a Hookean dumbbell coupled step's polymer time
+/// (`coupled_step` `fields_only`, 460 points × 1000 fields, 1 thread, 2026-12-21).
 pub fn stress_means_xx_yy_xy(
     spring: &Spring,
     springs: usize,
@@ -167,20 +175,137 @@ pub fn stress_means_xx_yy_xy(
     qz: &[f64],
 ) -> [f64; 3] {
     let nf = qx.len() / springs;
-    let acc = field_sums(nf, |k| {
+    let full = nf / 4 * 4;
+    let mut p = [[0.0f64; 4]; 3];
+    let mut blocks_done = false;
+    #[cfg(target_arch = "x86_64")]
+    {
+        if springs == 1 && std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            unsafe { dumbbell_blocks_avx2(spring, &qx[..full], &qy[..full], &qz[..full], &mut p) };
+            blocks_done = true;
+        }
+    }
+    // one monomorphised loop per spring law (Hookean: f = 1 folds away, 1·x = x exactly)
+    match *spring {
+        Spring::Hookean => means_sums(springs, qx, qy, qz, blocks_done, &mut p, |_| 1.0),
+        Spring::Fene { b } => means_sums(springs, qx, qy, qz, blocks_done, &mut p, |q2| {
+            1.0 / (1.0 - q2 / b)
+        }),
+    }
+    let acc: [f64; 3] = std::array::from_fn(|c| (p[c][0] + p[c][1]) + (p[c][2] + p[c][3]));
+    let n = nf as f64;
+    let m = springs as f64;
+    [acc[0] / n - m, acc[1] / n - m, acc[2] / n]
+}
+
+/// The partial sums `p` of [`stress_means_xx_yy_xy`] (field k into partial k mod 4 for the
+/// full four-field blocks, the tail field k into partial k − full): the blocks unless
+/// `blocks_done`, then the tail; `fac` the spring factor of Q².
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn means_sums(
+    springs: usize,
+    qx: &[f64],
+    qy: &[f64],
+    qz: &[f64],
+    blocks_done: bool,
+    p: &mut [[f64; 4]; 3],
+    fac: impl Fn(f64) -> f64,
+) {
+    let nf = qx.len() / springs;
+    let full = nf / 4 * 4;
+    if !blocks_done {
+        for k0 in (0..full).step_by(4) {
+            let mut t = [[0.0f64; 4]; 3];
+            for l in 0..4 {
+                for i in (k0 + l) * springs..(k0 + l + 1) * springs {
+                    let (x, y, z) = (qx[i], qy[i], qz[i]);
+                    let f = fac(x * x + y * y + z * z);
+                    t[0][l] += f * x * x;
+                    t[1][l] += f * y * y;
+                    t[2][l] += f * x * y;
+                }
+            }
+            for c in 0..3 {
+                for l in 0..4 {
+                    p[c][l] += t[c][l];
+                }
+            }
+        }
+    }
+    for k in full..nf {
         let mut t = [0.0f64; 3];
         for i in k * springs..(k + 1) * springs {
             let (x, y, z) = (qx[i], qy[i], qz[i]);
-            let f = spring.factor(x * x + y * y + z * z);
+            let f = fac(x * x + y * y + z * z);
             t[0] += f * x * x;
             t[1] += f * y * y;
             t[2] += f * x * y;
         }
-        t
-    });
-    let n = nf as f64;
-    let m = springs as f64;
-    [acc[0] / n - m, acc[1] / n - m, acc[2] / n]
+        for c in 0..3 {
+            p[c][k - full] += t[c];
+        }
+    }
+}
+
+/// [`means_sums`]' blocks for dumbbells (`qx.len()` a multiple of 4), four fields per ymm
+/// register, the same IEEE operations in the same order: per lane f = 1/(1 − Q²/b) with
+/// Q² = (XX + YY) + ZZ (Hookean: f = 1, and 1·X = X exactly), then p += (fX)X, (fY)Y,
+/// (fX)Y. The scalar path adds each field's sum to 0 first (t = 0 + fXX); that changes
+/// nothing here: p starts at +0 and so is never −0, and p + (−0) = p + (+0) for such p.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn dumbbell_blocks_avx2(
+    spring: &Spring,
+    qx: &[f64],
+    qy: &[f64],
+    qz: &[f64],
+    p: &mut [[f64; 4]; 3],
+) {
+    use std::arch::x86_64::*;
+    let n = qx.len();
+    assert!(n.is_multiple_of(4) && qy.len() == n && qz.len() == n);
+    let mut pxx = _mm256_loadu_pd(p[0].as_ptr());
+    let mut pyy = _mm256_loadu_pd(p[1].as_ptr());
+    let mut pxy = _mm256_loadu_pd(p[2].as_ptr());
+    match *spring {
+        Spring::Hookean => {
+            for k0 in (0..n).step_by(4) {
+                // SAFETY: k0 + 4 ≤ n for every slice (asserted above).
+                let x = _mm256_loadu_pd(qx.as_ptr().add(k0));
+                let y = _mm256_loadu_pd(qy.as_ptr().add(k0));
+                pxx = _mm256_add_pd(pxx, _mm256_mul_pd(x, x));
+                pyy = _mm256_add_pd(pyy, _mm256_mul_pd(y, y));
+                pxy = _mm256_add_pd(pxy, _mm256_mul_pd(x, y));
+            }
+        }
+        Spring::Fene { b } => {
+            let one = _mm256_set1_pd(1.0);
+            let bv = _mm256_set1_pd(b);
+            for k0 in (0..n).step_by(4) {
+                // SAFETY: k0 + 4 ≤ n for every slice (asserted above).
+                let x = _mm256_loadu_pd(qx.as_ptr().add(k0));
+                let y = _mm256_loadu_pd(qy.as_ptr().add(k0));
+                let z = _mm256_loadu_pd(qz.as_ptr().add(k0));
+                let q2 = _mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(x, x), _mm256_mul_pd(y, y)),
+                    _mm256_mul_pd(z, z),
+                );
+                let f = _mm256_div_pd(one, _mm256_sub_pd(one, _mm256_div_pd(q2, bv)));
+                let fx = _mm256_mul_pd(f, x);
+                pxx = _mm256_add_pd(pxx, _mm256_mul_pd(fx, x));
+                pyy = _mm256_add_pd(pyy, _mm256_mul_pd(_mm256_mul_pd(f, y), y));
+                pxy = _mm256_add_pd(pxy, _mm256_mul_pd(fx, y));
+            }
+        }
+    }
+    _mm256_storeu_pd(p[0].as_mut_ptr(), pxx);
+    _mm256_storeu_pd(p[1].as_mut_ptr(), pyy);
+    _mm256_storeu_pd(p[2].as_mut_ptr(), pxy);
 }
 
 /// Σₖ `per_field(k)` over k < `nf`, component by component, in four partial sums (field k
@@ -326,18 +451,21 @@ mod tests {
             (Spring::Fene { b: 50.0 }, 1),
             (Spring::Fene { b: 10.0 }, 3),
         ] {
-            let n = 37 * springs;
-            let v = |k: usize, s: f64| -> Vec<f64> {
-                (0..n).map(|i| ((i * k) as f64 * s).sin() * 1.3).collect()
-            };
-            let (qx, qy, qz) = (v(7, 0.37), v(11, 0.21), v(5, 0.53));
-            let full = stress(&spring, springs, &qx, &qy, &qz);
-            let red = stress_means_xx_yy_xy(&spring, springs, &qx, &qy, &qz);
-            assert_eq!(
-                red,
-                [full.tau[0], full.tau[1], full.tau[3]],
-                "{spring:?} {springs}"
-            );
+            // every tail length of the four-field blocks, and fields fewer than a block
+            for nf in [1usize, 2, 3, 36, 37, 38, 39, 1001] {
+                let n = nf * springs;
+                let v = |k: usize, s: f64| -> Vec<f64> {
+                    (0..n).map(|i| ((i * k) as f64 * s).sin() * 1.3).collect()
+                };
+                let (qx, qy, qz) = (v(7, 0.37), v(11, 0.21), v(5, 0.53));
+                let full = stress(&spring, springs, &qx, &qy, &qz);
+                let red = stress_means_xx_yy_xy(&spring, springs, &qx, &qy, &qz);
+                assert_eq!(
+                    red,
+                    [full.tau[0], full.tau[1], full.tau[3]],
+                    "{spring:?} {springs} {nf}"
+                );
+            }
         }
     }
 }

@@ -232,9 +232,16 @@ impl ChainIntegrator {
             if !good {
                 return i0;
             }
-            qx[i0..i0 + m].copy_from_slice(&qn[0][..m]);
-            qy[i0..i0 + m].copy_from_slice(&qn[1][..m]);
-            qz[i0..i0 + m].copy_from_slice(&qn[2][..m]);
+            if m == N {
+                // fixed-size copies: plain vector stores (a length-m copy is a memcpy call)
+                qx[i0..i0 + N].copy_from_slice(&qn[0]);
+                qy[i0..i0 + N].copy_from_slice(&qn[1]);
+                qz[i0..i0 + N].copy_from_slice(&qn[2]);
+            } else {
+                qx[i0..i0 + m].copy_from_slice(&qn[0][..m]);
+                qy[i0..i0 + m].copy_from_slice(&qn[1][..m]);
+                qz[i0..i0 + m].copy_from_slice(&qn[2][..m]);
+            }
             i0 += m;
         }
         n
