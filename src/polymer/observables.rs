@@ -163,10 +163,11 @@ pub fn stress(
 ///
 /// Per field k the sums tₖ = Σᵢ f(Qᵢ²)(XᵢXᵢ, YᵢYᵢ, XᵢYᵢ) over its springs in order, then
 /// [`field_sums`]' four partials (field k into partial k mod 4), so four consecutive fields
-/// are the four lanes of one vector. Dumbbells take an AVX2 loop when the CPU has it
-/// ([`dumbbell_blocks_avx2`]): the compiler's own code for this pass was scalar and 128-bit
-/// with bounds checks, 46 % of a Hookean dumbbell coupled step's polymer time
-/// (`coupled_step` `fields_only`, 460 points × 1000 fields, 1 thread, 2026-12-21).
+/// are the four lanes of one vector: an AVX2 loop when the CPU has it
+/// ([`dumbbell_blocks_avx2`], [`chain_blocks_avx2`]). The compiler's own code for this pass
+/// was scalar and 128-bit with bounds checks: 46 % of a Hookean dumbbell coupled step's
+/// polymer time (`coupled_step` `fields_only`, 460 points × 1000 fields, 1 thread) and 8 %
+/// of the FENE M = 5 paper scene's (2 threads), measured 2026-12-21.
 pub fn stress_means_xx_yy_xy(
     spring: &Spring,
     springs: usize,
@@ -180,9 +181,16 @@ pub fn stress_means_xx_yy_xy(
     let mut blocks_done = false;
     #[cfg(target_arch = "x86_64")]
     {
-        if springs == 1 && std::is_x86_feature_detected!("avx2") {
+        if std::is_x86_feature_detected!("avx2") {
+            let r = ..full * springs;
             // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe { dumbbell_blocks_avx2(spring, &qx[..full], &qy[..full], &qz[..full], &mut p) };
+            unsafe {
+                if springs == 1 {
+                    dumbbell_blocks_avx2(spring, &qx[r], &qy[r], &qz[r], &mut p)
+                } else {
+                    chain_blocks_avx2(spring, springs, &qx[r], &qy[r], &qz[r], &mut p)
+                }
+            };
             blocks_done = true;
         }
     }
@@ -302,6 +310,78 @@ unsafe fn dumbbell_blocks_avx2(
                 pxy = _mm256_add_pd(pxy, _mm256_mul_pd(fx, y));
             }
         }
+    }
+    _mm256_storeu_pd(p[0].as_mut_ptr(), pxx);
+    _mm256_storeu_pd(p[1].as_mut_ptr(), pyy);
+    _mm256_storeu_pd(p[2].as_mut_ptr(), pxy);
+}
+
+/// [`means_sums`]' blocks for chains of `springs` ≥ 2 (`qx.len()` a multiple of
+/// 4 × `springs`): lane l is field k0 + l, its springs loaded at stride `springs`; per lane
+/// t = 0, then t += (fX)X, … over the springs in order, then p += t: the scalar path's IEEE
+/// operations in its order (f as in [`dumbbell_blocks_avx2`]).
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn chain_blocks_avx2(
+    spring: &Spring,
+    springs: usize,
+    qx: &[f64],
+    qy: &[f64],
+    qz: &[f64],
+    p: &mut [[f64; 4]; 3],
+) {
+    use std::arch::x86_64::*;
+    let n = qx.len();
+    let bl = 4 * springs;
+    assert!(springs >= 1 && n.is_multiple_of(bl) && qy.len() == n && qz.len() == n);
+    // spring i of the block's four fields
+    let lanes = |v: &[f64], j0: usize| -> __m256d {
+        // SAFETY: j0 + 3·springs < n (j0 = block start + i, i < springs, asserted above).
+        unsafe {
+            _mm256_set_pd(
+                *v.get_unchecked(j0 + 3 * springs),
+                *v.get_unchecked(j0 + 2 * springs),
+                *v.get_unchecked(j0 + springs),
+                *v.get_unchecked(j0),
+            )
+        }
+    };
+    let mut pxx = _mm256_loadu_pd(p[0].as_ptr());
+    let mut pyy = _mm256_loadu_pd(p[1].as_ptr());
+    let mut pxy = _mm256_loadu_pd(p[2].as_ptr());
+    let one = _mm256_set1_pd(1.0);
+    let (fene, bv) = match *spring {
+        Spring::Hookean => (false, _mm256_set1_pd(1.0)),
+        Spring::Fene { b } => (true, _mm256_set1_pd(b)),
+    };
+    for b0 in (0..n).step_by(bl) {
+        let mut txx = _mm256_setzero_pd();
+        let mut tyy = _mm256_setzero_pd();
+        let mut txy = _mm256_setzero_pd();
+        for i in 0..springs {
+            let (x, y) = (lanes(qx, b0 + i), lanes(qy, b0 + i));
+            let (fx, fy) = if fene {
+                let z = lanes(qz, b0 + i);
+                let q2 = _mm256_add_pd(
+                    _mm256_add_pd(_mm256_mul_pd(x, x), _mm256_mul_pd(y, y)),
+                    _mm256_mul_pd(z, z),
+                );
+                let f = _mm256_div_pd(one, _mm256_sub_pd(one, _mm256_div_pd(q2, bv)));
+                (_mm256_mul_pd(f, x), _mm256_mul_pd(f, y))
+            } else {
+                // Hookean: f = 1 and 1·X = X exactly
+                (x, y)
+            };
+            txx = _mm256_add_pd(txx, _mm256_mul_pd(fx, x));
+            tyy = _mm256_add_pd(tyy, _mm256_mul_pd(fy, y));
+            txy = _mm256_add_pd(txy, _mm256_mul_pd(fx, y));
+        }
+        pxx = _mm256_add_pd(pxx, txx);
+        pyy = _mm256_add_pd(pyy, tyy);
+        pxy = _mm256_add_pd(pxy, txy);
     }
     _mm256_storeu_pd(p[0].as_mut_ptr(), pxx);
     _mm256_storeu_pd(p[1].as_mut_ptr(), pyy);
