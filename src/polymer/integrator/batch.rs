@@ -196,9 +196,10 @@ impl ChainIntegrator {
                 q[0].copy_from_slice(&qx[i0..i0 + N]);
                 q[1].copy_from_slice(&qy[i0..i0 + N]);
                 q[2].copy_from_slice(&qz[i0..i0 + N]);
+                let dg: &[f64; 3 * N] = db[3 * i0..3 * (i0 + N)].try_into().expect("3N increments");
                 for l in 0..N {
                     for cc in 0..3 {
-                        d[cc][l] = db[3 * (i0 + l) + cc];
+                        d[cc][l] = dg[3 * l + cc];
                     }
                 }
             } else {

@@ -264,7 +264,13 @@ impl ChainIntegrator {
             Spring::Fene { b } => (false, b),
         };
         let fac = |q2: f64| if hook { 1.0 } else { 1.0 / (1.0 - q2 / b) };
-        let dbi = |l: usize, i: usize, c: usize| db[l * 3 * ns + 3 * i + c];
+        // the lanes' connectors and increments, bounds checked once here: the per-element
+        // checks of the strided gathers below were a tenth of the kernel's instructions
+        assert!(qx.len() == W * ns && qy.len() == W * ns && qz.len() == W * ns);
+        assert!(db.len() >= W * 3 * ns);
+        // SAFETY: l < W, i < ns, c < 3 at every call, so the index is below W·3·ns ≤ db.len().
+        let dbi =
+            |l: usize, i: usize, c: usize| unsafe { *db.get_unchecked(l * 3 * ns + 3 * i + c) };
         // Time-n connectors and forces.
         let mut qnorm2 = [0.0; W];
         // largest radial stiffness per lane (FENE; the scalar path's `stiff`)
@@ -273,9 +279,12 @@ impl ChainIntegrator {
             let mut q = Z;
             for l in 0..W {
                 let idx = l * ns + i;
-                q[0][l] = qx[idx];
-                q[1][l] = qy[idx];
-                q[2][l] = qz[idx];
+                // SAFETY: idx = l·ns + i < W·ns = qx.len() = qy.len() = qz.len() (asserted above).
+                unsafe {
+                    q[0][l] = *qx.get_unchecked(idx);
+                    q[1][l] = *qy.get_unchecked(idx);
+                    q[2][l] = *qz.get_unchecked(idx);
+                }
             }
             let q2 = dot_l(&q, &q);
             let mut f = Z;
@@ -600,15 +609,19 @@ impl ChainIntegrator {
         skip: &[bool; W],
     ) {
         let ns = s.qnew.len();
+        assert!(qx.len() == W * ns && qy.len() == W * ns && qz.len() == W * ns);
         for i in 0..ns {
             for l in 0..W {
                 if skip[l] {
                     continue;
                 }
                 let idx = l * ns + i;
-                qx[idx] = s.qnew[i][0][l];
-                qy[idx] = s.qnew[i][1][l];
-                qz[idx] = s.qnew[i][2][l];
+                // SAFETY: idx = l·ns + i < W·ns = the slices' length (asserted above).
+                unsafe {
+                    *qx.get_unchecked_mut(idx) = s.qnew[i][0][l];
+                    *qy.get_unchecked_mut(idx) = s.qnew[i][1][l];
+                    *qz.get_unchecked_mut(idx) = s.qnew[i][2][l];
+                }
             }
         }
     }
@@ -616,12 +629,16 @@ impl ChainIntegrator {
     #[inline(always)]
     fn scatter(&self, qx: &mut [f64], qy: &mut [f64], qz: &mut [f64], s: &LaneScratch) {
         let ns = s.qnew.len();
+        assert!(qx.len() == W * ns && qy.len() == W * ns && qz.len() == W * ns);
         for i in 0..ns {
             for l in 0..W {
                 let idx = l * ns + i;
-                qx[idx] = s.qnew[i][0][l];
-                qy[idx] = s.qnew[i][1][l];
-                qz[idx] = s.qnew[i][2][l];
+                // SAFETY: idx = l·ns + i < W·ns = the slices' length (asserted above).
+                unsafe {
+                    *qx.get_unchecked_mut(idx) = s.qnew[i][0][l];
+                    *qy.get_unchecked_mut(idx) = s.qnew[i][1][l];
+                    *qz.get_unchecked_mut(idx) = s.qnew[i][2][l];
+                }
             }
         }
     }
