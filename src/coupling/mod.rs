@@ -54,7 +54,9 @@ pub trait Solver {
 pub struct PolymerCoupling {
     pub params: PolymerParams,
     pub integ: ChainIntegrator,
-    pub fields: ConfigFields,
+    /// Private: [`PolymerCoupling::stress_components`] uses the means the step formed from
+    /// these fields (`means`), so only the step and a restore may change them.
+    fields: ConfigFields,
     noise: NoiseTable,
     /// Wi = λ_H U/L.
     pub wi: f64,
@@ -75,6 +77,10 @@ pub struct PolymerCoupling {
     /// Control variate (`polymer.variance_reduction`): advanced with the same κ and noise,
     /// used by [`PolymerCoupling::estimate`].
     pub control: Option<ControlVariate>,
+    /// The main fields' stress means (τ_xx, τ_yy, τ_xy) in n k T per point, formed by the
+    /// polymer step that produced the fields ([`ChainIntegrator::advance_with_means`]);
+    /// `None` until a step has formed them, and after a restore.
+    means: Option<Vec<[f64; 3]>>,
 }
 
 /// G_p for parameters, Wi and β.
@@ -133,7 +139,13 @@ impl PolymerCoupling {
             dt_acc: 0.0,
             poly_steps: 0,
             sweeps: SweepStats::default(),
+            means: None,
         }
+    }
+
+    /// The connector fields of every point (read-only: see the field's note).
+    pub fn fields(&self) -> &ConfigFields {
+        &self.fields
     }
 
     /// Number of points.
@@ -188,9 +200,11 @@ impl PolymerCoupling {
         let ctx = ctx.into_iter().collect::<Result<Vec<_>, _>>()?;
         self.noise
             .fill(self.params.seed, self.poly_steps, dt_hat, &self.integ.chain);
-        let st = self
-            .integ
-            .advance(&mut self.fields, &ctx, &self.noise, self.poly_steps)?;
+        self.means = None;
+        let (st, means) =
+            self.integ
+                .advance_with_means(&mut self.fields, &ctx, &self.noise, self.poly_steps)?;
+        self.means = means;
         if let Some(cv) = self.control.as_mut() {
             cv.advance(&kn, &kn1, dt_hat, &self.noise, self.poly_steps)?;
         }
@@ -219,9 +233,23 @@ impl PolymerCoupling {
         (0..self.points())
             .into_par_iter()
             .map(|p| {
+                // the means the polymer step formed, else from the fields (the same bits)
+                let main = self.means.as_ref().map_or_else(
+                    || {
+                        let (qx, qy, qz) = self.fields.point(p);
+                        observables::stress_means_xx_yy_xy(
+                            &self.params.spring,
+                            self.fields.springs,
+                            qx,
+                            qy,
+                            qz,
+                        )
+                    },
+                    |m| m[p],
+                );
                 let t = if let Some(cv) = &self.control {
                     let ctrl = shared.unwrap_or_else(|| cv.control_means_xx_yy_xy(p));
-                    match cv.corrected_means_xx_yy_xy(&self.params.spring, &self.fields, p, ctrl) {
+                    match cv.corrected_means_from(main, p, ctrl) {
                         Some(t) => t,
                         None => {
                             let e = self.estimate(p);
@@ -229,14 +257,7 @@ impl PolymerCoupling {
                         }
                     }
                 } else {
-                    let (qx, qy, qz) = self.fields.point(p);
-                    observables::stress_means_xx_yy_xy(
-                        &self.params.spring,
-                        self.fields.springs,
-                        qx,
-                        qy,
-                        qz,
-                    )
+                    main
                 };
                 [self.g_p * t[0], self.g_p * t[1], self.g_p * t[2]]
             })
@@ -294,6 +315,7 @@ impl PolymerCoupling {
 
     /// Continue from a state taken by [`PolymerCoupling::state`] for the same scene.
     pub fn restore(&mut self, s: CouplingState) -> Result<(), ShapeMismatch> {
+        self.means = None;
         let np = self.points();
         for (what, k) in [
             ("kappa_begin", &s.kappa_begin),

@@ -365,11 +365,20 @@ impl ControlVariate {
         p: usize,
         ctrl: [f64; 3],
     ) -> Option<[f64; 3]> {
+        if !matches!(self.coefficient, Coefficient::Fixed(_)) {
+            return None;
+        }
+        let (mx, my, mz) = main.point(p);
+        let x = stress_means_xx_yy_xy(spring, main.springs, mx, my, mz);
+        self.corrected_means_from(x, p, ctrl)
+    }
+
+    /// [`ControlVariate::corrected_means_xx_yy_xy`] from the main fields' means `x`
+    /// (τ_xx, τ_yy, τ_xy in n k T, as `stress_means_xx_yy_xy` gives them) at point `p`.
+    pub fn corrected_means_from(&self, x: [f64; 3], p: usize, ctrl: [f64; 3]) -> Option<[f64; 3]> {
         let Coefficient::Fixed(c) = self.coefficient else {
             return None;
         };
-        let (mx, my, mz) = main.point(p);
-        let x = stress_means_xx_yy_xy(spring, main.springs, mx, my, mz);
         let mu = self.exact_mean(p);
         let ns = self.fields.springs as f64;
         let mu = [mu[0] - ns, mu[1] - ns, mu[3]];

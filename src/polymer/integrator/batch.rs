@@ -344,6 +344,14 @@ fn direct_loop(
     n
 }
 
+/// Stress means (τ_xx, τ_yy, τ_xy) in n k T, one per point
+/// ([`ChainIntegrator::advance_with_means`]).
+pub type PointMeans = Vec<[f64; 3]>;
+
+/// One work item's outcome in [`ChainIntegrator::advance_with_means`]: its sweeps, and its
+/// point's stress means when the item is a whole point.
+type ItemOutcome = (Result<SweepStats, PolymerError>, Option<[f64; 3]>);
+
 /// Split `points × fields` chains into work items that never cross a point boundary:
 /// whole points when there are many, chunks of at most `max_fields` fields otherwise.
 pub(crate) fn work_ranges(
@@ -382,6 +390,34 @@ impl ChainIntegrator {
         noise: &crate::polymer::NoiseTable,
         step: u64,
     ) -> Result<SweepStats, PolymerError> {
+        self.advance_impl(fields, ctx, noise, step, false)
+            .map(|(st, _)| st)
+    }
+
+    /// [`Self::advance`], and the new fields' stress means (τ_xx, τ_yy, τ_xy) in n k T per
+    /// point ([`crate::polymer::observables::stress_means_xx_yy_xy`], bitwise the same), each
+    /// computed by the thread that advanced the point right after it, while its connectors
+    /// are still in cache: a separate pass reads all the fields from memory once more (a
+    /// third of a Hookean dumbbell step's memory traffic). `None` when the work items are
+    /// not whole points (fewer than 4 points): the caller then computes them itself.
+    pub fn advance_with_means(
+        &self,
+        fields: &mut crate::polymer::ConfigFields,
+        ctx: &[StepContext],
+        noise: &crate::polymer::NoiseTable,
+        step: u64,
+    ) -> Result<(SweepStats, Option<PointMeans>), PolymerError> {
+        self.advance_impl(fields, ctx, noise, step, true)
+    }
+
+    fn advance_impl(
+        &self,
+        fields: &mut crate::polymer::ConfigFields,
+        ctx: &[StepContext],
+        noise: &crate::polymer::NoiseTable,
+        step: u64,
+        means: bool,
+    ) -> Result<(SweepStats, Option<PointMeans>), PolymerError> {
         use rayon::prelude::*;
         let ns = fields.springs;
         let nf = fields.fields;
@@ -399,18 +435,85 @@ impl ChainIntegrator {
             ry = by;
             rz = bz;
         }
-        let results: Vec<Result<SweepStats, PolymerError>> = items
+        let results: Vec<ItemOutcome> = items
             .into_par_iter()
             .map_init(Scratch::default, |scratch, (p, k0, qx, qy, qz)| {
                 let c = if ctx.len() == 1 { &ctx[0] } else { &ctx[p] };
                 let nz = &noise.db[k0 * 3 * ns..];
-                self.step_chains(c, qx, qy, qz, nz, k0, step, p, scratch)
+                let r = self.step_chains(c, qx, qy, qz, nz, k0, step, p, scratch);
+                let whole_point = k0 == 0 && qx.len() == nf * ns;
+                let m = (means && whole_point && r.is_ok()).then(|| {
+                    crate::polymer::observables::stress_means_xx_yy_xy(&self.spring, ns, qx, qy, qz)
+                });
+                (r, m)
             })
             .collect();
         let mut total = SweepStats::default();
-        for r in results {
+        let mut point_means = Vec::with_capacity(results.len());
+        for (r, m) in results {
             total = total.merge(r?);
+            point_means.push(m);
         }
-        Ok(total)
+        // one item per point, in point order, when every item is a whole point
+        let point_means = (means && point_means.len() == fields.points)
+            .then(|| point_means.into_iter().collect::<Option<Vec<_>>>())
+            .flatten();
+        Ok((total, point_means))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::polymer::observables::stress_means_xx_yy_xy;
+    use crate::polymer::{ChainIntegrator, ConfigFields, NoiseTable, Scheme, Spring, ZERO3};
+
+    /// The means `advance_with_means` forms per point are bitwise those of a separate pass
+    /// over the advanced fields, for dumbbells and chains of both spring laws, the fields
+    /// themselves are those of `advance`, and with fewer than 4 points (work items that are
+    /// field chunks) it returns none.
+    #[test]
+    fn fused_means_are_bitwise_the_separate_pass() {
+        for (spring, beads) in [
+            (Spring::Hookean, 2usize),
+            (Spring::Fene { b: 50.0 }, 2),
+            (Spring::Hookean, 5),
+            (Spring::Fene { b: 20.0 }, 4),
+        ] {
+            for points in [3usize, 6] {
+                let integ = ChainIntegrator::new(spring, beads, Scheme::SemiImplicit);
+                let nf = 301;
+                let mut a = ConfigFields::equilibrium(points, nf, &integ.chain, &spring, 7);
+                let mut b = a.clone();
+                let mut noise = NoiseTable::new(nf, &integ.chain);
+                let ctx: Vec<_> = (0..points)
+                    .map(|p| {
+                        let mut k = ZERO3;
+                        k[0][1] = 2.0 + p as f64;
+                        integ.context(&k, &k, 0.01, 0, p).expect("context")
+                    })
+                    .collect();
+                for step in 0..5 {
+                    noise.fill(3, step, 0.01, &integ.chain);
+                    integ.advance(&mut a, &ctx, &noise, step).expect("advance");
+                    let (_, m) = integ
+                        .advance_with_means(&mut b, &ctx, &noise, step)
+                        .expect("advance_with_means");
+                    assert_eq!(a.qx, b.qx);
+                    assert_eq!(a.qz, b.qz);
+                    match m {
+                        None => assert!(points < 4, "{spring:?} M {beads}: no means"),
+                        Some(m) => {
+                            assert!(points >= 4);
+                            assert_eq!(m.len(), points);
+                            for (p, mp) in m.iter().enumerate() {
+                                let (x, y, z) = b.point(p);
+                                let r = stress_means_xx_yy_xy(&spring, b.springs, x, y, z);
+                                assert_eq!(*mp, r, "{spring:?} M {beads} point {p}");
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 }

@@ -333,10 +333,10 @@ pub fn sample_var(x: &[f64]) -> f64 {
 /// Per-field Kramers sums at point `p`, in n k T: [Σᵢ f QxQx, Σᵢ f QyQy, Σᵢ f QxQy] − the
 /// equilibrium (M − 1) on the diagonal, so that their field mean is τ/(nkT).
 pub fn per_field(pc: &PolymerCoupling, p: usize) -> Vec<[f64; 3]> {
-    let (qx, qy, qz) = pc.fields.point(p);
-    let ns = pc.fields.springs;
+    let (qx, qy, qz) = pc.fields().point(p);
+    let ns = pc.fields().springs;
     let spring = pc.params.spring;
-    (0..pc.fields.fields)
+    (0..pc.fields().fields)
         .map(|k| {
             let mut t = [-(ns as f64), -(ns as f64), 0.0];
             for i in k * ns..(k + 1) * ns {
@@ -360,7 +360,7 @@ pub fn per_field_at(run: &ChannelRun, n_bins: usize, yq: f64) -> Vec<[f64; 3]> {
         .collect();
     let w = interp_weights(&ycent, yq);
     let pc = run.polymer().expect("polymer run");
-    let nf = pc.fields.fields;
+    let nf = pc.fields().fields;
     let mut out = vec![[0.0; 3]; nf];
     match run {
         ChannelRun::OneD(_) => {
