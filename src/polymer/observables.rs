@@ -162,10 +162,10 @@ pub fn stress(
 /// main fields and for a control variate's.
 ///
 /// Per field k the sums tₖ = Σᵢ f(Qᵢ²)(XᵢXᵢ, YᵢYᵢ, XᵢYᵢ) over its springs in order, then
-/// [`field_sums`]' four partials (field k into partial k mod 4), so four consecutive fields
+/// `field_sums`' four partials (field k into partial k mod 4), so four consecutive fields
 /// are the four lanes of one vector: an AVX2 loop when the CPU has it
-/// ([`dumbbell_blocks_avx2`], [`chain_blocks_avx2`]). The compiler's own code for this pass
-/// was scalar and 128-bit with bounds checks: 46 % of a Hookean dumbbell coupled step's
+/// (`field_blocks_avx2`; the tail fields on the scalar path). The compiler's own code for
+/// this pass was scalar and 128-bit with bounds checks: 46 % of a Hookean dumbbell coupled step's
 /// polymer time (`coupled_step` `fields_only`, 460 points × 1000 fields, 1 thread) and 8 %
 /// of the FENE M = 5 paper scene's (2 threads), measured 2026-12-21.
 pub fn stress_means_xx_yy_xy(
@@ -176,156 +176,48 @@ pub fn stress_means_xx_yy_xy(
     qz: &[f64],
 ) -> [f64; 3] {
     let nf = qx.len() / springs;
-    let full = nf / 4 * 4;
+    let per_field = |k: usize| {
+        let mut t = [0.0f64; 3];
+        for i in k * springs..(k + 1) * springs {
+            let (x, y, z) = (qx[i], qy[i], qz[i]);
+            let f = spring.factor(x * x + y * y + z * z);
+            t[0] += f * x * x;
+            t[1] += f * y * y;
+            t[2] += f * x * y;
+        }
+        t
+    };
     let mut p = [[0.0f64; 4]; 3];
-    let mut blocks_done = false;
+    let mut first = 0;
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx2") {
-            let r = ..full * springs;
+            let r = ..nf / 4 * 4 * springs;
             // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe {
-                if springs == 1 {
-                    dumbbell_blocks_avx2(spring, &qx[r], &qy[r], &qz[r], &mut p)
-                } else {
-                    chain_blocks_avx2(spring, springs, &qx[r], &qy[r], &qz[r], &mut p)
-                }
-            };
-            blocks_done = true;
+            unsafe { field_blocks_avx2(spring, springs, &qx[r], &qy[r], &qz[r], &mut p) };
+            first = nf / 4 * 4;
         }
     }
-    // one monomorphised loop per spring law (Hookean: f = 1 folds away, 1·x = x exactly)
-    match *spring {
-        Spring::Hookean => means_sums(springs, qx, qy, qz, blocks_done, &mut p, |_| 1.0),
-        Spring::Fene { b } => means_sums(springs, qx, qy, qz, blocks_done, &mut p, |q2| {
-            1.0 / (1.0 - q2 / b)
-        }),
-    }
-    let acc: [f64; 3] = std::array::from_fn(|c| (p[c][0] + p[c][1]) + (p[c][2] + p[c][3]));
+    add_field_partials(first, nf, &mut p, per_field);
+    let acc = combine_partials(p);
     let n = nf as f64;
     let m = springs as f64;
     [acc[0] / n - m, acc[1] / n - m, acc[2] / n]
 }
 
-/// The partial sums `p` of [`stress_means_xx_yy_xy`] (field k into partial k mod 4 for the
-/// full four-field blocks, the tail field k into partial k − full): the blocks unless
-/// `blocks_done`, then the tail; `fac` the spring factor of Q².
-#[inline(always)]
-#[allow(clippy::needless_range_loop)]
-fn means_sums(
-    springs: usize,
-    qx: &[f64],
-    qy: &[f64],
-    qz: &[f64],
-    blocks_done: bool,
-    p: &mut [[f64; 4]; 3],
-    fac: impl Fn(f64) -> f64,
-) {
-    let nf = qx.len() / springs;
-    let full = nf / 4 * 4;
-    if !blocks_done {
-        for k0 in (0..full).step_by(4) {
-            let mut t = [[0.0f64; 4]; 3];
-            for l in 0..4 {
-                for i in (k0 + l) * springs..(k0 + l + 1) * springs {
-                    let (x, y, z) = (qx[i], qy[i], qz[i]);
-                    let f = fac(x * x + y * y + z * z);
-                    t[0][l] += f * x * x;
-                    t[1][l] += f * y * y;
-                    t[2][l] += f * x * y;
-                }
-            }
-            for c in 0..3 {
-                for l in 0..4 {
-                    p[c][l] += t[c][l];
-                }
-            }
-        }
-    }
-    for k in full..nf {
-        let mut t = [0.0f64; 3];
-        for i in k * springs..(k + 1) * springs {
-            let (x, y, z) = (qx[i], qy[i], qz[i]);
-            let f = fac(x * x + y * y + z * z);
-            t[0] += f * x * x;
-            t[1] += f * y * y;
-            t[2] += f * x * y;
-        }
-        for c in 0..3 {
-            p[c][k - full] += t[c];
-        }
-    }
-}
-
-/// [`means_sums`]' blocks for dumbbells (`qx.len()` a multiple of 4), four fields per ymm
-/// register, the same IEEE operations in the same order: per lane f = 1/(1 − Q²/b) with
-/// Q² = (XX + YY) + ZZ (Hookean: f = 1, and 1·X = X exactly), then p += (fX)X, (fY)Y,
-/// (fX)Y. The scalar path adds each field's sum to 0 first (t = 0 + fXX); that changes
-/// nothing here: p starts at +0 and so is never −0, and p + (−0) = p + (+0) for such p.
+/// [`stress_means_xx_yy_xy`]'s partial sums over the whole four-field blocks of `qx, qy,
+/// qz` (length a multiple of 4 × `springs`), one ymm lane per field of a block: per lane
+/// t = 0, then t += (fX)X, (fY)Y, (fX)Y over the field's springs in order, with
+/// f = 1/(1 − Q²/b), Q² = (XX + YY) + ZZ (Hookean: f = 1, and 1·X = X exactly), then
+/// p += t. These are the scalar path's IEEE operations in its order, so the same bits.
+/// Dumbbells load a block's four connectors with one vector load, chains at stride
+/// `springs`.
 ///
 /// # Safety
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn dumbbell_blocks_avx2(
-    spring: &Spring,
-    qx: &[f64],
-    qy: &[f64],
-    qz: &[f64],
-    p: &mut [[f64; 4]; 3],
-) {
-    use std::arch::x86_64::*;
-    let n = qx.len();
-    assert!(n.is_multiple_of(4) && qy.len() == n && qz.len() == n);
-    let mut pxx = _mm256_loadu_pd(p[0].as_ptr());
-    let mut pyy = _mm256_loadu_pd(p[1].as_ptr());
-    let mut pxy = _mm256_loadu_pd(p[2].as_ptr());
-    match *spring {
-        Spring::Hookean => {
-            for k0 in (0..n).step_by(4) {
-                // SAFETY: k0 + 4 ≤ n for every slice (asserted above).
-                let x = _mm256_loadu_pd(qx.as_ptr().add(k0));
-                let y = _mm256_loadu_pd(qy.as_ptr().add(k0));
-                pxx = _mm256_add_pd(pxx, _mm256_mul_pd(x, x));
-                pyy = _mm256_add_pd(pyy, _mm256_mul_pd(y, y));
-                pxy = _mm256_add_pd(pxy, _mm256_mul_pd(x, y));
-            }
-        }
-        Spring::Fene { b } => {
-            let one = _mm256_set1_pd(1.0);
-            let bv = _mm256_set1_pd(b);
-            for k0 in (0..n).step_by(4) {
-                // SAFETY: k0 + 4 ≤ n for every slice (asserted above).
-                let x = _mm256_loadu_pd(qx.as_ptr().add(k0));
-                let y = _mm256_loadu_pd(qy.as_ptr().add(k0));
-                let z = _mm256_loadu_pd(qz.as_ptr().add(k0));
-                let q2 = _mm256_add_pd(
-                    _mm256_add_pd(_mm256_mul_pd(x, x), _mm256_mul_pd(y, y)),
-                    _mm256_mul_pd(z, z),
-                );
-                let f = _mm256_div_pd(one, _mm256_sub_pd(one, _mm256_div_pd(q2, bv)));
-                let fx = _mm256_mul_pd(f, x);
-                pxx = _mm256_add_pd(pxx, _mm256_mul_pd(fx, x));
-                pyy = _mm256_add_pd(pyy, _mm256_mul_pd(_mm256_mul_pd(f, y), y));
-                pxy = _mm256_add_pd(pxy, _mm256_mul_pd(fx, y));
-            }
-        }
-    }
-    _mm256_storeu_pd(p[0].as_mut_ptr(), pxx);
-    _mm256_storeu_pd(p[1].as_mut_ptr(), pyy);
-    _mm256_storeu_pd(p[2].as_mut_ptr(), pxy);
-}
-
-/// [`means_sums`]' blocks for chains of `springs` ≥ 2 (`qx.len()` a multiple of
-/// 4 × `springs`): lane l is field k0 + l, its springs loaded at stride `springs`; per lane
-/// t = 0, then t += (fX)X, … over the springs in order, then p += t: the scalar path's IEEE
-/// operations in its order (f as in [`dumbbell_blocks_avx2`]).
-///
-/// # Safety
-/// The CPU must support AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn chain_blocks_avx2(
+unsafe fn field_blocks_avx2(
     spring: &Spring,
     springs: usize,
     qx: &[f64],
@@ -337,16 +229,20 @@ unsafe fn chain_blocks_avx2(
     let n = qx.len();
     let bl = 4 * springs;
     assert!(springs >= 1 && n.is_multiple_of(bl) && qy.len() == n && qz.len() == n);
-    // spring i of the block's four fields
+    // spring i (index j0 = block start + i) of the block's four fields
     let lanes = |v: &[f64], j0: usize| -> __m256d {
         // SAFETY: j0 + 3·springs < n (j0 = block start + i, i < springs, asserted above).
         unsafe {
-            _mm256_set_pd(
-                *v.get_unchecked(j0 + 3 * springs),
-                *v.get_unchecked(j0 + 2 * springs),
-                *v.get_unchecked(j0 + springs),
-                *v.get_unchecked(j0),
-            )
+            if springs == 1 {
+                _mm256_loadu_pd(v.as_ptr().add(j0))
+            } else {
+                _mm256_set_pd(
+                    *v.get_unchecked(j0 + 3 * springs),
+                    *v.get_unchecked(j0 + 2 * springs),
+                    *v.get_unchecked(j0 + springs),
+                    *v.get_unchecked(j0),
+                )
+            }
         }
     };
     let mut pxx = _mm256_loadu_pd(p[0].as_ptr());
@@ -393,10 +289,24 @@ unsafe fn chain_blocks_avx2(
 /// any thread count, and four independent addition chains instead of one (the single
 /// running sum was latency-bound: a fifth of a Hookean M = 2 coupled step).
 #[inline(always)]
-fn field_sums<const C: usize>(nf: usize, mut per_field: impl FnMut(usize) -> [f64; C]) -> [f64; C] {
+fn field_sums<const C: usize>(nf: usize, per_field: impl FnMut(usize) -> [f64; C]) -> [f64; C] {
     let mut p = [[0.0f64; 4]; C];
+    add_field_partials(0, nf, &mut p, per_field);
+    combine_partials(p)
+}
+
+/// Add `per_field(k)` for `first` ≤ k < `nf` into [`field_sums`]' partial k mod 4, in order
+/// (`first` a multiple of 4: the fields before it are already in `p`).
+#[inline(always)]
+fn add_field_partials<const C: usize>(
+    first: usize,
+    nf: usize,
+    p: &mut [[f64; 4]; C],
+    mut per_field: impl FnMut(usize) -> [f64; C],
+) {
+    debug_assert!(first.is_multiple_of(4));
     let full = nf / 4 * 4;
-    for k0 in (0..full).step_by(4) {
+    for k0 in (first..full).step_by(4) {
         for l in 0..4 {
             let t = per_field(k0 + l);
             for c in 0..C {
@@ -404,12 +314,17 @@ fn field_sums<const C: usize>(nf: usize, mut per_field: impl FnMut(usize) -> [f6
             }
         }
     }
-    for k in full..nf {
+    for k in full.max(first)..nf {
         let t = per_field(k);
         for c in 0..C {
             p[c][k - full] += t[c];
         }
     }
+}
+
+/// [`field_sums`]' final sum of the partials, (p₀ + p₁) + (p₂ + p₃).
+#[inline(always)]
+fn combine_partials<const C: usize>(p: [[f64; 4]; C]) -> [f64; C] {
     std::array::from_fn(|c| (p[c][0] + p[c][1]) + (p[c][2] + p[c][3]))
 }
 
