@@ -626,21 +626,10 @@ impl ChainIntegrator {
         }
     }
 
+    /// Write every lane's new connectors back ([`Self::scatter_lanes`] with no lane skipped).
     #[inline(always)]
     fn scatter(&self, qx: &mut [f64], qy: &mut [f64], qz: &mut [f64], s: &LaneScratch) {
-        let ns = s.qnew.len();
-        assert!(qx.len() == W * ns && qy.len() == W * ns && qz.len() == W * ns);
-        for i in 0..ns {
-            for l in 0..W {
-                let idx = l * ns + i;
-                // SAFETY: idx = l·ns + i < W·ns = the slices' length (asserted above).
-                unsafe {
-                    *qx.get_unchecked_mut(idx) = s.qnew[i][0][l];
-                    *qy.get_unchecked_mut(idx) = s.qnew[i][1][l];
-                    *qz.get_unchecked_mut(idx) = s.qnew[i][2][l];
-                }
-            }
-        }
+        self.scatter_lanes(qx, qy, qz, s, &[false; W]);
     }
 }
 
