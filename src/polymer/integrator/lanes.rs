@@ -263,7 +263,18 @@ impl ChainIntegrator {
             Spring::Hookean => (true, 1.0),
             Spring::Fene { b } => (false, b),
         };
-        let fac = |q2: f64| if hook { 1.0 } else { 1.0 / (1.0 - q2 / b) };
+        // The spring factor in every lane: 1 for Hookean springs, f = b/(b − Q²) for FENE
+        // (one division, vector code; the scalar path's 1/(1 − Q²/b) to round-off). A lane
+        // with Q² ≥ b gets a meaningless value, which the callers select away.
+        let fac = |q2: &Lane| {
+            let mut r = [1.0; W];
+            if !hook {
+                for l in 0..W {
+                    r[l] = b / (b - q2[l]);
+                }
+            }
+            r
+        };
         // the lanes' connectors and increments, bounds checked once here: the per-element
         // checks of the strided gathers below were a tenth of the kernel's instructions
         assert!(qx.len() == W * ns && qy.len() == W * ns && qz.len() == W * ns);
@@ -287,13 +298,15 @@ impl ChainIntegrator {
                 }
             }
             let q2 = dot_l(&q, &q);
+            let fl = fac(&q2);
             let mut f = Z;
             for l in 0..W {
                 qnorm2[l] += q2[l];
-                let fl = fac(q2[l]);
-                stiff[l] = stiff[l].max(fl + 2.0 * fl * fl * q2[l] / b);
-                for c in 0..3 {
-                    f[c][l] = fl * q[c][l];
+                stiff[l] = stiff[l].max(fl[l] + 2.0 * fl[l] * fl[l] * q2[l] / b);
+            }
+            for c in 0..3 {
+                for l in 0..W {
+                    f[c][l] = fl[l] * q[c][l];
                 }
             }
             s.qn[i] = q;
@@ -344,13 +357,16 @@ impl ChainIntegrator {
                 continue;
             }
             let q2 = dot_l(&qp, &qp);
+            let fl = fac(&q2);
             let mut fo = Z;
-            for l in 0..W {
-                // over-extended predictor: the time-n force (as on the scalar path)
-                let ok = q2[l] < b;
-                let fl = fac(q2[l]);
-                for c in 0..3 {
-                    fo[c][l] = if ok { fl * qp[c][l] } else { s.fnn[i][c][l] };
+            for c in 0..3 {
+                for l in 0..W {
+                    // over-extended predictor: the time-n force (as on the scalar path)
+                    fo[c][l] = if q2[l] < b {
+                        fl[l] * qp[c][l]
+                    } else {
+                        s.fnn[i][c][l]
+                    };
                 }
             }
             s.qold[i] = qp;
@@ -379,18 +395,16 @@ impl ChainIntegrator {
             }
             for i in 0..ns {
                 let q2 = dot_l(&s.qnew[i], &s.qnew[i]);
+                let fl = fac(&q2);
                 let mut fo = Z;
-                for l in 0..W {
-                    let ok = q2[l] < b;
-                    let fl = fac(q2[l]);
-                    for c in 0..3 {
-                        fo[c][l] = if !use_j[l] {
-                            s.fold[i][c][l]
-                        } else if ok {
-                            fl * s.qnew[i][c][l]
+                for c in 0..3 {
+                    for l in 0..W {
+                        let fj = if q2[l] < b {
+                            fl[l] * s.qnew[i][c][l]
                         } else {
                             s.fnn[i][c][l]
                         };
+                        fo[c][l] = if use_j[l] { fj } else { s.fold[i][c][l] };
                     }
                 }
                 s.fnew[i] = fo;
