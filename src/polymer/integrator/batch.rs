@@ -185,6 +185,10 @@ impl ChainIntegrator {
         let cex = 2.0 * (1.0 - theta) * a;
         let hdt = 0.5 * dt;
         let inv_b = 1.0 / b;
+        debug_assert!(
+            ctx.flow_x.b == b && ctx.flow_x.c == c,
+            "context of another integrator"
+        );
         let k = &ctx.kn;
         let n = qx.len();
         let mut i0 = 0;
@@ -224,7 +228,7 @@ impl ChainIntegrator {
                 }
                 x0[l] = c * f;
             }
-            let (qn, _, ok) = super::fene_x::fene_x_lanes(&ctx.flow, &ctx.flow_x, &g, c, b, &x0);
+            let (qn, _, ok) = super::fene_x::fene_x_lanes(&ctx.flow, &ctx.flow_x, &g, &x0);
             let mut good = ok;
             for l in 0..N {
                 let r2 = qn[0][l] * qn[0][l] + qn[1][l] * qn[1][l] + qn[2][l] * qn[2][l];

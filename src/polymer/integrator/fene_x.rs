@@ -9,15 +9,18 @@
 //!   **v**(x) = adj(sI − K)**Γ** = **A** + x**B** + x²**C**,  **A** = **Γ** + adj1**Γ** + adj2**Γ**,
 //!   **B** = 2**Γ** + adj1**Γ**, **C** = **Γ**;  D(x) = det(sI − K) (cubic, per step context),
 //!
-//!   P(x) = b(x − c)E(x) − x V(x) = 0,  E = D² (degree 6, per context), V = |**v**|² (quartic,
-//!   five coefficients per spring),
+//!   P(x) = b(x − c)E(x) − x V(x) = 0,  E = D² (degree 6), V = |**v**|² (quartic, five
+//!   coefficients per spring),
 //!
 //! with P(c) = −cV(c) ≤ 0 and P → +∞: the same polynomial as the s-form (times nothing: it
-//! *is* P(s) at s = 1 + x). Safeguarded Newton from the caller's guess, with the s-form's
-//! bracket and stopping rules ([`S_RULE`]: a Newton step ≤ 1e-9 x, or a bracket below 4ε;
-//! and [`PREDICTED_TOL`]: Newton's predicted error after the step below ε x), and
-//! **Q** = **v**(x)/D(x) guarded as in `FeneSolve::q`. Per iteration a cubic and a quartic
-//! Horner evaluation with first and second derivative (8 + 11 FMAs) and one division, no
+//! *is* P(s) at s = 1 + x). Its eight coefficients are b(x − c)E(x)'s, formed once per step
+//! context ([`FlowX::pe`]), minus those of xV(x) (five subtractions per spring). Safeguarded
+//! Newton from the caller's guess, with the s-form's bracket and stopping rules ([`S_RULE`]:
+//! a Newton step ≤ 1e-9 x, or a bracket below 4ε; and [`PREDICTED_TOL`]: Newton's predicted
+//! error after the step below ε x), and **Q** = **v**(x)/D(x) guarded as in
+//! `FeneSolve::q`. Per iteration one Horner evaluation of P with its first and second
+//! derivative (about 20 FMAs; evaluating the structured form b(x − c)D² − xV, as before
+//! 2026-12-21, took as many FMAs and about 20 other operations) and one division, no
 //! square root.
 //!
 //! All lanes iterate until every lane has met the stopping rule (a converged lane's Newton
@@ -49,17 +52,37 @@ pub(crate) const PREDICTED_TOL: f64 = 2.0 * f64::EPSILON;
 /// Per-context polynomial coefficients of the x-form (module docs), lowest power first.
 #[derive(Debug, Clone, Copy, Default)]
 pub(crate) struct FlowX {
-    /// D(1 + x), degree 3 (E = D² is formed from it in the iteration).
+    /// D(1 + x), degree 3.
     pub d: [f64; 4],
+    /// b(x − c)E(x), E = D², degree 7: the part of P that is the same for every spring of
+    /// the context (P = this − xV).
+    pub pe: [f64; 8],
+    /// The own coefficient c = ½θΔt that `pe` was formed with.
+    pub c: f64,
+    /// The FENE parameter b that `pe` was formed with (0 in a Hookean integrator's context).
+    pub b: f64,
 }
 
 impl FlowX {
-    /// From det(sI − K) = s³ − t1 s² + t2 s − t3.
-    pub(crate) fn new(op: &FlowPoly) -> Self {
+    /// From det(sI − K) = s³ − t1 s² + t2 s − t3, for the own coefficient c = ½θΔt and the
+    /// FENE parameter b of the step (any b for a spring law that does not use the x-form).
+    pub(crate) fn new(op: &FlowPoly, c: f64, b: f64) -> Self {
         let (t1, t2, t3) = (op.t1, op.t2, op.t3);
         // Taylor shift s = 1 + x
         let d = [1.0 - t1 + t2 - t3, 3.0 - 2.0 * t1 + t2, 3.0 - t1, 1.0];
-        FlowX { d }
+        let mut e = [0.0; 7];
+        for (i, di) in d.iter().enumerate() {
+            for (j, dj) in d.iter().enumerate() {
+                e[i + j] += di * dj;
+            }
+        }
+        let mut pe = [0.0; 8];
+        for k in 0..8 {
+            let lower = if k > 0 { e[k - 1] } else { 0.0 };
+            let own = if k < 7 { e[k] } else { 0.0 };
+            pe[k] = b * (lower - c * own);
+        }
+        FlowX { d, pe, c, b }
     }
 }
 
@@ -75,10 +98,9 @@ pub(crate) fn fene_x_lanes<const N: usize>(
     op: &FlowPoly,
     fx: &FlowX,
     g: &[[f64; N]; 3],
-    c: f64,
-    b: f64,
     x0: &[f64; N],
 ) -> ([[f64; N]; 3], [f64; N], bool) {
+    let (c, b) = (fx.c, fx.b);
     let m1 = &op.adj1;
     let m2 = &op.adj2;
     let mut av = [[0.0; N]; 3];
@@ -104,6 +126,17 @@ pub(crate) fn fene_x_lanes<const N: usize>(
         v[3][l] = 2.0 * (b0 * c0 + b1 * c1 + b2 * c2);
         v[4][l] = c0 * c0 + c1 * c1 + c2 * c2;
     }
+    // P(x) = b(x − c)E(x) − xV(x), the context's part plus this spring's
+    let mut p = [[0.0; N]; 8];
+    for k in 0..8 {
+        for l in 0..N {
+            p[k][l] = if (1..=5).contains(&k) {
+                fx.pe[k] - v[k - 1][l]
+            } else {
+                fx.pe[k]
+            };
+        }
+    }
     let d = &fx.d;
     let mut x = [0.0; N];
     let mut lo = [c; N];
@@ -119,31 +152,16 @@ pub(crate) fn fene_x_lanes<const N: usize>(
         all = true;
         for l in 0..N {
             let xv = x[l];
-            // D, D', D''/2 by Horner; E = D², E' = 2DD', E'' = 2(D'² + DD'')
-            let mut dv = d[3];
-            let mut d1 = 0.0f64;
-            let mut d2 = 0.0f64;
-            for k in (0..3).rev() {
-                d2 = d2.mul_add(xv, d1);
-                d1 = d1.mul_add(xv, dv);
-                dv = dv.mul_add(xv, d[k]);
+            // P, P', P''/2 by Horner
+            let mut pv = p[7][l];
+            let mut pp = 0.0f64;
+            let mut p2 = 0.0f64;
+            for k in (0..7).rev() {
+                p2 = p2.mul_add(xv, pp);
+                pp = pp.mul_add(xv, pv);
+                pv = pv.mul_add(xv, p[k][l]);
             }
-            let ev = dv * dv;
-            let de = 2.0 * dv * d1;
-            let dde = 2.0 * d1.mul_add(d1, 2.0 * dv * d2);
-            // V, V', V''/2 by Horner
-            let mut vv = v[4][l];
-            let mut v1 = 0.0f64;
-            let mut v2 = 0.0f64;
-            for k in (0..4).rev() {
-                v2 = v2.mul_add(xv, v1);
-                v1 = v1.mul_add(xv, vv);
-                vv = vv.mul_add(xv, v[k][l]);
-            }
-            let xe = xv - c;
-            let pv = b * xe * ev - xv * vv;
-            let pp = b * ev + b * xe * de - vv - xv * v1;
-            let ppp = 2.0 * b * de + b * xe * dde - 2.0 * v1 - 2.0 * xv * v2;
+            let ppp = 2.0 * p2;
             // the update of `SafeNewton::update`, as selects
             let pos = pv > 0.0;
             let nhi = if pos { xv } else { hi[l] };
@@ -227,11 +245,9 @@ pub(crate) unsafe fn fene_x4_avx2(
     op: &FlowPoly,
     fx: &FlowX,
     g: &[[f64; 4]; 3],
-    c: f64,
-    b: f64,
     x0: &[f64; 4],
 ) -> ([[f64; 4]; 3], [f64; 4], bool) {
-    fene_x_lanes(op, fx, g, c, b, x0)
+    fene_x_lanes(op, fx, g, x0)
 }
 
 #[cfg(test)]
@@ -259,7 +275,7 @@ mod tests {
                     let integ = ChainIntegrator::new(Spring::Fene { b }, 2, Scheme::SemiImplicit);
                     let ctx = integ.context(&k, &k, dt, 0, 0).expect("context");
                     let c = 0.5 * dt;
-                    let fx = FlowX::new(&ctx.flow);
+                    let fx = ctx.flow_x;
                     for gn in [1e-3, 0.3, 1.0, 3.0, 30.0, 300.0] {
                         let mut g = [[0.0; 4]; 3];
                         let mut x0 = [0.0; 4];
@@ -270,7 +286,7 @@ mod tests {
                             g[2][l] = gn * t.sin() * 0.8;
                             x0[l] = c * (1.0 + l as f64);
                         }
-                        let (q, f, ok) = fene_x_lanes(&ctx.flow, &fx, &g, c, b, &x0);
+                        let (q, f, ok) = fene_x_lanes(&ctx.flow, &fx, &g, &x0);
                         for l in 0..4 {
                             assert!(ok, "b {b} gn {gn} dt {dt} lane {l}");
                             let r = fene_flow_solve(

@@ -83,15 +83,15 @@ fn af_l(f: &[V3], i: usize) -> V3 {
 /// them (`W` = 4 is one AVX2 register; changing `W` needs the kernel's width changed too),
 /// else the generic one (the same arithmetic: `mul_add` is exact either way).
 #[inline(always)]
-fn fene_x_w(op: &FlowPoly, fx: &FlowX, g: &V3, c: f64, b: f64, x0: &Lane) -> (V3, Lane, bool) {
+fn fene_x_w(op: &FlowPoly, fx: &FlowX, g: &V3, x0: &Lane) -> (V3, Lane, bool) {
     #[cfg(target_arch = "x86_64")]
     {
         if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
             // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            return unsafe { super::fene_x::fene_x4_avx2(op, fx, g, c, b, x0) };
+            return unsafe { super::fene_x::fene_x4_avx2(op, fx, g, x0) };
         }
     }
-    fene_x_lanes(op, fx, g, c, b, x0)
+    fene_x_lanes(op, fx, g, x0)
 }
 
 /// Per-thread work arrays of the lane path, one entry per spring.
@@ -339,6 +339,7 @@ impl ChainIntegrator {
         let c_own = 2.0 * a * theta;
         let c_nb = a * theta;
         let c_ex = (1.0 - theta) * a;
+        debug_assert!(hook || (ctx.flow_x.b == b && ctx.flow_x.c == c_own));
         // Step 1: predictor (explicit Euler) and the base part of Γ.
         for i in 0..ns {
             let kq = mv_l(&ctx.kn, &s.qn[i]);
@@ -514,7 +515,7 @@ impl ChainIntegrator {
                     for l in 0..W {
                         x0[l] = c_own / (1.0 - (qo2[l] / b).min(1.0 - 1e-16));
                     }
-                    let (q, fq, ok) = fene_x_w(&ctx.flow, &ctx.flow_x, &g, c_own, b, &x0);
+                    let (q, fq, ok) = fene_x_w(&ctx.flow, &ctx.flow_x, &g, &x0);
                     if !ok {
                         for l in 0..W {
                             solve_fail[l] |= !done[l];

@@ -217,7 +217,7 @@ impl ChainIntegrator {
             kn1_zero: kn1.iter().all(|r| r.iter().all(|&v| v == 0.0)),
             hook_inv: ZERO3,
             flow: FlowPoly::default(),
-            flow_x: fene_x::FlowX::new(&FlowPoly::default()),
+            flow_x: fene_x::FlowX::default(),
             hook_factors: Vec::new(),
         };
         if self.scheme == Scheme::Euler {
@@ -285,7 +285,11 @@ impl ChainIntegrator {
             t2,
             t3,
         };
-        ctx.flow_x = fene_x::FlowX::new(&ctx.flow);
+        let b = match self.spring {
+            Spring::Fene { b } => b,
+            Spring::Hookean => 0.0,
+        };
+        ctx.flow_x = fene_x::FlowX::new(&ctx.flow, c, b);
         Ok(ctx)
     }
 }
