@@ -228,7 +228,7 @@ impl ChainIntegrator {
                 }
                 x0[l] = c * f;
             }
-            let (qn, _, ok) = super::fene_x::fene_x_lanes(&ctx.flow, &ctx.flow_x, &g, &x0);
+            let (qn, _, ok) = super::fene_x::fene_x_lanes(&ctx.flow, &ctx.flow_x, &g, &x0, true);
             let mut good = ok;
             for l in 0..N {
                 let r2 = qn[0][l] * qn[0][l] + qn[1][l] * qn[1][l] + qn[2][l] * qn[2][l];

@@ -23,6 +23,15 @@
 //! 2026-12-21, took as many FMAs and about 20 other operations) and one division, no
 //! square root.
 //!
+//! Optionally (the dumbbell path) the guess x₀ is first replaced by one step of the
+//! fixed-point map x₁ = c/(1 − |**Q**(x₀)|²/b) = c·bE/(bE − V) at x₀, where admissible
+//! (bE > V, x₁ > c). The map contracts by about c f²·2|Q|²/(b s), of order 1e-4 at the
+//! bench setting, so x₁ is close enough that one Newton step usually meets the
+//! predicted-error stop: measured 2026-12-21, FENE b = 50 dumbbells, shear Wi = 1,
+//! Δt = 1e-3 λ_H, trapezoidal, 2.01 → 1.37 iterations per group of 8 (a second map step
+//! took it to 1.08 but cost more than it saved). Chain springs, whose guess is the previous
+//! sweep's iterate and which take 1.00 iterations, do not use it.
+//!
 //! All lanes iterate until every lane has met the stopping rule (a converged lane's Newton
 //! step is at round-off, so it stays put), which keeps the updates plain selects; if that has
 //! not happened after [`MAX_IT`] iterations the group is reported (`ok = false`) and the
@@ -91,7 +100,8 @@ impl FlowX {
 /// lane, its spring factor f(Q) = x/c (the root satisfies |**Q**|² = b(1 − c/x) exactly, so
 /// the caller needs no division 1/(1 − Q²/b) on its critical path; a lane the guard rescaled
 /// gets f of the rescaled **Q**), and whether every lane met the stopping rule within
-/// [`MAX_IT`] iterations.
+/// [`MAX_IT`] iterations. With `fixed_point_start` the guess is first improved by one step
+/// of the fixed-point map (module docs).
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
 pub(crate) fn fene_x_lanes<const N: usize>(
@@ -99,6 +109,7 @@ pub(crate) fn fene_x_lanes<const N: usize>(
     fx: &FlowX,
     g: &[[f64; N]; 3],
     x0: &[f64; N],
+    fixed_point_start: bool,
 ) -> ([[f64; N]; 3], [f64; N], bool) {
     let (c, b) = (fx.c, fx.b);
     let m1 = &op.adj1;
@@ -144,6 +155,29 @@ pub(crate) fn fene_x_lanes<const N: usize>(
     for l in 0..N {
         let ok = x0[l] > c && x0[l].is_finite();
         x[l] = if ok { x0[l] } else { c * (1.0 + 1e-3) };
+    }
+    if fixed_point_start {
+        // one step of the fixed-point map x ← c/(1 − |Q(x)|²/b) = c·bE/(bE − V) first
+        // (module docs), kept where it is admissible
+        for l in 0..N {
+            let xv = x[l];
+            let mut dv = d[3];
+            for k in (0..3).rev() {
+                dv = dv.mul_add(xv, d[k]);
+            }
+            let be = b * (dv * dv);
+            let mut vv = v[4][l];
+            for k in (0..4).rev() {
+                vv = vv.mul_add(xv, v[k][l]);
+            }
+            let den = be - vv;
+            let x1 = c * be / den;
+            x[l] = if den > 0.0 && x1 > c && x1 < f64::INFINITY {
+                x1
+            } else {
+                xv
+            };
+        }
     }
     // Every lane iterates until all have met the stopping rule (a converged lane's Newton
     // step is at round-off: it stays put), so the state updates are plain selects.
@@ -247,7 +281,7 @@ pub(crate) unsafe fn fene_x4_avx2(
     g: &[[f64; 4]; 3],
     x0: &[f64; 4],
 ) -> ([[f64; 4]; 3], [f64; 4], bool) {
-    fene_x_lanes(op, fx, g, x0)
+    fene_x_lanes(op, fx, g, x0, false)
 }
 
 #[cfg(test)]
@@ -260,7 +294,8 @@ mod tests {
 
     /// The lock-step x-form agrees with the scalar s-form `fene_flow_solve` to 1e-13 relative
     /// (of max(1, |Q|)) over b = 2…1000, |Γ| = 1e-3…300, shear / extension / no flow,
-    /// Δt = 1e-3…0.1, converges in every lane, and returns f(Q) = x/c to 1e-13 f².
+    /// Δt = 1e-3…0.1, with and without the fixed-point start, converges in every lane, and
+    /// returns f(Q) = x/c to 1e-13 f².
     #[test]
     fn x_form_matches_the_s_form() {
         let mut shear = ZERO3;
@@ -276,7 +311,10 @@ mod tests {
                     let ctx = integ.context(&k, &k, dt, 0, 0).expect("context");
                     let c = 0.5 * dt;
                     let fx = ctx.flow_x;
-                    for gn in [1e-3, 0.3, 1.0, 3.0, 30.0, 300.0] {
+                    for (gn, fp) in [1e-3, 0.3, 1.0, 3.0, 30.0, 300.0]
+                        .into_iter()
+                        .flat_map(|gn| [(gn, false), (gn, true)])
+                    {
                         let mut g = [[0.0; 4]; 3];
                         let mut x0 = [0.0; 4];
                         for l in 0..4 {
@@ -286,9 +324,9 @@ mod tests {
                             g[2][l] = gn * t.sin() * 0.8;
                             x0[l] = c * (1.0 + l as f64);
                         }
-                        let (q, f, ok) = fene_x_lanes(&ctx.flow, &fx, &g, &x0);
+                        let (q, f, ok) = fene_x_lanes(&ctx.flow, &fx, &g, &x0, fp);
                         for l in 0..4 {
-                            assert!(ok, "b {b} gn {gn} dt {dt} lane {l}");
+                            assert!(ok, "b {b} gn {gn} dt {dt} lane {l} fixed-point start {fp}");
                             let r = fene_flow_solve(
                                 &ctx.flow,
                                 [g[0][l], g[1][l], g[2][l]],

@@ -91,7 +91,7 @@ fn fene_x_w(op: &FlowPoly, fx: &FlowX, g: &V3, x0: &Lane) -> (V3, Lane, bool) {
             return unsafe { super::fene_x::fene_x4_avx2(op, fx, g, x0) };
         }
     }
-    fene_x_lanes(op, fx, g, x0)
+    fene_x_lanes(op, fx, g, x0, false)
 }
 
 /// Per-thread work arrays of the lane path, one entry per spring.
