@@ -124,11 +124,13 @@ impl ChainIntegrator {
     }
 
     /// FENE dumbbells with the implicit flow term (semi-implicit / trapezoidal) in one loop
-    /// over groups of [`DLANES`] connectors, the spring solve in lock step over the group
-    /// ([`super::fene_x::fene_x_lanes`], the x-form of the s-form Newton of the scalar path):
+    /// over groups of [`DLANES`] connectors, the spring solve in lock step over the group:
     /// **Γ** = (1 − 2(1 − θ)a f(Qⁿ))**Q**ⁿ + ½Δt κⁿ·**Q**ⁿ + Δ**B**, then (sI − K)**Q** = **Γ**,
-    /// s = 1 + c f(Q), c = 2aθ (METHOD.md §3.1), guess x = c f(Qⁿ). The tail group is padded
-    /// with zero connectors and noise (their root is x = c, found at once).
+    /// s = 1 + c f(Q), c = 2aθ (METHOD.md §3.1), guess x = c f(Qⁿ), by the fixed-point map
+    /// with its error bound ([`super::fene_x::fene_fp_lanes`]), or where that does not stop
+    /// within its cap by the x-form Newton ([`super::fene_x::fene_x_lanes`], the s-form Newton
+    /// of the scalar path). The tail group is padded with zero connectors and noise (their
+    /// root is x = c, found at once).
     ///
     /// Stops before the first group with a lane that did not converge or is not finite and
     /// returns its first chain (unwritten): the scalar path redoes the rest and names any
@@ -228,7 +230,15 @@ impl ChainIntegrator {
                 }
                 x0[l] = c * f;
             }
-            let (qn, _, ok) = super::fene_x::fene_x_lanes(&ctx.flow, &ctx.flow_x, &g, &x0, true);
+            // the fixed-point map with its error bound; Newton where that does not stop
+            let (qn, ok) = match super::fene_x::fene_fp_lanes(&ctx.flow, &ctx.flow_x, &g, &x0) {
+                Some(q) => (q, true),
+                None => {
+                    let (q, _, ok) =
+                        super::fene_x::fene_x_lanes(&ctx.flow, &ctx.flow_x, &g, &x0, true);
+                    (q, ok)
+                }
+            };
             let mut good = ok;
             for l in 0..N {
                 let r2 = qn[0][l] * qn[0][l] + qn[1][l] * qn[1][l] + qn[2][l] * qn[2][l];

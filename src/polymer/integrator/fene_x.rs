@@ -23,14 +23,21 @@
 //! 2026-12-21, took as many FMAs and about 20 other operations) and one division, no
 //! square root.
 //!
-//! Optionally (the dumbbell path) the guess x₀ is first replaced by one step of the
-//! fixed-point map x₁ = c/(1 − |**Q**(x₀)|²/b) = c·bE/(bE − V) at x₀, where admissible
-//! (bE > V, x₁ > c). The map contracts by about c f²·2|Q|²/(b s), of order 1e-4 at the
-//! bench setting, so x₁ is close enough that one Newton step usually meets the
-//! predicted-error stop: measured 2026-12-21, FENE b = 50 dumbbells, shear Wi = 1,
-//! Δt = 1e-3 λ_H, trapezoidal, 2.01 → 1.37 iterations per group of 8 (a second map step
-//! took it to 1.08 but cost more than it saved). Chain springs, whose guess is the previous
-//! sweep's iterate and which take 1.00 iterations, do not use it.
+//! Optionally the guess x₀ is first replaced by one step of the fixed-point map
+//! x₁ = c/(1 − |**Q**(x₀)|²/b) = c·bE/(bE − V) at x₀, where admissible (bE > V, x₁ > c).
+//! The map contracts by about c f²·2|Q|²/(b s), of order 1e-4 at the bench setting, so x₁
+//! is close enough that one Newton step usually meets the predicted-error stop: measured
+//! 2026-12-21, FENE b = 50 dumbbells, shear Wi = 1, Δt = 1e-3 λ_H, trapezoidal, 2.01 → 1.37
+//! iterations per group of 8. Chain springs, whose guess is the previous sweep's iterate
+//! and which take 1.00 iterations, do not use it.
+//!
+//! Dumbbells first try the map alone ([`fene_fp_lanes`]): iterated with a rigorous bound
+//! on its contraction, it stops with the same precision after about three evaluations of
+//! **v** and D, each cheaper than a Newton step, and needs neither V's coefficients nor P's
+//! (measured 2026-12-21, the setting above: 2.95 map iterations per group of 8, no group
+//! left to Newton, the dumbbell step 1.27× faster than map start + Newton). Where it
+//! does not stop within [`FP_MAX`] (strong stretching or large Δt: L̂ near ½), the group
+//! goes to the Newton above with the one-step start.
 //!
 //! All lanes iterate until every lane has met the stopping rule (a converged lane's Newton
 //! step is at round-off, so it stays put), which keeps the updates plain selects; if that has
@@ -70,6 +77,9 @@ pub(crate) struct FlowX {
     pub c: f64,
     /// The FENE parameter b that `pe` was formed with (0 in a Hookean integrator's context).
     pub b: f64,
+    /// 2/(c(1 + c − ‖K‖_F)), the factor of the contraction bound of the fixed-point map
+    /// ([`fene_fp_lanes`]); +∞ where that bound is not used (‖K‖_F ≥ ½ or c = 0).
+    pub lg: f64,
 }
 
 impl FlowX {
@@ -91,8 +101,138 @@ impl FlowX {
             let own = if k < 7 { e[k] } else { 0.0 };
             pe[k] = b * (lower - c * own);
         }
-        FlowX { d, pe, c, b }
+        // K = adj1 + t1 I (the context's ½Δt κⁿ⁺¹)
+        let mut kf2 = 0.0;
+        for i in 0..3 {
+            for j in 0..3 {
+                let kij = op.adj1[i][j] + if i == j { t1 } else { 0.0 };
+                kf2 += kij * kij;
+            }
+        }
+        let kf = kf2.sqrt();
+        let lg = if c > 0.0 && kf < 0.5 {
+            2.0 / (c * (1.0 + c - kf))
+        } else {
+            f64::INFINITY
+        };
+        FlowX { d, pe, c, b, lg }
     }
+}
+
+/// Iteration cap of [`fene_fp_lanes`] (a group that has not met its stop by then goes to
+/// the Newton of [`fene_x_lanes`]).
+pub(crate) const FP_MAX: usize = 4;
+
+/// The stop of [`fene_fp_lanes`]: the bound on the error of the last iterate, relative to
+/// s = 1 + x (the precision to which **Q** = (sI − K)⁻¹**Γ** depends on x).
+pub(crate) const FP_TOL: f64 = 2.0 * f64::EPSILON;
+
+/// FENE dumbbells' spring solve for `N` lanes in lock step by the fixed-point map
+/// x ← φ(x) = c/(1 − |**Q**(x)|²/b) = c·bE/(bE − V) alone (module docs), with an a-posteriori
+/// error bound instead of Newton: φ'(x) = (c f²/b)·d|**Q**|²/dx and d|**Q**|²/dx =
+/// −2**Q**ᵀ(sI − K)⁻¹**Q**, so with |**Q**|² = b(1 − 1/f) and ‖(sI − K)⁻¹‖ ≤ 1/(1 + c − ‖K‖)
+/// (s ≥ 1 + c, ‖K‖ ≤ ‖K‖_F < 1 + c)
+///
+///   |φ'| ≤ L̂ = 2c f(f − 1)/(1 + c − ‖K‖_F) = `lg`·x(x − c),  f = x/c,
+///
+/// where f is that of **Q**(ξ), ξ between x_k and the root x*: with δ = |x_{k+1} − x_k| and
+/// L̂ ≤ ½, both ξ and φ(ξ) = c f lie below max(x_k, x_{k+1}) + δ, where L̂ is taken (it grows
+/// with x). Then |x_{k+1} − x*| ≤ L̂/(1 − L̂)·δ (mean value theorem), and a lane has
+/// converged when that is at most [`FP_TOL`]·(1 + x_{k+1}). Each iteration evaluates
+/// **v**(x) = **A** + x**B** + x²**C** and D(x) directly (no quartic V, no degree-7 P): about
+/// 25 operations and one division. At the bench setting L̂ ≈ 1e-4 and the time-n guess
+/// x = c f(**Q**ⁿ) is within a few 1e-3 relative, so two iterations meet the stop.
+///
+/// Returns **Q** = **v**(x)/D(x) at the last iterate, or `None` if a lane has not met the stop
+/// within [`FP_MAX`] iterations, ended below c, has |**Q**|² ≥ b or a non-finite value, or the
+/// context has no bound (`lg` = ∞): the caller then uses [`fene_x_lanes`].
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+pub(crate) fn fene_fp_lanes<const N: usize>(
+    op: &FlowPoly,
+    fx: &FlowX,
+    g: &[[f64; N]; 3],
+    x0: &[f64; N],
+) -> Option<[[f64; N]; 3]> {
+    if fx.lg == f64::INFINITY {
+        return None;
+    }
+    let (c, b, lg) = (fx.c, fx.b, fx.lg);
+    let (av, bv) = flow_ab(op, g);
+    let d = &fx.d;
+    let mut x = [0.0; N];
+    for l in 0..N {
+        let ok = x0[l] >= c && x0[l].is_finite();
+        x[l] = if ok { x0[l] } else { c * (1.0 + 1e-3) };
+    }
+    let mut done = false;
+    for _ in 0..FP_MAX {
+        let mut all = true;
+        for l in 0..N {
+            let xv = x[l];
+            let mut dv = d[3];
+            for k in (0..3).rev() {
+                dv = dv.mul_add(xv, d[k]);
+            }
+            let mut vv = 0.0;
+            for k in 0..3 {
+                let vk = xv.mul_add(xv.mul_add(g[k][l], bv[k][l]), av[k][l]);
+                vv = vk.mul_add(vk, vv);
+            }
+            let be = b * (dv * dv);
+            let xn = c * be / (be - vv);
+            let dx = (xn - xv).abs();
+            let xh = xv.max(xn) + dx;
+            let lh = lg * xh * (xh - c);
+            // non-short-circuit `&`: one vector expression over the lanes (NaN fails all)
+            let conv = (xn >= c) & (lh <= 0.5) & (lh * dx <= FP_TOL * (1.0 - lh) * (1.0 + xn));
+            x[l] = xn;
+            all &= conv;
+        }
+        if all {
+            done = true;
+            break;
+        }
+    }
+    if !done {
+        return None;
+    }
+    let mut q = [[0.0; N]; 3];
+    let mut ok = true;
+    for l in 0..N {
+        let xv = x[l];
+        let id = 1.0 / (((d[3] * xv + d[2]) * xv + d[1]) * xv + d[0]);
+        let mut r2 = 0.0;
+        for k in 0..3 {
+            let qk = xv.mul_add(xv.mul_add(g[k][l], bv[k][l]), av[k][l]) * id;
+            q[k][l] = qk;
+            r2 = qk.mul_add(qk, r2);
+        }
+        ok &= r2 < b;
+    }
+    ok.then_some(q)
+}
+
+/// **A** = **Γ** + adj1**Γ** + adj2**Γ** and **B** = 2**Γ** + adj1**Γ** of **v**(x) =
+/// **A** + x**B** + x²**Γ** (module docs), per lane.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+#[allow(clippy::type_complexity)]
+fn flow_ab<const N: usize>(op: &FlowPoly, g: &[[f64; N]; 3]) -> ([[f64; N]; 3], [[f64; N]; 3]) {
+    let m1 = &op.adj1;
+    let m2 = &op.adj2;
+    let mut av = [[0.0; N]; 3];
+    let mut bv = [[0.0; N]; 3];
+    for k in 0..3 {
+        for l in 0..N {
+            let (g0, g1, g2) = (g[0][l], g[1][l], g[2][l]);
+            let u = m1[k][0] * g0 + m1[k][1] * g1 + m1[k][2] * g2;
+            let w = m2[k][0] * g0 + m2[k][1] * g1 + m2[k][2] * g2;
+            av[k][l] = g[k][l] + u + w;
+            bv[k][l] = 2.0 * g[k][l] + u;
+        }
+    }
+    (av, bv)
 }
 
 /// Solve the x-form for `N` lanes of **Γ** (`g[component][lane]`) from the guesses `x0`
@@ -112,19 +252,7 @@ pub(crate) fn fene_x_lanes<const N: usize>(
     fixed_point_start: bool,
 ) -> ([[f64; N]; 3], [f64; N], bool) {
     let (c, b) = (fx.c, fx.b);
-    let m1 = &op.adj1;
-    let m2 = &op.adj2;
-    let mut av = [[0.0; N]; 3];
-    let mut bv = [[0.0; N]; 3];
-    for k in 0..3 {
-        for l in 0..N {
-            let (g0, g1, g2) = (g[0][l], g[1][l], g[2][l]);
-            let u = m1[k][0] * g0 + m1[k][1] * g1 + m1[k][2] * g2;
-            let w = m2[k][0] * g0 + m2[k][1] * g1 + m2[k][2] * g2;
-            av[k][l] = g[k][l] + u + w;
-            bv[k][l] = 2.0 * g[k][l] + u;
-        }
-    }
+    let (av, bv) = flow_ab(op, g);
     // V(x) = v0 + v1 x + v2 x² + v3 x³ + v4 x⁴
     let mut v = [[0.0; N]; 5];
     for l in 0..N {
@@ -291,6 +419,78 @@ mod tests {
     use crate::polymer::integrator::mat3::ZERO3;
     use crate::polymer::integrator::{ChainIntegrator, Scheme};
     use crate::polymer::spring::Spring;
+
+    /// The fixed-point solve, where it stops, agrees with the scalar s-form `fene_flow_solve`
+    /// to 1e-13 relative (of max(1, |Q|)) over b = 2…1000, |Γ| = 1e-3…30, shear / extension /
+    /// no flow, Δt = 1e-3…0.1, from guesses off by 0…30 % (its bound L̂ makes it stop early
+    /// only where the map contracts); and it does stop (no Newton fallback) for every case
+    /// at b ≥ 50, |Γ| ≤ 3, Δt ≤ 0.01 from guesses within 1 %, the dumbbell path's regime.
+    #[test]
+    fn fixed_point_map_matches_the_s_form() {
+        let mut shear = ZERO3;
+        shear[0][1] = 20.0;
+        let mut ext = ZERO3;
+        ext[0][0] = 2.0;
+        ext[1][1] = -1.0;
+        ext[2][2] = -1.0;
+        let (mut stopped, mut required) = (0, 0);
+        for k in [ZERO3, shear, ext] {
+            for dt in [1e-3, 0.01, 0.1] {
+                for b in [2.0, 10.0, 50.0, 1000.0] {
+                    let integ = ChainIntegrator::new(Spring::Fene { b }, 2, Scheme::Trapezoidal);
+                    let ctx = integ.context(&k, &k, dt, 0, 0).expect("context");
+                    let c = 0.25 * dt;
+                    let fx = ctx.flow_x;
+                    for gn in [1e-3, 0.3, 1.0, 3.0, 30.0] {
+                        for off in [0.0, 0.01, 0.3] {
+                            let mut g = [[0.0; 8]; 3];
+                            for l in 0..8 {
+                                let t = 0.7 * l as f64 + 0.3;
+                                g[0][l] = gn * t.cos();
+                                g[1][l] = gn * t.sin() * 0.6;
+                                g[2][l] = gn * t.sin() * 0.8;
+                            }
+                            // the guess: the reference root's x, off by `off` (alternating sign)
+                            let mut x0 = [0.0; 8];
+                            let mut r = [[0.0; 3]; 8];
+                            for l in 0..8 {
+                                r[l] = fene_flow_solve(
+                                    &ctx.flow,
+                                    [g[0][l], g[1][l], g[2][l]],
+                                    c,
+                                    b,
+                                    1.0 + c,
+                                );
+                                let r2 = r[l][0] * r[l][0] + r[l][1] * r[l][1] + r[l][2] * r[l][2];
+                                let sign = if l % 2 == 0 { 1.0 } else { -1.0 };
+                                x0[l] = (c / (1.0 - r2 / b)) * (1.0 + sign * off);
+                            }
+                            let must = b >= 50.0 && gn <= 3.0 && dt <= 0.01 && off <= 0.01;
+                            required += usize::from(must);
+                            let Some(q) = fene_fp_lanes(&ctx.flow, &fx, &g, &x0) else {
+                                assert!(!must, "b {b} gn {gn} dt {dt} off {off} κ {k:?}: no stop");
+                                continue;
+                            };
+                            stopped += 1;
+                            for l in 0..8 {
+                                let n = (r[l][0] * r[l][0] + r[l][1] * r[l][1] + r[l][2] * r[l][2])
+                                    .sqrt();
+                                for a in 0..3 {
+                                    assert!(
+                                        (q[a][l] - r[l][a]).abs() <= 1e-13 * n.max(1.0),
+                                        "b {b} gn {gn} dt {dt} off {off} κ {k:?} lane {l}: {} vs {}",
+                                        q[a][l],
+                                        r[l][a]
+                                    );
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert!(stopped > required, "stopped {stopped}, required {required}");
+    }
 
     /// The lock-step x-form agrees with the scalar s-form `fene_flow_solve` to 1e-13 relative
     /// (of max(1, |Q|)) over b = 2…1000, |Γ| = 1e-3…300, shear / extension / no flow,
