@@ -9,10 +9,16 @@ use crate::polymer::error::PolymerError;
 /// that their division/dependency latencies overlap.
 pub(crate) const LANES: usize = super::lanes::W;
 
-/// Dumbbells per lock-step group in [`ChainIntegrator::fene_dumbbells_direct`]: several
-/// AVX2 registers of independent lanes, so that the Newton iteration's dependency chain
-/// (Horner, division) overlaps across registers.
-pub(crate) const DLANES: usize = 8;
+/// Dumbbells per lock-step group in [`ChainIntegrator::fene_dumbbells_direct`]: four
+/// AVX-512 registers (eight AVX2 ones) of independent lanes, so that the spring solve's
+/// dependency chain (Horner, division) overlaps across registers. Measured 2026-12-21 at
+/// the bench setting (AVX-512, groups of 8 for the tail): 32 lanes 1.04× the step of 16
+/// with the bench's 100 fields per point, whose tail group of 16 wasted 12 %.
+pub(crate) const DLANES: usize = 32;
+
+/// Lanes per group for the remainder of a point's fields after the groups of [`DLANES`]
+/// (padded with zero connectors), so that a short tail costs at most 7 idle lanes.
+pub(crate) const DLANES_TAIL: usize = 8;
 
 impl ChainIntegrator {
     /// Whether [`Self::dumbbells_direct`] handles this step: dumbbells (one spring) with
@@ -134,7 +140,8 @@ impl ChainIntegrator {
     ///
     /// Stops before the first group with a lane that did not converge or is not finite and
     /// returns its first chain (unwritten): the scalar path redoes the rest and names any
-    /// error. Returns `n` if all were advanced. Compiled for AVX2 when the CPU has it.
+    /// error. Returns `n` if all were advanced. Compiled for AVX-512, else AVX2,
+    /// when the CPU has it (explicit `mul_add` and no contraction: the same bits on every path).
     pub(crate) fn fene_dumbbells_direct(
         &self,
         ctx: &StepContext,
@@ -146,6 +153,14 @@ impl ChainIntegrator {
     ) -> usize {
         #[cfg(target_arch = "x86_64")]
         {
+            if std::is_x86_feature_detected!("avx512f")
+                && std::is_x86_feature_detected!("avx512vl")
+                && std::is_x86_feature_detected!("avx512dq")
+                && std::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX-512 F/VL/DQ and FMA (checked just above).
+                return unsafe { self.fene_dumbbells_direct_avx512(ctx, b, qx, qy, qz, db) };
+            }
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
                 // SAFETY: the CPU supports AVX2 and FMA (checked just above).
                 return unsafe { self.fene_dumbbells_direct_avx2(ctx, b, qx, qy, qz, db) };
@@ -168,8 +183,24 @@ impl ChainIntegrator {
         self.fene_dumbbells_direct_body(ctx, b, qx, qy, qz, db)
     }
 
+    /// The same for AVX-512 (the same arithmetic and grouping, so the same bits; eight f64
+    /// lanes per register and 32 registers).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma")]
+    unsafe fn fene_dumbbells_direct_avx512(
+        &self,
+        ctx: &StepContext,
+        b: f64,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+    ) -> usize {
+        self.fene_dumbbells_direct_body(ctx, b, qx, qy, qz, db)
+    }
+
+    /// Groups of [`DLANES`], then the remainder in groups of [`DLANES_TAIL`].
     #[inline(always)]
-    #[allow(clippy::needless_range_loop)]
     fn fene_dumbbells_direct_body(
         &self,
         ctx: &StepContext,
@@ -179,7 +210,30 @@ impl ChainIntegrator {
         qz: &mut [f64],
         db: &[f64],
     ) -> usize {
-        const N: usize = DLANES;
+        let n = qx.len();
+        let full = n / DLANES * DLANES;
+        let done = self.fene_dumbbell_groups::<DLANES>(ctx, b, qx, qy, qz, db, 0, full);
+        if done < full {
+            return done;
+        }
+        self.fene_dumbbell_groups::<DLANES_TAIL>(ctx, b, qx, qy, qz, db, full, n)
+    }
+
+    /// Connectors `start..end` in groups of `N` (the last one padded); returns the first
+    /// connector of the first group that failed (unwritten), or `end`.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
+    fn fene_dumbbell_groups<const N: usize>(
+        &self,
+        ctx: &StepContext,
+        b: f64,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+        start: usize,
+        end: usize,
+    ) -> usize {
         let dt = ctx.dt;
         let a = 0.25 * dt;
         let theta = self.scheme.theta();
@@ -192,17 +246,16 @@ impl ChainIntegrator {
             "context of another integrator"
         );
         let k = &ctx.kn;
-        let n = qx.len();
-        let mut i0 = 0;
-        while i0 < n {
-            let m = N.min(n - i0);
+        let mut i0 = start;
+        while i0 < end {
+            let m = N.min(end - i0);
             let mut q = [[0.0; N]; 3];
             let mut d = [[0.0; N]; 3];
             if m == N {
                 q[0].copy_from_slice(&qx[i0..i0 + N]);
                 q[1].copy_from_slice(&qy[i0..i0 + N]);
                 q[2].copy_from_slice(&qz[i0..i0 + N]);
-                let dg: &[f64; 3 * N] = db[3 * i0..3 * (i0 + N)].try_into().expect("3N increments");
+                let dg = &db[3 * i0..3 * (i0 + N)];
                 for l in 0..N {
                     for cc in 0..3 {
                         d[cc][l] = dg[3 * l + cc];
@@ -259,7 +312,7 @@ impl ChainIntegrator {
             }
             i0 += m;
         }
-        n
+        end
     }
 
     /// FENE dumbbells (M = 2) with the implicit flow term, `LANES` at a time (the same

@@ -667,13 +667,13 @@ mod tests {
 
     /// Lane-batched and scalar reference paths agree to 1e-12 relative (of max(1, |Q|)) on the
     /// same fields and noise over 5 steps, for every spring law, scheme and M = 2, 3, 5, 10,
-    /// with 13 fields (chains: three full batches of `W` and a scalar remainder; FENE
-    /// dumbbells: one lock-step group of 8 and a zero-padded tail group of 5). The corrector tolerance is
+    /// with 45 fields (chains: eleven full batches of `W` and a scalar remainder; FENE
+    /// dumbbells: one lock-step group of 32, a tail group of 8 and a zero-padded one of 5). The corrector tolerance is
     /// lowered to 1e-13 here because the Hookean lane path solves its linear system exactly
     /// while the scalar sweep stops within the tolerance.
     #[test]
     fn lanes_agree_with_the_scalar_reference() {
-        let nf = 13;
+        let nf = 45;
         for sp in [
             Spring::Hookean,
             Spring::Fene { b: 10.0 },
@@ -751,13 +751,13 @@ mod tests {
     }
 
     /// A FENE dumbbell group whose lock-step solve fails (here a NaN noise increment in field
-    /// 10, the third lane of the second group of 8) is left to the reference path, which names
-    /// that field; the first group is written.
+    /// 42, the third lane of the second tail group of 8 after a group of 32) is left to the
+    /// reference path, which names that field; the groups before it are written.
     #[test]
     fn fene_dumbbell_group_failure_goes_to_the_reference_path() {
         let sp = Spring::Fene { b: 50.0 };
         let integ = ChainIntegrator::new(sp, 2, Scheme::SemiImplicit);
-        let nf = 20;
+        let nf = 50;
         let mut k = ZERO3;
         k[0][1] = 1.0;
         let ctx = integ.context(&k, &k, 0.01, 0, 0).expect("context");
@@ -765,17 +765,17 @@ mod tests {
         let f0 = f.clone();
         let mut noise = NoiseTable::new(nf, &integ.chain);
         noise.fill(9, 0, 0.01, &integ.chain);
-        noise.db[3 * 10 + 1] = f64::NAN;
+        noise.db[3 * 42 + 1] = f64::NAN;
         let mut sc = Scratch::default();
         let r = integ.step_chains(
             &ctx, &mut f.qx, &mut f.qy, &mut f.qz, &noise.db, 0, 0, 0, &mut sc,
         );
         match r {
-            Err(crate::polymer::PolymerError::NonFinite { field, .. }) => assert_eq!(field, 10),
-            other => panic!("expected NonFinite at field 10, got {other:?}"),
+            Err(crate::polymer::PolymerError::NonFinite { field, .. }) => assert_eq!(field, 42),
+            other => panic!("expected NonFinite at field 42, got {other:?}"),
         }
-        for j in 0..8 {
-            assert_ne!(f.qx[j], f0.qx[j], "first group written");
+        for j in 0..40 {
+            assert_ne!(f.qx[j], f0.qx[j], "groups before the failing one written");
         }
     }
 
