@@ -284,14 +284,7 @@ impl ChainIntegrator {
                 x0[l] = c * f;
             }
             // the fixed-point map with its error bound; Newton where that does not stop
-            let (qn, ok) = match super::fene_x::fene_fp_lanes(&ctx.flow, &ctx.flow_x, &g, &x0) {
-                Some(q) => (q, true),
-                None => {
-                    let (q, _, ok) =
-                        super::fene_x::fene_x_lanes(&ctx.flow, &ctx.flow_x, &g, &x0, true);
-                    (q, ok)
-                }
-            };
+            let (qn, ok, _) = super::fene_x::fene_fp_lanes(&ctx.flow, &ctx.flow_x, &g, &x0);
             let mut good = ok;
             for l in 0..N {
                 let r2 = qn[0][l] * qn[0][l] + qn[1][l] * qn[1][l] + qn[2][l] * qn[2][l];

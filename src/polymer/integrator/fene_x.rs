@@ -35,9 +35,12 @@
 //! on its contraction, it stops with the same precision after about three evaluations of
 //! **v** and D, each cheaper than a Newton step, and needs neither V's coefficients nor P's
 //! (measured 2026-12-21, the setting above: 2.95 map iterations per group of 8, no group
-//! left to Newton, the dumbbell step 1.27× faster than map start + Newton). Where it
-//! does not stop within [`FP_MAX`] (strong stretching or large Δt: L̂ near ½), the group
-//! goes to the Newton above with the one-step start.
+//! left to Newton, the dumbbell step 1.27× faster than map start + Newton, AVX2). Where
+//! it will not stop within [`FP_MAX`] (a stretched lane or a large Δt: L̂ not small), the
+//! group goes on with the Newton above from the map's last iterate, sharing its set-up.
+//! With the AVX-512 dumbbell loop (measured 2026-12-22 against Newton alone, interleaved):
+//! 1.05–1.07 at Δt = 1e-3 λ_H, 1.05 at 3e-3, 0.92–0.95 at 0.01 (where most groups go to
+//! Newton).
 //!
 //! All lanes iterate until every lane has met the stopping rule (a converged lane's Newton
 //! step is at round-off, so it stays put), which keeps the updates plain selects; if that has
@@ -119,8 +122,11 @@ impl FlowX {
     }
 }
 
-/// Iteration cap of [`fene_fp_lanes`] (a group that has not met its stop by then goes to
-/// the Newton of [`fene_x_lanes`]).
+/// Iteration cap of [`fene_fp_lanes`]'s map (a group that has not met its stop by then, or
+/// is projected not to, goes on with Newton). Measured 2026-12-22 (FENE b = 50 dumbbells,
+/// AVX-512, 1 thread, interleaved against Newton alone): at Δt = 1e-3 λ_H every group
+/// stops in 3; at Δt = 0.01 λ_H most groups carry a stretched lane (L̂ up to ~0.2) and go
+/// to Newton; a cap of 8 let more groups finish by the map but was no faster.
 pub(crate) const FP_MAX: usize = 4;
 
 /// The stop of [`fene_fp_lanes`]: the bound on the error of the last iterate, relative to
@@ -143,9 +149,15 @@ pub(crate) const FP_TOL: f64 = 2.0 * f64::EPSILON;
 /// 25 operations and one division. At the bench setting L̂ ≈ 1e-4 and the time-n guess
 /// x = c f(**Q**ⁿ) is within a few 1e-3 relative, so two iterations meet the stop.
 ///
-/// Returns **Q** = **v**(x)/D(x) at the last iterate, or `None` if a lane has not met the stop
-/// within [`FP_MAX`] iterations, ended below c, has |**Q**|² ≥ b or a non-finite value, or the
-/// context has no bound (`lg` = ∞): the caller then uses [`fene_x_lanes`].
+/// The map stops early, for the whole group, as soon as one lane is projected to miss the
+/// stop within [`FP_MAX`] (its bound times L̂ per iteration left), has L̂ > ½, or left
+/// [c, ∞) or the finite numbers. Such a group, one whose **Q** would reach |**Q**|² ≥ b, and
+/// every group of a context without a bound (`lg` = ∞) go on with the Newton of
+/// [`fene_x_lanes`], with the same **A**, **B** and from the map's last iterate (from the
+/// guess and its one-step start where there is no bound).
+///
+/// Returns **Q**, whether every lane converged (as [`fene_x_lanes`]), and whether the map
+/// alone finished the group.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
 pub(crate) fn fene_fp_lanes<const N: usize>(
@@ -153,12 +165,13 @@ pub(crate) fn fene_fp_lanes<const N: usize>(
     fx: &FlowX,
     g: &[[f64; N]; 3],
     x0: &[f64; N],
-) -> Option<[[f64; N]; 3]> {
+) -> ([[f64; N]; 3], bool, bool) {
+    let (av, bv) = flow_ab(op, g);
     if fx.lg == f64::INFINITY {
-        return None;
+        let (q, _, ok) = fene_x_core(fx, g, &av, &bv, x0, true);
+        return (q, ok, false);
     }
     let (c, b, lg) = (fx.c, fx.b, fx.lg);
-    let (av, bv) = flow_ab(op, g);
     let d = &fx.d;
     let mut x = [0.0; N];
     for l in 0..N {
@@ -166,8 +179,11 @@ pub(crate) fn fene_fp_lanes<const N: usize>(
         x[l] = if ok { x0[l] } else { c * (1.0 + 1e-3) };
     }
     let mut done = false;
-    for _ in 0..FP_MAX {
+    for it in 0..FP_MAX {
+        // iterations left after this one, for the lanes' projected bounds
+        let r = FP_MAX - 1 - it;
         let mut all = true;
+        let mut hopeless = false;
         for l in 0..N {
             let xv = x[l];
             let mut dv = d[3];
@@ -184,33 +200,57 @@ pub(crate) fn fene_fp_lanes<const N: usize>(
             let dx = (xn - xv).abs();
             let xh = xv.max(xn) + dx;
             let lh = lg * xh * (xh - c);
-            // non-short-circuit `&`: one vector expression over the lanes (NaN fails all)
-            let conv = (xn >= c) & (lh <= 0.5) & (lh * dx <= FP_TOL * (1.0 - lh) * (1.0 + xn));
+            let bound = lh * dx;
+            let tol = FP_TOL * (1.0 - lh) * (1.0 + xn);
+            // the bound after the r iterations left, each contracting by at most L̂: L̂ʳ·bound
+            // (L̂ʳ by the bits of r < 8)
+            let l2 = lh * lh;
+            let mut proj = bound;
+            if r & 1 != 0 {
+                proj *= lh;
+            }
+            if r & 2 != 0 {
+                proj *= l2;
+            }
+            if r & 4 != 0 {
+                proj *= l2 * l2;
+            }
+            // non-short-circuit `&`/`|`: one vector expression over the lanes (NaN fails all)
+            let admissible = (xn >= c) & (lh <= 0.5);
+            all &= admissible & (bound <= tol);
+            hopeless |= !(admissible & (proj <= tol));
             x[l] = xn;
-            all &= conv;
         }
         if all {
             done = true;
             break;
         }
-    }
-    if !done {
-        return None;
-    }
-    let mut q = [[0.0; N]; 3];
-    let mut ok = true;
-    for l in 0..N {
-        let xv = x[l];
-        let id = 1.0 / (((d[3] * xv + d[2]) * xv + d[1]) * xv + d[0]);
-        let mut r2 = 0.0;
-        for k in 0..3 {
-            let qk = xv.mul_add(xv.mul_add(g[k][l], bv[k][l]), av[k][l]) * id;
-            q[k][l] = qk;
-            r2 = qk.mul_add(qk, r2);
+        if hopeless {
+            break;
         }
-        ok &= r2 < b;
     }
-    ok.then_some(q)
+    if done {
+        let mut q = [[0.0; N]; 3];
+        let mut ok = true;
+        for l in 0..N {
+            let xv = x[l];
+            let id = 1.0 / (((d[3] * xv + d[2]) * xv + d[1]) * xv + d[0]);
+            let mut r2 = 0.0;
+            for k in 0..3 {
+                let qk = xv.mul_add(xv.mul_add(g[k][l], bv[k][l]), av[k][l]) * id;
+                q[k][l] = qk;
+                r2 = qk.mul_add(qk, r2);
+            }
+            ok &= r2 < b;
+        }
+        if ok {
+            return (q, true, true);
+        }
+    }
+    // Newton from the last iterate (at least one map step from the guess), with the same
+    // A and B
+    let (q, _, ok) = fene_x_core(fx, g, &av, &bv, &x, false);
+    (q, ok, false)
 }
 
 /// **A** = **Γ** + adj1**Γ** + adj2**Γ** and **B** = 2**Γ** + adj1**Γ** of **v**(x) =
@@ -251,8 +291,22 @@ pub(crate) fn fene_x_lanes<const N: usize>(
     x0: &[f64; N],
     fixed_point_start: bool,
 ) -> ([[f64; N]; 3], [f64; N], bool) {
-    let (c, b) = (fx.c, fx.b);
     let (av, bv) = flow_ab(op, g);
+    fene_x_core(fx, g, &av, &bv, x0, fixed_point_start)
+}
+
+/// [`fene_x_lanes`] with **A** and **B** given ([`flow_ab`]).
+#[inline(always)]
+#[allow(clippy::needless_range_loop, clippy::type_complexity)]
+fn fene_x_core<const N: usize>(
+    fx: &FlowX,
+    g: &[[f64; N]; 3],
+    av: &[[f64; N]; 3],
+    bv: &[[f64; N]; 3],
+    x0: &[f64; N],
+    fixed_point_start: bool,
+) -> ([[f64; N]; 3], [f64; N], bool) {
+    let (c, b) = (fx.c, fx.b);
     // V(x) = v0 + v1 x + v2 x² + v3 x³ + v4 x⁴
     let mut v = [[0.0; N]; 5];
     for l in 0..N {
@@ -420,11 +474,11 @@ mod tests {
     use crate::polymer::integrator::{ChainIntegrator, Scheme};
     use crate::polymer::spring::Spring;
 
-    /// The fixed-point solve, where it stops, agrees with the scalar s-form `fene_flow_solve`
-    /// to 1e-13 relative (of max(1, |Q|)) over b = 2…1000, |Γ| = 1e-3…30, shear / extension /
-    /// no flow, Δt = 1e-3…0.1, from guesses off by 0…30 % (its bound L̂ makes it stop early
-    /// only where the map contracts); and it does stop (no Newton fallback) for every case
-    /// at b ≥ 50, |Γ| ≤ 3, Δt ≤ 0.01 from guesses within 1 %, the dumbbell path's regime.
+    /// The dumbbell solve (the map, Newton where the map does not stop) converges and agrees
+    /// with the scalar s-form `fene_flow_solve` to 1e-13 relative (of max(1, |Q|)) over
+    /// b = 2…1000, |Γ| = 1e-3…30, shear / extension / no flow, Δt = 1e-3…0.1, from guesses
+    /// off by 0…30 %, whichever finished it; and the map alone finishes every case at
+    /// b ≥ 50, |Γ| ≤ 3, Δt ≤ 0.01 from guesses within 1 %, the dumbbell path's regime.
     #[test]
     fn fixed_point_map_matches_the_s_form() {
         let mut shear = ZERO3;
@@ -467,11 +521,13 @@ mod tests {
                             }
                             let must = b >= 50.0 && gn <= 3.0 && dt <= 0.01 && off <= 0.01;
                             required += usize::from(must);
-                            let Some(q) = fene_fp_lanes(&ctx.flow, &fx, &g, &x0) else {
-                                assert!(!must, "b {b} gn {gn} dt {dt} off {off} κ {k:?}: no stop");
-                                continue;
-                            };
-                            stopped += 1;
+                            let (q, ok, by_map) = fene_fp_lanes(&ctx.flow, &fx, &g, &x0);
+                            assert!(ok, "b {b} gn {gn} dt {dt} off {off} κ {k:?}: not converged");
+                            assert!(
+                                by_map || !must,
+                                "b {b} gn {gn} dt {dt} off {off} κ {k:?}: the map did not stop"
+                            );
+                            stopped += usize::from(by_map);
                             for l in 0..8 {
                                 let n = (r[l][0] * r[l][0] + r[l][1] * r[l][1] + r[l][2] * r[l][2])
                                     .sqrt();
