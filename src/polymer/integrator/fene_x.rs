@@ -474,6 +474,17 @@ mod tests {
     use crate::polymer::integrator::{ChainIntegrator, Scheme};
     use crate::polymer::spring::Spring;
 
+    /// No flow, simple shear (κ_xy = 20) and uniaxial extension (ε̇ = 2), in λ_H units.
+    fn flows() -> [crate::polymer::integrator::mat3::Mat3; 3] {
+        let mut shear = ZERO3;
+        shear[0][1] = 20.0;
+        let mut ext = ZERO3;
+        ext[0][0] = 2.0;
+        ext[1][1] = -1.0;
+        ext[2][2] = -1.0;
+        [ZERO3, shear, ext]
+    }
+
     /// The dumbbell solve (the map, Newton where the map does not stop) converges and agrees
     /// with the scalar s-form `fene_flow_solve` to 1e-13 relative (of max(1, |Q|)) over
     /// b = 2…1000, |Γ| = 1e-3…30, shear / extension / no flow, Δt = 1e-3…0.1, from guesses
@@ -481,14 +492,8 @@ mod tests {
     /// b ≥ 50, |Γ| ≤ 3, Δt ≤ 0.01 from guesses within 1 %, the dumbbell path's regime.
     #[test]
     fn fixed_point_map_matches_the_s_form() {
-        let mut shear = ZERO3;
-        shear[0][1] = 20.0;
-        let mut ext = ZERO3;
-        ext[0][0] = 2.0;
-        ext[1][1] = -1.0;
-        ext[2][2] = -1.0;
         let (mut stopped, mut required) = (0, 0);
-        for k in [ZERO3, shear, ext] {
+        for k in flows() {
             for dt in [1e-3, 0.01, 0.1] {
                 for b in [2.0, 10.0, 50.0, 1000.0] {
                     let integ = ChainIntegrator::new(Spring::Fene { b }, 2, Scheme::Trapezoidal);
@@ -554,13 +559,7 @@ mod tests {
     /// returns f(Q) = x/c to 1e-13 f².
     #[test]
     fn x_form_matches_the_s_form() {
-        let mut shear = ZERO3;
-        shear[0][1] = 20.0;
-        let mut ext = ZERO3;
-        ext[0][0] = 2.0;
-        ext[1][1] = -1.0;
-        ext[2][2] = -1.0;
-        for k in [ZERO3, shear, ext] {
+        for k in flows() {
             for dt in [1e-3, 0.01, 0.1] {
                 for b in [2.0, 10.0, 50.0, 1000.0] {
                     let integ = ChainIntegrator::new(Spring::Fene { b }, 2, Scheme::SemiImplicit);
