@@ -285,12 +285,7 @@ impl ChainIntegrator {
             }
             // the fixed-point map with its error bound; Newton where that does not stop
             let (qn, ok, _) = super::fene_x::fene_fp_lanes(&ctx.flow, &ctx.flow_x, &g, &x0);
-            let mut good = ok;
-            for l in 0..N {
-                let r2 = qn[0][l] * qn[0][l] + qn[1][l] * qn[1][l] + qn[2][l] * qn[2][l];
-                good &= r2.is_finite();
-            }
-            if !good {
+            if !ok {
                 return i0;
             }
             if m == N {

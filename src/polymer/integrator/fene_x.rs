@@ -156,8 +156,8 @@ pub(crate) const FP_TOL: f64 = 2.0 * f64::EPSILON;
 /// [`fene_x_lanes`], with the same **A**, **B** and from the map's last iterate (from the
 /// guess and its one-step start where there is no bound).
 ///
-/// Returns **Q**, whether every lane converged (as [`fene_x_lanes`]), and whether the map
-/// alone finished the group.
+/// Returns **Q**, whether every lane converged to a finite **Q** (the map's stop, or Newton's
+/// as in [`fene_x_lanes`]), and whether the map alone finished the group.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)]
 pub(crate) fn fene_fp_lanes<const N: usize>(
@@ -169,7 +169,7 @@ pub(crate) fn fene_fp_lanes<const N: usize>(
     let (av, bv) = flow_ab(op, g);
     if fx.lg == f64::INFINITY {
         let (q, _, ok) = fene_x_core(fx, g, &av, &bv, x0, true);
-        return (q, ok, false);
+        return (q, ok & all_finite(&q), false);
     }
     let (c, b, lg) = (fx.c, fx.b, fx.lg);
     let d = &fx.d;
@@ -186,13 +186,10 @@ pub(crate) fn fene_fp_lanes<const N: usize>(
         let mut hopeless = false;
         for l in 0..N {
             let xv = x[l];
-            let mut dv = d[3];
-            for k in (0..3).rev() {
-                dv = dv.mul_add(xv, d[k]);
-            }
+            let dv = d_at(d, xv);
             let mut vv = 0.0;
             for k in 0..3 {
-                let vk = xv.mul_add(xv.mul_add(g[k][l], bv[k][l]), av[k][l]);
+                let vk = v_at(av[k][l], bv[k][l], g[k][l], xv);
                 vv = vk.mul_add(vk, vv);
             }
             let be = b * (dv * dv);
@@ -234,10 +231,10 @@ pub(crate) fn fene_fp_lanes<const N: usize>(
         let mut ok = true;
         for l in 0..N {
             let xv = x[l];
-            let id = 1.0 / (((d[3] * xv + d[2]) * xv + d[1]) * xv + d[0]);
+            let id = inv_d(d, xv);
             let mut r2 = 0.0;
             for k in 0..3 {
-                let qk = xv.mul_add(xv.mul_add(g[k][l], bv[k][l]), av[k][l]) * id;
+                let qk = v_at(av[k][l], bv[k][l], g[k][l], xv) * id;
                 q[k][l] = qk;
                 r2 = qk.mul_add(qk, r2);
             }
@@ -250,7 +247,19 @@ pub(crate) fn fene_fp_lanes<const N: usize>(
     // Newton from the last iterate (at least one map step from the guess), with the same
     // A and B
     let (q, _, ok) = fene_x_core(fx, g, &av, &bv, &x, false);
-    (q, ok, false)
+    (q, ok & all_finite(&q), false)
+}
+
+/// Whether every lane's |**Q**|² is finite.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)]
+fn all_finite<const N: usize>(q: &[[f64; N]; 3]) -> bool {
+    let mut ok = true;
+    for l in 0..N {
+        let r2 = q[0][l] * q[0][l] + q[1][l] * q[1][l] + q[2][l] * q[2][l];
+        ok &= r2.is_finite();
+    }
+    ok
 }
 
 /// **A** = **Γ** + adj1**Γ** + adj2**Γ** and **B** = 2**Γ** + adj1**Γ** of **v**(x) =
@@ -273,6 +282,28 @@ fn flow_ab<const N: usize>(op: &FlowPoly, g: &[[f64; N]; 3]) -> ([[f64; N]; 3], 
         }
     }
     (av, bv)
+}
+
+/// D(x) (coefficients lowest first) by Horner in fused steps.
+#[inline(always)]
+fn d_at(d: &[f64; 4], x: f64) -> f64 {
+    let mut dv = d[3];
+    for k in (0..3).rev() {
+        dv = dv.mul_add(x, d[k]);
+    }
+    dv
+}
+
+/// 1/D(x), D by Horner in plain steps.
+#[inline(always)]
+fn inv_d(d: &[f64; 4], x: f64) -> f64 {
+    1.0 / (((d[3] * x + d[2]) * x + d[1]) * x + d[0])
+}
+
+/// One component of **v**(x) = **A** + x**B** + x²**Γ**, fused: a + x(b + xγ).
+#[inline(always)]
+fn v_at(a: f64, b: f64, gamma: f64, x: f64) -> f64 {
+    x.mul_add(x.mul_add(gamma, b), a)
 }
 
 /// Solve the x-form for `N` lanes of **Γ** (`g[component][lane]`) from the guesses `x0`
@@ -343,10 +374,7 @@ fn fene_x_core<const N: usize>(
         // (module docs), kept where it is admissible
         for l in 0..N {
             let xv = x[l];
-            let mut dv = d[3];
-            for k in (0..3).rev() {
-                dv = dv.mul_add(xv, d[k]);
-            }
+            let dv = d_at(d, xv);
             let be = b * (dv * dv);
             let mut vv = v[4][l];
             for k in (0..4).rev() {
@@ -411,7 +439,7 @@ fn fene_x_core<const N: usize>(
     let mut id = [0.0; N];
     for l in 0..N {
         let xv = x[l];
-        id[l] = 1.0 / (((d[3] * xv + d[2]) * xv + d[1]) * xv + d[0]);
+        id[l] = inv_d(d, xv);
     }
     for k in 0..3 {
         for l in 0..N {
