@@ -153,12 +153,8 @@ impl ChainIntegrator {
     ) -> usize {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::is_x86_feature_detected!("avx512f")
-                && std::is_x86_feature_detected!("avx512vl")
-                && std::is_x86_feature_detected!("avx512dq")
-                && std::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU supports AVX-512 F/VL/DQ and FMA (checked just above).
+            if super::lanes::avx512() {
+                // SAFETY: the CPU supports AVX-512 F/VL/DQ, AVX2 and FMA (checked just above).
                 return unsafe { self.fene_dumbbells_direct_avx512(ctx, b, qx, qy, qz, db) };
             }
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {

@@ -68,7 +68,8 @@ pub struct Scratch {
     fold: Vec<[f64; 3]>,
     qnew: Vec<[f64; 3]>,
     fnew: Vec<[f64; 3]>,
-    pub(crate) lanes: super::lanes::LaneScratch,
+    pub(crate) lanes: super::lanes::LaneScratch<{ super::lanes::W }>,
+    pub(crate) lanes_wide: super::lanes::LaneScratch<{ super::lanes::WIDE }>,
     newton: super::newton::NewtonWork,
     /// Work copy of a chain for the Newton starts.
     qwork: Vec<[f64; 3]>,

@@ -1,7 +1,6 @@
-//! Lane-batched chain steps: `W` chains advanced together through the predictor and every
-//! Gauss–Seidel sweep, each arithmetic statement written over the `W` lanes so that it
-//! compiles to vector code (`W` = 4 f64 = one AVX2 register; an AVX2 copy of the kernel is
-//! selected at run time). The arithmetic per lane is that of the scalar reference path
+//! Lane-batched chain steps: `N` chains advanced together through the predictor and every
+//! Gauss–Seidel sweep, each arithmetic statement written over the `N` lanes so that it
+//! compiles to vector code. The arithmetic per lane is that of the scalar reference path
 //! ([`ChainIntegrator::step_chain`]) in the same order, with a per-lane convergence mask: a
 //! lane that has converged is frozen while the others sweep on, so each lane stops after
 //! exactly the sweeps its chain would take alone.
@@ -22,6 +21,22 @@
 //! previous iterate's x = c f(Q); a group whose solve does not stop within its cap hands
 //! its unfinished lanes to the scalar path.
 //!
+//! Batch widths. A sweep is one chain of dependent spring solves (spring i needs the new
+//! force of spring i − 1), each a Newton iteration of a few dependent polynomial evaluations
+//! and divisions, so a narrow batch leaves the core waiting on latency. Batches of
+//! [`WIDE`] = 32 keep four independent 8-wide (AVX-512) or eight 4-wide (AVX2) chains of
+//! operations in flight. FENE b = 50, M = 10, Δt = 1e-3 λ_H, shear Wi = 1, 1 thread: the
+//! AVX-512 wide kernel ran 1.45–1.49× as fast as batches of `W` = 4 (AVX2), and the AVX2 wide
+//! kernel 1.05× (measured interleaved in one process); Hookean M = 10 1.2× (implicit schemes)
+//! and 1.07× (Euler), FENE M = 3 1.5×. Their cost is
+//! the lock step: every lane sweeps until the slowest of the 32 has finished, which loses
+//! where chains need many sweeps, so FENE contexts with ½Δt‖κⁿ⁺¹‖_F ≥ [`WIDE_HK`] keep
+//! batches of `W` ([`ChainIntegrator::wide_lanes`]). A point's chains go in wide batches
+//! first, then in batches of `W`, then one by one on the scalar path: the grouping depends on
+//! the chain index and the context only, so every CPU and thread count gets the same bits.
+//! The kernels are copies of one generic body compiled for AVX-512 and for AVX2 + FMA and
+//! chosen at run time (the generic copy does the same arithmetic: `mul_add` is exact).
+//!
 //! On any failure (non-convergence, over-extension, non-finite) the batch returns `None`
 //! without writing; the caller reruns its chains on the scalar path, which reports the error.
 
@@ -35,15 +50,23 @@ use crate::polymer::spring::Spring;
 /// Lanes (chains) per batch.
 pub(crate) const W: usize = 4;
 pub(crate) type Lane = [f64; W];
+/// Lanes (chains) per wide batch (module docs).
+pub(crate) const WIDE: usize = 32;
+/// Largest ½Δt‖κⁿ⁺¹‖_F at which FENE chains go in wide batches. Above it a batch of 32 nearly
+/// always holds a chain that needs many sweeps (or the chain Newton), and its lanes sweep in
+/// lock step with it: at b = 50, M = 10, Δt = 0.01 λ_H, shear Wi = 10 (0.05) wide batches were
+/// 0.84× the narrow ones, at Wi = 5 (0.025) 1.41×, at Δt = 3e-3 λ_H, Wi = 20 (0.03) 1.02×
+/// (AVX-512, 1 thread, 200 points × 100 fields).
+pub(crate) const WIDE_HK: f64 = 0.03;
 pub(crate) type V3 = [Lane; 3];
 const Z: V3 = [[0.0; W]; 3];
 
 /// m·v in every lane (the operation order of `mat3::mv`).
 #[inline(always)]
-fn mv_l(m: &Mat3, v: &V3) -> V3 {
-    let mut r = Z;
+fn mv_l<const N: usize>(m: &Mat3, v: &[[f64; N]; 3]) -> [[f64; N]; 3] {
+    let mut r = [[0.0; N]; 3];
     for a in 0..3 {
-        for l in 0..W {
+        for l in 0..N {
             r[a][l] = m[a][0] * v[0][l] + m[a][1] * v[1][l] + m[a][2] * v[2][l];
         }
     }
@@ -51,9 +74,9 @@ fn mv_l(m: &Mat3, v: &V3) -> V3 {
 }
 
 #[inline(always)]
-fn dot_l(u: &V3, v: &V3) -> Lane {
-    let mut r = [0.0; W];
-    for l in 0..W {
+fn dot_l<const N: usize>(u: &[[f64; N]; 3], v: &[[f64; N]; 3]) -> [f64; N] {
+    let mut r = [0.0; N];
+    for l in 0..N {
         r[l] = u[0][l] * v[0][l] + u[1][l] * v[1][l] + u[2][l] * v[2][l];
     }
     r
@@ -61,11 +84,11 @@ fn dot_l(u: &V3, v: &V3) -> Lane {
 
 /// (A**F**)ᵢ in every lane: 2**F**ᵢ − **F**ᵢ₋₁ − **F**ᵢ₊₁ (order of the scalar `af`).
 #[inline(always)]
-fn af_l(f: &[V3], i: usize) -> V3 {
+fn af_l<const N: usize>(f: &[[[f64; N]; 3]], i: usize) -> [[f64; N]; 3] {
     let ns = f.len();
-    let mut r = Z;
+    let mut r = [[0.0; N]; 3];
     for c in 0..3 {
-        for l in 0..W {
+        for l in 0..N {
             let mut v = 2.0 * f[i][c][l];
             if i > 0 {
                 v -= f[i - 1][c][l];
@@ -79,34 +102,29 @@ fn af_l(f: &[V3], i: usize) -> V3 {
     r
 }
 
-/// The lane path's spring solve: the separately compiled AVX2 + FMA kernel when the CPU has
-/// them (`W` = 4 is one AVX2 register; changing `W` needs the kernel's width changed too),
-/// else the generic one (the same arithmetic: `mul_add` is exact either way).
-#[inline(always)]
-fn fene_x_w(op: &FlowPoly, fx: &FlowX, g: &V3, x0: &Lane) -> (V3, Lane, bool) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-            // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-            return unsafe { super::fene_x::fene_x4_avx2(op, fx, g, x0) };
-        }
-    }
-    fene_x_lanes(op, fx, g, x0, false)
+/// Whether this CPU runs the AVX-512 copies of the kernels (AVX-512 F, VL, DQ, AVX2, FMA).
+#[cfg(target_arch = "x86_64")]
+pub(crate) fn avx512() -> bool {
+    std::is_x86_feature_detected!("avx512f")
+        && std::is_x86_feature_detected!("avx2")
+        && std::is_x86_feature_detected!("avx512vl")
+        && std::is_x86_feature_detected!("avx512dq")
+        && std::is_x86_feature_detected!("fma")
 }
 
 /// Per-thread work arrays of the lane path, one entry per spring.
 #[derive(Debug, Clone, Default)]
-pub(crate) struct LaneScratch {
-    qn: Vec<V3>,
-    fnn: Vec<V3>,
-    base: Vec<V3>,
-    qold: Vec<V3>,
-    fold: Vec<V3>,
-    qnew: Vec<V3>,
-    fnew: Vec<V3>,
+pub(crate) struct LaneScratch<const N: usize> {
+    qn: Vec<[[f64; N]; 3]>,
+    fnn: Vec<[[f64; N]; 3]>,
+    base: Vec<[[f64; N]; 3]>,
+    qold: Vec<[[f64; N]; 3]>,
+    fold: Vec<[[f64; N]; 3]>,
+    qnew: Vec<[[f64; N]; 3]>,
+    fnew: Vec<[[f64; N]; 3]>,
 }
 
-impl LaneScratch {
+impl<const N: usize> LaneScratch<N> {
     fn ensure(&mut self, ns: usize) {
         if self.qn.len() != ns {
             for v in [
@@ -119,7 +137,7 @@ impl LaneScratch {
                 &mut self.fnew,
             ] {
                 v.clear();
-                v.resize(ns, Z);
+                v.resize(ns, [[0.0; N]; 3]);
             }
         }
     }
@@ -219,7 +237,7 @@ impl ChainIntegrator {
         qy: &mut [f64],
         qz: &mut [f64],
         db: &[f64],
-        s: &mut LaneScratch,
+        s: &mut LaneScratch<W>,
     ) -> [Option<u32>; W] {
         #[cfg(target_arch = "x86_64")]
         {
@@ -228,7 +246,9 @@ impl ChainIntegrator {
                 return unsafe { self.step_lanes_avx2(ctx, qx, qy, qz, db, s) };
             }
         }
-        self.lanes_body(ctx, qx, qy, qz, db, s)
+        self.lanes_body(ctx, qx, qy, qz, db, s, |op, fx, g, x0| {
+            fene_x_lanes(op, fx, g, x0, false)
+        })
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -240,22 +260,92 @@ impl ChainIntegrator {
         qy: &mut [f64],
         qz: &mut [f64],
         db: &[f64],
-        s: &mut LaneScratch,
+        s: &mut LaneScratch<W>,
     ) -> [Option<u32>; W] {
-        self.lanes_body(ctx, qx, qy, qz, db, s)
+        self.lanes_body(ctx, qx, qy, qz, db, s, |op, fx, g, x0| {
+            // SAFETY: this function is only entered on a CPU with AVX2 and FMA.
+            unsafe { super::fene_x::fene_x4_avx2(op, fx, g, x0) }
+        })
     }
 
-    #[inline(always)]
-    fn lanes_body(
+    /// Whether the chains of this context go in batches of [`WIDE`] lanes (module docs):
+    /// Hookean always; FENE where ½Δt‖κⁿ⁺¹‖_F < [`WIDE_HK`].
+    pub(crate) fn wide_lanes(&self, ctx: &StepContext) -> bool {
+        self.spring.is_hookean() || half_dt_norm(ctx.dt, &ctx.kn1) < WIDE_HK
+    }
+
+    /// [`Self::step_lanes`] for [`WIDE`] chains: the AVX-512 copy of the kernel where the CPU
+    /// has it, else the AVX2 + FMA copy, else the generic one (the same arithmetic).
+    pub(crate) fn step_lanes_wide(
         &self,
         ctx: &StepContext,
         qx: &mut [f64],
         qy: &mut [f64],
         qz: &mut [f64],
         db: &[f64],
-        s: &mut LaneScratch,
-    ) -> [Option<u32>; W] {
-        let ns = qx.len() / W;
+        s: &mut LaneScratch<WIDE>,
+    ) -> [Option<u32>; WIDE] {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if avx512() {
+                // SAFETY: the CPU supports the features enabled (checked just above).
+                return unsafe { self.step_lanes_wide_avx512(ctx, qx, qy, qz, db, s) };
+            }
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
+                return unsafe { self.step_lanes_wide_avx2(ctx, qx, qy, qz, db, s) };
+            }
+        }
+        self.lanes_body(ctx, qx, qy, qz, db, s, |op, fx, g, x0| {
+            fene_x_lanes(op, fx, g, x0, false)
+        })
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma")]
+    unsafe fn step_lanes_wide_avx512(
+        &self,
+        ctx: &StepContext,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+        s: &mut LaneScratch<WIDE>,
+    ) -> [Option<u32>; WIDE] {
+        self.lanes_body(ctx, qx, qy, qz, db, s, |op, fx, g, x0| {
+            fene_x_lanes(op, fx, g, x0, false)
+        })
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn step_lanes_wide_avx2(
+        &self,
+        ctx: &StepContext,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+        s: &mut LaneScratch<WIDE>,
+    ) -> [Option<u32>; WIDE] {
+        self.lanes_body(ctx, qx, qy, qz, db, s, |op, fx, g, x0| {
+            fene_x_lanes(op, fx, g, x0, false)
+        })
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn lanes_body<const N: usize>(
+        &self,
+        ctx: &StepContext,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        db: &[f64],
+        s: &mut LaneScratch<N>,
+        solve: impl Fn(&FlowPoly, &FlowX, &[[f64; N]; 3], &[f64; N]) -> ([[f64; N]; 3], [f64; N], bool),
+    ) -> [Option<u32>; N] {
+        let ns = qx.len() / N;
         s.ensure(ns);
         let dt = ctx.dt;
         let a = 0.25 * dt;
@@ -266,10 +356,10 @@ impl ChainIntegrator {
         // The spring factor in every lane: 1 for Hookean springs, f = b/(b − Q²) for FENE
         // (one division, vector code; the scalar path's 1/(1 − Q²/b) to round-off). A lane
         // with Q² ≥ b gets a meaningless value, which the callers select away.
-        let fac = |q2: &Lane| {
-            let mut r = [1.0; W];
+        let fac = |q2: &[f64; N]| {
+            let mut r = [1.0; N];
             if !hook {
-                for l in 0..W {
+                for l in 0..N {
                     r[l] = b / (b - q2[l]);
                 }
             }
@@ -277,20 +367,20 @@ impl ChainIntegrator {
         };
         // the lanes' connectors and increments, bounds checked once here: the per-element
         // checks of the strided gathers below were a tenth of the kernel's instructions
-        assert!(qx.len() == W * ns && qy.len() == W * ns && qz.len() == W * ns);
-        assert!(db.len() >= W * 3 * ns);
-        // SAFETY: l < W, i < ns, c < 3 at every call, so the index is below W·3·ns ≤ db.len().
+        assert!(qx.len() == N * ns && qy.len() == N * ns && qz.len() == N * ns);
+        assert!(db.len() >= N * 3 * ns);
+        // SAFETY: l < N, i < ns, c < 3 at every call, so the index is below N·3·ns ≤ db.len().
         let dbi =
             |l: usize, i: usize, c: usize| unsafe { *db.get_unchecked(l * 3 * ns + 3 * i + c) };
         // Time-n connectors and forces.
-        let mut qnorm2 = [0.0; W];
+        let mut qnorm2 = [0.0; N];
         // largest radial stiffness per lane (FENE; the scalar path's `stiff`)
-        let mut stiff = [0.0f64; W];
+        let mut stiff = [0.0f64; N];
         for i in 0..ns {
-            let mut q = Z;
-            for l in 0..W {
+            let mut q = [[0.0; N]; 3];
+            for l in 0..N {
                 let idx = l * ns + i;
-                // SAFETY: idx = l·ns + i < W·ns = qx.len() = qy.len() = qz.len() (asserted above).
+                // SAFETY: idx = l·ns + i < N·ns = qx.len() = qy.len() = qz.len() (asserted above).
                 unsafe {
                     q[0][l] = *qx.get_unchecked(idx);
                     q[1][l] = *qy.get_unchecked(idx);
@@ -299,13 +389,13 @@ impl ChainIntegrator {
             }
             let q2 = dot_l(&q, &q);
             let fl = fac(&q2);
-            let mut f = Z;
-            for l in 0..W {
+            let mut f = [[0.0; N]; 3];
+            for l in 0..N {
                 qnorm2[l] += q2[l];
                 stiff[l] = stiff[l].max(fl[l] + 2.0 * fl[l] * fl[l] * q2[l] / b);
             }
             for c in 0..3 {
-                for l in 0..W {
+                for l in 0..N {
                     f[c][l] = fl[l] * q[c][l];
                 }
             }
@@ -316,9 +406,9 @@ impl ChainIntegrator {
             for i in 0..ns {
                 let kq = mv_l(&ctx.kn, &s.qn[i]);
                 let afv = af_l(&s.fnn, i);
-                let mut q = Z;
+                let mut q = [[0.0; N]; 3];
                 for c in 0..3 {
-                    for l in 0..W {
+                    for l in 0..N {
                         q[c][l] = s.qn[i][c][l] + dt * kq[c][l] - a * afv[c][l] + dbi(l, i, c);
                     }
                 }
@@ -328,12 +418,12 @@ impl ChainIntegrator {
                     bad |= !v.is_finite() || v > 1e200 || (!hook && v >= b);
                 }
                 if bad {
-                    return [None; W];
+                    return [None; N];
                 }
                 s.qnew[i] = q;
             }
             self.scatter(qx, qy, qz, s);
-            return [Some(0); W];
+            return [Some(0); N];
         }
         let theta = self.scheme.theta();
         let c_own = 2.0 * a * theta;
@@ -344,10 +434,10 @@ impl ChainIntegrator {
         for i in 0..ns {
             let kq = mv_l(&ctx.kn, &s.qn[i]);
             let afv = af_l(&s.fnn, i);
-            let mut qp = Z;
-            let mut base = Z;
+            let mut qp = [[0.0; N]; 3];
+            let mut base = [[0.0; N]; 3];
             for c in 0..3 {
-                for l in 0..W {
+                for l in 0..N {
                     let (q, d, f) = (s.qn[i][c][l], dbi(l, i, c), afv[c][l]);
                     qp[c][l] = q + dt * kq[c][l] - a * f + d;
                     base[c][l] = q + 0.5 * dt * kq[c][l] - c_ex * f + d;
@@ -359,9 +449,9 @@ impl ChainIntegrator {
             }
             let q2 = dot_l(&qp, &qp);
             let fl = fac(&q2);
-            let mut fo = Z;
+            let mut fo = [[0.0; N]; 3];
             for c in 0..3 {
-                for l in 0..W {
+                for l in 0..N {
                     // over-extended predictor: the time-n force (as on the scalar path)
                     fo[c][l] = if q2[l] < b {
                         fl[l] * qp[c][l]
@@ -378,16 +468,16 @@ impl ChainIntegrator {
             // predictor (module docs of `super`; the scalar path's arithmetic and order),
             // in the lanes that pass `jacobi_start_ok` (the others keep the predictor).
             let hk = half_dt_norm(dt, &ctx.kn1);
-            let mut use_j = [false; W];
-            for l in 0..W {
+            let mut use_j = [false; N];
+            for l in 0..N {
                 use_j[l] = jacobi_start_ok(c_nb, hk, stiff[l]);
             }
             for i in 0..ns {
                 let kq = mv_l(&ctx.kn1, &s.qold[i]);
                 let afv = af_l(&s.fold, i);
-                let mut q = Z;
+                let mut q = [[0.0; N]; 3];
                 for c in 0..3 {
-                    for l in 0..W {
+                    for l in 0..N {
                         let j = s.base[i][c][l] + 0.5 * dt * kq[c][l] - c_nb * afv[c][l];
                         q[c][l] = if use_j[l] { j } else { s.qold[i][c][l] };
                     }
@@ -397,9 +487,9 @@ impl ChainIntegrator {
             for i in 0..ns {
                 let q2 = dot_l(&s.qnew[i], &s.qnew[i]);
                 let fl = fac(&q2);
-                let mut fo = Z;
+                let mut fo = [[0.0; N]; 3];
                 for c in 0..3 {
-                    for l in 0..W {
+                    for l in 0..N {
                         let fj = if q2[l] < b {
                             fl[l] * s.qnew[i][c][l]
                         } else {
@@ -421,7 +511,7 @@ impl ChainIntegrator {
                 let mut r = s.base[i];
                 if i > 0 {
                     for c in 0..3 {
-                        for l in 0..W {
+                        for l in 0..N {
                             r[c][l] += e * s.qold[i - 1][c][l];
                         }
                     }
@@ -431,9 +521,9 @@ impl ChainIntegrator {
             s.qnew[ns - 1] = s.qold[ns - 1];
             for i in (0..ns - 1).rev() {
                 let pq = mv_l(&p[i], &s.qnew[i + 1]);
-                let mut q = Z;
+                let mut q = [[0.0; N]; 3];
                 for c in 0..3 {
-                    for l in 0..W {
+                    for l in 0..N {
                         q[c][l] = s.qold[i][c][l] + e * pq[c][l];
                     }
                 }
@@ -446,20 +536,20 @@ impl ChainIntegrator {
                     bad |= !v.is_finite() || v > 1e200;
                 }
                 if bad {
-                    return [None; W];
+                    return [None; N];
                 }
             }
             self.scatter(qx, qy, qz, s);
-            return [Some(1); W];
+            return [Some(1); N];
         }
         if hook {
             // Hookean without factors (not produced by `context`, kept for safety): predictor.
             for i in 0..ns {
                 let kq = mv_l(&ctx.kn, &s.qn[i]);
                 let afv = af_l(&s.fnn, i);
-                let mut qp = Z;
+                let mut qp = [[0.0; N]; 3];
                 for c in 0..3 {
-                    for l in 0..W {
+                    for l in 0..N {
                         qp[c][l] = s.qn[i][c][l] + dt * kq[c][l] - a * afv[c][l] + dbi(l, i, c);
                     }
                 }
@@ -467,30 +557,30 @@ impl ChainIntegrator {
                 s.fold[i] = qp;
             }
         }
-        let mut scale = [0.0; W];
-        for l in 0..W {
+        let mut scale = [0.0; N];
+        for l in 0..N {
             scale[l] = qnorm2[l].sqrt().max(1.0);
         }
-        let mut done = [false; W];
-        let mut sweeps = [0u32; W];
-        let mut eps_prev = [f64::INFINITY; W];
-        let mut handoff = [false; W];
+        let mut done = [false; N];
+        let mut sweeps = [0u32; N];
+        let mut eps_prev = [f64::INFINITY; N];
+        let mut handoff = [false; N];
         // lanes whose lock-step spring solve did not converge (the scalar path redoes them)
-        let mut solve_fail = [false; W];
+        let mut solve_fail = [false; N];
         loop {
-            let mut eps2 = [0.0; W];
+            let mut eps2 = [0.0f64; N];
             for i in 0..ns {
                 let mut g = s.base[i];
                 if i > 0 {
                     for c in 0..3 {
-                        for l in 0..W {
+                        for l in 0..N {
                             g[c][l] += c_nb * s.fnew[i - 1][c][l];
                         }
                     }
                 }
                 if i + 1 < ns {
                     for c in 0..3 {
-                        for l in 0..W {
+                        for l in 0..N {
                             g[c][l] += c_nb * s.fold[i + 1][c][l];
                         }
                     }
@@ -503,29 +593,29 @@ impl ChainIntegrator {
                         for v in q.iter_mut().flatten() {
                             *v *= sc;
                         }
-                        (q, [1.0; W])
+                        (q, [1.0; N])
                     } else {
-                        (mv_l(&ctx.hook_inv, &g), [1.0; W])
+                        (mv_l(&ctx.hook_inv, &g), [1.0; N])
                     }
                 } else {
                     // guess: the previous iterate's x = c f(Q_old) (the scalar path's s-form
                     // guess 1 + c f, clamped alike); K = 0 is the cubic, the same solve
                     let qo2 = dot_l(&s.qold[i], &s.qold[i]);
-                    let mut x0 = [0.0; W];
-                    for l in 0..W {
+                    let mut x0 = [0.0; N];
+                    for l in 0..N {
                         x0[l] = c_own / (1.0 - (qo2[l] / b).min(1.0 - 1e-16));
                     }
-                    let (q, fq, ok) = fene_x_w(&ctx.flow, &ctx.flow_x, &g, &x0);
+                    let (q, fq, ok) = solve(&ctx.flow, &ctx.flow_x, &g, &x0);
                     if !ok {
-                        for l in 0..W {
+                        for l in 0..N {
                             solve_fail[l] |= !done[l];
                         }
                     }
                     (q, fq)
                 };
-                let mut fnew = Z;
-                let mut qnew = Z;
-                for l in 0..W {
+                let mut fnew = [[0.0; N]; 3];
+                let mut qnew = [[0.0; N]; 3];
+                for l in 0..N {
                     let fl = fq[l];
                     let mut d2 = 0.0;
                     for c in 0..3 {
@@ -549,17 +639,17 @@ impl ChainIntegrator {
                 s.fnew[i] = fnew;
             }
             // fixed-point residual of this sweep (as `sweep_residual` on the scalar path)
-            let mut res2 = [0.0; W];
+            let mut res2 = [0.0; N];
             for i in 1..ns {
                 for c in 0..3 {
-                    for l in 0..W {
+                    for l in 0..N {
                         let d = c_nb * (s.fold[i][c][l] - s.fnew[i][c][l]);
                         res2[l] += d * d;
                     }
                 }
             }
             let mut all = true;
-            for l in 0..W {
+            for l in 0..N {
                 if done[l] {
                     continue;
                 }
@@ -604,8 +694,8 @@ impl ChainIntegrator {
             }
         }
         self.scatter_lanes(qx, qy, qz, s, &handoff);
-        let mut out = [None; W];
-        for l in 0..W {
+        let mut out = [None; N];
+        for l in 0..N {
             if !handoff[l] {
                 out[l] = Some(sweeps[l]);
             }
@@ -615,23 +705,23 @@ impl ChainIntegrator {
 
     /// [`Self::scatter`] for the lanes not handed off.
     #[inline(always)]
-    fn scatter_lanes(
+    fn scatter_lanes<const N: usize>(
         &self,
         qx: &mut [f64],
         qy: &mut [f64],
         qz: &mut [f64],
-        s: &LaneScratch,
-        skip: &[bool; W],
+        s: &LaneScratch<N>,
+        skip: &[bool; N],
     ) {
         let ns = s.qnew.len();
-        assert!(qx.len() == W * ns && qy.len() == W * ns && qz.len() == W * ns);
+        assert!(qx.len() == N * ns && qy.len() == N * ns && qz.len() == N * ns);
         for i in 0..ns {
-            for l in 0..W {
+            for l in 0..N {
                 if skip[l] {
                     continue;
                 }
                 let idx = l * ns + i;
-                // SAFETY: idx = l·ns + i < W·ns = the slices' length (asserted above).
+                // SAFETY: idx = l·ns + i < N·ns = the slices' length (asserted above).
                 unsafe {
                     *qx.get_unchecked_mut(idx) = s.qnew[i][0][l];
                     *qy.get_unchecked_mut(idx) = s.qnew[i][1][l];
@@ -643,8 +733,14 @@ impl ChainIntegrator {
 
     /// Write every lane's new connectors back ([`Self::scatter_lanes`] with no lane skipped).
     #[inline(always)]
-    fn scatter(&self, qx: &mut [f64], qy: &mut [f64], qz: &mut [f64], s: &LaneScratch) {
-        self.scatter_lanes(qx, qy, qz, s, &[false; W]);
+    fn scatter<const N: usize>(
+        &self,
+        qx: &mut [f64],
+        qy: &mut [f64],
+        qz: &mut [f64],
+        s: &LaneScratch<N>,
+    ) {
+        self.scatter_lanes(qx, qy, qz, s, &[false; N]);
     }
 }
 
@@ -655,20 +751,25 @@ mod tests {
     use super::*;
     use crate::polymer::{ConfigFields, NoiseTable};
 
+    /// No flow, weak shear (κ_xy = 2: FENE chains in wide batches at Δt = 0.01), strong shear
+    /// (κ_xy = 20) and uniaxial extension (ε̇ = 5: both in batches of `W` at Δt = 0.01), λ_H units.
     fn flows() -> Vec<Mat3> {
+        let mut weak = ZERO3;
+        weak[0][1] = 2.0;
         let mut shear = ZERO3;
         shear[0][1] = 20.0;
         let mut ext = ZERO3;
         ext[0][0] = 5.0;
         ext[1][1] = -2.5;
         ext[2][2] = -2.5;
-        vec![ZERO3, shear, ext]
+        vec![ZERO3, weak, shear, ext]
     }
 
     /// Lane-batched and scalar reference paths agree to 1e-12 relative (of max(1, |Q|)) on the
     /// same fields and noise over 5 steps, for every spring law, scheme and M = 2, 3, 5, 10,
-    /// with 45 fields (chains: eleven full batches of `W` and a scalar remainder; FENE
-    /// dumbbells: one lock-step group of 32, a tail group of 8 and a zero-padded one of 5). The corrector tolerance is
+    /// with 45 fields (chains: a wide batch of 32, three batches of `W` and a scalar
+    /// remainder, or eleven batches of `W` where `wide_lanes` is false; FENE dumbbells: one
+    /// lock-step group of 32, a tail group of 8 and a zero-padded one of 5). The corrector tolerance is
     /// lowered to 1e-13 here because the Hookean lane path solves its linear system exactly
     /// while the scalar sweep stops within the tolerance.
     #[test]
@@ -684,9 +785,13 @@ mod tests {
                     let mut integ = ChainIntegrator::new(sp, beads, scheme);
                     integ.tol = 1e-13;
                     let ns = beads - 1;
-                    for k in flows() {
+                    for (n, k) in flows().into_iter().enumerate() {
                         let dt = if scheme == Scheme::Euler { 1e-3 } else { 0.01 };
                         let ctx = integ.context(&k, &k, dt, 0, 0).expect("context");
+                        // both batch widths are exercised
+                        if scheme != Scheme::Euler && !sp.is_hookean() {
+                            assert_eq!(integ.wide_lanes(&ctx), n < 2, "flow {n}");
+                        }
                         let mut fa = ConfigFields::equilibrium(1, nf, &integ.chain, &sp, 3);
                         let mut fb = fa.clone();
                         let mut fc = fa.clone();

@@ -62,7 +62,7 @@ use super::fene::FlowPoly;
 use super::spring::Spring;
 use batch::LANES;
 use chain_step::ChainFail;
-use lanes::W;
+use lanes::{W, WIDE};
 use mat3::mm;
 
 /// The integration scheme.
@@ -438,39 +438,49 @@ impl ChainIntegrator {
             && self.lanes_apply()
             && (ns >= 2 || !ctx.hook_factors.is_empty() || self.scheme == Scheme::Euler)
         {
-            let full = (nchains - first) / W * W + first;
-            for ch in (first..full).step_by(W) {
+            // batches of WIDE chains where they pay (`wide_lanes`), then of W; the grouping
+            // depends only on the chain index and the context, never on the CPU or threads
+            let mut ch = first;
+            if self.wide_lanes(ctx) {
+                while ch + WIDE <= nchains {
+                    let r = ch * ns..(ch + WIDE) * ns;
+                    let res = self.step_lanes_wide(
+                        ctx,
+                        &mut qx[r.clone()],
+                        &mut qy[r.clone()],
+                        &mut qz[r],
+                        &noise[ch * 3 * ns..(ch + WIDE) * 3 * ns],
+                        &mut scratch.lanes_wide,
+                    );
+                    let ids = (first_field, step, point);
+                    self.finish_batch(
+                        &res,
+                        ch,
+                        ctx,
+                        [qx, qy, qz],
+                        noise,
+                        ids,
+                        scratch,
+                        &mut stats,
+                    )?;
+                    ch += WIDE;
+                }
+            }
+            while ch + W <= nchains {
                 let r = ch * ns..(ch + W) * ns;
-                let nz = &noise[ch * 3 * ns..(ch + W) * 3 * ns];
                 let res = self.step_lanes(
                     ctx,
                     &mut qx[r.clone()],
                     &mut qy[r.clone()],
                     &mut qz[r],
-                    nz,
+                    &noise[ch * 3 * ns..(ch + W) * 3 * ns],
                     &mut scratch.lanes,
                 );
-                for (l, v) in res.into_iter().enumerate() {
-                    match v {
-                        Some(sw) => {
-                            stats.chains += 1;
-                            stats.sweeps += sw as u64;
-                            stats.max_sweeps = stats.max_sweeps.max(sw);
-                        }
-                        // the scalar path redoes this chain (Newton, or names the error)
-                        None => self.scalar_range(
-                            ctx,
-                            [&mut qx[..], &mut qy[..], &mut qz[..]],
-                            noise,
-                            (first_field, step, point),
-                            ch + l..ch + l + 1,
-                            scratch,
-                            &mut stats,
-                        )?,
-                    }
-                }
+                let ids = (first_field, step, point);
+                self.finish_batch(&res, ch, ctx, [qx, qy, qz], noise, ids, scratch, &mut stats)?;
+                ch += W;
             }
-            first = full;
+            first = ch;
         }
         self.scalar_range(
             ctx,
@@ -482,6 +492,43 @@ impl ChainIntegrator {
             &mut stats,
         )?;
         Ok(stats)
+    }
+
+    /// Count the chains of a lane batch that starts at chain `ch` into `stats`; a chain the
+    /// batch left (`None`: nothing written) is redone on the scalar path (the chain Newton, or
+    /// the error that names it).
+    #[allow(clippy::too_many_arguments)]
+    fn finish_batch(
+        &self,
+        res: &[Option<u32>],
+        ch: usize,
+        ctx: &StepContext,
+        q: [&mut [f64]; 3],
+        noise: &[f64],
+        ids: (usize, u64, usize),
+        scratch: &mut Scratch,
+        stats: &mut SweepStats,
+    ) -> Result<(), PolymerError> {
+        let [qx, qy, qz] = q;
+        for (l, v) in res.iter().enumerate() {
+            match *v {
+                Some(sw) => {
+                    stats.chains += 1;
+                    stats.sweeps += sw as u64;
+                    stats.max_sweeps = stats.max_sweeps.max(sw);
+                }
+                None => self.scalar_range(
+                    ctx,
+                    [&mut *qx, &mut *qy, &mut *qz],
+                    noise,
+                    ids,
+                    ch + l..ch + l + 1,
+                    scratch,
+                    stats,
+                )?,
+            }
+        }
+        Ok(())
     }
 
     /// Chains `range` of a slice on the scalar path, counted into `stats`.
