@@ -226,6 +226,12 @@ impl LaneNormals {
         self.reject.resize(out.len(), 0);
         #[cfg(target_arch = "x86_64")]
         {
+            if std::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512 F (checked just above).
+                unsafe { fast_pass_avx512(&mut self.s, out, &mut self.raw, &mut self.reject) };
+                self.slow_pass(out);
+                return;
+            }
             if std::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU supports AVX2 (checked just above).
                 unsafe { fast_pass_avx2(&mut self.s, out, &mut self.raw, &mut self.reject) };
@@ -323,6 +329,70 @@ unsafe fn fast_pass_avx2(
         for h in 0..H {
             _mm256_storeu_si256(w.as_mut_ptr().add(4 * h) as *mut __m256i, st[k][h]);
         }
+    }
+}
+
+/// [`fast_pass`] in AVX-512 F: one register per state word (`LW` = 8), native 64-bit
+/// rotates, the failed fast tests as a mask register. The same operations lane by lane, so the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn fast_pass_avx512(
+    s: &mut [[u64; LW]; 4],
+    out: &mut [[f64; LW]],
+    raw: &mut [[u64; LW]],
+    reject: &mut [u8],
+) {
+    use std::arch::x86_64::*;
+    const _: () = assert!(LW == 8);
+    let t = tables();
+    let mut st = [_mm512_setzero_si512(); 4];
+    for (k, w) in s.iter().enumerate() {
+        st[k] = _mm512_loadu_si512(w.as_ptr() as *const __m512i);
+    }
+    let mask8 = _mm512_set1_epi64(0xFF);
+    let expo = _mm512_set1_epi64(0x4000_0000_0000_0000);
+    let three = _mm512_set1_pd(3.0);
+    for ((o, r), m) in out.iter_mut().zip(raw.iter_mut()).zip(reject.iter_mut()) {
+        let [s0, s1, s2, s3] = st;
+        let u = _mm512_add_epi64(_mm512_rol_epi64::<23>(_mm512_add_epi64(s0, s3)), s0);
+        let tt = _mm512_slli_epi64::<17>(s1);
+        let s2 = _mm512_xor_si512(s2, s0);
+        let s3 = _mm512_xor_si512(s3, s1);
+        let s1 = _mm512_xor_si512(s1, s2);
+        let s0 = _mm512_xor_si512(s0, s3);
+        let s2 = _mm512_xor_si512(s2, tt);
+        let s3 = _mm512_rol_epi64::<45>(s3);
+        st = [s0, s1, s2, s3];
+        let w = _mm512_sub_pd(
+            _mm512_castsi512_pd(_mm512_or_si512(_mm512_srli_epi64::<12>(u), expo)),
+            three,
+        );
+        // layer look-up: eight 16-byte loads of (xᵢ, ratioᵢ), transposed (two gathers were
+        // 0.8× as fast on this machine kind)
+        let layer = _mm512_and_si512(u, mask8);
+        let p = t.pair.as_ptr() as *const f64;
+        let ld = |k: i64| _mm_loadu_pd(p.add(2 * k as usize));
+        let half = |q: __m256i| {
+            let (lo, hi) = (_mm256_castsi256_si128(q), _mm256_extracti128_si256::<1>(q));
+            let p0 = ld(_mm_cvtsi128_si64(lo));
+            let p1 = ld(_mm_extract_epi64::<1>(lo));
+            let p2 = ld(_mm_cvtsi128_si64(hi));
+            let p3 = ld(_mm_extract_epi64::<1>(hi));
+            (
+                _mm256_set_m128d(_mm_unpacklo_pd(p2, p3), _mm_unpacklo_pd(p0, p1)),
+                _mm256_set_m128d(_mm_unpackhi_pd(p2, p3), _mm_unpackhi_pd(p0, p1)),
+            )
+        };
+        let (x0, r0) = half(_mm512_castsi512_si256(layer));
+        let (x1, r1) = half(_mm512_extracti64x4_epi64::<1>(layer));
+        let xi = _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(x0), x1);
+        let ratio = _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(r0), r1);
+        *m = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(_mm512_abs_pd(w), ratio);
+        _mm512_storeu_si512(r.as_mut_ptr() as *mut __m512i, u);
+        _mm512_storeu_pd(o.as_mut_ptr(), _mm512_mul_pd(w, xi));
+    }
+    for (k, w) in s.iter_mut().enumerate() {
+        _mm512_storeu_si512(w.as_mut_ptr() as *mut __m512i, st[k]);
     }
 }
 
