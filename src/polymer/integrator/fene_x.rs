@@ -477,20 +477,21 @@ fn fene_x_core<const N: usize>(
     (q, f, all)
 }
 
-/// [`fene_x_lanes`] for the chain lanes (`W` = 4), compiled on its own for AVX2 + FMA
-/// (inlined into the large lane kernel, LLVM left parts of it scalar).
+/// [`fene_x_lanes`] compiled on its own for AVX2 + FMA, for the 4-lane chain batches
+/// (inlined into their kernel, LLVM left parts of it scalar; the 32-lane kernels inline it).
 ///
 /// # Safety
 /// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 #[inline(never)]
-pub(crate) unsafe fn fene_x4_avx2(
+#[allow(clippy::type_complexity)]
+pub(crate) unsafe fn fene_x_avx2_outlined<const N: usize>(
     op: &FlowPoly,
     fx: &FlowX,
-    g: &[[f64; 4]; 3],
-    x0: &[f64; 4],
-) -> ([[f64; 4]; 3], [f64; 4], bool) {
+    g: &[[f64; N]; 3],
+    x0: &[f64; N],
+) -> ([[f64; N]; 3], [f64; N], bool) {
     fene_x_lanes(op, fx, g, x0, false)
 }
 

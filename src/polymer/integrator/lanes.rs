@@ -226,21 +226,33 @@ impl ChainIntegrator {
         self.scheme == Scheme::Euler || self.implicit_flow
     }
 
-    /// Advance `W` consecutive chains (slices of `W·(M−1)` connectors, increments
-    /// `W·3(M−1)`) by one step. Returns the sweeps per lane; `None` for a lane that the
+    /// Whether the chains of this context go in batches of [`WIDE`] lanes (module docs):
+    /// Hookean always; FENE where ½Δt‖κⁿ⁺¹‖_F < [`WIDE_HK`].
+    pub(crate) fn wide_lanes(&self, ctx: &StepContext) -> bool {
+        self.spring.is_hookean() || half_dt_norm(ctx.dt, &ctx.kn1) < WIDE_HK
+    }
+
+    /// Advance `N` consecutive chains (slices of `N·(M−1)` connectors, increments
+    /// `N·3(M−1)`) by one step. Returns the sweeps per lane; `None` for a lane that the
     /// scalar path must redo (nothing written for it): it failed, or its sweep stalled or
-    /// contracted too slowly (the scalar path then goes to the chain Newton).
-    pub(crate) fn step_lanes(
+    /// contracted too slowly (the scalar path then goes to the chain Newton). Runs the
+    /// AVX-512 copy of the kernel for [`WIDE`] batches where the CPU has it, else the AVX2 +
+    /// FMA copy, else the generic one (the same arithmetic).
+    pub(crate) fn step_lanes<const N: usize>(
         &self,
         ctx: &StepContext,
         qx: &mut [f64],
         qy: &mut [f64],
         qz: &mut [f64],
         db: &[f64],
-        s: &mut LaneScratch<W>,
-    ) -> [Option<u32>; W] {
+        s: &mut LaneScratch<N>,
+    ) -> [Option<u32>; N] {
         #[cfg(target_arch = "x86_64")]
         {
+            if N == WIDE && avx512() {
+                // SAFETY: the CPU supports the features enabled (checked just above).
+                return unsafe { self.step_lanes_avx512(ctx, qx, qy, qz, db, s) };
+            }
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
                 // SAFETY: the CPU supports AVX2 and FMA (checked just above).
                 return unsafe { self.step_lanes_avx2(ctx, qx, qy, qz, db, s) };
@@ -252,66 +264,16 @@ impl ChainIntegrator {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2,fma")]
-    unsafe fn step_lanes_avx2(
-        &self,
-        ctx: &StepContext,
-        qx: &mut [f64],
-        qy: &mut [f64],
-        qz: &mut [f64],
-        db: &[f64],
-        s: &mut LaneScratch<W>,
-    ) -> [Option<u32>; W] {
-        self.lanes_body(ctx, qx, qy, qz, db, s, |op, fx, g, x0| {
-            // SAFETY: this function is only entered on a CPU with AVX2 and FMA.
-            unsafe { super::fene_x::fene_x4_avx2(op, fx, g, x0) }
-        })
-    }
-
-    /// Whether the chains of this context go in batches of [`WIDE`] lanes (module docs):
-    /// Hookean always; FENE where ½Δt‖κⁿ⁺¹‖_F < [`WIDE_HK`].
-    pub(crate) fn wide_lanes(&self, ctx: &StepContext) -> bool {
-        self.spring.is_hookean() || half_dt_norm(ctx.dt, &ctx.kn1) < WIDE_HK
-    }
-
-    /// [`Self::step_lanes`] for [`WIDE`] chains: the AVX-512 copy of the kernel where the CPU
-    /// has it, else the AVX2 + FMA copy, else the generic one (the same arithmetic).
-    pub(crate) fn step_lanes_wide(
-        &self,
-        ctx: &StepContext,
-        qx: &mut [f64],
-        qy: &mut [f64],
-        qz: &mut [f64],
-        db: &[f64],
-        s: &mut LaneScratch<WIDE>,
-    ) -> [Option<u32>; WIDE] {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if avx512() {
-                // SAFETY: the CPU supports the features enabled (checked just above).
-                return unsafe { self.step_lanes_wide_avx512(ctx, qx, qy, qz, db, s) };
-            }
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-                // SAFETY: the CPU supports AVX2 and FMA (checked just above).
-                return unsafe { self.step_lanes_wide_avx2(ctx, qx, qy, qz, db, s) };
-            }
-        }
-        self.lanes_body(ctx, qx, qy, qz, db, s, |op, fx, g, x0| {
-            fene_x_lanes(op, fx, g, x0, false)
-        })
-    }
-
-    #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f,avx512vl,avx512dq,avx2,fma")]
-    unsafe fn step_lanes_wide_avx512(
+    unsafe fn step_lanes_avx512<const N: usize>(
         &self,
         ctx: &StepContext,
         qx: &mut [f64],
         qy: &mut [f64],
         qz: &mut [f64],
         db: &[f64],
-        s: &mut LaneScratch<WIDE>,
-    ) -> [Option<u32>; WIDE] {
+        s: &mut LaneScratch<N>,
+    ) -> [Option<u32>; N] {
         self.lanes_body(ctx, qx, qy, qz, db, s, |op, fx, g, x0| {
             fene_x_lanes(op, fx, g, x0, false)
         })
@@ -319,17 +281,22 @@ impl ChainIntegrator {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
-    unsafe fn step_lanes_wide_avx2(
+    unsafe fn step_lanes_avx2<const N: usize>(
         &self,
         ctx: &StepContext,
         qx: &mut [f64],
         qy: &mut [f64],
         qz: &mut [f64],
         db: &[f64],
-        s: &mut LaneScratch<WIDE>,
-    ) -> [Option<u32>; WIDE] {
+        s: &mut LaneScratch<N>,
+    ) -> [Option<u32>; N] {
         self.lanes_body(ctx, qx, qy, qz, db, s, |op, fx, g, x0| {
-            fene_x_lanes(op, fx, g, x0, false)
+            if N == W {
+                // SAFETY: this function is only entered on a CPU with AVX2 and FMA.
+                unsafe { super::fene_x::fene_x_avx2_outlined(op, fx, g, x0) }
+            } else {
+                fene_x_lanes(op, fx, g, x0, false)
+            }
         })
     }
 

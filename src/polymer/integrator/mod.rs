@@ -440,46 +440,15 @@ impl ChainIntegrator {
         {
             // batches of WIDE chains where they pay (`wide_lanes`), then of W; the grouping
             // depends only on the chain index and the context, never on the CPU or threads
+            let (q, ids) = ([&mut *qx, &mut *qy, &mut *qz], (first_field, step, point));
             let mut ch = first;
             if self.wide_lanes(ctx) {
-                while ch + WIDE <= nchains {
-                    let r = ch * ns..(ch + WIDE) * ns;
-                    let res = self.step_lanes_wide(
-                        ctx,
-                        &mut qx[r.clone()],
-                        &mut qy[r.clone()],
-                        &mut qz[r],
-                        &noise[ch * 3 * ns..(ch + WIDE) * 3 * ns],
-                        &mut scratch.lanes_wide,
-                    );
-                    let ids = (first_field, step, point);
-                    self.finish_batch(
-                        &res,
-                        ch,
-                        ctx,
-                        [qx, qy, qz],
-                        noise,
-                        ids,
-                        scratch,
-                        &mut stats,
-                    )?;
-                    ch += WIDE;
-                }
+                let pick: fn(&mut Scratch) -> &mut lanes::LaneScratch<WIDE> = |s| &mut s.lanes_wide;
+                ch = self.batches(ctx, q, noise, ids, ch, scratch, &mut stats, pick)?;
             }
-            while ch + W <= nchains {
-                let r = ch * ns..(ch + W) * ns;
-                let res = self.step_lanes(
-                    ctx,
-                    &mut qx[r.clone()],
-                    &mut qy[r.clone()],
-                    &mut qz[r],
-                    &noise[ch * 3 * ns..(ch + W) * 3 * ns],
-                    &mut scratch.lanes,
-                );
-                let ids = (first_field, step, point);
-                self.finish_batch(&res, ch, ctx, [qx, qy, qz], noise, ids, scratch, &mut stats)?;
-                ch += W;
-            }
+            let q = [&mut *qx, &mut *qy, &mut *qz];
+            let pick: fn(&mut Scratch) -> &mut lanes::LaneScratch<W> = |s| &mut s.lanes;
+            ch = self.batches(ctx, q, noise, ids, ch, scratch, &mut stats, pick)?;
             first = ch;
         }
         self.scalar_range(
@@ -494,41 +463,56 @@ impl ChainIntegrator {
         Ok(stats)
     }
 
-    /// Count the chains of a lane batch that starts at chain `ch` into `stats`; a chain the
-    /// batch left (`None`: nothing written) is redone on the scalar path (the chain Newton, or
-    /// the error that names it).
+    /// Advance chains `first..` in lane batches of `N` while a whole batch is left
+    /// ([`Self::step_lanes`], with the work arrays `pick` selects); a chain a batch left
+    /// (`None`: nothing written) is redone on the scalar path (the chain Newton, or the error
+    /// that names it). Counts into `stats`; returns the first chain not done.
     #[allow(clippy::too_many_arguments)]
-    fn finish_batch(
+    fn batches<const N: usize>(
         &self,
-        res: &[Option<u32>],
-        ch: usize,
         ctx: &StepContext,
         q: [&mut [f64]; 3],
         noise: &[f64],
         ids: (usize, u64, usize),
+        first: usize,
         scratch: &mut Scratch,
         stats: &mut SweepStats,
-    ) -> Result<(), PolymerError> {
+        pick: fn(&mut Scratch) -> &mut lanes::LaneScratch<N>,
+    ) -> Result<usize, PolymerError> {
+        let ns = self.chain.springs();
         let [qx, qy, qz] = q;
-        for (l, v) in res.iter().enumerate() {
-            match *v {
-                Some(sw) => {
-                    stats.chains += 1;
-                    stats.sweeps += sw as u64;
-                    stats.max_sweeps = stats.max_sweeps.max(sw);
+        let mut ch = first;
+        while ch + N <= qx.len() / ns {
+            let r = ch * ns..(ch + N) * ns;
+            let res = self.step_lanes(
+                ctx,
+                &mut qx[r.clone()],
+                &mut qy[r.clone()],
+                &mut qz[r],
+                &noise[ch * 3 * ns..(ch + N) * 3 * ns],
+                pick(scratch),
+            );
+            for (l, v) in res.into_iter().enumerate() {
+                match v {
+                    Some(sw) => {
+                        stats.chains += 1;
+                        stats.sweeps += sw as u64;
+                        stats.max_sweeps = stats.max_sweeps.max(sw);
+                    }
+                    None => self.scalar_range(
+                        ctx,
+                        [&mut *qx, &mut *qy, &mut *qz],
+                        noise,
+                        ids,
+                        ch + l..ch + l + 1,
+                        scratch,
+                        stats,
+                    )?,
                 }
-                None => self.scalar_range(
-                    ctx,
-                    [&mut *qx, &mut *qy, &mut *qz],
-                    noise,
-                    ids,
-                    ch + l..ch + l + 1,
-                    scratch,
-                    stats,
-                )?,
             }
+            ch += N;
         }
-        Ok(())
+        Ok(ch)
     }
 
     /// Chains `range` of a slice on the scalar path, counted into `stats`.
