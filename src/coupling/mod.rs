@@ -24,7 +24,7 @@ use crate::polymer::observables::{self, MolecularEstimate, StressEstimate};
 use crate::polymer::snapshot::{restore_control, restore_fields, ControlSnapshot, ShapeMismatch};
 use crate::polymer::{
     ChainIntegrator, ConfigFields, ControlVariate, Mat3, NoiseTable, PolymerError, PolymerParams,
-    StepContext, StressScale, SweepStats, ZERO3,
+    StressScale, SweepStats, ZERO3,
 };
 
 /// The small interface every time-stepping solver of a scene offers to the drivers: the
@@ -185,25 +185,20 @@ impl PolymerCoupling {
                 }
             })
             .unzip();
-        // contexts in parallel (a 3×3 inverse, the flow polynomial and the chain factors per
-        // point: serial, they were a tenth of a Hookean dumbbell step at 460 points on two
-        // threads); the first error in point order is reported
-        let ctx: Vec<Result<StepContext, PolymerError>> = {
-            use rayon::prelude::*;
-            let (integ, step) = (&self.integ, self.poly_steps);
-            (0..self.points())
-                .into_par_iter()
-                .with_min_len(16)
-                .map(|p| integ.context(&kn[p], &kn1[p], dt_hat, step, p))
-                .collect()
-        };
-        let ctx = ctx.into_iter().collect::<Result<Vec<_>, _>>()?;
         self.noise
             .fill(self.params.seed, self.poly_steps, dt_hat, &self.integ.chain);
         self.means = None;
-        let (st, means) =
-            self.integ
-                .advance_with_means(&mut self.fields, &ctx, &self.noise, self.poly_steps)?;
+        // each point's context (a 3×3 inverse, the flow polynomial and the chain factors)
+        // is made by the thread that advances the point; the first error in point order is
+        // reported
+        let (integ, step) = (&self.integ, self.poly_steps);
+        let make = |p: usize| integ.context(&kn[p], &kn1[p], dt_hat, step, p);
+        let (st, means) = self.integ.advance_with_means_from(
+            &mut self.fields,
+            &make,
+            &self.noise,
+            self.poly_steps,
+        )?;
         self.means = means;
         if let Some(cv) = self.control.as_mut() {
             cv.advance(&kn, &kn1, dt_hat, &self.noise, self.poly_steps)?;

@@ -399,6 +399,14 @@ fn direct_loop(
 /// ([`ChainIntegrator::advance_with_means`]).
 pub type PointMeans = Vec<[f64; 3]>;
 
+/// The step contexts of [`ChainIntegrator::advance_impl`]: given (one per point, or one for
+/// every point), or made per point inside the parallel loop.
+#[derive(Clone, Copy)]
+enum Contexts<'a> {
+    Given(&'a [StepContext]),
+    Make(&'a (dyn Fn(usize) -> Result<StepContext, PolymerError> + Sync)),
+}
+
 /// One work item's outcome in [`ChainIntegrator::advance_with_means`]: its sweeps, and its
 /// point's stress means when the item is a whole point.
 type ItemOutcome = (Result<SweepStats, PolymerError>, Option<[f64; 3]>);
@@ -441,7 +449,7 @@ impl ChainIntegrator {
         noise: &crate::polymer::NoiseTable,
         step: u64,
     ) -> Result<SweepStats, PolymerError> {
-        self.advance_impl(fields, ctx, noise, step, false)
+        self.advance_impl(fields, Contexts::Given(ctx), noise, step, false)
             .map(|(st, _)| st)
     }
 
@@ -458,13 +466,29 @@ impl ChainIntegrator {
         noise: &crate::polymer::NoiseTable,
         step: u64,
     ) -> Result<(SweepStats, Option<PointMeans>), PolymerError> {
-        self.advance_impl(fields, ctx, noise, step, true)
+        self.advance_impl(fields, Contexts::Given(ctx), noise, step, true)
+    }
+
+    /// [`Self::advance_with_means`] with each point's context made by `make(p)` on the
+    /// thread that advances the point, inside the same parallel loop (a separate parallel
+    /// pass for the contexts did not scale on 2 threads: at 400 points it took 40 µs on one
+    /// and 42–55 µs on two). Bitwise the same fields and means. A context error is reported
+    /// like a field error, the first in (point, field) order; the other points may then have
+    /// been advanced.
+    pub fn advance_with_means_from(
+        &self,
+        fields: &mut crate::polymer::ConfigFields,
+        make: &(dyn Fn(usize) -> Result<StepContext, PolymerError> + Sync),
+        noise: &crate::polymer::NoiseTable,
+        step: u64,
+    ) -> Result<(SweepStats, Option<PointMeans>), PolymerError> {
+        self.advance_impl(fields, Contexts::Make(make), noise, step, true)
     }
 
     fn advance_impl(
         &self,
         fields: &mut crate::polymer::ConfigFields,
-        ctx: &[StepContext],
+        ctx: Contexts<'_>,
         noise: &crate::polymer::NoiseTable,
         step: u64,
         means: bool,
@@ -489,7 +513,18 @@ impl ChainIntegrator {
         let results: Vec<ItemOutcome> = items
             .into_par_iter()
             .map_init(Scratch::default, |scratch, (p, k0, qx, qy, qz)| {
-                let c = if ctx.len() == 1 { &ctx[0] } else { &ctx[p] };
+                let made;
+                let c = match ctx {
+                    Contexts::Given(c) if c.len() == 1 => &c[0],
+                    Contexts::Given(c) => &c[p],
+                    Contexts::Make(make) => match make(p) {
+                        Ok(c) => {
+                            made = c;
+                            &made
+                        }
+                        Err(e) => return (Err(e), None),
+                    },
+                };
                 let nz = &noise.db[k0 * 3 * ns..];
                 let r = self.step_chains(c, qx, qy, qz, nz, k0, step, p, scratch);
                 let whole_point = k0 == 0 && qx.len() == nf * ns;
@@ -535,14 +570,15 @@ mod tests {
                 let nf = 301;
                 let mut a = ConfigFields::equilibrium(points, nf, &integ.chain, &spring, 7);
                 let mut b = a.clone();
+                let mut c = a.clone();
                 let mut noise = NoiseTable::new(nf, &integ.chain);
-                let ctx: Vec<_> = (0..points)
-                    .map(|p| {
-                        let mut k = ZERO3;
-                        k[0][1] = 2.0 + p as f64;
-                        integ.context(&k, &k, 0.01, 0, p).expect("context")
-                    })
-                    .collect();
+                let kappa = |p: usize| {
+                    let mut k = ZERO3;
+                    k[0][1] = 2.0 + p as f64;
+                    k
+                };
+                let make = |p: usize| integ.context(&kappa(p), &kappa(p), 0.01, 0, p);
+                let ctx: Vec<_> = (0..points).map(|p| make(p).expect("context")).collect();
                 for step in 0..5 {
                     noise.fill(3, step, 0.01, &integ.chain);
                     integ.advance(&mut a, &ctx, &noise, step).expect("advance");
@@ -551,6 +587,12 @@ mod tests {
                         .expect("advance_with_means");
                     assert_eq!(a.qx, b.qx);
                     assert_eq!(a.qz, b.qz);
+                    // the contexts made inside the parallel loop: the same bits
+                    let (_, mc) = integ
+                        .advance_with_means_from(&mut c, &make, &noise, step)
+                        .expect("advance_with_means_from");
+                    assert_eq!(b, c);
+                    assert_eq!(m, mc);
                     match m {
                         None => assert!(points < 4, "{spring:?} M {beads}: no means"),
                         Some(m) => {
@@ -565,6 +607,30 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    /// A context that fails while the contexts are made inside the parallel loop is
+    /// reported with its point, the first failing point in point order.
+    #[test]
+    fn a_context_error_names_its_point() {
+        let spring = Spring::Hookean;
+        let integ = ChainIntegrator::new(spring, 2, Scheme::SemiImplicit);
+        let (points, nf) = (8, 50);
+        let mut f = ConfigFields::equilibrium(points, nf, &integ.chain, &spring, 7);
+        let mut noise = NoiseTable::new(nf, &integ.chain);
+        noise.fill(3, 0, 0.01, &integ.chain);
+        // a velocity gradient whose flow term is singular at points 5 and 6
+        let make = |p: usize| {
+            let mut k = ZERO3;
+            k[0][0] = if p == 5 || p == 6 { 1e4 } else { 1.0 };
+            integ.context(&k, &k, 0.01, 0, p)
+        };
+        match integ.advance_with_means_from(&mut f, &make, &noise, 0) {
+            Err(crate::polymer::PolymerError::SingularFlowTerm { point, .. }) => {
+                assert_eq!(point, 5)
+            }
+            other => panic!("expected SingularFlowTerm at point 5, got {other:?}"),
         }
     }
 }
