@@ -78,7 +78,7 @@ pub struct PolymerCoupling {
     /// used by [`PolymerCoupling::estimate`].
     pub control: Option<ControlVariate>,
     /// The main fields' stress means (τ_xx, τ_yy, τ_xy) in n k T per point, formed by the
-    /// polymer step that produced the fields ([`ChainIntegrator::advance_with_means`]);
+    /// polymer step that produced the fields ([`ChainIntegrator::advance_with_means_from`]);
     /// `None` until a step has formed them, and after a restore.
     means: Option<Vec<[f64; 3]>>,
 }

@@ -305,19 +305,7 @@ unsafe fn fast_pass_avx2(
                 _mm256_castsi256_pd(_mm256_or_si256(_mm256_srli_epi64::<12>(u), expo)),
                 three,
             );
-            // layer look-up: four 16-byte loads of (xᵢ, ratioᵢ), transposed (cheaper than
-            // two gathers on this machine kind)
-            let layer = _mm256_and_si256(u, mask8);
-            let lo = _mm256_castsi256_si128(layer);
-            let hi = _mm256_extracti128_si256::<1>(layer);
-            let p = t.pair.as_ptr() as *const f64;
-            let ld = |k: i64| _mm_loadu_pd(p.add(2 * k as usize));
-            let p0 = ld(_mm_cvtsi128_si64(lo));
-            let p1 = ld(_mm_extract_epi64::<1>(lo));
-            let p2 = ld(_mm_cvtsi128_si64(hi));
-            let p3 = ld(_mm_extract_epi64::<1>(hi));
-            let xi = _mm256_set_m128d(_mm_unpacklo_pd(p2, p3), _mm_unpacklo_pd(p0, p1));
-            let ratio = _mm256_set_m128d(_mm_unpackhi_pd(p2, p3), _mm_unpackhi_pd(p0, p1));
+            let (xi, ratio) = layer_pairs(t, _mm256_and_si256(u, mask8));
             let slow = _mm256_cmp_pd::<_CMP_GE_OQ>(_mm256_and_pd(w, abs), ratio);
             bits |= _mm256_movemask_pd(slow) << (4 * h);
             _mm256_storeu_si256(r.as_mut_ptr().add(4 * h) as *mut __m256i, u);
@@ -332,8 +320,34 @@ unsafe fn fast_pass_avx2(
     }
 }
 
+/// The layer look-up of the vector passes for four lanes: (xᵢ, xᵢ₊₁/xᵢ) of the layers in
+/// `layer` by four 16-byte loads of [`Tables::pair`], transposed (cheaper than two gathers on
+/// this machine kind).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn layer_pairs(
+    t: &Tables,
+    layer: std::arch::x86_64::__m256i,
+) -> (std::arch::x86_64::__m256d, std::arch::x86_64::__m256d) {
+    use std::arch::x86_64::*;
+    let lo = _mm256_castsi256_si128(layer);
+    let hi = _mm256_extracti128_si256::<1>(layer);
+    let p = t.pair.as_ptr() as *const f64;
+    let ld = |k: i64| _mm_loadu_pd(p.add(2 * k as usize));
+    let p0 = ld(_mm_cvtsi128_si64(lo));
+    let p1 = ld(_mm_extract_epi64::<1>(lo));
+    let p2 = ld(_mm_cvtsi128_si64(hi));
+    let p3 = ld(_mm_extract_epi64::<1>(hi));
+    (
+        _mm256_set_m128d(_mm_unpacklo_pd(p2, p3), _mm_unpacklo_pd(p0, p1)),
+        _mm256_set_m128d(_mm_unpackhi_pd(p2, p3), _mm_unpackhi_pd(p0, p1)),
+    )
+}
+
 /// [`fast_pass`] in AVX-512 F: one register per state word (`LW` = 8), native 64-bit
-/// rotates, the failed fast tests as a mask register. The same operations lane by lane, so the same bits.
+/// rotates, the failed fast tests as a mask register. The same operations lane by lane, so
+/// the same bits.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
 unsafe fn fast_pass_avx512(
@@ -367,24 +381,10 @@ unsafe fn fast_pass_avx512(
             _mm512_castsi512_pd(_mm512_or_si512(_mm512_srli_epi64::<12>(u), expo)),
             three,
         );
-        // layer look-up: eight 16-byte loads of (xᵢ, ratioᵢ), transposed (two gathers were
-        // 0.8× as fast on this machine kind)
+        // the look-up by layer_pairs on each half (two gathers were 0.8× as fast here)
         let layer = _mm512_and_si512(u, mask8);
-        let p = t.pair.as_ptr() as *const f64;
-        let ld = |k: i64| _mm_loadu_pd(p.add(2 * k as usize));
-        let half = |q: __m256i| {
-            let (lo, hi) = (_mm256_castsi256_si128(q), _mm256_extracti128_si256::<1>(q));
-            let p0 = ld(_mm_cvtsi128_si64(lo));
-            let p1 = ld(_mm_extract_epi64::<1>(lo));
-            let p2 = ld(_mm_cvtsi128_si64(hi));
-            let p3 = ld(_mm_extract_epi64::<1>(hi));
-            (
-                _mm256_set_m128d(_mm_unpacklo_pd(p2, p3), _mm_unpacklo_pd(p0, p1)),
-                _mm256_set_m128d(_mm_unpackhi_pd(p2, p3), _mm_unpackhi_pd(p0, p1)),
-            )
-        };
-        let (x0, r0) = half(_mm512_castsi512_si256(layer));
-        let (x1, r1) = half(_mm512_extracti64x4_epi64::<1>(layer));
+        let (x0, r0) = layer_pairs(t, _mm512_castsi512_si256(layer));
+        let (x1, r1) = layer_pairs(t, _mm512_extracti64x4_epi64::<1>(layer));
         let xi = _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(x0), x1);
         let ratio = _mm512_insertf64x4::<1>(_mm512_castpd256_pd512(r0), r1);
         *m = _mm512_cmp_pd_mask::<_CMP_GE_OQ>(_mm512_abs_pd(w), ratio);

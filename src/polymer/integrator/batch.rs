@@ -497,6 +497,16 @@ impl ChainIntegrator {
         let ns = fields.springs;
         let nf = fields.fields;
         let ranges = work_ranges(fields.points, nf, 256);
+        // items that are field chunks (few points): each point's context once, before the
+        // loop, rather than once per chunk
+        let made: Vec<StepContext>;
+        let ctx = match ctx {
+            Contexts::Make(make) if ranges.len() != fields.points => {
+                made = (0..fields.points).map(make).collect::<Result<_, _>>()?;
+                Contexts::Given(&made)
+            }
+            c => c,
+        };
         // carve mutable sub-slices in order
         let mut items = Vec::with_capacity(ranges.len());
         let (mut rx, mut ry, mut rz) = (&mut fields.qx[..], &mut fields.qy[..], &mut fields.qz[..]);
