@@ -1,22 +1,34 @@
 #!/usr/bin/env bash
-# Physics mutation testing: apply each mutation of the list below to a copy of the tree and
-# run the tests that should catch it; every mutation must make `cargo test --release` fail.
+# Physics mutation testing: apply each mutation of scripts/mutants.toml to a copy of the tree
+# and run the tests; every mutation must make `cargo test --release` fail.
 #
-#   scripts/mutants.sh              # every mutation, its relevant test binaries
+#   scripts/mutants.sh              # every mutation, the test targets it lists (quick mode)
 #   scripts/mutants.sh --full       # every mutation, the whole `cargo test --release`
-#   scripts/mutants.sh NAME…        # only these mutations
+#   scripts/mutants.sh NAME…        # only these mutations (with or without --full)
 #
-# Prints one line per mutation (caught / SURVIVED, with the failing tests) and writes the
-# table to target/mutants/report.md. Exit code 1 if a mutation survived or a pattern no longer
-# matches the code (then the list must be updated with the code). The copy lives in
-# target/mutants/tree with its own target directory, so repeated runs build incrementally.
+# First the unmutated copy runs the same tests (the baseline): if it fails, the script stops
+# (exit 2), since a test that already fails would read as "caught". Then one line per mutation
+# (caught / SURVIVED, with the failing tests), and the table, with the date, commit and mode,
+# in target/mutants/report.md. Exit code 1 if a mutation survived, does not compile, or no
+# longer matches the code (`cargo test --test mutation_list` checks the last on every test
+# run). The copy lives in target/mutants/tree with its own target directory, so repeated runs
+# build incrementally. Needs python3 (≥ 3.11, for tomllib) to read the list.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
 work="$root/target/mutants"
 tree="$work/tree"
+list="$root/scripts/mutants.toml"
 mkdir -p "$work"
 export CARGO_TARGET_DIR="$work/target"
+# The mutants change one function each: incremental builds of the crate reuse the rest (the
+# physics is the same IEEE arithmetic either way). The first run starts from a copy of the
+# main tree's release build, so the dependencies are not compiled again.
+export CARGO_INCREMENTAL=1
+if [ ! -d "$CARGO_TARGET_DIR/release" ] && [ -d "$root/target/release" ]; then
+    mkdir -p "$CARGO_TARGET_DIR"
+    cp -a "$root/target/release" "$CARGO_TARGET_DIR/"
+fi
 
 full=0
 only=()
@@ -27,73 +39,111 @@ for a in "$@"; do
     esac
 done
 
-# name | file | perl substitution (applied with -0pi) | test binaries that should catch it
-mutations=(
-"gp_x1.1|src/coupling/mod.rs|s/StressScale::Dumbbell => \(1\.0 - beta\) \/ wi,/StressScale::Dumbbell => 1.1 * (1.0 - beta) \/ wi,/|coupled_oldroyd coupled_steady coupled_bcf"
-"gp_x0.9|src/coupling/mod.rs|s/StressScale::Dumbbell => \(1\.0 - beta\) \/ wi,/StressScale::Dumbbell => 0.9 * (1.0 - beta) \/ wi,/|coupled_oldroyd coupled_steady coupled_bcf"
-"eta_s_mapping_x1.03|src/run/channel.rs|s/cfg\.eta_s = scene\.beta;/cfg.eta_s = 1.03 * scene.beta;/|coupled_newtonian coupled_steady coupled_oldroyd"
-"morris_viscosity_x1.03|src/sph/equations.rs|s/let two_eta_over_rho_a = 2\.0 \* self\.params\.eta_s \* inv_rho_a;/let two_eta_over_rho_a = 2.06 * self.params.eta_s * inv_rho_a;/|sph_newtonian_channel coupled_newtonian coupled_steady"
-"one_d_viscosity_x1.03|src/channel1d.rs|s/let visc = self\.beta \*/let visc = 1.03 * self.beta */|coupled_newtonian coupled_steady coupled_oldroyd"
-"kappa_sign_flipped|src/coupling/mod.rs|s/pub fn kappa2\(xx: f64, xy: f64, yx: f64, yy: f64\) -> Mat3 \{\n    let mut k = ZERO3;\n    k\[0\]\[0\] = xx;\n    k\[0\]\[1\] = xy;\n    k\[1\]\[0\] = yx;\n    k\[1\]\[1\] = yy;/pub fn kappa2(xx: f64, xy: f64, yx: f64, yy: f64) -> Mat3 {\n    let mut k = ZERO3;\n    k[0][0] = -xx;\n    k[0][1] = -xy;\n    k[1][0] = -yx;\n    k[1][1] = -yy;/|coupled_oldroyd coupled_steady coupled_fene"
-"noise_amplitude_x_sqrt2|src/polymer/noise.rs|s/let amp = \(0\.5 \* dt\)\.sqrt\(\);/let amp = dt.sqrt();/|polymer_equilibrium polymer_startup coupled_bcf"
-"semi_implicit_is_euler|src/scene/validate.rs|s/\"semi_implicit\" => Scheme::SemiImplicit,/\"semi_implicit\" => Scheme::Euler,/|polymer_convergence polymer_extremes polymer_startup"
-"fene_factor_wrong_above_0.9|src/polymer/spring.rs|s/Spring::Fene \{ b \} => 1\.0 \/ \(1\.0 - q2 \/ b\),/Spring::Fene { b } => if q2 \/ b > 0.9 { 1.2 \/ (1.0 - q2 \/ b) } else { 1.0 \/ (1.0 - q2 \/ b) },/|polymer_startup polymer_extremes polymer_equilibrium"
-"wall_tau_zero|src/sph/walls.rs|s/        particles\.tau_xx\[w\] = value\(0\);\n        particles\.tau_xy\[w\] = value\(1\);\n        particles\.tau_yy\[w\] = value\(2\);/        particles.tau_xx[w] = 0.0 * value(0);\n        particles.tau_xy[w] = 0.0 * value(1);\n        particles.tau_yy[w] = 0.0 * value(2);/|sph_wall_stress coupled_steady coupled_oldroyd"
-"wall_tau_mirror_rule|src/scene/validate.rs|s/sph\.wall_stress\.as_deref\(\)\.unwrap_or\(\"extrapolate\"\)/sph.wall_stress.as_deref().unwrap_or(\"mirror\")/|coupled_steady coupled_oldroyd"
-"substeps_kappa_stale|src/coupling/mod.rs|s/let avg = scaled\(&self\.kappa_sum\[p\], wi \/ n as f64\);/let avg = scaled(&self.kappa_begin[p], wi);/|coupled_substeps"
-"no_background_pressure|src/sph/channel.rs|s/BackgroundPressure::Tension \{\n            factor: TENSION_SAFETY,\n        \}/BackgroundPressure::Fixed(0.0)/|coupled_steady"
-)
+# name<TAB>tests (space separated), one line per selected mutation
+selected=$(python3 - "$list" "${only[@]}" <<'EOF'
+import sys, tomllib
+muts = tomllib.load(open(sys.argv[1], "rb"))["mutation"]
+want = sys.argv[2:]
+names = [m["name"] for m in muts]
+for w in want:
+    if w not in names:
+        sys.exit(f"no mutation named {w} in scripts/mutants.toml")
+for m in muts:
+    if not want or m["name"] in want:
+        print(m["name"] + "\t" + " ".join(m["tests"]))
+EOF
+) || exit 2
 
-report="$work/report.md"
-{
-    echo "| mutation | file | tests run | result | failing tests |"
-    echo "|---|---|---|---|---|"
-} > "$report"
-status=0
-for m in "${mutations[@]}"; do
-    IFS='|' read -r name file subst tests <<< "$m"
-    if [ ${#only[@]} -gt 0 ] && [[ ! " ${only[*]} " == *" $name "* ]]; then
-        continue
-    fi
+# A fresh copy of the working tree (uncommitted changes included) in $tree.
+copy_tree() {
     rm -rf "$tree"
     mkdir -p "$tree"
     tar --exclude=./target --exclude=./.git --exclude=./runs -cf - . | (cd "$tree" && tar xf -)
     # Every crate source newer than the last build of the copy: the crate is rebuilt (its
     # dependencies are not), so no mutant can reuse the previous mutant's objects.
     find "$tree/src" "$tree/verification" "$tree/benches" -type f -exec touch {} +
-    before=$(md5sum "$tree/$file" | cut -d' ' -f1)
-    perl -0pi -e "$subst" "$tree/$file"
-    after=$(md5sum "$tree/$file" | cut -d' ' -f1)
-    if [ "$before" = "$after" ]; then
-        echo "$name: PATTERN NOT FOUND in $file (update scripts/mutants.sh)"
-        echo "| $name | $file | - | pattern not found | - |" >> "$report"
+}
+
+# Apply mutation $1's edits to $tree (exit 1 and a message if a pattern does not match).
+apply() {
+    python3 - "$list" "$1" "$tree" <<'EOF'
+import sys, tomllib, pathlib
+muts = {m["name"]: m for m in tomllib.load(open(sys.argv[1], "rb"))["mutation"]}
+m, tree = muts[sys.argv[2]], pathlib.Path(sys.argv[3])
+for e in m["edit"]:
+    p = tree / e["file"]
+    src = p.read_text()
+    n = src.count(e["find"])
+    if n != e["count"]:
+        sys.exit(f"{e['file']}: pattern found {n} times, the list says {e['count']}")
+    p.write_text(src.replace(e["find"], e["replace"]))
+EOF
+}
+
+# Run the tests of this mode in $tree into log $1; the test targets are $2 (quick mode).
+run_tests() {
+    local log=$1 tests=$2 args=()
+    if [ $full -eq 0 ]; then
+        for t in $tests; do args+=(--test "$t"); done
+    fi
+    (cd "$tree" && cargo test --release "${args[@]}" --no-fail-fast > "$log" 2>&1)
+}
+
+failing_tests() {
+    grep -E "^test .* FAILED$|^error: could not compile" "$1" |
+        sed -E 's/^test (.*) \.\.\. FAILED$/\1/' | sort -u | tr '\n' ' '
+}
+
+commit=$(git rev-parse --short HEAD)
+dirty=""
+git diff --quiet HEAD -- src verification benches scripts Cargo.toml || dirty=" + uncommitted changes"
+if [ $full -eq 1 ]; then mode="full (the whole cargo test --release)"; else mode="quick (listed targets)"; fi
+start=$(date +%s)
+
+# Baseline: the unmutated copy, same tests.
+all_tests=$(cut -f2 <<< "$selected" | tr ' ' '\n' | sort -u | tr '\n' ' ')
+copy_tree
+echo "baseline (unmutated, $mode) ..."
+if ! run_tests "$work/baseline.log" "$all_tests"; then
+    echo "BASELINE FAILS: $(failing_tests "$work/baseline.log")(see $work/baseline.log); fix it first"
+    exit 2
+fi
+echo "baseline: green"
+
+report="$work/report.md"
+{
+    echo "Measured $(date -u +%Y-%m-%d) at commit $commit$dirty, $mode, $(nproc) cores; baseline green."
+    echo
+    echo "| mutation | result | failing tests |"
+    echo "|---|---|---|"
+} > "$report"
+status=0
+while IFS=$'\t' read -r name tests; do
+    copy_tree
+    if ! msg=$(apply "$name" 2>&1); then
+        echo "$name: PATTERN NOT FOUND ($msg; update scripts/mutants.toml)"
+        echo "| $name | pattern not found | - |" >> "$report"
         status=1
         continue
     fi
-    if [ $full -eq 1 ]; then
-        args=()
-        shown="all"
-    else
-        args=()
-        for t in $tests; do args+=(--test "$t"); done
-        shown="$tests"
-    fi
     log="$work/$name.log"
-    (cd "$tree" && cargo test --release "${args[@]}" --no-fail-fast > "$log" 2>&1)
+    run_tests "$log" "$tests"
     rc=$?
-    failing=$(grep -E "^test .* FAILED$|^error: could not compile" "$log" | sed -E 's/^test (.*) \.\.\. FAILED$/\1/' | sort -u | tr '\n' ' ')
+    failing=$(failing_tests "$log")
     if grep -q "^error: could not compile" "$log"; then
         echo "$name: mutant does not compile (see $log)"
-        echo "| $name | $file | $shown | does not compile | - |" >> "$report"
+        echo "| $name | does not compile | - |" >> "$report"
         status=1
     elif [ $rc -ne 0 ]; then
         echo "$name: caught ($failing)"
-        echo "| $name | $file | $shown | caught | $failing |" >> "$report"
+        echo "| $name | caught | $failing |" >> "$report"
     else
         echo "$name: SURVIVED"
-        echo "| $name | $file | $shown | **survived** | - |" >> "$report"
+        echo "| $name | **survived** | - |" >> "$report"
         status=1
     fi
-done
+done <<< "$selected"
+echo >> "$report"
+echo "Wall time $(( ($(date +%s) - start) / 60 )) min." >> "$report"
 echo "report: $report"
 exit $status

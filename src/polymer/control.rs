@@ -49,7 +49,7 @@ use super::error::PolymerError;
 use super::fields::ConfigFields;
 use super::integrator::{ChainIntegrator, Mat3, Scheme, StepContext, SweepStats, ZERO3};
 use super::noise::NoiseTable;
-use super::observables::{stress_means_xx_yy_xy, StressEstimate};
+use super::observables::{kramers_term, stress_means_xx_yy_xy, StressEstimate};
 use super::spring::Spring;
 
 /// Which control variate (scene key `polymer.variance_reduction`).
@@ -200,13 +200,10 @@ fn field_samples(spring: &Spring, qx: &[f64], qy: &[f64], qz: &[f64], out: &mut 
     for i in 0..ns {
         let (x, y, z) = (qx[i], qy[i], qz[i]);
         let q2 = x * x + y * y + z * z;
-        let f = spring.factor(q2);
-        out[0] += f * x * x;
-        out[1] += f * y * y;
-        out[2] += f * z * z;
-        out[3] += f * x * y;
-        out[4] += f * x * z;
-        out[5] += f * y * z;
+        let k = kramers_term(spring.factor(q2), x, y, z);
+        for c in 0..6 {
+            out[c] += k[c];
+        }
         out[8] += q2;
     }
     out[6] = out[0] - out[1];

@@ -47,12 +47,21 @@ pub fn stream(seed: u64, purpose: Purpose, step: u64, field: u64) -> Xoshiro256P
     Xoshiro256PlusPlus::from_seed(s)
 }
 
+/// The amplitude √(Δt̂/2) of the Wiener increments: Δ**B**ᵢ = √(Δt̂/2) Σⱼ Bᵢⱼ **ξ**ⱼ with
+/// **ξ**ⱼ ~ N(0, I), the 1/√2 of the dimensionless connector SDE (METHOD.md §2.1, time in
+/// λ_H). The one definition, used by [`NoiseTable::fill`] (every run) and by
+/// [`chain_increments`] (the weak-order harness).
+#[inline(always)]
+pub fn increment_amplitude(dt: f64) -> f64 {
+    (0.5 * dt).sqrt()
+}
+
 /// Draw the connector increments of one chain for one step into `db` (layout
 /// `[x0,y0,z0, x1,y1,z1, …]`, length 3(M−1)):
 /// Δ**B**ᵢ = √(Δt̂/2) Σⱼ Bᵢⱼ **ξ**ⱼ with **ξ**ⱼ ~ N(0, I) (see `chain`).
 #[inline]
 pub fn chain_increments(rng: &mut Xoshiro256PlusPlus, chain: &Chain, dt: f64, db: &mut [f64]) {
-    let amp = (0.5 * dt).sqrt();
+    let amp = increment_amplitude(dt);
     let ns = chain.springs();
     let mut prev = [0.0f64; 3];
     for i in 0..ns {
@@ -102,7 +111,7 @@ impl NoiseTable {
     pub fn fill(&mut self, seed: u64, step: u64, dt: f64, chain: &Chain) {
         use rayon::prelude::*;
         let stride = self.stride;
-        let amp = (0.5 * dt).sqrt();
+        let amp = increment_amplitude(dt);
         let ns = chain.springs();
         let diag: Vec<f64> = chain.noise_diag.iter().map(|d| d * amp).collect();
         let sub: Vec<f64> = chain.noise_sub.iter().map(|s| s * amp).collect();

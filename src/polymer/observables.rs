@@ -16,6 +16,21 @@ use super::spring::Spring;
 /// Symmetric-tensor component order used throughout: xx, yy, zz, xy, xz, yz.
 pub const COMPONENTS: [&str; 6] = ["xx", "yy", "zz", "xy", "xz", "yz"];
 
+/// Index of xx, yy and xy in [`COMPONENTS`] order.
+const XX: usize = 0;
+const YY: usize = 1;
+const XY: usize = 3;
+
+/// One connector's term f(Q²)**Q****Q** of the Kramers sum (METHOD.md §1.2), in
+/// [`COMPONENTS`] order, for the spring factor `f` = f(Q²) and **Q** = (x, y, z): the one
+/// definition of the stress every path forms (the outputs' [`stress`], the coupling's
+/// [`stress_means_xx_yy_xy`] in its scalar and AVX2 forms, the control variates).
+#[inline(always)]
+pub fn kramers_term(f: f64, x: f64, y: f64, z: f64) -> [f64; 6] {
+    let (fx, fy) = (f * x, f * y);
+    [fx * x, fy * y, f * z * z, fx * y, fx * z, fy * z]
+}
+
 /// Sum, sum of squares and cross moments accumulated sequentially (deterministic).
 #[derive(Debug, Clone, Copy, Default)]
 struct Acc {
@@ -122,14 +137,11 @@ pub fn stress(
         for i in k * springs..(k + 1) * springs {
             let (x, y, z) = (qx[i], qy[i], qz[i]);
             let q2 = x * x + y * y + z * z;
-            let f = spring.factor(q2);
+            let k = kramers_term(spring.factor(q2), x, y, z);
             q2s += q2;
-            t[0] += f * x * x;
-            t[1] += f * y * y;
-            t[2] += f * z * z;
-            t[3] += f * x * y;
-            t[4] += f * x * z;
-            t[5] += f * y * z;
+            for c in 0..6 {
+                t[c] += k[c];
+            }
         }
         for c in 0..6 {
             acc[c].add(t[c]);
@@ -180,10 +192,10 @@ pub fn stress_means_xx_yy_xy(
         let mut t = [0.0f64; 3];
         for i in k * springs..(k + 1) * springs {
             let (x, y, z) = (qx[i], qy[i], qz[i]);
-            let f = spring.factor(x * x + y * y + z * z);
-            t[0] += f * x * x;
-            t[1] += f * y * y;
-            t[2] += f * x * y;
+            let k = kramers_term(spring.factor(x * x + y * y + z * z), x, y, z);
+            t[0] += k[XX];
+            t[1] += k[YY];
+            t[2] += k[XY];
         }
         t
     };
@@ -206,12 +218,48 @@ pub fn stress_means_xx_yy_xy(
 }
 
 /// [`stress_means_xx_yy_xy`]'s partial sums over the whole four-field blocks of `qx, qy,
-/// qz` (length a multiple of 4 × `springs`), one ymm lane per field of a block: per lane
-/// t = 0, then t += (fX)X, (fY)Y, (fX)Y over the field's springs in order, with
-/// f = 1/(1 − Q²/b), Q² = (XX + YY) + ZZ (Hookean: f = 1, and 1·X = X exactly), then
-/// p += t. These are the scalar path's IEEE operations in its order, so the same bits.
-/// Dumbbells load a block's four connectors with one vector load, chains at stride
-/// `springs`.
+/// qz` (length a multiple of 4 × `springs`), one lane per field of a block: per lane t = 0,
+/// then t += [`kramers_term`] (xx, yy, xy) over the field's springs in order, then p += t.
+/// The scalar path's operations in its order, so the same bits; compiled with AVX2 the four
+/// lanes are one ymm register (dumbbells load a block's four connectors with one vector
+/// load, chains at stride `springs`).
+#[inline(always)]
+fn field_blocks(
+    spring: &Spring,
+    springs: usize,
+    qx: &[f64],
+    qy: &[f64],
+    qz: &[f64],
+    p: &mut [[f64; 4]; 3],
+) {
+    let n = qx.len();
+    let bl = 4 * springs;
+    assert!(springs >= 1 && n.is_multiple_of(bl) && qy.len() == n && qz.len() == n);
+    for ((bx, by), bz) in qx
+        .chunks_exact(bl)
+        .zip(qy.chunks_exact(bl))
+        .zip(qz.chunks_exact(bl))
+    {
+        let mut t = [[0.0f64; 4]; 3];
+        for i in 0..springs {
+            for l in 0..4 {
+                let j = l * springs + i;
+                let (x, y, z) = (bx[j], by[j], bz[j]);
+                let k = kramers_term(spring.factor(x * x + y * y + z * z), x, y, z);
+                t[0][l] += k[XX];
+                t[1][l] += k[YY];
+                t[2][l] += k[XY];
+            }
+        }
+        for c in 0..3 {
+            for l in 0..4 {
+                p[c][l] += t[c][l];
+            }
+        }
+    }
+}
+
+/// [`field_blocks`] compiled for AVX2.
 ///
 /// # Safety
 /// The CPU must support AVX2.
@@ -225,63 +273,7 @@ unsafe fn field_blocks_avx2(
     qz: &[f64],
     p: &mut [[f64; 4]; 3],
 ) {
-    use std::arch::x86_64::*;
-    let n = qx.len();
-    let bl = 4 * springs;
-    assert!(springs >= 1 && n.is_multiple_of(bl) && qy.len() == n && qz.len() == n);
-    // spring i (index j0 = block start + i) of the block's four fields
-    let lanes = |v: &[f64], j0: usize| -> __m256d {
-        // SAFETY: j0 + 3·springs < n (j0 = block start + i, i < springs, asserted above).
-        unsafe {
-            if springs == 1 {
-                _mm256_loadu_pd(v.as_ptr().add(j0))
-            } else {
-                _mm256_set_pd(
-                    *v.get_unchecked(j0 + 3 * springs),
-                    *v.get_unchecked(j0 + 2 * springs),
-                    *v.get_unchecked(j0 + springs),
-                    *v.get_unchecked(j0),
-                )
-            }
-        }
-    };
-    let mut pxx = _mm256_loadu_pd(p[0].as_ptr());
-    let mut pyy = _mm256_loadu_pd(p[1].as_ptr());
-    let mut pxy = _mm256_loadu_pd(p[2].as_ptr());
-    let one = _mm256_set1_pd(1.0);
-    let (fene, bv) = match *spring {
-        Spring::Hookean => (false, _mm256_set1_pd(1.0)),
-        Spring::Fene { b } => (true, _mm256_set1_pd(b)),
-    };
-    for b0 in (0..n).step_by(bl) {
-        let mut txx = _mm256_setzero_pd();
-        let mut tyy = _mm256_setzero_pd();
-        let mut txy = _mm256_setzero_pd();
-        for i in 0..springs {
-            let (x, y) = (lanes(qx, b0 + i), lanes(qy, b0 + i));
-            let (fx, fy) = if fene {
-                let z = lanes(qz, b0 + i);
-                let q2 = _mm256_add_pd(
-                    _mm256_add_pd(_mm256_mul_pd(x, x), _mm256_mul_pd(y, y)),
-                    _mm256_mul_pd(z, z),
-                );
-                let f = _mm256_div_pd(one, _mm256_sub_pd(one, _mm256_div_pd(q2, bv)));
-                (_mm256_mul_pd(f, x), _mm256_mul_pd(f, y))
-            } else {
-                // Hookean: f = 1 and 1·X = X exactly
-                (x, y)
-            };
-            txx = _mm256_add_pd(txx, _mm256_mul_pd(fx, x));
-            tyy = _mm256_add_pd(tyy, _mm256_mul_pd(fy, y));
-            txy = _mm256_add_pd(txy, _mm256_mul_pd(fx, y));
-        }
-        pxx = _mm256_add_pd(pxx, txx);
-        pyy = _mm256_add_pd(pyy, tyy);
-        pxy = _mm256_add_pd(pxy, txy);
-    }
-    _mm256_storeu_pd(p[0].as_mut_ptr(), pxx);
-    _mm256_storeu_pd(p[1].as_mut_ptr(), pyy);
-    _mm256_storeu_pd(p[2].as_mut_ptr(), pxy);
+    field_blocks(spring, springs, qx, qy, qz, p)
 }
 
 /// Σₖ `per_field(k)` over k < `nf`, component by component, in four partial sums (field k

@@ -6,6 +6,16 @@
 //! * Hookean: f = 1, energy φ = Q²/2, no maximum extension;
 //! * FENE (Warner): f = 1/(1 − Q²/b), energy φ = −(b/2) ln(1 − Q²/b), maximum extension √b.
 
+/// The FENE (Warner) force factor f = 1/(1 − Q²/b), evaluated as b/(b − Q²) (one division):
+/// the one definition of the law's factor. Every path that evaluates f calls it: the scalar
+/// integrators through [`Spring::factor`], the lane kernels of `integrator::lanes` and
+/// `integrator::fene_x`, the residual checks and the Kramers stress means. Meaningful for
+/// Q² < b only (the callers keep Q² < b or select such lanes away).
+#[inline(always)]
+pub fn fene_factor(q2: f64, b: f64) -> f64 {
+    b / (b - q2)
+}
+
 /// A spring law. `b` is the dimensionless FENE extensibility parameter b = H Q₀²/kT (per spring).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Spring {
@@ -23,7 +33,7 @@ impl Spring {
     pub fn factor(&self, q2: f64) -> f64 {
         match *self {
             Spring::Hookean => 1.0,
-            Spring::Fene { b } => 1.0 / (1.0 - q2 / b),
+            Spring::Fene { b } => fene_factor(q2, b),
         }
     }
 

@@ -4,6 +4,7 @@
 use super::mat3::{dot, mv};
 use super::{ChainIntegrator, Scratch, StepContext, SweepStats};
 use crate::polymer::error::PolymerError;
+use crate::polymer::spring::fene_factor;
 
 /// Dumbbells per batch in the FENE fast path: independent Newton iterations interleaved so
 /// that their division/dependency latencies overlap.
@@ -320,7 +321,7 @@ impl ChainIntegrator {
         let mut s_guess = [0.0; LANES];
         for l in 0..LANES {
             let q = [qx[l], qy[l], qz[l]];
-            let f = 1.0 / (1.0 - dot(q, q) / b);
+            let f = fene_factor(dot(q, q), b);
             let kq = mv(&ctx.kn, q);
             let ex = 1.0 - 2.0 * (1.0 - theta) * a * f;
             for k in 0..3 {

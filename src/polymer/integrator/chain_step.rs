@@ -4,7 +4,7 @@
 use super::mat3::{dot, mv};
 use super::{ChainIntegrator, Scheme, StepContext};
 use crate::polymer::fene::{fene_flow_solve, fene_root};
-use crate::polymer::spring::Spring;
+use crate::polymer::spring::{fene_factor, Spring};
 
 /// Predicted remaining sweeps beyond which a FENE chain goes to the chain Newton
 /// ([`sweep_is_slow`]). One Newton iteration (block-tridiagonal solve, line search, scalar)
@@ -498,7 +498,7 @@ impl ChainIntegrator {
         let mut s2 = 0.0;
         for v in q {
             let q2 = dot(*v, *v);
-            let f = 1.0 / (1.0 - q2 / b);
+            let f = fene_factor(q2, b);
             let t = f * f * q2.sqrt();
             s2 += t * t;
         }

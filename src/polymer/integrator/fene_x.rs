@@ -48,6 +48,7 @@
 //! caller redoes it on the scalar path.
 
 use crate::polymer::fene::{FlowPoly, S_RULE};
+use crate::polymer::spring::fene_factor;
 
 /// Iteration cap of the lock-step Newton (the scalar s-form allows 300; a group that needs
 /// more than this goes to the scalar path). Measured 2026-12-15, FENE b = 50, shear Wi = 1,
@@ -470,7 +471,7 @@ fn fene_x_core<const N: usize>(
                     q[k][l] *= sc;
                     r2 += q[k][l] * q[k][l];
                 }
-                f[l] = 1.0 / (1.0 - r2 / b);
+                f[l] = fene_factor(r2, b);
             }
         }
     }

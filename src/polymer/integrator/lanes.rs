@@ -45,7 +45,7 @@ use super::fene_x::{fene_x_lanes, FlowX};
 use super::mat3::Mat3;
 use super::{ChainIntegrator, Scheme, StepContext};
 use crate::polymer::fene::{FeneSolve, FlowPoly, SafeNewton, S_RULE};
-use crate::polymer::spring::Spring;
+use crate::polymer::spring::{fene_factor, Spring};
 
 /// Lanes (chains) per batch.
 pub(crate) const W: usize = 4;
@@ -320,14 +320,14 @@ impl ChainIntegrator {
             Spring::Hookean => (true, 1.0),
             Spring::Fene { b } => (false, b),
         };
-        // The spring factor in every lane: 1 for Hookean springs, f = b/(b − Q²) for FENE
-        // (one division, vector code; the scalar path's 1/(1 − Q²/b) to round-off). A lane
-        // with Q² ≥ b gets a meaningless value, which the callers select away.
+        // The spring factor in every lane: 1 for Hookean springs, the one FENE definition
+        // (`fene_factor`, the scalar path's bits) for FENE. A lane with Q² ≥ b gets a
+        // meaningless value, which the callers select away.
         let fac = |q2: &[f64; N]| {
             let mut r = [1.0; N];
             if !hook {
                 for l in 0..N {
-                    r[l] = b / (b - q2[l]);
+                    r[l] = fene_factor(q2[l], b);
                 }
             }
             r

@@ -22,6 +22,7 @@
 
 use super::mat3::{dot, inv, mm, mv, Mat3, ZERO3};
 use super::ChainIntegrator;
+use crate::polymer::spring::fene_factor;
 
 /// Work arrays of the chain Newton, one entry per spring.
 #[derive(Debug, Clone, Default)]
@@ -246,7 +247,7 @@ impl NewtonWork {
     /// Iterate from admissible connectors: **F** = f(Q)**Q**, then **Q** = **Q**(**F**).
     pub(super) fn set_from_connectors(&mut self, q0: &[[f64; 3]], b: f64) {
         for (i, q) in q0.iter().enumerate() {
-            let f = 1.0 / (1.0 - dot(*q, *q) / b);
+            let f = fene_factor(dot(*q, *q), b);
             self.v[i] = [f * q[0], f * q[1], f * q[2]];
         }
         self.set_connectors_from_forces(b);

@@ -334,17 +334,34 @@ pub fn sample_var(x: &[f64]) -> f64 {
 /// equilibrium (M − 1) on the diagonal, so that their field mean is τ/(nkT).
 pub fn per_field(pc: &PolymerCoupling, p: usize) -> Vec<[f64; 3]> {
     let (qx, qy, qz) = pc.fields().point(p);
-    let ns = pc.fields().springs;
-    let spring = pc.params.spring;
-    (0..pc.fields().fields)
+    fields_stress(&pc.params.spring, pc.fields().springs, qx, qy, qz)
+}
+
+/// Per-field Kramers stress (τ_xx, τ_yy, τ_xy) in n k T of the chains in `qx, qy, qz`
+/// (`springs` connectors per field), from the crate's one definition of the term
+/// ([`crate::polymer::observables::kramers_term`]).
+pub fn fields_stress(
+    spring: &Spring,
+    springs: usize,
+    qx: &[f64],
+    qy: &[f64],
+    qz: &[f64],
+) -> Vec<[f64; 3]> {
+    let ns = springs;
+    (0..qx.len() / ns)
         .map(|k| {
             let mut t = [-(ns as f64), -(ns as f64), 0.0];
             for i in k * ns..(k + 1) * ns {
                 let (x, y, z) = (qx[i], qy[i], qz[i]);
-                let f = spring.factor(x * x + y * y + z * z);
-                t[0] += f * x * x;
-                t[1] += f * y * y;
-                t[2] += f * x * y;
+                let q = crate::polymer::observables::kramers_term(
+                    spring.factor(x * x + y * y + z * z),
+                    x,
+                    y,
+                    z,
+                );
+                t[0] += q[0];
+                t[1] += q[1];
+                t[2] += q[3];
             }
             t
         })

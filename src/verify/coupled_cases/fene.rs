@@ -289,22 +289,8 @@ fn homogeneous_scene(
 
 /// Per-field values of a homogeneous state (point 0), same layout as [`per_field`].
 fn homogeneous_fields(state: &HomogeneousState, sc: &HomogeneousScene) -> Vec<[f64; 3]> {
-    let p = &sc.polymer;
-    let ns = state.fields.springs;
     let (qx, qy, qz) = state.fields.point(0);
-    (0..state.fields.fields)
-        .map(|k| {
-            let mut t = [-(ns as f64), -(ns as f64), 0.0];
-            for i in k * ns..(k + 1) * ns {
-                let (x, y, z) = (qx[i], qy[i], qz[i]);
-                let f = p.spring.factor(x * x + y * y + z * z);
-                t[0] += f * x * x;
-                t[1] += f * y * y;
-                t[2] += f * x * y;
-            }
-            t
-        })
-        .collect()
+    fields_stress(&sc.polymer.spring, state.fields.springs, qx, qy, qz)
 }
 
 /// Committed bound of the local-rate deviation |Wi·κ_xy − Wi| in the core cells at T/2 and T
