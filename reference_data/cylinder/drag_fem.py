@@ -307,55 +307,56 @@ class Problem:
         return self.K0 + sp.bmat([[J, None], [None, sp.csr_matrix(
             (self.Np, self.Np))]], format='csr')
 
-    def solve(self, re, tol=1e-11, maxit=25, x0=None, G0=None):
-        """Newton for steady NS (one linear solve for Stokes)."""
+    def solve(self, re, tol=1e-10, maxit=40):
+        """Steady NS by Newton's method (one linear solve for Stokes).
+
+        The flux constraint is eliminated by a Schur complement: with the LU
+        factors of the velocity-pressure Jacobian J, solve J a = -R and
+        J b = -g_col, then dG from the (linear) flux equation.  The LU of J is
+        reused for further (chord) steps as long as the residual drops by a
+        factor >= 10 per step; otherwise J is re-assembled and re-factorised."""
         rho = re * ETA / (UMEAN * RCYL)
         periodic = self.setup == 'periodic'
         P, PT = self.P, self.P.T.tocsr()
         Nr = self.Nr
-        # initial guess: boundary values (reduced)
-        if x0 is None:
-            xr = np.zeros(Nr)
-            xr[self.full2red[self.D_full]] = self.xD[self.D_full]
-            G = 0.0
-        else:
-            xr = PT @ x0 / np.maximum(PT @ np.ones(P.shape[0]), 1)
-            G = G0
+        xr = np.zeros(Nr)
+        xr[self.full2red[self.D_full]] = self.xD[self.D_full]
+        G = 0.0
         Dr = self.D_red
         free = np.setdiff1d(np.arange(Nr), Dr)
-        cr = PT @ self.c_full          # flux row in reduced numbering
+        cr = (PT @ self.c_full)[free]       # flux row (free reduced DOFs)
+        gcol = -(PT @ np.concatenate([self.ex, np.zeros(self.Np)]))[free]
         target = 2.0 * H * UMEAN
-        hist = []
+        hist, nfac = [], 0
         t0 = time.time()
+        lu, b = None, None
+        prev = None
         for it in range(maxit):
             x = P @ xr
-            R = PT @ self.residual_full(x, G, rho)
-            J = PT @ self.jacobian_full(x, rho) @ P
-            if periodic:
-                # unknowns (xr, G); equations: R = 0, -L(c.x - target) = 0
-                colG = -(PT @ np.concatenate([self.ex, np.zeros(self.Np)]))
-                rowc = -self.L * cr
-                gres = -self.L * (cr @ xr - target)
-                Rf = np.concatenate([R[free], [gres]])
-                Jff = J[free][:, free]
-                M = sp.bmat([[Jff, sp.csr_matrix(colG[free][:, None])],
-                             [sp.csr_matrix(rowc[free][None, :]), None]],
-                            format='csc')
-            else:
-                Rf = R[free]
-                M = J[free][:, free].tocsc()
-            nres = np.linalg.norm(Rf)
+            R = (PT @ self.residual_full(x, G, rho))[free]
+            fres = (cr @ xr[free] - target) if periodic else 0.0
+            nres = np.hypot(np.linalg.norm(R), abs(fres) * self.L)
             hist.append(nres)
-            if it > 0 and (nres < tol or rho == 0.0):
+            if nres < tol * max(1.0, hist[0]) or (rho == 0.0 and it >= 1):
                 break
-            d = spla.spsolve(M, -Rf, permc_spec='COLAMD')
-            xr[free] += d[:len(free)]
+            if lu is None or (prev is not None and nres > 0.1 * prev):
+                J = (PT @ self.jacobian_full(x, rho) @ P).tocsr()
+                lu = spla.splu(J[free][:, free].tocsc(), permc_spec='COLAMD')
+                nfac += 1
+                b = lu.solve(-gcol) if periodic else None
+            prev = nres
+            a = lu.solve(-R)
             if periodic:
-                G += d[-1]
-            if rho == 0.0 and it >= 1:
-                break
+                # flux equation: cr.(x + a + dG b) = target
+                dG = -(fres + cr @ a) / (cr @ b)
+                d = a + dG * b
+                G += dG
+            else:
+                d = a
+            xr[free] += d
         self.t_solve = time.time() - t0
         self.newton_hist = hist
+        self.n_factor = nfac
         x = P @ xr
         return x, G, rho
 
@@ -453,7 +454,8 @@ def main():
                 d = pr.drag(x, G, rho)
                 Kv, Ks = d['F_vol'] / (ETA * UMEAN), d['F_surf'] / (ETA * UMEAN)
                 line = (f"    Re={re:g}: K_vol={Kv:.8f} K_surf={Ks:.8f} "
-                        f"newton={len(pr.newton_hist)} res={pr.newton_hist[-1]:.1e}"
+                        f"iters={len(pr.newton_hist)-1} LU={pr.n_factor} "
+                        f"res={pr.newton_hist[-1]:.1e}"
                         f" solve {pr.t_solve:.1f}s")
                 if setup == 'periodic':
                     bal = d['GA'] - d['F_vol'] - d['F_wall']
