@@ -307,7 +307,7 @@ class Problem:
         return self.K0 + sp.bmat([[J, None], [None, sp.csr_matrix(
             (self.Np, self.Np))]], format='csr')
 
-    def solve(self, re, tol=1e-10, maxit=40):
+    def solve(self, re, tol=1e-10, maxit=40, x0=None, G0=0.0):
         """Steady NS by Newton's method (one linear solve for Stokes).
 
         The flux constraint is eliminated by a Schur complement: with the LU
@@ -319,9 +319,14 @@ class Problem:
         periodic = self.setup == 'periodic'
         P, PT = self.P, self.P.T.tocsr()
         Nr = self.Nr
-        xr = np.zeros(Nr)
-        xr[self.full2red[self.D_full]] = self.xD[self.D_full]
-        G = 0.0
+        if x0 is None:
+            xr = np.zeros(Nr)
+            xr[self.full2red[self.D_full]] = self.xD[self.D_full]
+            G = 0.0
+        else:   # previous solution (same boundary data)
+            xr = np.zeros(Nr)
+            xr[self.full2red] = x0
+            G = G0
         Dr = self.D_red
         free = np.setdiff1d(np.arange(Nr), Dr)
         cr = (PT @ self.c_full)[free]       # flux row (free reduced DOFs)
@@ -329,7 +334,7 @@ class Problem:
         target = 2.0 * H * UMEAN
         hist, nfac = [], 0
         t0 = time.time()
-        lu, b = None, None
+        lu, b = getattr(self, '_lu', (None, None))   # reuse last LU
         prev = None
         for it in range(maxit):
             x = P @ xr
@@ -344,6 +349,7 @@ class Problem:
                 lu = spla.splu(J[free][:, free].tocsc(), permc_spec='COLAMD')
                 nfac += 1
                 b = lu.solve(-gcol) if periodic else None
+                self._lu = (lu, b)
             prev = nres
             a = lu.solve(-R)
             if periodic:
@@ -383,7 +389,8 @@ class Problem:
         uk = self.ub.interpolate(x[:self.Nu])
         conv = conv_x.assemble(self.ub, uk=uk, rho=rho) if rho else 0.0
         flux = flux_int.assemble(self.ub, uk=uk) / self.L
-        return dict(F_vol=F_vol, F_surf=F_surf, F_wall=F_wall,
+        A_cyl = (self.xmax - self.xmin) * 2 * H - self.A_fluid
+        return dict(F_vol=F_vol, A_cyl=A_cyl, F_surf=F_surf, F_wall=F_wall,
                     GA=G * self.A_fluid, conv=conv, flux=flux, G=G)
 
 
@@ -416,8 +423,8 @@ def richardson(hs, Ks):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--levels', type=int, default=4)
-    ap.add_argument('--h-cyl0', type=float, default=0.08)
-    ap.add_argument('--h-far0', type=float, default=0.64)
+    ap.add_argument('--h-cyl0', type=float, default=0.16)
+    ap.add_argument('--h-far0', type=float, default=1.0)
     ap.add_argument('--x-half', type=float, default=20.0)
     ap.add_argument('--cases', default='all')
     ap.add_argument('--out', default=HERE)
@@ -448,16 +455,18 @@ def main():
                   f"h_cyl={hc:g} h_far={hf:g} elements={pr.mesh.t.shape[1]} "
                   f"dofs={ndof} (mesh {pr.t_mesh:.1f}s, setup "
                   f"{pr.t_setup:.1f}s)", flush=True)
-            x_prev, G_prev = None, None
+            x, G = None, 0.0
             for re in res:
-                x, G, rho = pr.solve(re)
+                x, G, rho = pr.solve(re, x0=x, G0=G)
                 d = pr.drag(x, G, rho)
                 Kv, Ks = d['F_vol'] / (ETA * UMEAN), d['F_surf'] / (ETA * UMEAN)
                 line = (f"    Re={re:g}: K_vol={Kv:.8f} K_surf={Ks:.8f} "
                         f"iters={len(pr.newton_hist)-1} LU={pr.n_factor} "
                         f"res={pr.newton_hist[-1]:.1e}"
                         f" solve {pr.t_solve:.1f}s")
+                Kc = Kv + d['G'] * d['A_cyl'] / (ETA * UMEAN)
                 if setup == 'periodic':
+                    line += f" K_vol+G*A_cyl={Kc:.8f}"
                     bal = d['GA'] - d['F_vol'] - d['F_wall']
                     line += (f"\n      G={d['G']:.8f} G*A={d['GA']:.8f} "
                              f"F_wall={d['F_wall']:.8f} G*A-F_cyl-F_wall="
@@ -467,10 +476,11 @@ def main():
                 rows.append(dict(setup=setup, re=re, cell_length_R=L,
                                  h_cylinder_R=hc, h_far_R=hf, n_dofs=ndof,
                                  K_volume=Kv, K_surface=Ks,
+                                 K_volume_plus_GAcyl=Kc,
                                  G=d['G'], GA_fluid=d['GA'],
                                  F_wall=d['F_wall'], conv=d['conv'],
                                  flux_over_2H=d['flux'] / (2 * H)))
-                results.setdefault((setup, L, re), []).append((hc, Kv, Ks))
+                results.setdefault((setup, L, re), []).append((hc, Kv, Ks, Kc))
                 if (setup == 'periodic' and L == 15.0 and re == 0.1
                         and lev == args.levels - 1):
                     centre = centreline(pr, x, L)
@@ -491,31 +501,43 @@ def main():
         hs = [a[0] for a in lst]
         Kv = [a[1] for a in lst]
         Ks = [a[2] for a in lst]
-        rv, rs = richardson(hs, Kv), richardson(hs, Ks)
+        Kc = [a[3] for a in lst]
+        rv, rs, rc = (richardson(hs, Kv), richardson(hs, Ks),
+                      richardson(hs, Kc))
         print(f"  {setup} L={L:g} Re={re:g}")
-        for i, (h, kv, ks) in enumerate(lst):
+        for i, (h, kv, ks, kc) in enumerate(lst):
             dv = '' if i == 0 else f"{kv - Kv[i-1]:+.3e}"
             ds = '' if i == 0 else f"{ks - Ks[i-1]:+.3e}"
             print(f"    h_cyl={h:<8g} K_vol={kv:.8f} {dv:>11}  "
-                  f"K_surf={ks:.8f} {ds:>11}")
+                  f"K_surf={ks:.8f} {ds:>11}"
+                  + (f"  K_vol+G*A_cyl={kc:.8f}" if setup == 'periodic'
+                     else ''))
         print(f"    order p_vol={rv['p']:.2f} extrap K={rv['K']:.8f} "
               f"+- {rv['err']:.1e};  p_surf={rs['p']:.2f} extrap "
-              f"K={rs['K']:.8f} +- {rs['err']:.1e}")
+              f"K={rs['K']:.8f} +- {rs['err']:.1e}"
+              + (f";  K_vol+G*A_cyl extrap {rc['K']:.8f} +- {rc['err']:.1e}"
+                 if setup == 'periodic' else ''))
         ext.append(dict(setup=setup, re=re, cell_length_R=L,
                         K_volume_extrap=rv['K'], K_volume_err=rv['err'],
                         order_volume=rv['p'], K_surface_extrap=rs['K'],
                         K_surface_err=rs['err'], order_surface=rs['p'],
-                        K_volume_finest=Kv[-1], n_levels=len(Kv)))
+                        K_volume_plus_GAcyl_extrap=(rc['K'] if setup ==
+                                                    'periodic' else rv['K']),
+                        K_volume_plus_GAcyl_err=(rc['err'] if setup ==
+                                                 'periodic' else rv['err']),
+                        K_volume_finest=Kv[-1],
+                        h_cylinder_finest=hs[-1], n_levels=len(Kv)))
     if not args.quick:
         write_csv(os.path.join(args.out, 'newtonian_drag.csv'), rows,
                   ['setup', 're', 'cell_length_R', 'h_cylinder_R', 'h_far_R',
-                   'n_dofs', 'K_volume', 'K_surface', 'G', 'GA_fluid',
+                   'n_dofs', 'K_volume', 'K_surface', 'K_volume_plus_GAcyl', 'G', 'GA_fluid',
                    'F_wall', 'conv', 'flux_over_2H'])
         write_csv(os.path.join(args.out, 'newtonian_drag_extrapolated.csv'),
                   ext, ['setup', 're', 'cell_length_R', 'K_volume_extrap',
                         'K_volume_err', 'order_volume', 'K_surface_extrap',
-                        'K_surface_err', 'order_surface', 'K_volume_finest',
-                        'n_levels'])
+                        'K_surface_err', 'order_surface',
+                        'K_volume_plus_GAcyl_extrap', 'K_volume_plus_GAcyl_err',
+                        'K_volume_finest', 'h_cylinder_finest', 'n_levels'])
         if centre is not None:
             write_csv(os.path.join(args.out, 'centreline_u_L15_re0.1.csv'),
                       centre, ['x_R', 'u_over_U', 'inside_cylinder'])
@@ -523,8 +545,13 @@ def main():
     iso = [e for e in ext if e['setup'] == 'isolated']
     for e in ext:
         ref = [i for i in iso if i['re'] == e['re']]
-        rel = (f" vs isolated {100*(e['K_volume_extrap']/ref[0]['K_volume_extrap']-1):+.4f} %"
-               if ref and e['setup'] == 'periodic' else '')
+        rel = ''
+        if ref and e['setup'] == 'periodic':
+            k0 = ref[0]['K_volume_extrap']
+            rel = (f" ({100*(e['K_volume_extrap']/k0-1):+.4f} % vs isolated);"
+                   f" K+G*A_cyl={e['K_volume_plus_GAcyl_extrap']:.6f} +- "
+                   f"{e['K_volume_plus_GAcyl_err']:.1e} "
+                   f"({100*(e['K_volume_plus_GAcyl_extrap']/k0-1):+.5f} %)")
         print(f"  {e['setup']:8s} L={e['cell_length_R']:<4g} Re={e['re']:<4g}"
               f" K={e['K_volume_extrap']:.6f} +- {e['K_volume_err']:.1e}"
               f"{rel}")
@@ -552,10 +579,20 @@ def centreline(pr, x, L):
 
 
 def _probe_component(pr, pts, x, comp):
-    sb = pr.ub.split_bases()[comp]
-    idx = pr.ub.split_indices()[comp]
-    Pm = sb.probes(pts)
-    return Pm @ x[idx]
+    """Value of velocity component comp at points pts (2 x n).  The element
+    containing each point is found on the straight-sided mesh (MeshTri2 has
+    no element finder); the reference coordinates are then obtained by
+    inverting the isoparametric map of that element."""
+    b = pr.ub
+    m1 = MeshTri1(pr.mesh.p, pr.mesh.t)
+    cells = m1.element_finder()(*pts)
+    ref = b.mapping.invF(pts[:, :, np.newaxis], tind=cells)
+    val = np.zeros(pts.shape[1])
+    xu = x[:pr.Nu]
+    for k in range(b.Nbfun):
+        phi = b.elem.gbasis(b.mapping, ref, k, tind=cells)[0]
+        val += phi.value[comp].ravel() * xu[b.element_dofs[k, cells]]
+    return val
 
 
 def symmetry(pr, x, L):
