@@ -444,7 +444,7 @@ def main():
         cases = [c for c in cases if f"{c[0][0]}{int(c[1])}" in keep]
     rows = []
     results = {}
-    centre = None
+    centre = centre0 = None
     for setup, L, res in cases:
         for lev in range(args.levels):
             hc = args.h_cyl0 / 2 ** lev
@@ -486,6 +486,7 @@ def main():
                     centre = centreline(pr, x, L)
                 if (setup == 'periodic' and L == 15.0 and re == 0.0
                         and lev == args.levels - 1):
+                    centre0 = centreline(pr, x, L)
                     sym = symmetry(pr, x, L)
                     print(f"      fore-aft symmetry (Stokes, L=15): "
                           f"max|u(x,y)-u(-x,y)|={sym[0]:.2e}, "
@@ -539,8 +540,15 @@ def main():
                         'K_volume_plus_GAcyl_extrap', 'K_volume_plus_GAcyl_err',
                         'K_volume_finest', 'h_cylinder_finest', 'n_levels'])
         if centre is not None:
+            if centre0 is not None:
+                for a, b in zip(centre, centre0):
+                    a['u_over_U_stokes'] = b['u_over_U']
+            else:
+                for a in centre:
+                    a['u_over_U_stokes'] = np.nan
             write_csv(os.path.join(args.out, 'centreline_u_L15_re0.1.csv'),
-                      centre, ['x_R', 'u_over_U', 'inside_cylinder'])
+                      centre, ['x_R', 'u_over_U', 'u_over_U_stokes',
+                               'inside_cylinder'])
     # comparison
     iso = [e for e in ext if e['setup'] == 'isolated']
     for e in ext:
