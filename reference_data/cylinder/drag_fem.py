@@ -44,7 +44,7 @@ import scipy.sparse.linalg as spla
 import skfem
 from skfem import (MeshTri1, MeshTri2, ElementTriP2, ElementTriP1,
                    ElementVector, Basis, FacetBasis, BilinearForm,
-                   LinearForm, Functional, asm, condense)
+                   LinearForm, Functional, asm)
 from skfem.helpers import dot, ddot, sym_grad, div, grad
 
 import gmsh
