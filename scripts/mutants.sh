@@ -54,11 +54,16 @@ for m in muts:
 EOF
 ) || exit 2
 
-# A fresh copy of the working tree (uncommitted changes included) in $tree.
+# The working tree as it is now (uncommitted changes included), taken once, so that edits
+# made while the mutants run do not reach them.
+snap="$work/snapshot.tar"
+tar --exclude=./target --exclude=./.git --exclude=./runs -cf "$snap" .
+
+# A fresh copy of that snapshot in $tree.
 copy_tree() {
     rm -rf "$tree"
     mkdir -p "$tree"
-    tar --exclude=./target --exclude=./.git --exclude=./runs -cf - . | (cd "$tree" && tar xf -)
+    (cd "$tree" && tar xf "$snap")
     # Every crate source newer than the last build of the copy: the crate is rebuilt (its
     # dependencies are not), so no mutant can reuse the previous mutant's objects.
     find "$tree/src" "$tree/verification" "$tree/benches" -type f -exec touch {} +
