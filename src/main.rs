@@ -59,12 +59,14 @@ enum Cmd {
     },
     /// Re-render a report (index.md and every PNG) from the data an earlier `verify` stored
     /// in its folder (report.toml, <case>/outcome.toml), without running any case. Edit an
-    /// outcome.toml to restyle a figure, then re-render.
+    /// outcome.toml to restyle a figure, then re-render. With several --from, merge the
+    /// reports of separate `verify --case` runs (one commit, one tier) into one.
     Report {
-        /// The report folder written by `chainsph verify`.
-        #[arg(long, value_name = "DIR")]
-        from: PathBuf,
-        /// Where to write the re-rendered report (default: DIR itself).
+        /// A report folder written by `chainsph verify` (repeat to merge several).
+        #[arg(long, value_name = "DIR", required = true)]
+        from: Vec<PathBuf>,
+        /// Where to write the report (default: the --from folder itself; required when
+        /// merging several).
         #[arg(long, value_name = "DIR")]
         out: Option<PathBuf>,
     },
@@ -266,8 +268,17 @@ fn real_main() -> Result<()> {
             list,
         } => verify(tier, &out, &cases, list)?,
         Cmd::Report { from, out } => {
-            let out = out.unwrap_or_else(|| from.clone());
-            let summary = chainsph::report::rerender(&from, &out)?;
+            let summary = match (from.as_slice(), out) {
+                ([one], out) => {
+                    let out = out.unwrap_or_else(|| one.clone());
+                    chainsph::report::rerender(one, &out)?
+                }
+                (_, Some(out)) => chainsph::report::merge(&from, &out)?,
+                (_, None) => anyhow::bail!(
+                    "`report` with {} --from folders merges them: give --out DIR for the merged report",
+                    from.len()
+                ),
+            };
             for w in &summary.warnings {
                 eprintln!("warning: {w}");
             }

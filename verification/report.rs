@@ -385,3 +385,99 @@ fn report_rerenders_from_its_stored_data() {
     let e = chainsph::report::rerender(a.path(), b.path()).unwrap_err();
     assert!(e.to_string().contains("format 99"), "{e}");
 }
+
+/// Run `chainsph` with `args`, asserting success.
+fn chainsph(args: &[&std::ffi::OsStr]) -> std::process::Output {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_chainsph"))
+        .args(args)
+        .output()
+        .expect("chainsph runs");
+    assert!(
+        out.status.success(),
+        "chainsph {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
+/// The stored outcomes of a report folder with the wall times set to zero, re-written with
+/// one fixed run information into a fresh folder: its files, for comparing two reports of
+/// the same cases wall times aside.
+fn without_wall_times(dir: &Path, info: &RunInfo) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    let mut loaded = chainsph::report::stored::load(dir).expect("stored report loads");
+    for (_, o) in loaded.outcomes.iter_mut() {
+        o.wall_seconds = 0.0;
+    }
+    let t = tempfile::tempdir().expect("temporary directory");
+    write_report_with(&loaded.outcomes, loaded.tier, t.path(), info).expect("report written");
+    tree(t.path())
+}
+
+/// Requirement (issue: verification that shards): three cases run as three separate
+/// `chainsph verify --case` jobs and merged by `chainsph report --from … --from … --out`
+/// give the same report as the three run at once (wall times and date aside: every
+/// index.md line, CSV, PNG and stored outcome); reports of another commit or tier, or with
+/// a case twice, are refused by name. Reference: the all-at-once run. Tolerance: exact.
+#[test]
+fn shards_merge_into_the_report_of_one_run() {
+    let cases = [
+        "polymer_thread_independence",
+        "polymer_equilibrium_sampling",
+        "polymer_dt_range",
+    ];
+    let root = tempfile::tempdir().expect("temporary directory");
+    let dir = |n: &str| root.path().join(n);
+    let os = |s: &str| std::ffi::OsString::from(s);
+    let mut all: Vec<std::ffi::OsString> = ["verify", "--tier", "quick", "--out"]
+        .map(os)
+        .to_vec();
+    all.push(dir("all").into());
+    all.push(os("--case"));
+    all.extend(cases.map(os));
+    chainsph(&all.iter().map(|s| s.as_os_str()).collect::<Vec<_>>());
+    // the shards in another order than the registry's: the merge restores it
+    let mut merge: Vec<std::ffi::OsString> = vec![os("report")];
+    for (i, c) in cases.iter().enumerate().rev() {
+        let d = dir(&format!("shard{i}"));
+        let args = [os("verify"), os("--out"), d.clone().into(), os("--case"), os(c)];
+        chainsph(&args.iter().map(|s| s.as_os_str()).collect::<Vec<_>>());
+        merge.push(os("--from"));
+        merge.push(d.into());
+    }
+    merge.push(os("--out"));
+    merge.push(dir("merged").into());
+    let out = chainsph(&merge.iter().map(|s| s.as_os_str()).collect::<Vec<_>>());
+    assert!(String::from_utf8_lossy(&out.stdout).contains("3 of 3 cases pass"));
+
+    let merged = chainsph::report::stored::load(&dir("merged")).expect("merged report");
+    let at_once = chainsph::report::stored::load(&dir("all")).expect("all-at-once report");
+    assert_eq!(merged.info.git, at_once.info.git);
+    let names = |l: &chainsph::report::stored::Loaded| -> Vec<String> {
+        l.outcomes.iter().map(|(c, _)| c.name.to_string()).collect()
+    };
+    assert_eq!(names(&merged), names(&at_once), "registry order");
+    assert_eq!(
+        without_wall_times(&dir("merged"), &at_once.info),
+        without_wall_times(&dir("all"), &at_once.info),
+        "the merged report is the all-at-once report, wall times aside"
+    );
+
+    // Refusals: a case twice; another commit; another tier.
+    let shard = |i: usize| dir(&format!("shard{i}"));
+    let e = chainsph::report::merge(&[shard(0), shard(0)], &dir("x")).unwrap_err();
+    assert!(e.to_string().contains("polymer_thread_independence"), "{e}");
+    let rp = shard(1).join("report.toml");
+    let text = std::fs::read_to_string(&rp).unwrap();
+    let git = at_once.info.git.clone().unwrap_or_default();
+    let other = text.replace("tier = \"quick\"", "tier = \"full\"");
+    assert_ne!(other, text, "the stored tier is named in report.toml");
+    std::fs::write(&rp, &other).unwrap();
+    let e = chainsph::report::merge(&[shard(0), shard(1)], &dir("x")).unwrap_err();
+    assert!(e.to_string().contains("tier is full"), "{e}");
+    let mut info = at_once.info.clone();
+    info.git = Some(format!("{git}-other"));
+    let loaded = chainsph::report::stored::load(&shard(2)).unwrap();
+    write_report_with(&loaded.outcomes, loaded.tier, &shard(2), &info).unwrap();
+    let e = chainsph::report::merge(&[shard(0), shard(2)], &dir("x")).unwrap_err();
+    assert!(e.to_string().contains("commit is"), "{e}");
+}

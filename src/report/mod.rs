@@ -18,7 +18,9 @@
 //! ```
 //!
 //! The two TOML files are what `chainsph report --from DIR` re-renders `index.md` and every
-//! PNG from, without running a simulation ([`stored`], [`rerender`]).
+//! PNG from, without running a simulation ([`stored`], [`rerender`]), and what
+//! `chainsph report --from DIR1 --from DIR2 … --out DIR` merges the shards of one verification
+//! run from (cases run as separate jobs, [`merge`]).
 //!
 //! A figure that cannot be rendered (e.g. no positive data on a log axis) does not stop the
 //! report: the failure is written into `index.md` in place of the image and returned in
@@ -74,6 +76,20 @@ pub enum ReportError {
         found: u32,
         expected: u32,
     },
+    #[error(
+        "cannot merge {path}: its {what} is {other}, the first report's is {first} (merge only \
+         reports of one commit and one tier)"
+    )]
+    Mixed {
+        path: PathBuf,
+        what: &'static str,
+        first: String,
+        other: String,
+    },
+    #[error("cannot merge {path}: case {case} is in an earlier report too")]
+    Duplicate { path: PathBuf, case: String },
+    #[error("nothing to merge: no report folder given")]
+    NoReports,
 }
 
 fn io_err(path: &Path) -> impl Fn(std::io::Error) -> ReportError + '_ {
@@ -696,6 +712,69 @@ pub fn write_report_with(
 pub fn rerender(from: &Path, out: &Path) -> Result<ReportSummary, ReportError> {
     let loaded = stored::load(from)?;
     write_report_with(&loaded.outcomes, loaded.tier, out, &loaded.info)
+}
+
+/// Merge the reports stored in `froms` (separate `chainsph verify --case …` runs of one
+/// commit and one tier, e.g. the jobs of a cluster job array) into one report in `out`,
+/// without running anything. Refused with [`ReportError::Mixed`] if the reports differ in
+/// commit (`git rev-parse HEAD`, dirty marker included) or tier, and with
+/// [`ReportError::Duplicate`] if a case is in two of them. The cases keep the order of the
+/// crate's registry (`verify::registry`; names it does not know follow in the order given);
+/// the merged run information has the latest date of the parts, the first part's machine,
+/// and as not run the cases that some part names as not run and no part ran.
+pub fn merge(froms: &[PathBuf], out: &Path) -> Result<ReportSummary, ReportError> {
+    let mut parts = Vec::with_capacity(froms.len());
+    for f in froms {
+        parts.push((f, stored::load(f)?));
+    }
+    let Some((_, first)) = parts.first() else {
+        return Err(ReportError::NoReports);
+    };
+    let (tier, mut info) = (first.tier, first.info.clone());
+    let commit = |i: &RunInfo| i.git.clone().unwrap_or_else(|| "unknown".into());
+    for (path, l) in &parts[1..] {
+        let mixed = |what, a: String, b: String| ReportError::Mixed {
+            path: path.to_path_buf(),
+            what,
+            first: a,
+            other: b,
+        };
+        if l.tier != tier {
+            let (a, b) = (tier_name(tier).into(), tier_name(l.tier).into());
+            return Err(mixed("tier", a, b));
+        }
+        if l.info.git != info.git {
+            return Err(mixed("commit", commit(&info), commit(&l.info)));
+        }
+    }
+    let mut outcomes: Vec<(Case, CaseOutcome)> = Vec::new();
+    let mut not_run = Vec::new();
+    for (path, l) in parts {
+        info.unix_seconds = info.unix_seconds.max(l.info.unix_seconds);
+        not_run.extend(l.info.not_run);
+        for (c, o) in l.outcomes {
+            if outcomes.iter().any(|(x, _)| x.name == c.name) {
+                return Err(ReportError::Duplicate {
+                    path: path.to_path_buf(),
+                    case: c.name.to_string(),
+                });
+            }
+            outcomes.push((c, o));
+        }
+    }
+    let registry = crate::verify::registry();
+    let rank = |name: &str| {
+        registry
+            .iter()
+            .position(|c| c.name == name)
+            .unwrap_or(usize::MAX)
+    };
+    outcomes.sort_by_key(|(c, _)| rank(c.name));
+    not_run.retain(|n| !outcomes.iter().any(|(c, _)| c.name == n.as_str()));
+    not_run.sort_by_key(|n| rank(n));
+    not_run.dedup();
+    info.not_run = not_run;
+    write_report_with(&outcomes, tier, out, &info)
 }
 
 /// The HTML anchor of a case section.
