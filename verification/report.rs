@@ -420,17 +420,16 @@ fn without_wall_times(dir: &Path, info: &RunInfo) -> std::collections::BTreeMap<
 /// a case twice, are refused by name. Reference: the all-at-once run. Tolerance: exact.
 #[test]
 fn shards_merge_into_the_report_of_one_run() {
+    // in the registry's order (`verify --case` keeps the order given)
     let cases = [
-        "polymer_thread_independence",
         "polymer_equilibrium_sampling",
         "polymer_dt_range",
+        "polymer_thread_independence",
     ];
     let root = tempfile::tempdir().expect("temporary directory");
     let dir = |n: &str| root.path().join(n);
     let os = |s: &str| std::ffi::OsString::from(s);
-    let mut all: Vec<std::ffi::OsString> = ["verify", "--tier", "quick", "--out"]
-        .map(os)
-        .to_vec();
+    let mut all: Vec<std::ffi::OsString> = ["verify", "--tier", "quick", "--out"].map(os).to_vec();
     all.push(dir("all").into());
     all.push(os("--case"));
     all.extend(cases.map(os));
@@ -439,7 +438,13 @@ fn shards_merge_into_the_report_of_one_run() {
     let mut merge: Vec<std::ffi::OsString> = vec![os("report")];
     for (i, c) in cases.iter().enumerate().rev() {
         let d = dir(&format!("shard{i}"));
-        let args = [os("verify"), os("--out"), d.clone().into(), os("--case"), os(c)];
+        let args = [
+            os("verify"),
+            os("--out"),
+            d.clone().into(),
+            os("--case"),
+            os(c),
+        ];
         chainsph(&args.iter().map(|s| s.as_os_str()).collect::<Vec<_>>());
         merge.push(os("--from"));
         merge.push(d.into());
@@ -465,7 +470,10 @@ fn shards_merge_into_the_report_of_one_run() {
     // Refusals: a case twice; another commit; another tier.
     let shard = |i: usize| dir(&format!("shard{i}"));
     let e = chainsph::report::merge(&[shard(0), shard(0)], &dir("x")).unwrap_err();
-    assert!(e.to_string().contains("polymer_thread_independence"), "{e}");
+    assert!(
+        e.to_string().contains("polymer_equilibrium_sampling"),
+        "{e}"
+    );
     let rp = shard(1).join("report.toml");
     let text = std::fs::read_to_string(&rp).unwrap();
     let git = at_once.info.git.clone().unwrap_or_default();
