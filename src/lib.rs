@@ -22,6 +22,7 @@
 //! | 1 ground | [`analytic`] | closed-form and series references (Rouse spectrum λ_k, C, Oldroyd-B Couette, Waters–King, FENE equilibrium) |
 //! | 1 ground | [`stats`] | means, standard errors, fits, Student-t factors |
 //! | 2 physics | [`polymer`] | springs, Rouse chains, chain integrators, configuration fields, noise, observables, control variates, [`polymer::PolymerParams`] |
+//! | 2 physics | [`geometry`] | boundary shapes (plane, circle): signed distance, normal, nearest point, mirror, wall velocity, the circle's ring lattice; below `sph`, imports nothing of the crate |
 //! | 2 physics | [`sph`] | kernels, neighbour lists, WCSPH equations, walls, the channel set-up ([`sph::ChannelKind`]) |
 //! | 3 coupling | [`coupling`] | polymer fields at every material point, advanced with the local κ, giving τ_p in flow units |
 //! | 3 coupling | [`channel1d`] | the 1-D finite-difference channel reference solver |
@@ -41,6 +42,7 @@
 pub mod analytic;
 pub mod channel1d;
 pub mod coupling;
+pub mod geometry;
 pub mod output;
 pub mod parallel;
 pub mod polymer;

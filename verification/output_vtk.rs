@@ -47,8 +47,8 @@ fn particles() -> Particles {
         let f = i as f64;
         let kind = match i {
             0..=6 => ParticleKind::Fluid,
-            7 | 8 => ParticleKind::BottomWall,
-            _ => ParticleKind::TopWall,
+            7 | 8 => ParticleKind::Wall(0),
+            _ => ParticleKind::Wall(1),
         };
         p.push(ParticleInit {
             kind,

@@ -15,7 +15,7 @@ use chainsph::sph::particles::{ParticleInit, ParticleKind, Particles};
 use chainsph::sph::walls::WallVelocityRule;
 use chainsph::sph::{
     ChannelConfig, ChannelSim, EquationOfState, FluidParams, Kernel, SphSystem, StabilityGuard,
-    WallSet,
+    WallSet, BOTTOM,
 };
 
 /// Largest `|κ − G|` over the fluid particles of a simulation.
@@ -49,8 +49,8 @@ fn shear_channel(cfg: &ChannelConfig, u0: f64, rate: f64, shift: f64) -> Channel
     for (i, k) in kinds.iter().enumerate() {
         let v = match k {
             ParticleKind::Fluid => u0 + rate * y[i],
-            ParticleKind::BottomWall => u0,
-            ParticleKind::TopWall => u0 + rate,
+            ParticleKind::Wall(BOTTOM) => u0,
+            ParticleKind::Wall(_) => u0 + rate,
         };
         p.vx_mut()[i] = v;
         p.vy_mut()[i] = 0.0;
@@ -213,16 +213,9 @@ fn general_linear_field_exact_away_from_walls() {
                     .expect("push");
                 }
             }
-            let walls = WallSet {
-                y_bottom: -10.0,
-                y_top: 10.0,
-                bottom_speed: 0.0,
-                top_speed: 0.0,
-                beta_max: 10.0,
-                tau_rule: Default::default(),
-                kappa_rule: Default::default(),
-                viscous_rule: WallVelocityRule::Linear,
-            };
+            let mut walls = WallSet::plane_channel(-10.0, 10.0, 0.0, 0.0).expect("walls");
+            walls.beta_max = 10.0;
+            walls.viscous_rule = WallVelocityRule::Linear;
             let params = FluidParams {
                 rho0: 1.0,
                 eta_s: 1.0,

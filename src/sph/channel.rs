@@ -19,12 +19,13 @@
 use super::equations::{sound_speed, EquationOfState, FluidParams, SoundSpeedInputs};
 use super::integrator::{SphSystem, StabilityGuard, TimeStepLimits, ViscousLimit};
 use super::kernel::Kernel;
-use super::particles::{ParticleInit, ParticleKind, Particles};
+use super::particles::{BoundaryId, ParticleInit, ParticleKind, Particles};
 use super::walls::{
     layers_for_support, push_wall_particles, WallLattice, WallSet, WallTauRule, WallVelocityRule,
     DEFAULT_BETA_MAX,
 };
 use super::{invalid, SphError};
+use crate::geometry::Plane;
 use serde::{Deserialize, Serialize};
 
 /// Which channel flow.
@@ -35,6 +36,13 @@ pub enum ChannelKind {
     /// Body-force driven between fixed walls, `g = 8/Re`.
     Poiseuille,
 }
+
+/// The channel's bottom wall `y = 0` (boundary 0; its particles are
+/// [`ParticleKind::Wall`]`(BOTTOM)`).
+pub const BOTTOM: BoundaryId = 0;
+
+/// The channel's top wall `y = 1` (boundary 1, the Couette lid).
+pub const TOP: BoundaryId = 1;
 
 /// Target relative density variation `δ` of the sound-speed rule (METHOD.md §4.4).
 pub const SOUND_SPEED_DELTA: f64 = 0.01;
@@ -366,19 +374,19 @@ impl ChannelSim {
         let (limits, warning) =
             TimeStepLimits::with_viscous_limit(h, c, rho0, eta0, g, &config.viscous_limit)?
                 .with_requested(config.dt, config.allow_unstable_dt)?;
-        let walls = WallSet {
-            y_bottom: 0.0,
-            y_top: 1.0,
-            bottom_speed: 0.0,
-            top_speed: match config.kind {
-                ChannelKind::Couette => 1.0,
-                ChannelKind::Poiseuille => 0.0,
-            },
-            beta_max: config.beta_max,
-            tau_rule: config.wall_tau,
-            kappa_rule: config.wall_velocity,
-            viscous_rule: config.viscous_wall_velocity,
+        let lid = match config.kind {
+            ChannelKind::Couette => 1.0,
+            ChannelKind::Poiseuille => 0.0,
         };
+        // The two plane boundaries: BOTTOM = y = 0 (fixed, fluid above), TOP = y = 1.
+        let mut walls = WallSet::new(vec![
+            Plane::horizontal(0.0, true, 0.0)?.into(),
+            Plane::horizontal(1.0, false, lid)?.into(),
+        ]);
+        walls.beta_max = config.beta_max;
+        walls.tau_rule = config.wall_tau;
+        walls.kappa_rule = config.wall_velocity;
+        walls.viscous_rule = config.viscous_wall_velocity;
         let layers = config.wall_layers.unwrap_or_else(|| config.needed_layers());
         let mut particles = Particles::with_capacity(nx * (ny + 2 * layers));
         for j in 0..ny {
@@ -762,9 +770,10 @@ mod tests {
         sim.sync_wall_tau().expect("mirror");
         let p = sim.particles();
         let lx = sim.system().lx();
-        let walls = *sim.system().walls();
+        let walls = sim.system().walls().clone();
         for w in p.fluid_count()..p.len() {
-            let (mx, my) = (p.x()[w], walls.mirror_y(p.kind()[w], p.y()[w]));
+            let id = p.kind()[w].boundary().expect("wall");
+            let [mx, my] = walls.mirror(id, [p.x()[w], p.y()[w]]);
             let mut best = (f64::INFINITY, usize::MAX);
             for b in 0..p.fluid_count() {
                 let mut dx = p.x()[b] - mx;
@@ -876,16 +885,8 @@ mod tests {
             artificial_stress: 0.0,
             spacing: 0.03,
         };
-        let walls = WallSet {
-            y_bottom: 0.0,
-            y_top: 1.0,
-            bottom_speed: 0.0,
-            top_speed: 0.0,
-            beta_max: DEFAULT_BETA_MAX,
-            tau_rule: Default::default(),
-            kappa_rule: Default::default(),
-            viscous_rule: WallVelocityRule::Linear,
-        };
+        let mut walls = WallSet::plane_channel(0.0, 1.0, 0.0, 0.0).expect("walls");
+        walls.viscous_rule = WallVelocityRule::Linear;
         let r = SphSystem::new(p, walls, params, 1.0, StabilityGuard::default());
         assert!(
             matches!(r, Err(SphError::SingularCorrection { index: 0, .. })),

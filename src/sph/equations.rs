@@ -23,8 +23,8 @@
 //! `          + Σ_b m_b (τ_a/ρ_a² + τ_b/ρ_b²) · ∇_a W_ab + f`,
 //!
 //! with the **solvent** viscosity `η_s` in the Morris term (`x_ab·∇_aW_ab = F r²`), and
-//! `v_ab = β_aB (v_a − v_w)` for wall neighbours (Morris artificial velocity,
-//! [`crate::sph::walls`]). The polymer term is skipped when every `τ_p` is zero.
+//! `v_ab = β_aB (v_a − v_w)` for wall neighbours (Morris artificial velocity along the local
+//! normal of the neighbour's boundary, [`crate::sph::walls`]). The polymer term is skipped when every `τ_p` is zero.
 //!
 //! **The Morris regulariser.** Morris et al. write `x_ab·∇W/(r² + 0.01h²)` to avoid dividing by
 //! zero; here `x_ab·∇W/r² = F(r)` is evaluated in closed form and is finite at `r = 0`, so the
@@ -48,7 +48,7 @@
 
 use super::kernel::Kernel;
 use super::neighbors::{gather_loop, NeighborList};
-use super::particles::Particles;
+use super::particles::{ParticleKind, Particles};
 use super::walls::WallSet;
 use super::SphError;
 use rayon::prelude::*;
@@ -288,18 +288,25 @@ struct NbrData {
     vol: f64,
     /// `p_b/ρ_b²`.
     p_rho2: f64,
-    /// Wall side `s` ([`WallSet::side`]); 0 for fluid.
-    wall_sign: f64,
-    /// Wall line `y_w`.
-    wall_y: f64,
-    /// Depth `d_B = s (y_w − y_B)` of a wall particle.
+    /// Depth `d_B = −d_S(x_B)` of a wall particle below its boundary `S` (0 for fluid).
     wall_depth: f64,
+    /// `x` of the wall particle's periodic image next to its boundary
+    /// ([`WallSet::image`]); a fluid neighbour `a` is at `(wall_x + x_ab, y_a)` in that frame.
+    wall_x: f64,
+    /// The wall particle's boundary (0 for fluid).
+    boundary: u32,
 }
 
 fn pack_neighbor_data(p: &Particles, walls: &WallSet, out: &mut Vec<NbrData>) {
     out.clear();
     out.extend((0..p.len()).map(|i| {
-        let (s, yw) = walls.side(p.kind[i]);
+        let (wall_depth, wall_x, boundary) = match p.kind[i] {
+            ParticleKind::Fluid => (0.0, 0.0, 0),
+            ParticleKind::Wall(id) => {
+                let q = walls.image(id, [p.x[i], p.y[i]]);
+                (-walls.shape(id).signed_distance(q), q[0], id as u32)
+            }
+        };
         let rho = p.rho[i];
         NbrData {
             vx: p.vx[i],
@@ -307,11 +314,21 @@ fn pack_neighbor_data(p: &Particles, walls: &WallSet, out: &mut Vec<NbrData>) {
             mass: p.mass[i],
             vol: p.mass[i] / rho,
             p_rho2: p.p[i] / (rho * rho),
-            wall_sign: s,
-            wall_y: yw,
-            wall_depth: s * (yw - p.y[i]),
+            wall_depth,
+            wall_x,
+            boundary,
         }
     }));
+}
+
+/// Signed distance `d_a` of fluid particle `a` (at `y_a`, pair separation `x_ab = (dx, dy)`)
+/// from wall neighbour `B`'s boundary: `a` is at `(x̂_B + dx, y_a)` in the frame of `B`'s image.
+/// For a horizontal plane this is `±(y_a − y_w)` with the operations of the plane channel.
+#[inline(always)]
+fn wall_pair_distance(walls: &WallSet, nb: &NbrData, dx: f64, ya: f64) -> f64 {
+    walls
+        .shape(nb.boundary as u8)
+        .signed_distance([nb.wall_x + dx, ya])
 }
 
 impl Rates {
@@ -463,7 +480,7 @@ impl RateCtx<'_> {
                     dvy_v = vya - v[1];
                 } else {
                     // Wall neighbour: v_a − v_B = β (v_a − v_w), v_w = (vx_b, vy_b).
-                    let da = nb.wall_sign * (ya - nb.wall_y);
+                    let da = wall_pair_distance(self.walls, nb, pr.dx, ya);
                     visc *= self.walls.beta_from_distances(da, nb.wall_depth);
                 }
             }
@@ -568,7 +585,7 @@ pub fn velocity_gradient(
                     dvy = v[1] - vya;
                 } else if b >= n_fluid {
                     // Wall: v_B − v_a = −β (v_a − v_w) = β (v_w − v_a).
-                    let da = nb.wall_sign * (ya - nb.wall_y);
+                    let da = wall_pair_distance(walls, nb, pr.dx, ya);
                     let beta = walls.beta_from_distances(da, nb.wall_depth);
                     dvx *= beta;
                     dvy *= beta;
@@ -756,6 +773,88 @@ mod tests {
             assert!((ax - 0.7).abs() < 2e-3 * 0.7, "particle {a}: ax = {ax}");
             assert!((ay + 0.4).abs() < 2e-3 * 0.4, "particle {a}: ay = {ay}");
             assert!(drho.abs() < 1e-12);
+        }
+    }
+
+    /// Morris's artificial velocity along the local normal of a circle at rest: for every
+    /// fluid–wall pair of the pair lists, `d_a` and `d_B` are the exact distances from the
+    /// circle (also across the periodic seam), and for a velocity linear in the normal
+    /// distance, `v = g d`, the extension `v_B = v_w − (d_B/d_a)(v_a − v_w)` through the no-slip
+    /// value is the field's value at `B` exactly (to round-off), as for a plane.
+    #[test]
+    fn artificial_velocity_exact_for_circle() {
+        use crate::sph::walls::test_support::{circle_system, R};
+        for cx in [0.5, 0.02] {
+            let sys = circle_system(cx, 0.0);
+            let (p, walls, nl) = (sys.particles(), sys.walls(), sys.neighbors());
+            let mut nbr = Vec::new();
+            pack_neighbor_data(p, walls, &mut nbr);
+            let exact_d = |x: f64, y: f64| {
+                let mut dx = x - cx;
+                dx -= dx.round();
+                (dx * dx + y * y).sqrt() - R
+            };
+            let g = [0.8, -1.3];
+            let mut pairs = 0;
+            for a in 0..p.fluid_count() {
+                let ya = p.y()[a];
+                let da_exact = exact_d(p.x()[a], ya);
+                let va = [g[0] * da_exact, g[1] * da_exact];
+                for pr in nl.of(a) {
+                    let b = pr.j as usize;
+                    if b < p.fluid_count() {
+                        continue;
+                    }
+                    let nb = &nbr[b];
+                    let da = wall_pair_distance(walls, nb, pr.dx, ya);
+                    let db = nb.wall_depth;
+                    assert!((da - da_exact).abs() < 1e-14, "a = {a}: {da} vs {da_exact}");
+                    let db_exact = -exact_d(p.x()[b], p.y()[b]);
+                    assert!((db - db_exact).abs() < 1e-14);
+                    let beta = walls.beta_from_distances(da, db);
+                    let vw = [nb.vx, nb.vy];
+                    let vb = [
+                        va[0] - beta * (va[0] - vw[0]),
+                        va[1] - beta * (va[1] - vw[1]),
+                    ];
+                    let want = [-g[0] * db_exact, -g[1] * db_exact];
+                    assert!(
+                        (vb[0] - want[0]).abs() < 1e-13 && (vb[1] - want[1]).abs() < 1e-13,
+                        "pair ({a}, {b}): {vb:?} vs {want:?}"
+                    );
+                    pairs += 1;
+                }
+            }
+            assert!(pairs > 1000, "{pairs} fluid-wall pairs");
+        }
+    }
+
+    /// For the plane channel the packed wall data are the former plane formulas bit for bit:
+    /// `d_B = y_w − y_B` (bottom), `y_B − y_w` (top), and `d_a = y_a − 0`, `1 − y_a`.
+    #[test]
+    fn plane_pair_distances_as_before() {
+        let sim = channel();
+        let sys = sim.system();
+        let (p, walls, nl) = (sys.particles(), sys.walls(), sys.neighbors());
+        let mut nbr = Vec::new();
+        pack_neighbor_data(p, walls, &mut nbr);
+        for a in 0..p.fluid_count() {
+            let ya = p.y()[a];
+            for pr in nl.of(a) {
+                let b = pr.j as usize;
+                let Some(id) = p.kind()[b].boundary() else {
+                    continue;
+                };
+                let yb = p.y()[b];
+                let (s, yw) = if id == crate::sph::BOTTOM {
+                    (1.0, 0.0)
+                } else {
+                    (-1.0, 1.0)
+                };
+                let da = wall_pair_distance(walls, &nbr[b], pr.dx, ya);
+                assert_eq!(da.to_bits(), (s * (ya - yw)).to_bits());
+                assert_eq!(nbr[b].wall_depth, s * (yw - yb));
+            }
         }
     }
 

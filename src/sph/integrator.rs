@@ -5,7 +5,7 @@
 //! `vⁿ⁺¹ = vⁿ + Δt aⁿ`, `xⁿ⁺¹ = xⁿ + Δt vⁿ⁺¹`, `ρⁿ⁺¹ = ρⁿ + Δt (dρ/dt)ⁿ`, `pⁿ⁺¹ = p(ρⁿ⁺¹)`,
 //!
 //! with `aⁿ, (dρ/dt)ⁿ` from the state at `tⁿ` (including `τ_pⁿ`). Wall particles translate
-//! with their wall speed. Why this scheme: every force evaluation needs only the state at one
+//! with their wall speed (plane walls; the particles of a circle stay in place). Why this scheme: every force evaluation needs only the state at one
 //! time level, so the polymer stress enters once per step, exactly where the configuration-field
 //! update of METHOD.md §4.7 produces it; one neighbour build per step serves both `κⁿ⁺¹` and the
 //! next step's rates; and since the viscous limit `Δt ∝ h²` is far below the inertial time
@@ -355,6 +355,9 @@ pub const VERLET_SKIN: f64 = 0.1;
 pub struct SphSystem {
     particles: Particles,
     walls: WallSet,
+    /// Per boundary: its wall particles are carried by their velocity (planes) or stay in
+    /// place (circles), [`crate::geometry::Shape::particles_translate`].
+    wall_translates: Vec<bool>,
     params: FluidParams,
     kernel: KernelEval,
     guard: StabilityGuard,
@@ -383,7 +386,7 @@ impl SphSystem {
     /// twice the kernel support, or on a degenerate initial state.
     pub fn new(
         particles: Particles,
-        walls: WallSet,
+        mut walls: WallSet,
         params: FluidParams,
         lx: f64,
         guard: StabilityGuard,
@@ -398,6 +401,23 @@ impl SphSystem {
             ));
         }
         let kernel = KernelEval::new(params.kernel, params.h);
+        walls.validate_in_strip(lx, kernel.radius)?;
+        walls.set_period(lx);
+        if let Some(i) = (0..particles.len()).find(|&i| match particles.kind[i] {
+            ParticleKind::Fluid => false,
+            ParticleKind::Wall(id) => id as usize >= walls.boundaries.len(),
+        }) {
+            return Err(SphError::InconsistentParticles(format!(
+                "wall particle {i} belongs to boundary {:?}, but the wall set has {} boundaries",
+                particles.kind[i].boundary(),
+                walls.boundaries.len()
+            )));
+        }
+        let wall_translates = walls
+            .boundaries
+            .iter()
+            .map(|s| s.particles_translate())
+            .collect();
         // The skin is limited so that the search radius still obeys the minimum image
         // (`lx ≥ 2 (r_c + skin)`); in the narrowest admissible strip it is zero.
         let skin = (VERLET_SKIN * kernel.radius)
@@ -410,6 +430,7 @@ impl SphSystem {
         let mut sys = SphSystem {
             particles,
             walls,
+            wall_translates,
             params,
             kernel,
             guard,
@@ -549,14 +570,22 @@ impl SphSystem {
         let lx = self.lx;
         let params = self.params;
         let p = &mut self.particles;
+        let translates = &self.wall_translates;
         for (i, r) in self.rates.rows.iter().enumerate() {
-            if p.kind[i] == ParticleKind::Fluid {
-                p.vx[i] += dt * r.ax;
-                p.vy[i] += dt * r.ay;
-                p.y[i] += dt * p.vy[i];
+            let drift = match p.kind[i] {
+                ParticleKind::Fluid => {
+                    p.vx[i] += dt * r.ax;
+                    p.vy[i] += dt * r.ay;
+                    p.y[i] += dt * p.vy[i];
+                    true
+                }
+                // Wall particles of a plane translate rigidly with their (constant) wall
+                // speed; those of a circle stay in place.
+                ParticleKind::Wall(id) => translates[id as usize],
+            };
+            if drift {
+                p.x[i] = wrap(p.x[i] + dt * p.vx[i], lx);
             }
-            // Wall particles translate rigidly with their (constant) wall speed.
-            p.x[i] = wrap(p.x[i] + dt * p.vx[i], lx);
             p.rho[i] += dt * r.drho;
             p.p[i] = params.pressure(p.rho[i]);
         }

@@ -11,7 +11,7 @@
 //! | [`kernel`] | the quintic spline and Wendland C2 kernels (2-D normalisation, `dW/dr`) |
 //! | [`particles`] | structure-of-arrays particle storage, including `τ_p` and `κ = ∇vᵀ` |
 //! | [`neighbors`] | the cell list (periodic in `x`, minimum image) and per-particle pair lists |
-//! | [`walls`] | wall lattices, Morris artificial velocities, the mirror rule for wall `τ_p` |
+//! | [`walls`] | wall sets of any shape ([`crate::geometry::Shape`]), wall lattices, Morris artificial velocities along the local normal, the wall `τ_p` and velocity extrapolations |
 //! | [`equations`] | equation of state, sound speed, continuity + momentum rates, `κ` |
 //! | [`integrator`] | time-step limits, symplectic-Euler stepping, the stability guard |
 //! | [`channel`] | the periodic plane channel (Couette / Poiseuille) set-up and runner |
@@ -31,11 +31,11 @@ pub mod neighbors;
 pub mod particles;
 pub mod walls;
 
-pub use channel::{ChannelConfig, ChannelKind, ChannelSim, ProfileRow};
+pub use channel::{ChannelConfig, ChannelKind, ChannelSim, ProfileRow, BOTTOM, TOP};
 pub use equations::{EquationOfState, FluidParams};
 pub use integrator::{SphState, SphSystem, StabilityGuard, TimeStepLimits, ViscousLimit};
 pub use kernel::Kernel;
-pub use particles::{ParticleKind, Particles};
+pub use particles::{BoundaryId, ParticleKind, Particles};
 pub use walls::WallSet;
 
 use thiserror::Error;
@@ -168,6 +168,9 @@ pub enum SphError {
         /// Search radius used.
         radius: f64,
     },
+    /// A boundary shape is invalid.
+    #[error(transparent)]
+    Geometry(#[from] crate::geometry::GeometryError),
 }
 
 /// Shorthand used by the validation helpers.

@@ -14,23 +14,34 @@
 
 use super::SphError;
 
+/// Index of a boundary in the wall set ([`crate::sph::walls::WallSet::boundaries`]).
+pub type BoundaryId = u8;
+
 /// What a particle represents.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[repr(u8)]
 pub enum ParticleKind {
     /// A fluid particle, moved by the momentum equation.
-    Fluid = 0,
-    /// A particle of the wall below `y = y_bottom`.
-    BottomWall = 1,
-    /// A particle of the wall above `y = y_top` (moving with the lid speed in Couette flow).
-    TopWall = 2,
+    Fluid,
+    /// A wall particle of boundary `id` of the wall set (in the plane channel
+    /// [`crate::sph::channel::BOTTOM`] = 0 below `y = 0`, [`crate::sph::channel::TOP`] = 1
+    /// above `y = 1`, moving with the lid speed in Couette flow).
+    Wall(BoundaryId),
 }
 
 impl ParticleKind {
-    /// True for both wall kinds.
+    /// True for wall particles.
     #[inline(always)]
     pub fn is_wall(self) -> bool {
         !matches!(self, ParticleKind::Fluid)
+    }
+
+    /// The boundary of a wall particle (`None` for fluid).
+    #[inline(always)]
+    pub fn boundary(self) -> Option<BoundaryId> {
+        match self {
+            ParticleKind::Fluid => None,
+            ParticleKind::Wall(id) => Some(id),
+        }
     }
 }
 

@@ -1,18 +1,37 @@
-//! Plane walls made of boundary particles (Morris, Fox & Zhu 1997; METHOD.md §4.6).
+//! Walls of any shape made of boundary particles (Morris, Fox & Zhu 1997; METHOD.md §4.6,
+//! §9.4).
 //!
-//! Two walls bound the fluid: the line `y = y_bottom` (fixed) and `y = y_top` (moving with a
-//! tangential speed in Couette flow). Each is represented by `layers ≥ ⌈r_c/Δx⌉` rows of wall
-//! particles on the fluid lattice, periodic in `x`, the first row `Δx/2` outside the wall
-//! line. Wall particles move rigidly with their wall (the top rows translate and wrap
-//! periodically) and carry the wall speed in their `vx`.
+//! A [`WallSet`] is a list of boundaries ([`crate::geometry::Shape`]: planes, circles); a wall
+//! particle of kind [`ParticleKind::Wall`]`(id)` belongs to boundary `id`. The plane channel
+//! is two horizontal planes, `y = 0` (fixed, [`crate::sph::channel::BOTTOM`]) and `y = 1`
+//! (moving with a tangential speed in Couette flow, [`crate::sph::channel::TOP`]), each
+//! represented by `layers ≥ ⌈r_c/Δx⌉` rows of wall particles on the fluid lattice, periodic in
+//! `x`, the first row `Δx/2` outside the wall line; a circle is represented by rings
+//! ([`crate::geometry::Circle::lattice`]). Wall particles of a plane move rigidly with their
+//! wall (the top rows translate and wrap periodically); those of a circle stay in place (a
+//! rotating circle is mapped onto itself). Every wall particle carries in `(vx, vy)` the wall
+//! velocity `v_w` of its boundary at its nearest surface point, and the solver takes the wall
+//! velocity from there (so a caller may prescribe wall velocities particle by particle).
+//!
+//! **Local normal coordinates.** For a fluid particle `a` and a wall particle `B` of boundary
+//! `S`: `d_a = d_S(x_a)`, the signed distance of `a` from `S` (positive in the fluid), and
+//! `d_B = −d_S(x_B)`, the depth of `B` below the surface; the mirror image of `B` is
+//! `x̃_B = x_B − 2 d_S(x_B) n_S(x_B)` ([`crate::geometry::Shape::mirror`]). A shape anchored in
+//! `x` (a circle) is evaluated at the periodic image of a point nearest to its anchor. For a
+//! horizontal plane `y = y_w` these are `d_a = ±(y_a − y_w)`, `d_B = ±(y_w − y_B)` and
+//! `x̃_B = (x_B, 2 y_w − y_B)`, computed with the same floating-point operations as in the
+//! former plane-channel code (see [`crate::geometry::plane`]), so the channel runs are
+//! bit-identical.
 //!
 //! **Artificial velocity** (METHOD.md §4.6). For a fluid particle `a` and a wall particle `B`
-//! at normal distances `d_a, d_B` from the wall line, the wall is given the velocity
+//! at normal distances `d_a, d_B` from the wall, the wall is given the velocity
 //!
 //! `v_B = v_w − (d_B/d_a)(v_a − v_w)`, i.e. `v_a − v_B = β_aB (v_a − v_w)`,
 //! `β_aB = min(β_max, 1 + d_B/d_a)`,
 //!
-//! the linear extension through the no-slip value at the wall line. It is used in the viscous
+//! the linear extension along the local normal through the no-slip value `v_w` (the wall
+//! velocity carried by `B`, i.e. at `B`'s nearest surface point; for a plane or a circle at
+//! rest the same at every surface point). It is used in the viscous
 //! term and in the velocity gradient `κ` (not in the continuity equation, which uses the true
 //! wall velocity `v_w`). Without clipping the extension is exact for any velocity that is a
 //! linear function of the wall-normal coordinate, so `κ` is exact next to a wall for a linear
@@ -41,7 +60,7 @@
 //! * [`extrapolate_wall_tau`] (default, METHOD.md §4.6 option (a′)): every wall particle gets
 //!   the value, at its own wall-normal position, of a kernel-weighted linear least-squares fit
 //!   `τ(n) = τ̄ + g (n − n̄)` of the fluid `τ_p` around its mirror image (`n` the signed distance
-//!   from the wall line into the fluid). Exact for uniform and for linear profiles, so the
+//!   from the wall's surface into the fluid, along the local normal). Exact for uniform and for linear profiles, so the
 //!   symmetric divergence on the first fluid rows has the interior's error.
 //! * [`mirror_wall_tau`] (option (a), kept for comparison): copies the `τ_p` of the fluid
 //!   particle nearest to the mirror image (zero normal gradient). First-order wrong whenever
@@ -49,8 +68,9 @@
 //!   first fluid row is `0.46 b` (`verification/sph_wall_stress.rs`).
 
 use super::neighbors::CellList;
-use super::particles::{ParticleInit, ParticleKind, Particles};
+use super::particles::{BoundaryId, ParticleInit, ParticleKind, Particles};
 use super::SphError;
+use crate::geometry::{Plane, Shape, Vec2};
 use serde::{Deserialize, Serialize};
 
 /// Default clip of the artificial-velocity factor `β` (see the module documentation).
@@ -83,17 +103,12 @@ pub enum WallVelocityRule {
     Linear,
 }
 
-/// Geometry and motion of the two walls.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// The boundaries and the wall rules.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WallSet {
-    /// The bottom wall line.
-    pub y_bottom: f64,
-    /// The top wall line.
-    pub y_top: f64,
-    /// Tangential (`x`) speed of the bottom wall.
-    pub bottom_speed: f64,
-    /// Tangential (`x`) speed of the top wall (the lid speed `U = 1` in Couette flow).
-    pub top_speed: f64,
+    /// The boundaries; wall particles of kind [`ParticleKind::Wall`]`(id)` belong to
+    /// `boundaries[id]` (at most 256).
+    pub boundaries: Vec<Shape>,
     /// Clip of the artificial-velocity factor `β` (≥ 1).
     pub beta_max: f64,
     /// Rule for the wall particles' polymer stress.
@@ -102,39 +117,122 @@ pub struct WallSet {
     pub kappa_rule: WallVelocityRule,
     /// Rule for the wall velocities seen by the Morris viscous term.
     pub viscous_rule: WallVelocityRule,
+    /// Period in `x` of the strip (set by [`crate::sph::SphSystem::new`]); shapes anchored in
+    /// `x` are evaluated at the periodic image nearest to their anchor.
+    period: Option<f64>,
 }
 
 impl WallSet {
-    /// Tangential speed of the wall a particle of `kind` belongs to (zero for fluid).
-    #[inline(always)]
-    pub fn speed(&self, kind: ParticleKind) -> f64 {
-        match kind {
-            ParticleKind::Fluid => 0.0,
-            ParticleKind::BottomWall => self.bottom_speed,
-            ParticleKind::TopWall => self.top_speed,
+    /// A wall set of `boundaries` with the default rules ([`DEFAULT_BETA_MAX`], linear `τ_p`
+    /// extrapolation, quadratic wall velocities).
+    pub fn new(boundaries: Vec<Shape>) -> Self {
+        WallSet {
+            boundaries,
+            beta_max: DEFAULT_BETA_MAX,
+            tau_rule: WallTauRule::default(),
+            kappa_rule: WallVelocityRule::default(),
+            viscous_rule: WallVelocityRule::default(),
+            period: None,
         }
     }
 
-    /// Normal distances `(d_a, d_B)` of a fluid particle at `y_a` and a wall particle of kind
-    /// `wall` at `y_b` from that wall's line, both positive when `a` is inside the fluid and `B`
-    /// inside the wall.
-    #[inline(always)]
-    pub fn distances(&self, wall: ParticleKind, y_a: f64, y_b: f64) -> (f64, f64) {
-        match wall {
-            ParticleKind::TopWall => (self.y_top - y_a, y_b - self.y_top),
-            _ => (y_a - self.y_bottom, self.y_bottom - y_b),
+    /// The plane channel: boundary 0 the line `y = y_bottom` (fluid above, speed
+    /// `bottom_speed` in `x`), boundary 1 the line `y = y_top` (fluid below, `top_speed`), with
+    /// the default rules.
+    pub fn plane_channel(
+        y_bottom: f64,
+        y_top: f64,
+        bottom_speed: f64,
+        top_speed: f64,
+    ) -> Result<Self, SphError> {
+        if !(y_bottom.is_finite() && y_top.is_finite() && y_bottom < y_top) {
+            return Err(super::invalid(
+                "y_top",
+                y_top,
+                "wall lines must be finite with y_bottom < y_top",
+            ));
+        }
+        Ok(WallSet::new(vec![
+            Plane::horizontal(y_bottom, true, bottom_speed)?.into(),
+            Plane::horizontal(y_top, false, top_speed)?.into(),
+        ]))
+    }
+
+    /// This wall set with plane boundary `id` moving at `velocity` (tangential) instead.
+    /// Fails if `id` is not a plane.
+    pub fn with_plane_velocity(mut self, id: BoundaryId, velocity: Vec2) -> Result<Self, SphError> {
+        match self.boundaries.get(id as usize) {
+            Some(Shape::Plane(p)) => {
+                self.boundaries[id as usize] = p.with_velocity(velocity)?.into();
+                Ok(self)
+            }
+            _ => Err(super::invalid(
+                "boundary",
+                id,
+                "is not a plane of this wall set",
+            )),
         }
     }
 
-    /// The artificial-velocity factor `β_aB = min(β_max, 1 + d_B/d_a)` (`β_max` if `d_a ≤ 0`,
-    /// i.e. a particle on or beyond the wall line).
+    /// Boundary `id`.
     #[inline(always)]
-    pub fn beta(&self, wall: ParticleKind, y_a: f64, y_b: f64) -> f64 {
-        let (da, db) = self.distances(wall, y_a, y_b);
-        self.beta_from_distances(da, db)
+    pub fn shape(&self, id: BoundaryId) -> &Shape {
+        &self.boundaries[id as usize]
     }
 
-    /// `β = min(β_max, 1 + d_B/d_a)` from the normal distances (`β_max` if `d_a ≤ 0`).
+    /// The period in `x` the shapes are evaluated in (`None` before
+    /// [`crate::sph::SphSystem::new`]).
+    pub fn period(&self) -> Option<f64> {
+        self.period
+    }
+
+    /// Set the period in `x` (done by [`crate::sph::SphSystem::new`]).
+    pub(crate) fn set_period(&mut self, lx: f64) {
+        self.period = Some(lx);
+    }
+
+    /// The periodic image of `p` nearest to boundary `id`'s anchor (`p` itself for shapes
+    /// invariant in `x`, or without a period).
+    #[inline(always)]
+    pub fn image(&self, id: BoundaryId, p: Vec2) -> Vec2 {
+        match (self.shape(id).anchor_x(), self.period) {
+            (Some(ax), Some(lx)) => {
+                let d = (p[0] - ax).rem_euclid(lx);
+                let d = if d > 0.5 * lx { d - lx } else { d };
+                [ax + d, p[1]]
+            }
+            _ => p,
+        }
+    }
+
+    /// Signed distance of `p` from boundary `id` (positive in the fluid), at `p`'s image.
+    #[inline(always)]
+    pub fn signed_distance(&self, id: BoundaryId, p: Vec2) -> f64 {
+        self.shape(id).signed_distance(self.image(id, p))
+    }
+
+    /// Mirror image of `p` across boundary `id` along the local normal, with `x` wrapped into
+    /// the strip for anchored shapes (planes: `(x, 2 y_w − y)` exactly).
+    #[inline(always)]
+    pub fn mirror(&self, id: BoundaryId, p: Vec2) -> Vec2 {
+        let s = self.shape(id);
+        let m = s.mirror(self.image(id, p));
+        match (s.anchor_x(), self.period) {
+            (Some(_), Some(lx)) => {
+                let x = m[0].rem_euclid(lx);
+                [if x >= lx { 0.0 } else { x }, m[1]]
+            }
+            _ => m,
+        }
+    }
+
+    /// Wall velocity of boundary `id` at the surface point nearest to `p`.
+    pub fn velocity_near(&self, id: BoundaryId, p: Vec2) -> Vec2 {
+        self.shape(id).velocity_near(self.image(id, p))
+    }
+
+    /// `β = min(β_max, 1 + d_B/d_a)` from the normal distances (`β_max` if `d_a ≤ 0`, i.e. a
+    /// particle on or beyond the wall's surface).
     #[inline(always)]
     pub fn beta_from_distances(&self, da: f64, db: f64) -> f64 {
         if da > 0.0 {
@@ -144,40 +242,13 @@ impl WallSet {
         }
     }
 
-    /// `(s, y_w)` such that a fluid particle's distance from the wall of `kind` is
-    /// `d_a = s (y_a − y_w)` and a wall particle's depth is `d_B = s (y_w − y_B)`; `s = 0` for
-    /// fluid.
-    #[inline(always)]
-    pub fn side(&self, kind: ParticleKind) -> (f64, f64) {
-        match kind {
-            ParticleKind::Fluid => (0.0, 0.0),
-            ParticleKind::BottomWall => (1.0, self.y_bottom),
-            ParticleKind::TopWall => (-1.0, self.y_top),
-        }
-    }
-
-    /// Mirror image of `y` across the line of wall `kind`.
-    pub fn mirror_y(&self, kind: ParticleKind, y: f64) -> f64 {
-        match kind {
-            ParticleKind::TopWall => 2.0 * self.y_top - y,
-            _ => 2.0 * self.y_bottom - y,
-        }
-    }
-
-    /// Validate the geometry: `y_bottom < y_top`, finite speeds, `β_max ≥ 1`.
+    /// Validate: at least one and at most 256 boundaries, `β_max ≥ 1`.
     pub fn validate(&self) -> Result<(), SphError> {
-        if !(self.y_bottom.is_finite() && self.y_top.is_finite() && self.y_bottom < self.y_top) {
+        if self.boundaries.is_empty() || self.boundaries.len() > 1 + BoundaryId::MAX as usize {
             return Err(super::invalid(
-                "y_top",
-                self.y_top,
-                "wall lines must be finite with y_bottom < y_top",
-            ));
-        }
-        if !(self.bottom_speed.is_finite() && self.top_speed.is_finite()) {
-            return Err(super::invalid(
-                "top_speed",
-                self.top_speed,
-                "wall speeds must be finite",
+                "boundaries",
+                self.boundaries.len(),
+                "a wall set needs 1 to 256 boundaries",
             ));
         }
         if self.beta_max.is_nan() || self.beta_max < 1.0 {
@@ -186,6 +257,35 @@ impl WallSet {
                 self.beta_max,
                 "must be at least 1",
             ));
+        }
+        Ok(())
+    }
+
+    /// Validate the boundaries for a strip `[0, lx)` periodic in `x` with interaction radius
+    /// `radius`: planes must be horizontal (a tilted line is not periodic), and a circle with
+    /// its support must fit in one period, `2 (R + r_c) ≤ lx` (each point then sees one image).
+    pub fn validate_in_strip(&self, lx: f64, radius: f64) -> Result<(), SphError> {
+        for s in &self.boundaries {
+            match s {
+                Shape::Plane(_) if !s.is_x_invariant() => {
+                    return Err(super::invalid(
+                        "boundaries",
+                        format!("{s:?}"),
+                        "a plane wall of a strip periodic in x must be horizontal",
+                    ));
+                }
+                Shape::Circle(c) if 2.0 * (c.radius + radius) > lx => {
+                    return Err(super::invalid(
+                        "boundaries",
+                        format!("{s:?}"),
+                        &format!(
+                            "a circle and its kernel support must fit in the period: 2 (R + r_c) = {} > lx = {lx}",
+                            2.0 * (c.radius + radius)
+                        ),
+                    ));
+                }
+                _ => {}
+            }
         }
         Ok(())
     }
@@ -205,50 +305,90 @@ pub struct WallLattice {
     pub columns: usize,
     /// Lattice spacing `Δx`.
     pub dx: f64,
-    /// Rows per wall.
+    /// Rows per wall (rings per circle).
     pub layers: usize,
     /// Initial density `ρ₀`.
     pub rho0: f64,
-    /// Particle mass `ρ₀ Δx²`.
+    /// Particle mass `ρ₀ Δx²` (of the plane rows; a ring particle has `ρ₀` times its area).
     pub mass: f64,
 }
 
-/// Append the bottom rows `y = y_bottom − (k + ½)Δx` and the top rows
-/// `y = y_top + (k + ½)Δx`, `k = 0..layers`, at `x = (i + ½)Δx`, `i = 0..columns`.
+/// Append the wall particles of every boundary, in boundary order, each with the wall
+/// velocity of its boundary at its nearest surface point:
+///
+/// * a horizontal plane `y = y_w` gets the rows `y = y_w − (k + ½)Δx n_y`, `k = 0..layers`,
+///   at `x = (i + ½)Δx`, `i = 0..columns` (the rows outside the fluid, parallel to the wall);
+/// * a circle gets the rings of [`crate::geometry::Circle::lattice`] with `layers` rings,
+///   `x` wrapped into the strip `[0, columns Δx)`, mass `ρ₀ A_k`.
+///
+/// Fails on a plane that is not horizontal.
 pub fn push_wall_particles(
     particles: &mut Particles,
     walls: &WallSet,
     lattice: &WallLattice,
 ) -> Result<(), SphError> {
-    for (kind, y0, sign, speed) in [
-        (
-            ParticleKind::BottomWall,
-            walls.y_bottom,
-            -1.0,
-            walls.bottom_speed,
-        ),
-        (ParticleKind::TopWall, walls.y_top, 1.0, walls.top_speed),
-    ] {
-        for k in 0..lattice.layers {
-            let y = y0 + sign * (k as f64 + 0.5) * lattice.dx;
-            for i in 0..lattice.columns {
-                particles.push(ParticleInit {
-                    kind,
-                    x: (i as f64 + 0.5) * lattice.dx,
-                    y,
-                    vx: speed,
-                    vy: 0.0,
-                    rho: lattice.rho0,
-                    mass: lattice.mass,
+    walls.validate()?;
+    for (id, shape) in walls.boundaries.iter().enumerate() {
+        let kind = ParticleKind::Wall(id as BoundaryId);
+        match shape {
+            Shape::Plane(plane) => {
+                let y0 = plane.line_y().ok_or_else(|| {
+                    super::invalid(
+                        "boundaries",
+                        format!("{plane:?}"),
+                        "wall rows need a horizontal plane",
+                    )
                 })?;
+                let sign = -plane.normal()[1];
+                let v = plane.velocity();
+                for k in 0..lattice.layers {
+                    let y = y0 + sign * (k as f64 + 0.5) * lattice.dx;
+                    for i in 0..lattice.columns {
+                        particles.push(ParticleInit {
+                            kind,
+                            x: (i as f64 + 0.5) * lattice.dx,
+                            y,
+                            vx: v[0],
+                            vy: v[1],
+                            rho: lattice.rho0,
+                            mass: lattice.mass,
+                        })?;
+                    }
+                }
+            }
+            Shape::Circle(circle) => {
+                let lx = lattice.columns as f64 * lattice.dx;
+                let rings = circle.lattice(lattice.dx, lattice.layers)?;
+                for (q, area) in rings.points.iter().zip(&rings.areas) {
+                    let v = circle.velocity(circle.nearest_point(*q));
+                    let x = q[0].rem_euclid(lx);
+                    particles.push(ParticleInit {
+                        kind,
+                        x: if x >= lx { 0.0 } else { x },
+                        y: q[1],
+                        vx: v[0],
+                        vy: v[1],
+                        rho: lattice.rho0,
+                        mass: lattice.rho0 * area,
+                    })?;
+                }
             }
         }
     }
     Ok(())
 }
 
+/// The boundary of wall particle `w` (an error naming it if it is a fluid particle, which
+/// the callers' index ranges exclude).
+#[inline(always)]
+fn boundary_of(particles: &Particles, w: usize) -> Result<BoundaryId, SphError> {
+    particles.kind[w].boundary().ok_or_else(|| {
+        SphError::InconsistentParticles(format!("particle {w} after the fluid block is not a wall"))
+    })
+}
+
 /// Set every wall particle's `τ_p` to that of the fluid particle nearest to its mirror image
-/// across its wall line (METHOD.md §4.6 option (a); a zero-normal-gradient extension of the
+/// across its boundary (METHOD.md §4.6 option (a); a zero-normal-gradient extension of the
 /// polymer stress into the wall). Distances use the minimum image in `x`; ties go to the
 /// lower particle index. `cells` must be built on the current positions.
 ///
@@ -262,9 +402,8 @@ pub fn mirror_wall_tau(
     let radius = cells.radius();
     let n_fluid = particles.fluid_count();
     for w in n_fluid..particles.len() {
-        let kind = particles.kind[w];
-        let mx = particles.x[w];
-        let my = walls.mirror_y(kind, particles.y[w]);
+        let id = boundary_of(particles, w)?;
+        let [mx, my] = walls.mirror(id, [particles.x[w], particles.y[w]]);
         let mut best = usize::MAX;
         let mut best_r2 = radius * radius;
         cells.for_each_candidate(mx, my, |b| {
@@ -296,20 +435,25 @@ pub fn mirror_wall_tau(
     Ok(())
 }
 
+/// A fluid candidate of a wall extrapolation: index, squared distance from the mirror image,
+/// wall-normal coordinate `n_b = d_S(x_b)`.
+type Candidate = (usize, f64, f64);
+
 /// The fluid particles within the cell list's radius of wall particle `w`'s mirror image, as
-/// `(index, r²)` in ascending index (minimum image in `x`); the shared neighbourhood of the
-/// wall extrapolations. Fails with [`SphError::NoMirrorParticle`] if there are none.
+/// `(index, r², n)` in ascending index (minimum image in `x`; `n` the signed distance from
+/// `w`'s boundary); the shared neighbourhood of the wall extrapolations. Fails with
+/// [`SphError::NoMirrorParticle`] if there are none.
 fn mirror_candidates(
     particles: &Particles,
     cells: &CellList,
     walls: &WallSet,
     w: usize,
-    cand: &mut Vec<(usize, f64)>,
+    id: BoundaryId,
+    cand: &mut Vec<Candidate>,
 ) -> Result<(), SphError> {
     let radius = cells.radius();
     let r2max = radius * radius;
-    let mx = particles.x[w];
-    let my = walls.mirror_y(particles.kind[w], particles.y[w]);
+    let [mx, my] = walls.mirror(id, [particles.x[w], particles.y[w]]);
     cand.clear();
     cells.for_each_candidate(mx, my, |b| {
         if particles.kind[b] != ParticleKind::Fluid {
@@ -319,7 +463,7 @@ fn mirror_candidates(
         let dy = particles.y[b] - my;
         let r2 = dx * dx + dy * dy;
         if r2 < r2max {
-            cand.push((b, r2));
+            cand.push((b, r2, 0.0));
         }
     });
     if cand.is_empty() {
@@ -333,21 +477,26 @@ fn mirror_candidates(
         });
     }
     cand.sort_unstable_by_key(|c| c.0);
+    for c in cand.iter_mut() {
+        c.2 = walls.signed_distance(id, [particles.x[c.0], particles.y[c.0]]);
+    }
     Ok(())
 }
 
-/// Set every wall particle's `τ_p` by linear extrapolation (METHOD.md §4.6 option (a′)).
+/// Set every wall particle's `τ_p` by linear extrapolation along the local normal (METHOD.md
+/// §4.6 option (a′), §9.4).
 ///
-/// For wall particle `w` with mirror image `x̃_w`, the fluid particles `b` with
+/// For wall particle `w` of boundary `S` with mirror image `x̃_w`, the fluid particles `b` with
 /// `|x_b − x̃_w| < r_c` (minimum image in `x`) get weights `w_b = W(|x_b − x̃_w|)` and
-/// wall-normal coordinates `n_b = s (y_b − y_w)` (`s`, `y_w` from [`WallSet::side`]); the
-/// weighted least-squares line through `(n_b, τ_b)` is
+/// wall-normal coordinates `n_b = d_S(x_b)` (the signed distance from `S`); the weighted
+/// least-squares line through `(n_b, τ_b)` is
 /// `τ(n) = τ̄ + g (n − n̄)`, `n̄ = Σw n/Σw`, `τ̄ = Σw τ/Σw`, `g = Σw (n − n̄)(τ − τ̄)/Σw (n − n̄)²`,
-/// and the wall particle receives `τ(n_w)`, `n_w = −d_w` its (negative) coordinate. Uniform and
-/// linear profiles are reproduced exactly. If the candidates span less than `10⁻⁶ r_c` in `n`
-/// (a degenerate set) the weighted mean `τ̄` is used. Sums run in ascending particle index, so
-/// the result does not depend on the thread count. `cells` must be built on the current
-/// positions with radius `kernel.radius`.
+/// and the wall particle receives `τ(n_w)`, `n_w = d_S(x_w) = −d_w` its (negative) coordinate.
+/// Uniform profiles and profiles linear in the normal distance are reproduced exactly, for any
+/// shape. If the candidates span less than `10⁻⁶ r_c` in `n` (a degenerate set) the weighted
+/// mean `τ̄` is used. Sums run in ascending particle index, so the result does not depend on
+/// the thread count. `cells` must be built on the current positions with radius
+/// `kernel.radius`.
 ///
 /// Fails with [`SphError::NoMirrorParticle`] if no fluid particle lies within the radius.
 pub fn extrapolate_wall_tau(
@@ -358,15 +507,14 @@ pub fn extrapolate_wall_tau(
 ) -> Result<(), SphError> {
     let radius = cells.radius();
     let n_fluid = particles.fluid_count();
-    let mut cand: Vec<(usize, f64)> = Vec::new();
+    let mut cand: Vec<Candidate> = Vec::new();
     for w in n_fluid..particles.len() {
-        let (s, yw) = walls.side(particles.kind[w]);
-        mirror_candidates(particles, cells, walls, w, &mut cand)?;
+        let id = boundary_of(particles, w)?;
+        mirror_candidates(particles, cells, walls, w, id, &mut cand)?;
         let (mut sw, mut sn) = (0.0, 0.0);
         let mut st = [0.0; 3];
-        for &(b, r2) in &cand {
+        for &(b, r2, n) in &cand {
             let wt = kernel.value(r2.sqrt());
-            let n = s * (particles.y[b] - yw);
             sw += wt;
             sn += wt * n;
             st[0] += wt * particles.tau_xx[b];
@@ -388,16 +536,16 @@ pub fn extrapolate_wall_tau(
         let nbar = sn / sw;
         let tbar = [st[0] / sw, st[1] / sw, st[2] / sw];
         let (mut snn, mut snt) = (0.0, [0.0; 3]);
-        for &(b, r2) in &cand {
+        for &(b, r2, n) in &cand {
             let wt = kernel.value(r2.sqrt());
-            let dn = s * (particles.y[b] - yw) - nbar;
+            let dn = n - nbar;
             snn += wt * dn * dn;
             snt[0] += wt * dn * (particles.tau_xx[b] - tbar[0]);
             snt[1] += wt * dn * (particles.tau_xy[b] - tbar[1]);
             snt[2] += wt * dn * (particles.tau_yy[b] - tbar[2]);
         }
         let spread = 1e-6 * radius;
-        let nw = s * (particles.y[w] - yw) - nbar;
+        let nw = walls.signed_distance(id, [particles.x[w], particles.y[w]]) - nbar;
         let value = |c: usize| {
             if snn > sw * spread * spread {
                 tbar[c] + snt[c] / snn * nw
@@ -413,13 +561,15 @@ pub fn extrapolate_wall_tau(
 }
 
 /// Velocities of the wall particles for the velocity gradient `κ` ([`WallVelocityRule::Quadratic`]):
-/// for wall particle `w` (wall speed `v_w`, depth `d_w`) and the fluid particles `b` within
-/// `r_c` of its mirror image, weights `W(|x_b − x̃_w|)` and wall-normal coordinates `n_b`, the
-/// weighted least-squares fit `v(n) − v_w = a n + c n²` (through the no-slip value at the wall
-/// line) is evaluated at `n = −d_w`. The 2×2 normal equations
+/// for wall particle `w` of boundary `S` (wall velocity `v_w`, the particle's own, depth
+/// `d_w`) and the fluid particles `b` within `r_c` of its mirror image, weights
+/// `W(|x_b − x̃_w|)` and wall-normal coordinates `n_b = d_S(x_b)`, the weighted least-squares
+/// fit `v(n) − v_w = a n + c n²` (through the no-slip value at the surface) is evaluated at
+/// `n = −d_w`. The 2×2 normal equations
 /// `[Σw n², Σw n³; Σw n³, Σw n⁴] (a, c) = (Σw n δv, Σw n² δv)` are solved per component; if
 /// they are ill-conditioned (normalised determinant < 10⁻⁸) the linear fit `c = 0` is used.
-/// Linear and quadratic profiles are reproduced exactly. `out[w − n_fluid]` receives `(vx, vy)`.
+/// Profiles linear and quadratic in the normal distance are reproduced exactly (for a circle,
+/// componentwise in the Cartesian velocity). `out[w − n_fluid]` receives `(vx, vy)`.
 /// Sums in ascending particle index (thread-count independent).
 pub fn extrapolate_wall_velocity(
     particles: &Particles,
@@ -430,17 +580,16 @@ pub fn extrapolate_wall_velocity(
 ) -> Result<(), SphError> {
     let n_fluid = particles.fluid_count();
     out.clear();
-    let mut cand: Vec<(usize, f64)> = Vec::new();
+    let mut cand: Vec<Candidate> = Vec::new();
     for w in n_fluid..particles.len() {
-        let (s, yw) = walls.side(particles.kind[w]);
+        let id = boundary_of(particles, w)?;
         // The wall's velocity is the wall particle's own (rigid) velocity.
         let vw = [particles.vx[w], particles.vy[w]];
-        mirror_candidates(particles, cells, walls, w, &mut cand)?;
+        mirror_candidates(particles, cells, walls, w, id, &mut cand)?;
         let (mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0);
         let (mut r1, mut r2) = ([0.0; 2], [0.0; 2]);
-        for &(b, rr) in &cand {
+        for &(b, rr, n) in &cand {
             let wt = kernel.value(rr.sqrt());
-            let n = s * (particles.y[b] - yw);
             let dv = [particles.vx[b] - vw[0], particles.vy[b] - vw[1]];
             let (n2, n3) = (n * n, n * n * n);
             s2 += wt * n2;
@@ -452,7 +601,7 @@ pub fn extrapolate_wall_velocity(
             }
         }
         // The wall particle's own coordinate (negative: outside the fluid).
-        let nw = s * (particles.y[w] - yw);
+        let nw = walls.signed_distance(id, [particles.x[w], particles.y[w]]);
         let det = s2 * s4 - s3 * s3;
         let mut v = vw;
         for c in 0..2 {
@@ -471,4 +620,247 @@ pub fn extrapolate_wall_velocity(
         out.push(v);
     }
     Ok(())
+}
+
+#[cfg(test)]
+pub(crate) mod test_support {
+    use super::*;
+    use crate::geometry::Circle;
+    use crate::sph::equations::{EquationOfState, FluidParams};
+    use crate::sph::integrator::{SphSystem, StabilityGuard};
+    use crate::sph::kernel::Kernel;
+
+    /// Lattice spacing of the circle test system.
+    pub const DX: f64 = 0.05;
+    /// Cylinder radius.
+    pub const R: f64 = 0.3;
+    /// Strip width (20 columns).
+    pub const LX: f64 = 1.0;
+
+    /// A strip `[0, 1) × (−0.7, 0.7)` of fluid on the lattice of spacing [`DX`] around a
+    /// circle of radius [`R`] centred at `(cx, 0)` (fluid where `d ≥ Δx/2`), the circle's
+    /// three rings of wall particles, quintic kernel, fluid at rest, `β_max = 10⁹` (no clip).
+    pub fn circle_system(cx: f64, omega: f64) -> SphSystem {
+        let circle = Circle::new([cx, 0.0], R, omega).expect("circle");
+        let mut walls = WallSet::new(vec![circle.into()]);
+        walls.beta_max = 1e9;
+        walls.set_period(LX);
+        let columns = (LX / DX).round() as usize;
+        let mut p = Particles::new();
+        for j in 0..28 {
+            for i in 0..columns {
+                let (x, y) = ((i as f64 + 0.5) * DX, -0.7 + (j as f64 + 0.5) * DX);
+                if walls.signed_distance(0, [x, y]) >= 0.5 * DX {
+                    p.push(ParticleInit {
+                        kind: ParticleKind::Fluid,
+                        x,
+                        y,
+                        vx: 0.0,
+                        vy: 0.0,
+                        rho: 1.0,
+                        mass: DX * DX,
+                    })
+                    .expect("push");
+                }
+            }
+        }
+        let lattice = WallLattice {
+            columns,
+            dx: DX,
+            layers: 3,
+            rho0: 1.0,
+            mass: DX * DX,
+        };
+        push_wall_particles(&mut p, &walls, &lattice).expect("rings");
+        let params = FluidParams {
+            rho0: 1.0,
+            eta_s: 1.0,
+            sound_speed: 10.0,
+            eos: EquationOfState::Linear,
+            body_force: [0.0, 0.0],
+            kernel: Kernel::Quintic,
+            h: DX,
+            kappa_correction: true,
+            viscous_epsilon: 0.0,
+            background_pressure: 0.0,
+            artificial_stress: 0.0,
+            spacing: DX,
+        };
+        SphSystem::new(p, walls, params, LX, StabilityGuard::default()).expect("system")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::test_support::{circle_system, DX, R};
+    use super::*;
+
+    /// Exact signed distance of `p` from the circle at `(cx, 0)` in the unit strip.
+    fn exact_d(cx: f64, p: [f64; 2]) -> f64 {
+        let mut dx = p[0] - cx;
+        dx -= dx.round();
+        (dx * dx + p[1] * p[1]).sqrt() - R
+    }
+
+    /// The ring particles are inside the solid within the support, carry the rotation velocity
+    /// of their nearest surface point, lie in the strip, and their mirror images are in the
+    /// fluid at the same distance; the wall set's distances agree with the exact ones across
+    /// the periodic seam.
+    #[test]
+    fn circle_walls_geometry() {
+        for cx in [0.5, 0.05, 0.97] {
+            let omega = 2.0;
+            let sys = circle_system(cx, omega);
+            let (p, walls) = (sys.particles(), sys.walls());
+            assert!(p.len() > p.fluid_count());
+            for w in p.fluid_count()..p.len() {
+                let x = [p.x()[w], p.y()[w]];
+                assert!((0.0..1.0).contains(&x[0]));
+                let d = walls.signed_distance(0, x);
+                assert!((d - exact_d(cx, x)).abs() < 1e-14);
+                assert!(d < 0.0 && d > -3.0 * DX, "wall particle {w}: d = {d}");
+                let m = walls.mirror(0, x);
+                assert!((walls.signed_distance(0, m) + d).abs() < 1e-13);
+                // Rotation velocity at the nearest surface point: magnitude ωR, tangential.
+                let v = [p.vx()[w], p.vy()[w]];
+                assert!(((v[0] * v[0] + v[1] * v[1]).sqrt() - omega * R).abs() < 1e-13);
+                let vw = walls.velocity_near(0, x);
+                assert!((vw[0] - v[0]).abs() < 1e-15 && (vw[1] - v[1]).abs() < 1e-15);
+            }
+        }
+    }
+
+    /// A non-horizontal plane in a periodic strip, a circle wider than the strip allows and
+    /// a wall particle of a boundary that does not exist are errors, not panics.
+    #[test]
+    fn invalid_wall_sets_rejected() {
+        let tilted = WallSet::new(vec![Plane::new([0.0, 0.0], [1.0, 1.0], [0.0, 0.0])
+            .unwrap()
+            .into()]);
+        assert!(tilted.validate_in_strip(1.0, 0.15).is_err());
+        let wide = WallSet::new(vec![crate::geometry::Circle::new([0.5, 0.0], 0.4, 0.0)
+            .unwrap()
+            .into()]);
+        assert!(wide.validate_in_strip(1.0, 0.15).is_err());
+        assert!(WallSet::new(vec![]).validate().is_err());
+        let mut p = Particles::new();
+        let walls = WallSet::plane_channel(0.0, 1.0, 0.0, 0.0).unwrap();
+        assert!(push_wall_particles(
+            &mut p,
+            &tilted,
+            &WallLattice {
+                columns: 10,
+                dx: 0.1,
+                layers: 3,
+                rho0: 1.0,
+                mass: 0.01
+            }
+        )
+        .is_err());
+        assert!(walls.clone().with_plane_velocity(5, [1.0, 0.0]).is_err());
+        assert!(walls.with_plane_velocity(1, [0.0, 1.0]).is_err());
+    }
+
+    /// The plane channel's wall rows are the former ones bit for bit: bottom rows at
+    /// `y = 0 − (k + ½)Δx`, top rows at `y = 1 + (k + ½)Δx`, `x = (i + ½)Δx`, bottom first.
+    #[test]
+    fn plane_rows_as_before() {
+        let walls = WallSet::plane_channel(0.0, 1.0, 0.0, 1.0).unwrap();
+        let lattice = WallLattice {
+            columns: 10,
+            dx: 1.0 / 40.0,
+            layers: 3,
+            rho0: 1.0,
+            mass: 1.0 / 1600.0,
+        };
+        let mut p = Particles::new();
+        push_wall_particles(&mut p, &walls, &lattice).unwrap();
+        let mut i = 0;
+        for (kind, y0, sign, speed) in [
+            (ParticleKind::Wall(0), 0.0, -1.0, 0.0),
+            (ParticleKind::Wall(1), 1.0, 1.0, 1.0),
+        ] {
+            for k in 0..3 {
+                let y: f64 = y0 + sign * (k as f64 + 0.5) * lattice.dx;
+                for c in 0..10 {
+                    assert_eq!(p.kind()[i], kind);
+                    assert_eq!(
+                        p.x()[i].to_bits(),
+                        ((c as f64 + 0.5) * lattice.dx).to_bits()
+                    );
+                    assert_eq!(p.y()[i].to_bits(), y.to_bits());
+                    assert_eq!((p.vx()[i], p.vy()[i]), (speed, 0.0));
+                    i += 1;
+                }
+            }
+        }
+        assert_eq!(i, p.len());
+    }
+
+    /// The linear `τ_p` extrapolation along the local normal of a circle is exact for a
+    /// uniform field and for fields linear in the normal distance `d`: every ring particle
+    /// gets the field's value at its own (negative) `d`, to round-off.
+    #[test]
+    fn tau_extrapolation_exact_around_circle() {
+        for cx in [0.5, 0.05] {
+            let mut sys = circle_system(cx, 0.0);
+            let n = sys.particles().fluid_count();
+            let (x, y) = (sys.particles().x().to_vec(), sys.particles().y().to_vec());
+            let walls = sys.walls().clone();
+            let field = |d: f64| [2.5, 0.3 - 1.7 * d, -0.8 + 4.0 * d];
+            {
+                let (xx, xy, yy) = sys.tau_mut();
+                for i in 0..n {
+                    let t = field(walls.signed_distance(0, [x[i], y[i]]));
+                    (xx[i], xy[i], yy[i]) = (t[0], t[1], t[2]);
+                }
+            }
+            sys.wall_tau().expect("extrapolate");
+            let p = sys.particles();
+            for w in n..p.len() {
+                let t = field(walls.signed_distance(0, [x[w], y[w]]));
+                let got = [p.tau_xx()[w], p.tau_xy()[w], p.tau_yy()[w]];
+                for c in 0..3 {
+                    assert!(
+                        (got[c] - t[c]).abs() < 1e-11,
+                        "cx = {cx}, wall particle {w}, component {c}: {} vs {}",
+                        got[c],
+                        t[c]
+                    );
+                }
+            }
+        }
+    }
+
+    /// The quadratic wall-velocity extension along the local normal of a circle at rest is
+    /// exact for `v = a d + b d²` (componentwise), as for a plane.
+    #[test]
+    fn velocity_extension_exact_around_circle() {
+        let mut sys = circle_system(0.5, 0.0);
+        let n = sys.particles().fluid_count();
+        let walls = sys.walls().clone();
+        let field = |d: f64| [0.7 * d - 2.0 * d * d, -0.3 * d + 0.5 * d * d];
+        {
+            let p = sys.particles_mut();
+            for i in 0..n {
+                let v = field(walls.signed_distance(0, [p.x()[i], p.y()[i]]));
+                p.vx_mut()[i] = v[0];
+                p.vy_mut()[i] = v[1];
+            }
+        }
+        sys.refresh().expect("refresh");
+        let p = sys.particles();
+        let mut cells = CellList::new(1.0, sys.kernel().radius).unwrap();
+        cells.build(p.x(), p.y()).unwrap();
+        let mut out = Vec::new();
+        extrapolate_wall_velocity(p, &cells, &walls, sys.kernel(), &mut out).unwrap();
+        for w in n..p.len() {
+            let want = field(walls.signed_distance(0, [p.x()[w], p.y()[w]]));
+            let got = out[w - n];
+            assert!(
+                (got[0] - want[0]).abs() < 1e-11 && (got[1] - want[1]).abs() < 1e-11,
+                "wall particle {w}: {got:?} vs {want:?}"
+            );
+        }
+    }
 }

@@ -9,7 +9,7 @@ use crate::coupling::Solver;
 use crate::coupling::{kappa2, PolymerCoupling};
 use crate::polymer::{Mat3, Spring};
 use crate::run::channel::{sph_config, ChannelRun};
-use crate::sph::{ChannelSim, ParticleKind, SphSystem, WallSet};
+use crate::sph::{ChannelSim, ParticleKind, SphSystem, TOP};
 use crate::stats::MeanSe;
 use crate::verify::{CaseOutcome, Check, Tier};
 
@@ -241,14 +241,15 @@ fn sph_rest_system(spec: &Spec) -> (SphSystem, f64) {
     let sys = sim.system();
     let mut particles = sys.particles().clone();
     for i in 0..particles.len() {
-        if particles.kind()[i] == ParticleKind::TopWall {
+        if particles.kind()[i] == ParticleKind::Wall(TOP) {
             particles.vx_mut()[i] = 0.0;
         }
     }
-    let walls = WallSet {
-        top_speed: 0.0,
-        ..*sys.walls()
-    };
+    let walls = sys
+        .walls()
+        .clone()
+        .with_plane_velocity(TOP, [0.0, 0.0])
+        .expect("rest walls");
     let rest = SphSystem::new(particles, walls, *sys.params(), sys.lx(), *sys.guard())
         .expect("rest system");
     (rest, sim.dt())
