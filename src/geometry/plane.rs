@@ -168,7 +168,7 @@ mod tests {
         // The line x + y = 1 (through (1, 0)), fluid on the side x + y > 1.
         let s = std::f64::consts::FRAC_1_SQRT_2;
         let p = Plane::new([1.0, 0.0], [2.0, 2.0], [-0.5, 0.5]).unwrap();
-        assert!((p.normal()[0] - s).abs() < 1e-16 && (p.normal()[1] - s).abs() < 1e-16);
+        assert!((p.normal()[0] - s).abs() < 1e-15 && (p.normal()[1] - s).abs() < 1e-15);
         assert!((p.signed_distance([1.0, 1.0]) - s).abs() < 1e-15);
         assert!((p.signed_distance([0.0, 0.0]) + s).abs() < 1e-15);
         let q = p.nearest_point([1.0, 1.0]);

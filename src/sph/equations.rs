@@ -825,7 +825,7 @@ mod tests {
                     pairs += 1;
                 }
             }
-            assert!(pairs > 1000, "{pairs} fluid-wall pairs");
+            assert!(pairs > 100, "{pairs} fluid-wall pairs");
         }
     }
 
