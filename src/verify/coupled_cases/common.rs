@@ -351,10 +351,52 @@ pub fn per_field(pc: &PolymerCoupling, p: usize) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// Per-field values at point `p` whose field mean is the stress the run reports: [`per_field`]
+/// corrected by the run's control variate, xₖ − c (yₖ^ctrl − m_c) with the coupling's fixed
+/// coefficient c (`ControlVariate::corrected_field_samples`), or [`per_field`] itself when
+/// the run has no control. Paired differences of these between runs on the same noise
+/// streams estimate the difference of the reported (corrected) stresses with a true SE.
+pub fn per_field_reported(pc: &PolymerCoupling, p: usize) -> Vec<[f64; 3]> {
+    let Some(cv) = pc.control.as_ref() else {
+        return per_field(pc, p);
+    };
+    let c = match cv.coefficient {
+        crate::polymer::Coefficient::Fixed(c) => c,
+        crate::polymer::Coefficient::Optimal => {
+            panic!("per-field samples need a fixed control-variate coefficient")
+        }
+    };
+    let ns = pc.fields().springs as f64;
+    let spring = pc.params.spring;
+    // Sample layout of `corrected_field_samples`: 0 Σ f QxQx, 1 Σ f QyQy, 3 Σ f QxQy.
+    let q: Vec<Vec<f64>> = [0, 1, 3]
+        .iter()
+        .map(|&q| cv.corrected_field_samples(&spring, pc.fields(), p, q, c))
+        .collect();
+    (0..pc.fields().fields)
+        .map(|k| [q[0][k] - ns, q[1][k] - ns, q[2][k]])
+        .collect()
+}
+
 /// Per-field values at height `yq` for a run: the weighted combination (interpolation
 /// weights over the bins/cells at `y`) of per-field values, SPH bins averaging their particles.
-/// Returns `fields` rows of [xx, yy, xy] in n k T.
+/// Returns `fields` rows of [xx, yy, xy] in n k T (uncorrected: [`per_field`]).
 pub fn per_field_at(run: &ChannelRun, n_bins: usize, yq: f64) -> Vec<[f64; 3]> {
+    per_field_at_with(run, n_bins, yq, per_field)
+}
+
+/// [`per_field_at`] of the reported (control-corrected) per-field values
+/// ([`per_field_reported`]); their field mean is the run's τ_p/G_p at `yq`.
+pub fn per_field_reported_at(run: &ChannelRun, n_bins: usize, yq: f64) -> Vec<[f64; 3]> {
+    per_field_at_with(run, n_bins, yq, per_field_reported)
+}
+
+fn per_field_at_with(
+    run: &ChannelRun,
+    n_bins: usize,
+    yq: f64,
+    per_point: fn(&PolymerCoupling, usize) -> Vec<[f64; 3]>,
+) -> Vec<[f64; 3]> {
     let ycent: Vec<f64> = (0..n_bins)
         .map(|j| (j as f64 + 0.5) / n_bins as f64)
         .collect();
@@ -365,7 +407,7 @@ pub fn per_field_at(run: &ChannelRun, n_bins: usize, yq: f64) -> Vec<[f64; 3]> {
     match run {
         ChannelRun::OneD(_) => {
             for &(j, wj) in &w {
-                for (o, v) in out.iter_mut().zip(per_field(pc, j)) {
+                for (o, v) in out.iter_mut().zip(per_point(pc, j)) {
                     for c in 0..3 {
                         o[c] += wj * v[c];
                     }
@@ -383,7 +425,7 @@ pub fn per_field_at(run: &ChannelRun, n_bins: usize, yq: f64) -> Vec<[f64; 3]> {
                     .collect();
                 let inv = 1.0 / members.len().max(1) as f64;
                 for &i in &members {
-                    for (o, v) in out.iter_mut().zip(per_field(pc, i)) {
+                    for (o, v) in out.iter_mut().zip(per_point(pc, i)) {
                         for c in 0..3 {
                             o[c] += wb * inv * v[c];
                         }

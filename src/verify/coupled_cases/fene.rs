@@ -67,6 +67,76 @@ fn flows() -> Vec<Flow> {
     ]
 }
 
+/// The SPH ∇·τ_p operator's error on the stress shape, as a fraction of the velocity: zero
+/// for the uniform Couette stress, at most `DIV_REL` of the polymer's share otherwise
+/// (η_p = (1 − β)·C_true/C_used against η_s = β).
+pub(super) fn div_error(kind: &str, beta: f64, ratio: f64) -> f64 {
+    match kind {
+        "couette" => 0.0,
+        _ => {
+            let eta_p = (1.0 - beta) * ratio;
+            DIV_REL * eta_p / (beta + eta_p)
+        }
+    }
+}
+
+/// Paired u difference of SPH and 1-D runs on the same noise streams (same seed, N_f, Δt,
+/// substeps and control per pair): mean and SE over the seeds of the per-seed differences.
+pub(super) fn paired_u(sph: &[f64], one_d: &[f64]) -> MeanSe {
+    assert_eq!(sph.len(), one_d.len(), "one 1-D run per SPH run");
+    let d: Vec<f64> = sph.iter().zip(one_d).map(|(a, b)| a - b).collect();
+    MeanSe::from_samples(&d)
+}
+
+/// Paired τ_p,xy difference (n k T) of SPH and 1-D runs on the same noise streams, from the
+/// per-field values at the probe of each (SPH, 1-D) pair of seeds: per-field paired
+/// differences within each seed, then the mean over seeds; the SE is the larger of the
+/// pooled per-field SE and the SE over the seeds' means (both true SEs: independent fields,
+/// independent seeds). `n` of the result is the number of seeds.
+pub(super) fn paired_tau_xy(pairs: &[(&[[f64; 3]], &[[f64; 3]])]) -> MeanSe {
+    let seeds = pairs.len() as f64;
+    let per_seed: Vec<MeanSe> = pairs.iter().map(|(a, b)| paired(a, b, 2)).collect();
+    let mean = per_seed.iter().map(|m| m.mean).sum::<f64>() / seeds;
+    let se_fields = (per_seed.iter().map(|m| m.se * m.se).sum::<f64>()).sqrt() / seeds;
+    let se_seeds = if pairs.len() > 1 {
+        MeanSe::from_samples(&per_seed.iter().map(|m| m.mean).collect::<Vec<_>>()).se
+    } else {
+        0.0
+    };
+    MeanSe {
+        mean,
+        se: se_fields.max(se_seeds),
+        n: pairs.len(),
+    }
+}
+
+/// Tolerance of a paired u difference (U): the discretisation bound
+/// `SAFETY`·(ε_SPH + ε_div + ε_1D)·max(1, |u_ref|) with `u_ref` the 1-D runs' mean (never the
+/// judged SPH run's), plus k·SE of the paired difference.
+pub(super) fn u_tolerance(
+    e_s: &DiscError,
+    e_div: f64,
+    e_d: &DiscError,
+    u_ref: f64,
+    k: f64,
+    se: f64,
+) -> f64 {
+    SAFETY * (e_s.u + e_div + e_d.u) * u_ref.abs().max(1.0) + k * se
+}
+
+/// Tolerance of a paired τ_p,xy difference (η₀U/L): `SAFETY`·(1 − β)·C_true/C_used·
+/// (ε_κ,SPH + ε_κ,1D) plus k·SE of the paired difference.
+pub(super) fn tau_tolerance(
+    beta: f64,
+    ratio: f64,
+    e_s: &DiscError,
+    e_d: &DiscError,
+    k: f64,
+    se: f64,
+) -> f64 {
+    SAFETY * (1.0 - beta) * ratio * (e_s.kappa_probe + e_d.kappa_probe) + k * se
+}
+
 /// Per-seed, per-time record of one solver: actual t, u at probes, per-field values at the τ
 /// probe, N1 from the frame.
 struct Rec {
@@ -134,13 +204,7 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
             let ratio = m.c_true() / base.scale.c_used(&m);
             // SPH ∇·τ_p operator error: zero for the uniform Couette stress, at most DIV_REL
             // of the polymer's share of the velocity otherwise (see the module doc).
-            let e_div = match flow.kind {
-                "couette" => 0.0,
-                _ => {
-                    let eta_p = (1.0 - flow.beta) * ratio;
-                    DIV_REL * eta_p / (flow.beta + eta_p)
-                }
-            };
+            let e_div = div_error(flow.kind, flow.beta, ratio);
             last_div = e_div;
             let seed_list: Vec<u64> = (1..=seeds).collect();
             let recs: Vec<(Vec<Rec>, Vec<Rec>)> = replicas(&seed_list, |s| {
@@ -161,12 +225,17 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
                 cols[0].push(t);
                 let mut c = 1;
                 for (q, &yp) in flow.u_probes.iter().enumerate() {
-                    let d: Vec<f64> = recs.iter().map(|r| r.0[i].u[q] - r.1[i].u[q]).collect();
-                    let md = MeanSe::from_samples(&d);
+                    let md = paired_u(
+                        &recs.iter().map(|r| r.0[i].u[q]).collect::<Vec<_>>(),
+                        &recs.iter().map(|r| r.1[i].u[q]).collect::<Vec<_>>(),
+                    );
                     let us = recs.iter().map(|r| r.0[i].u[q]).sum::<f64>() / seeds as f64;
-                    // the bound scales with the velocity magnitude (linear momentum equation)
-                    let tol = SAFETY * (e_s.u + e_div + e_d.u) * us.abs().max(1.0) + k * md.se;
-                    for v in [us, us - md.mean, md.mean, md.se, tol] {
+                    // The bound scales with the velocity magnitude (linear momentum equation):
+                    // the reference's, the 1-D runs' mean over the seeds, never the judged SPH
+                    // run's own (issue 27 item 5.1: a runaway SPH velocity widened its bound).
+                    let u1 = recs.iter().map(|r| r.1[i].u[q]).sum::<f64>() / seeds as f64;
+                    let tol = u_tolerance(&e_s, e_div, &e_d, u1, k, md.se);
+                    for v in [us, u1, md.mean, md.se, tol] {
                         cols[c].push(v);
                         c += 1;
                     }
@@ -183,25 +252,19 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
                     }
                 }
                 // τ_p,xy: per-field paired differences within each seed, then over seeds.
-                let per_seed: Vec<MeanSe> = recs
+                let pairs: Vec<(&[[f64; 3]], &[[f64; 3]])> = recs
                     .iter()
-                    .map(|r| paired(&r.0[i].fields, &r.1[i].fields, 2))
+                    .map(|r| (&r.0[i].fields[..], &r.1[i].fields[..]))
                     .collect();
-                let mean = per_seed.iter().map(|m| m.mean).sum::<f64>() / seeds as f64;
-                let se_fields =
-                    (per_seed.iter().map(|m| m.se * m.se).sum::<f64>()).sqrt() / seeds as f64;
-                let se_seeds =
-                    MeanSe::from_samples(&per_seed.iter().map(|m| m.mean).collect::<Vec<_>>()).se;
-                let se = g_p * se_fields.max(se_seeds);
-                let d = g_p * mean;
+                let pd = paired_tau_xy(&pairs);
+                let (d, se) = (g_p * pd.mean, g_p * pd.se);
                 let ts = g_p
                     * recs
                         .iter()
                         .map(|r| field_mean(&r.0[i].fields, 2).mean)
                         .sum::<f64>()
                     / seeds as f64;
-                let tol = SAFETY * (1.0 - flow.beta) * ratio * (e_s.kappa_probe + e_d.kappa_probe)
-                    + k * se;
+                let tol = tau_tolerance(flow.beta, ratio, &e_s, &e_d, k, se);
                 for v in [ts, ts - d, d, se, tol] {
                     cols[c].push(v);
                     c += 1;
