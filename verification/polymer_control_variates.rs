@@ -19,3 +19,13 @@ fn polymer_control_variates() {
 fn polymer_control_variates_sph() {
     chainsph::verify::assert_case("polymer_control_variates_sph");
 }
+
+/// Requirement: the FENE equilibrium control variate's time-discrete bias of τ_xx, τ_yy (it
+/// subtracts the continuum mean (M − 1)**I**) stays within its committed bound where the
+/// suite uses it (b = 50 dumbbells, semi-implicit Δt = 0.01: |B| ≤ 4e-3 n k T per spring) and
+/// at Δt = 0.05, 0.1 where it is resolved; N1 unbiased.
+/// Reference: equipartition ⟨f**QQ**⟩ = **I**. Tolerance: the committed bound + 4 SE.
+#[test]
+fn polymer_equilibrium_control_bias() {
+    chainsph::verify::assert_case("polymer_equilibrium_control_bias");
+}

@@ -16,7 +16,10 @@
 //!   fields of the main spring law advanced with κ = 0. Hookean: exact mean from
 //!   [`RouseMoments`] with κ = 0 (the discrete scheme's own mean, so no Δt bias is added);
 //!   FENE: the continuous equilibrium mean ⟨Σ f**QQ**⟩ = (M − 1)**I** (τ = 0), exact up to the
-//!   scheme's O(Δt) equilibrium bias (METHOD.md §3.3; 0 for trapezoidal at O(Δt)).
+//!   scheme's O(Δt) equilibrium bias (METHOD.md §3.3; 0 for trapezoidal at O(Δt)), which the
+//!   corrected τ_xx, τ_yy carry (τ_xy, N1, N2 do not: the κ = 0 law is isotropic); its
+//!   committed bound (0.4 Δt n k T per spring semi-implicit, Δt² trapezoidal) is checked by
+//!   the verification case `polymer_equilibrium_control_bias`.
 //!
 //! **Discrete Rouse moments.** For a Hookean chain every scheme of
 //! [`integrator`](super::integrator) is linear: with the connector matrix X = [**Q**₁ … **Q**_{M−1}],

@@ -5,6 +5,7 @@
 //! uses more fields, longer times and more step sizes for the report.
 
 mod common;
+mod control_bias;
 mod convergence;
 mod ensemble;
 mod equilibrium;
@@ -62,6 +63,13 @@ pub fn cases() -> Vec<Case> {
             run: convergence::equilibrium_bias,
         },
         Case {
+            name: "polymer_equilibrium_control_bias",
+            requirement: "The FENE equilibrium control variate (variance_reduction = \"equilibrium\", which subtracts the continuum mean (M - 1) I of the kappa = 0 control's sum f QQ) shall have a time-discrete bias B of tau_xx, tau_yy per spring within the committed bound (semi-implicit 0.4 dt, trapezoidal 1.0 dt^2 per spring in nkT) where the suite uses it (FENE b = 50 dumbbells, semi-implicit dt = 0.01: |B| <= 4e-3) and at dt = 0.05, 0.1 (semi-implicit, where B is resolved) and 0.1 (trapezoidal), and no bias of N1 (isotropy).",
+            reference: "The continuum equilibrium <f QQ> = I per spring (equipartition, METHOD.md §7.1); the control fields' stationary law at kappa = 0 measured directly (N_f independent chains at rest, per-chain time averages).",
+            tolerance: "Committed bound (measured once, control_bias::bias_bound) + 4 SE over the independent chains; N1: 4 SE.",
+            run: control_bias::equilibrium_control_bias,
+        },
+        Case {
             name: "polymer_ensemble_size",
             requirement: "The statistical error of the BCF estimates shall fall as N_f^(-1/2) and the reported standard error shall be calibrated: over independent replicas (different seeds) the RMS error has log-log slope -1/2 in N_f and |error| < 2 SE in 90-99 % of the replicas.",
             reference: "Exact mean of the semi-implicit scheme for a Hookean dumbbell in start-up shear (Wi = 1, dt = 0.05, t = 1) from the Rouse-mode recursion (common::hookean_discrete_moments), so the dt bias is not counted as statistical error; quantities tau_xy and <Q^2>.",
@@ -70,7 +78,7 @@ pub fn cases() -> Vec<Case> {
         },
         Case {
             name: "polymer_control_variates",
-            requirement: "With polymer.variance_reduction the stress estimate shall stay unbiased with a true SE and a smaller variance: Hookean chains with the Hookean control equal the exact discrete Rouse moments to round-off (M = 2, 4, all schemes); FENE b = 50 dumbbells with the Hookean control match the Fokker-Planck references at Wi = 1 and 10 within 4 SE; FENE M = 5 chains with and without the control agree within 4 combined SE; the tau_xy variance at equal N_f falls >= 20x (FENE b = 50, Wi = 1, 0.5 <= t <= 3), >= 10x at steady state (10 <= t <= 12) and >= 10x for Hookean dumbbells with the equilibrium control at Wi = 0.1; the +-2 SE coverage over 400 replicas stays in 0.90-0.99 with each control variate and with the optimal coefficient, whose O(1/N_f) bias is below the SE.",
+            requirement: "With polymer.variance_reduction the stress estimate shall stay unbiased with a true SE and a smaller variance: Hookean chains with the Hookean control equal the exact discrete Rouse moments to round-off (M = 2, 4, all schemes); FENE b = 50 dumbbells with the Hookean control match the Fokker-Planck references at Wi = 1 and 10 within 4 SE; FENE M = 5 chains with and without the control agree within 4 combined SE; the tau_xy variance at equal N_f falls >= 20x (FENE b = 50, Wi = 1, 0.5 <= t <= 3), >= 10x at steady state (10 <= t <= 12) and >= 10x for Hookean dumbbells with the equilibrium control at Wi = 0.1; the +-2 SE coverage over 400 replicas stays in 0.90-0.99 with each control variate and with the optimal coefficient at N_f >= 400 (checked at 400 and 1600; the optimal coefficient is claimed only from N_f = 400, variance::OPTIMAL_MIN_FIELDS: at N_f = 100 it under-covers, 0.886, reported), whose O(1/N_f) bias at N_f = 100 is below the SE.",
             reference: "Exact discrete Rouse-mode moments (polymer::control::RouseMoments, cross-checked against the independent common::hookean_discrete_moments); reference_data/fene_dumbbell_startup_b50_wi{1,10}.csv (Fokker-Planck); exact discrete Hookean mean (coverage, equilibrium control); an independent 100 000-field run (coverage, Hookean control).",
             tolerance: "Exactness: 1e-9 relative (corrector tolerance 1e-10; measured < 1e-13). Fokker-Planck: 4 corrected SE + 1e-3 for the trapezoidal O(dt^2) bias at dt = 0.01 / 0.002. Factors: the issue's thresholds on the mean over 8 seeds (CI reported). Coverage: [0.90, 0.99] (binomial SD 0.011 at 400 replicas). Optimal-c bias: |mean| + 2 SE below the mean reported SE at N_f = 100.",
             run: variance::control_variates,

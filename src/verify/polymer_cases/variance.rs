@@ -570,6 +570,18 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
             )
         },
     );
+    // Optimal coefficient above its threshold: N_f = 4 OPTIMAL_MIN_FIELDS (issue 27 item 5.3).
+    let nf_big = 4 * OPTIMAL_MIN_FIELDS;
+    let hk_big: Vec<(f64, f64)> = replica_states(
+        &mk(fene, nf_big),
+        "variance_reduction = \"hookean\"\n",
+        replicas,
+        9_700_000,
+        |st| {
+            let o = pick(st, &fene, Coefficient::Optimal);
+            (o.tau[3] - big.tau[3], o.tau_se[3])
+        },
+    );
     // Optimal coefficient at small N_f = 100: its O(1/N_f) bias (paired with c = 1).
     let small: Vec<(f64, f64, f64)> = replica_states(
         &mk(fene, 100),
@@ -589,10 +601,18 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
     let cov_hk = fraction_within_2se(&hk1);
     let cov_hko = fraction_within_2se(&hko);
     let cov_smo = fraction_within_2se(&sm_o);
+    let cov_big = fraction_within_2se(&hk_big);
+    // The optimal coefficient is claimed (coverage checked) only at N_f >= OPTIMAL_MIN_FIELDS.
+    assert_eq!(
+        nf_d, OPTIMAL_MIN_FIELDS,
+        "optimal-c coverage checked at the threshold"
+    );
+    let lab_big = format!("hookean control, FENE b=50, N_f={nf_big}, optimal c");
     for (lab, v) in [
         ("equilibrium control, Hookean, N_f=400", cov_eq),
         ("hookean control, FENE b=50, N_f=400, c=1", cov_hk),
         ("hookean control, FENE b=50, N_f=400, optimal c", cov_hko),
+        (lab_big.as_str(), cov_big),
     ] {
         out.checks.push(Check::abs(
             format!("{lab}: fraction of |error| < 2 SE over {replicas} replicas"),
@@ -623,21 +643,21 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
         1.0,
     ));
     heads.push(format!(
-        "coverage ±2 SE: equilibrium {cov_eq:.3}, hookean {cov_hk:.3} (optimal c {cov_hko:.3}, N_f=100 {cov_smo:.3}); optimal-c bias at N_f=100 {:.2e} ± {:.1e} vs SE {:.2e}",
+        "coverage ±2 SE: equilibrium {cov_eq:.3}, hookean {cov_hk:.3} (optimal c {cov_hko:.3}, N_f={nf_big} {cov_big:.3}; N_f=100, below the optimal coefficient's N_f >= {OPTIMAL_MIN_FIELDS}, {cov_smo:.3}, not claimed); optimal-c bias at N_f=100 {:.2e} ± {:.1e} vs SE {:.2e}",
         bias.mean, bias.se, mean_se_small
     ));
     out.tables.push(table(
         "cv_coverage",
         vec![
             (
-                "case (0 eq/Hookean, 1 hookean/FENE c=1, 2 optimal c, 3 optimal c N_f=100)",
-                vec![0.0, 1.0, 2.0, 3.0],
+                "case (0 eq/Hookean, 1 hookean/FENE c=1, 2 optimal c, 3 optimal c N_f=100, 4 optimal c N_f=1600)",
+                vec![0.0, 1.0, 2.0, 3.0, 4.0],
             ),
             (
                 "fraction_within_2se",
-                vec![cov_eq, cov_hk, cov_hko, cov_smo],
+                vec![cov_eq, cov_hk, cov_hko, cov_smo, cov_big],
             ),
-            ("replicas", vec![replicas as f64; 4]),
+            ("replicas", vec![replicas as f64; 5]),
             (
                 "rms_error_over_mean_se",
                 vec![
@@ -645,6 +665,7 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
                     rms_ratio(&hk1),
                     rms_ratio(&hko),
                     rms_ratio(&sm_o),
+                    rms_ratio(&hk_big),
                 ],
             ),
         ],
@@ -655,6 +676,16 @@ pub fn control_variates(tier: Tier) -> CaseOutcome {
     out.headline = heads.join("; ");
     out
 }
+
+/// Smallest N_f at which the optimal control-variate coefficient (`Coefficient::Optimal`,
+/// c* = Cov/Var estimated from the same N_f samples) is claimed calibrated: the ±2 SE coverage
+/// is checked in 0.90–0.99 at N_f = 400 and 1600 (Hookean control, FENE b = 50, start-up shear
+/// Wi = 1, t = 1). Below it the estimated c* and the SE that ignores its noise under-cover:
+/// measured 2026-12-21 (full tier, 1000 replicas) at N_f = 100 coverage 0.886 and RMS
+/// error / mean SE 1.21, against 0.914 and 1.07 at N_f = 400. The suite computes N_f = 100 only
+/// for the O(1/N_f) bias check and reports its coverage as not claimed; nothing outside the
+/// verification uses the optimal coefficient (the scene layer fixes c = 1).
+pub const OPTIMAL_MIN_FIELDS: usize = 400;
 
 /// Centreline velocity u(y = 0.5) at every output of a 1-D channel scene `text` (real scene
 /// layer and driver).
