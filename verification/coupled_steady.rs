@@ -12,9 +12,19 @@ fn coupled_steady_couette_convention() {
 }
 
 /// Requirement: start-up Poiseuille (Hookean and FENE b = 50 dumbbells) in SPH runs to steady
-/// state without transverse motion (|v| ≤ 1e-3 U), with the centreline velocity and the wall
+/// state without transverse motion (|v| ≤ 1e-3 U Hookean, 1e-3 U·√(2000/N_f) FENE), with the centreline velocity and the wall
 /// stress of the exact / 1-D steady state within 1 % + 4 SE (Student-t, seeds).
 #[test]
 fn coupled_channel_steady_state() {
     chainsph::verify::assert_case("coupled_channel_steady_state");
+}
+
+/// One-time measurement behind `steady_state::v_limit` (the |v| bound's N_f^{-1/2} law):
+/// `cargo test --release --test coupled_steady v_noise_law -- --ignored --nocapture`.
+#[test]
+#[ignore = "one-time measurement (minutes): the noise law behind v_limit"]
+fn v_noise_law() {
+    for l in chainsph::verify::coupled_cases::measure_v_noise_law(true, &[100, 400]) {
+        println!("{l}");
+    }
 }

@@ -19,6 +19,9 @@ mod steady_state;
 mod substeps;
 mod viscous_limit;
 
+#[doc(hidden)]
+pub use steady_state::measure_v_noise_law;
+
 use super::Case;
 
 /// The coupled-flow cases.
@@ -61,9 +64,9 @@ pub fn cases() -> Vec<Case> {
         },
         Case {
             name: "coupled_channel_steady_state",
-            requirement: "Start-up channel flows computed by SPH shall run to steady state (t >= 10 lambda_1) without transverse motion (largest bin-averaged |v| <= 1e-3 U sqrt(2000/N_f) at every output: 1e-3 U at N_f = 2000) and settle on the right steady state: Hookean dumbbell Poiseuille (Re, Wi, beta) = (1, 1, 0.5): time-averaged centreline velocity within 1 % + 4 SE of 1 and wall shear stress within 1 % + 4 SE of 4; FENE b = 50 dumbbells: the same wall stress, and the centreline velocity of the 1-D solver's steady state within 1 % + 4 SE (paired seeds). Full tier: the Hookean case at 40 across (N_f = 200, substeps 20, 8 SPH / 32 1-D seeds, t = 20), and FENE chains M = 5, b = 50 at Wi = 0.2 (lambda_1 = 1.05 L/U) at 16 across (N_f = 100, substeps 10, 8 SPH / 8 1-D seeds, t = 12) in Poiseuille and Couette.",
+            requirement: "Start-up channel flows computed by SPH shall run to steady state (t >= 10 lambda_1) without transverse motion (largest bin-averaged |v| at every output <= 1e-3 U for Hookean dumbbells, <= 1e-3 U sqrt(2000/N_f) for FENE models: quick 2.24e-3 U at N_f = 400, full 4.47e-3 U at N_f = 100) and settle on the right steady state: Hookean dumbbell Poiseuille (Re, Wi, beta) = (1, 1, 0.5): time-averaged centreline velocity within 1 % + 4 SE of 1 and wall shear stress within 1 % + 4 SE of 4; FENE b = 50 dumbbells: the same wall stress, and the centreline velocity of the 1-D solver's steady state within 1 % + 4 SE (paired seeds). Full tier: the Hookean case at 40 across (N_f = 200, substeps 20, 8 SPH / 32 1-D seeds, t = 20), and FENE chains M = 5, b = 50 at Wi = 0.2 (lambda_1 = 1.05 L/U) at 16 across (N_f = 100, substeps 10, 8 SPH / 8 1-D seeds, t = 12) in Poiseuille and Couette.",
             reference: "Steady Oldroyd-B Poiseuille = Newtonian with eta_0 (u_c = 1); wall stress rho_0 g L/2 = 4 eta_0 U/L by the momentum balance (any model); Couette u(1/2) = 1/2 by symmetry; for FENE the 1-D channel solver's steady state (same N_f, seeds, dt, substeps: shared noise streams).",
-            tolerance: "Committed: |v| <= 1e-3 U sqrt(2000/N_f) (noise-driven in a stable run; measured <= 3.9e-4 U at 16/24 across with N_f = 2000, 1.35e-3 U at N_f = 250; the unstable code reached 6e-2 U); SPH discretisation 1 % (measured 2026-12-15, 16 across: wall stress 4.003/-3.996, centreline equal to the paired 1-D run to 2e-4); 1-D 0.2 %; plus the two-sided Student-t factor at (seeds - 1) dof for the level of +-4 SE times the SE over independent seeds of the time averages (t = 6...t_end: no batch-size assumption). Without the background pressure the runs go unstable at t ~ 7 (|v| check fails); with the old mirror wall rule the wall stress is ~8 % high; a G_p off by 10 % moves the Hookean u_c by 5 %.",
+            tolerance: "Committed: |v| <= 1e-3 U (Hookean: a floor independent of N_f, measured 4.2e-4 U at N_f = 100 and 4.5e-4 at 500, 12 across; 3.9e-4 U at 16/24 across with N_f = 2000) and 1e-3 U sqrt(2000/N_f) for FENE (the noise law measured 2026-12-24, b = 50, 12 across, 8 seeds: max |v| 2.90e-3 U at N_f = 100, 1.07e-3 at 400, falling at least as N_f^-1/2; steady_state::v_limit); the unstable code reached 6e-2 U; SPH discretisation 1 % (measured 2026-12-15, 16 across: wall stress 4.003/-3.996, centreline equal to the paired 1-D run to 2e-4); 1-D 0.2 %; plus the two-sided Student-t factor at (seeds - 1) dof for the level of +-4 SE times the SE over independent seeds of the time averages (t = 6...t_end: no batch-size assumption). Without the background pressure the runs go unstable at t ~ 7 (|v| check fails); with the old mirror wall rule the wall stress is ~8 % high; a G_p off by 10 % moves the Hookean u_c by 5 %.",
             run: steady_state::to_steady_state,
         },
         Case {

@@ -28,13 +28,22 @@ const OUTPUT: f64 = 0.25;
 /// N_f = 2000, to t = 20) stay ≤ 3.9·10⁻⁴ U; the unstable code reached 6·10⁻² U by t = 7.
 pub const V_LIMIT: f64 = 1e-3;
 
-/// The |v| bound at `fields` fields: in a stable run |v| is driven by the stress noise, which
-/// falls as N_f^{−1/2}, so the bound is `V_LIMIT √(2000/N_f)` (the issue's 10⁻³ U at 2000
-/// fields). Measured 2026-12-15, 12 across: max over 8 seeds and all outputs 4.5·10⁻⁴ U
-/// (Hookean, N_f = 500) and 1.35·10⁻³ U (FENE b = 50, N_f = 250, bound 2.8·10⁻³); the
-/// instability grows through 10⁻² U, far above it.
-pub fn v_limit(fields: usize) -> f64 {
-    V_LIMIT * (2000.0 / fields as f64).sqrt().max(1.0)
+/// The |v| bound of a set (issue 27 item 5.2). Hookean dumbbells: `V_LIMIT` itself at every
+/// N_f — their largest |v| is a floor that does not fall with N_f (measured, 12 across, 8 seeds,
+/// t ≤ 14: 4.2e-4 U at N_f = 100 on 2026-12-24, 4.5e-4 at N_f = 500 on 2026-12-15; full tier
+/// 40 across N_f = 200: 2.9e-4). FENE models: `V_LIMIT`·√(2000/N_f), the stress-noise law,
+/// measured 2026-12-24 (`measure_v_noise_law`, FENE b = 50 dumbbells, the quick set, 12 across,
+/// 8 seeds, every output to t = 14): max |v| 2.90e-3 U at N_f = 100 and 1.07e-3 at N_f = 400
+/// (max·√N_f 2.9e-2 → 2.1e-2: it falls at least as N_f^{−1/2}; RMS 7.1e-4 → 4.2e-4), against
+/// the bound 4.47e-3 and 2.24e-3. Bounds at the tiers: quick, Hookean 1e-3 and FENE b = 50
+/// (N_f = 400) 2.24e-3 U; full, Hookean (N_f = 200) 1e-3, FENE M = 5 chains (N_f = 100)
+/// 4.47e-3 (measured 3.7e-3 Poiseuille, 1.5e-3 Couette, 2026-12-21). The tensile instability
+/// grows through 1e-2 U, far above either.
+pub fn v_limit(model: &Model, fields: usize) -> f64 {
+    match model.spring {
+        crate::polymer::Spring::Hookean => V_LIMIT,
+        crate::polymer::Spring::Fene { .. } => V_LIMIT * (2000.0 / fields as f64).sqrt().max(1.0),
+    }
 }
 /// Allowed discretisation error of the SPH centreline velocity and wall stress (relative):
 /// the issue's 1 %. Measured 2026-12-15 at 16 across (N_f = 2000, seed 21, t = 6…20): wall
@@ -128,7 +137,8 @@ fn t_factor(n: usize) -> f64 {
     t_quantile((n - 1) as f64, LEVEL)
 }
 
-fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<String>) {
+/// The SPH scene of a set at a tier's settings (seed 1).
+fn sph_spec(set: &Set, st: &Settings) -> Spec {
     let mut base = Spec::polymer(
         set.kind, "sph", st.n, set.re, set.wi, set.beta, set.model, st.fields,
     );
@@ -141,9 +151,19 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
     // L/U); at 40 across it doubles (7.8e-5 -> 1.56e-4 L/U; Δt_Q 1.56e-3 -> 3.12e-3 with
     // substeps 20, still below the quick tier's 4.3e-3).
     base.solvent_viscous_limit = true;
-    let times: Vec<f64> = (1..=(st.t_end / OUTPUT).round() as usize)
+    base
+}
+
+/// Output times of a tier's settings.
+fn output_times(st: &Settings) -> Vec<f64> {
+    (1..=(st.t_end / OUTPUT).round() as usize)
         .map(|k| k as f64 * OUTPUT)
-        .collect();
+        .collect()
+}
+
+fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<String>) {
+    let base = sph_spec(set, st);
+    let times = output_times(st);
     let dt_sph = new_run(&base.scene(), &base).dt();
     let mut spec_1d = base.clone();
     spec_1d.solver = "channel_1d";
@@ -174,7 +194,7 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
         format!("{lab}: SPH largest bin-averaged |v| over all outputs and seeds (U)"),
         v_max,
         0.0,
-        v_limit(st.fields),
+        v_limit(&set.model, st.fields),
     ));
 
     // 2. Centreline velocity and wall stress.
@@ -321,33 +341,33 @@ fn run_set(set: &Set, st: &Settings, out: &mut CaseOutcome, heads: &mut Vec<Stri
             dashed(
                 "limit",
                 vec![0.0, st.t_end],
-                vec![v_limit(st.fields), v_limit(st.fields)],
+                vec![
+                    v_limit(&set.model, st.fields),
+                    v_limit(&set.model, st.fields),
+                ],
             ),
         ],
     ));
 }
 
-/// The case: start-up channel flows to steady state.
-pub fn to_steady_state(tier: Tier) -> CaseOutcome {
-    let mut out = CaseOutcome::default();
-    let mut heads = Vec::new();
-    let (hookean, fene50) = (Model::hookean(2), Model::fene(50.0, 2));
-    // Committed magnitudes (see `Set::u_scale`), by model and flow.
-    let scales = |model: &Model, kind: &str| -> (f64, f64) {
-        match (
-            model.beads,
-            matches!(model.spring, crate::polymer::Spring::Fene { .. }),
-            kind,
-        ) {
-            (2, false, "poiseuille") => (1.0, 4.0),
-            (2, false, _) => (0.5, 1.0),
-            (2, true, "poiseuille") => (1.173, 4.0),
-            (2, true, _) => (0.5, 0.929),
-            (_, _, "poiseuille") => (0.2386, 4.0),
-            _ => (0.5, 4.06),
-        }
-    };
-    let pois = |model: Model, wi: f64, exact: bool| Set {
+/// The quick tier's settings of the Hookean (`fene` false) and FENE b = 50 Poiseuille sets.
+fn quick_settings(fene: bool) -> Settings {
+    // t_end = 14 ≥ 10 λ₁ (λ₁ = Wi λ_H = 1 L/U), averages over 6…14.
+    Settings {
+        n: 12,
+        fields: 400,
+        seeds_sph: 8,
+        seeds_1d: if fene { 8 } else { 32 },
+        substeps: if fene { 10 } else { 5 },
+        t_avg: 6.0,
+        t_end: 14.0,
+    }
+}
+
+/// A Poiseuille set (Re, Wi, β) = (1, Wi, 0.5); `exact`: the Oldroyd-B steady centreline.
+fn pois_set(model: Model, wi: f64, exact: bool) -> Set {
+    let (u_scale, wall_scale) = scales(&model, "poiseuille");
+    Set {
         kind: "poiseuille",
         re: 1.0,
         wi,
@@ -355,9 +375,33 @@ pub fn to_steady_state(tier: Tier) -> CaseOutcome {
         model,
         u_c: if exact { Some(1.0) } else { None },
         wall: Some(4.0),
-        u_scale: scales(&model, "poiseuille").0,
-        wall_scale: scales(&model, "poiseuille").1,
-    };
+        u_scale,
+        wall_scale,
+    }
+}
+
+/// Committed magnitudes (see `Set::u_scale`), by model and flow.
+fn scales(model: &Model, kind: &str) -> (f64, f64) {
+    match (
+        model.beads,
+        matches!(model.spring, crate::polymer::Spring::Fene { .. }),
+        kind,
+    ) {
+        (2, false, "poiseuille") => (1.0, 4.0),
+        (2, false, _) => (0.5, 1.0),
+        (2, true, "poiseuille") => (1.173, 4.0),
+        (2, true, _) => (0.5, 0.929),
+        (_, _, "poiseuille") => (0.2386, 4.0),
+        _ => (0.5, 4.06),
+    }
+}
+
+/// The case: start-up channel flows to steady state.
+pub fn to_steady_state(tier: Tier) -> CaseOutcome {
+    let mut out = CaseOutcome::default();
+    let mut heads = Vec::new();
+    let (hookean, fene50) = (Model::hookean(2), Model::fene(50.0, 2));
+    let pois = pois_set;
     let couette = |model: Model, wi: f64| Set {
         kind: "couette",
         re: 1.0,
@@ -371,24 +415,18 @@ pub fn to_steady_state(tier: Tier) -> CaseOutcome {
     };
     match tier {
         Tier::Quick => {
-            // t_end = 14 ≥ 10 λ₁ (λ₁ = Wi λ_H = 1 L/U), averages over 6…14.
-            let st = Settings {
-                n: 12,
-                fields: 400,
-                seeds_sph: 8,
-                seeds_1d: 32,
-                substeps: 5,
-                t_avg: 6.0,
-                t_end: 14.0,
-            };
-            run_set(&pois(hookean, 1.0, true), &st, &mut out, &mut heads);
-            let st_f = Settings {
-                fields: 400,
-                seeds_1d: 8,
-                substeps: 10,
-                ..st
-            };
-            run_set(&pois(fene50, 1.0, false), &st_f, &mut out, &mut heads);
+            run_set(
+                &pois(hookean, 1.0, true),
+                &quick_settings(false),
+                &mut out,
+                &mut heads,
+            );
+            run_set(
+                &pois(fene50, 1.0, false),
+                &quick_settings(true),
+                &mut out,
+                &mut heads,
+            );
         }
         Tier::Full => {
             // The issue's case at 40 across (N_f = 200, 460 particles; Δt_Q = 3.1·10⁻³ with
@@ -430,4 +468,45 @@ pub fn to_steady_state(tier: Tier) -> CaseOutcome {
     }
     out.headline = heads.join("; ");
     out
+}
+
+/// The one-time measurement behind [`v_limit`]: the largest and the RMS bin-averaged |v| of
+/// the quick tier's SPH runs (8 seeds, every output to t = 14) of the FENE b = 50 (`fene`) or
+/// the Hookean Poiseuille set at each of `fields`, one line per N_f. Run by the ignored test `v_noise_law` of
+/// `verification/coupled_steady.rs`
+/// (`cargo test --release --test coupled_steady v_noise_law -- --ignored --nocapture`).
+#[doc(hidden)]
+pub fn measure_v_noise_law(fene: bool, fields: &[usize]) -> Vec<String> {
+    let mut lines = Vec::new();
+    let model = if fene {
+        Model::fene(50.0, 2)
+    } else {
+        Model::hookean(2)
+    };
+    {
+        for &nf in fields {
+            let st = Settings {
+                fields: nf,
+                ..quick_settings(fene)
+            };
+            let base = sph_spec(&pois_set(model, 1.0, !fene), &st);
+            let times = output_times(&st);
+            let seeds: Vec<u64> = (1..=st.seeds_sph as u64).collect();
+            let rs = replicas(&seeds, |s| {
+                run_one(&base.clone().with_seed(s), &times, st.t_avg)
+            });
+            let v_max = rs.iter().map(|r| r.v_max).fold(0.0, f64::max);
+            let all: Vec<f64> = rs.iter().flat_map(|r| r.v_t.iter().copied()).collect();
+            let rms = (all.iter().map(|v| v * v).sum::<f64>() / all.len() as f64).sqrt();
+            let line = format!(
+                "{} N_f = {nf}: max |v| {v_max:.4e} U, RMS {rms:.4e} U, max·sqrt(N_f) {:.4e}, RMS·sqrt(N_f) {:.4e}",
+                model.label(),
+                v_max * (nf as f64).sqrt(),
+                rms * (nf as f64).sqrt()
+            );
+            eprintln!("{line}");
+            lines.push(line);
+        }
+    }
+    lines
 }
