@@ -23,8 +23,8 @@ pub use channel::{CoupledChannel, CoupledChannelState, CoupledStepError};
 use crate::polymer::observables::{self, MolecularEstimate, StressEstimate};
 use crate::polymer::snapshot::{restore_control, restore_fields, ControlSnapshot, ShapeMismatch};
 use crate::polymer::{
-    ChainIntegrator, ConfigFields, ControlVariate, Mat3, NoiseTable, PolymerError, PolymerParams,
-    StressScale, SweepStats, ZERO3,
+    ChainIntegrator, ConfigFields, ControlVariate, Mat3, NoiseTable, PolymerError, PolymerModel,
+    PolymerParams, RouseMoments, StressScale, SweepStats, ZERO3,
 };
 
 /// The small interface every time-stepping solver of a scene offers to the drivers: the
@@ -50,14 +50,39 @@ pub trait Solver {
     fn restore(&mut self, state: Self::State) -> Result<(), Self::RestoreError>;
 }
 
-/// Configuration fields of every point of a coupled flow.
-pub struct PolymerCoupling {
-    pub params: PolymerParams,
-    pub integ: ChainIntegrator,
+/// The configuration fields of a coupled flow with what advances and reads them: the shared
+/// noise table, the control variate and the stress means of the last step.
+struct FieldState {
     /// Private: [`PolymerCoupling::stress_components`] uses the means the step formed from
     /// these fields (`means`), so only the step and a restore may change them.
     fields: ConfigFields,
     noise: NoiseTable,
+    /// Control variate (`polymer.variance_reduction`): advanced with the same κ and noise,
+    /// used by [`PolymerCoupling::estimate`].
+    control: Option<ControlVariate>,
+    /// The main fields' stress means (τ_xx, τ_yy, τ_xy) in n k T per point, formed by the
+    /// polymer step that produced the fields ([`ChainIntegrator::advance_with_means_from`]);
+    /// `None` until a step has formed them, and after a restore.
+    means: Option<Vec<[f64; 3]>>,
+}
+
+/// The microscopic state of every point (`polymer.model`).
+enum Micro {
+    /// Brownian configuration fields (boxed: the moments variant is much smaller).
+    Fields(Box<FieldState>),
+    /// The exact second moments Cₖ of every Rouse mode (Hookean only).
+    Moments(RouseMoments),
+}
+
+/// The polymer of every point of a coupled flow: configuration fields (`model = "fields"`)
+/// or the exact Hookean second moments (`model = "conformation"`, the Oldroyd-B fluid), with
+/// the κ bookkeeping and the stress prefactor shared by both.
+pub struct PolymerCoupling {
+    pub params: PolymerParams,
+    /// The chain integrator (the fields' step; for the moments its scheme and its check of
+    /// the implicit flow term).
+    pub integ: ChainIntegrator,
+    micro: Micro,
     /// Wi = λ_H U/L.
     pub wi: f64,
     /// Stress prefactor G_p in η₀U/L.
@@ -73,14 +98,8 @@ pub struct PolymerCoupling {
     dt_acc: f64,
     /// Polymer steps taken (the noise-stream step index).
     pub poly_steps: u64,
+    /// Corrector sweep counters (fields; always empty for the moments).
     pub sweeps: SweepStats,
-    /// Control variate (`polymer.variance_reduction`): advanced with the same κ and noise,
-    /// used by [`PolymerCoupling::estimate`].
-    pub control: Option<ControlVariate>,
-    /// The main fields' stress means (τ_xx, τ_yy, τ_xy) in n k T per point, formed by the
-    /// polymer step that produced the fields ([`ChainIntegrator::advance_with_means_from`]);
-    /// `None` until a step has formed them, and after a restore.
-    means: Option<Vec<[f64; 3]>>,
 }
 
 /// G_p for parameters, Wi and β.
@@ -112,24 +131,40 @@ fn scaled(k: &Mat3, s: f64) -> Mat3 {
 }
 
 impl PolymerCoupling {
-    /// Equilibrium fields at `points` points, with κ(0) = `kappa0` per point (flow units).
+    /// Equilibrium fields (or moments) at `points` points, with κ(0) = `kappa0` per point
+    /// (flow units).
     pub fn new(params: &PolymerParams, points: usize, wi: f64, beta: f64, kappa0: &[Mat3]) -> Self {
         let integ = params.integrator();
-        let fields = ConfigFields::equilibrium(
-            points,
-            params.fields,
-            &integ.chain,
-            &params.spring,
-            params.seed,
-        );
-        let noise = NoiseTable::new(params.fields, &integ.chain);
-        let control = ControlVariate::new(params.variance_reduction, &integ, &fields);
+        let micro = match params.model {
+            PolymerModel::Fields => {
+                let fields = ConfigFields::equilibrium(
+                    points,
+                    params.fields,
+                    &integ.chain,
+                    &params.spring,
+                    params.seed,
+                );
+                let noise = NoiseTable::new(params.fields, &integ.chain);
+                let control = ControlVariate::new(params.variance_reduction, &integ, &fields);
+                Micro::Fields(Box::new(FieldState {
+                    fields,
+                    noise,
+                    control,
+                    means: None,
+                }))
+            }
+            // Hookean equilibrium: every connector ⟨QQ⟩ = I, modes uncorrelated (Cₖ(0) = I).
+            PolymerModel::Conformation => Micro::Moments(RouseMoments::new(
+                points,
+                params.beads,
+                params.scheme,
+                params.spring.equilibrium_q2() / 3.0,
+            )),
+        };
         PolymerCoupling {
-            control,
             params: params.clone(),
             integ,
-            fields,
-            noise,
+            micro,
             wi,
             g_p: stress_prefactor(params, wi, beta),
             kappa_begin: kappa0.to_vec(),
@@ -139,18 +174,48 @@ impl PolymerCoupling {
             dt_acc: 0.0,
             poly_steps: 0,
             sweeps: SweepStats::default(),
-            means: None,
         }
     }
 
-    /// The connector fields of every point (read-only: see the field's note).
-    pub fn fields(&self) -> &ConfigFields {
-        &self.fields
+    /// Which model the points carry.
+    pub fn model(&self) -> PolymerModel {
+        match self.micro {
+            Micro::Fields(_) => PolymerModel::Fields,
+            Micro::Moments(_) => PolymerModel::Conformation,
+        }
+    }
+
+    /// The connector fields of every point (read-only: see the field's note); `None` for the
+    /// conformation model.
+    pub fn fields(&self) -> Option<&ConfigFields> {
+        match &self.micro {
+            Micro::Fields(f) => Some(&f.fields),
+            Micro::Moments(_) => None,
+        }
+    }
+
+    /// The exact Rouse-mode moments of every point; `None` for the fields model.
+    pub fn moments(&self) -> Option<&RouseMoments> {
+        match &self.micro {
+            Micro::Fields(_) => None,
+            Micro::Moments(m) => Some(m),
+        }
+    }
+
+    /// The control variate, if any (fields model only).
+    pub fn control(&self) -> Option<&ControlVariate> {
+        match &self.micro {
+            Micro::Fields(f) => f.control.as_ref(),
+            Micro::Moments(_) => None,
+        }
     }
 
     /// Number of points.
     pub fn points(&self) -> usize {
-        self.fields.points
+        match &self.micro {
+            Micro::Fields(f) => f.fields.points,
+            Micro::Moments(m) => m.points(),
+        }
     }
 
     /// Record one flow step of length `dt` (L/U) that ended with velocity gradients
@@ -185,25 +250,55 @@ impl PolymerCoupling {
                 }
             })
             .unzip();
-        self.noise
-            .fill(self.params.seed, self.poly_steps, dt_hat, &self.integ.chain);
-        self.means = None;
-        // each point's context (a 3×3 inverse, the flow polynomial and the chain factors)
-        // is made by the thread that advances the point; the first error in point order is
-        // reported
-        let (integ, step) = (&self.integ, self.poly_steps);
-        let make = |p: usize| integ.context(&kn[p], &kn1[p], dt_hat, step, p);
-        let (st, means) = self.integ.advance_with_means_from(
-            &mut self.fields,
-            &make,
-            &self.noise,
-            self.poly_steps,
-        )?;
-        self.means = means;
-        if let Some(cv) = self.control.as_mut() {
-            cv.advance(&kn, &kn1, dt_hat, &self.noise, self.poly_steps)?;
+        match &mut self.micro {
+            Micro::Fields(fs) => {
+                let fs = &mut **fs;
+                fs.noise
+                    .fill(self.params.seed, self.poly_steps, dt_hat, &self.integ.chain);
+                fs.means = None;
+                // each point's context (a 3×3 inverse, the flow polynomial and the chain
+                // factors) is made by the thread that advances the point; the first error in
+                // point order is reported
+                let (integ, step) = (&self.integ, self.poly_steps);
+                let make = |p: usize| integ.context(&kn[p], &kn1[p], dt_hat, step, p);
+                let (st, means) = self.integ.advance_with_means_from(
+                    &mut fs.fields,
+                    &make,
+                    &fs.noise,
+                    self.poly_steps,
+                )?;
+                fs.means = means;
+                if let Some(cv) = fs.control.as_mut() {
+                    cv.advance(&kn, &kn1, dt_hat, &fs.noise, self.poly_steps)?;
+                }
+                self.sweeps = self.sweeps.merge(st);
+            }
+            Micro::Moments(m) => {
+                // The same admissibility check as the fields' step (the implicit flow term
+                // Lₖ must be invertible), so both models refuse the same steps.
+                if self.params.scheme != crate::polymer::Scheme::Euler {
+                    for p in 0..kn.len() {
+                        self.integ
+                            .context(&kn[p], &kn1[p], dt_hat, self.poly_steps, p)?;
+                    }
+                }
+                m.step(&kn, &kn1, dt_hat);
+                if let Some(p) = (0..m.points()).find(|&p| {
+                    m.mean_stress(p)
+                        .iter()
+                        .any(|v| !v.is_finite() || v.abs() > 1e150)
+                }) {
+                    let s = m.sum(p);
+                    return Err(PolymerError::NonFinite {
+                        step: self.poly_steps,
+                        point: p,
+                        field: 0,
+                        spring: 0,
+                        magnitude: s.trace().abs().sqrt(),
+                    });
+                }
+            }
         }
-        self.sweeps = self.sweeps.merge(st);
         self.poly_steps += 1;
         self.pending = 0;
         for s in self.kappa_sum.iter_mut() {
@@ -218,9 +313,21 @@ impl PolymerCoupling {
     /// ([`ControlVariate::corrected_means_xx_yy_xy`]; the shared equilibrium control's means
     /// once for all points): the full estimate with SEs cost 12x the Hookean dumbbell step
     /// on the 1-D solver (measured 2026-12-15, tradeoff_couette_hookean full tier).
+    /// Conformation model: G_p [Σₖ Cₖ − (M − 1)**I**] from the moments.
     pub fn stress_components(&self) -> Vec<[f64; 3]> {
         use rayon::prelude::*;
-        let shared = self
+        let fs = match &self.micro {
+            Micro::Fields(fs) => fs,
+            Micro::Moments(m) => {
+                return (0..m.points())
+                    .map(|p| {
+                        let t = m.mean_stress(p);
+                        [self.g_p * t[0], self.g_p * t[1], self.g_p * t[3]]
+                    })
+                    .collect()
+            }
+        };
+        let shared = fs
             .control
             .as_ref()
             .filter(|cv| cv.shared_point())
@@ -229,12 +336,12 @@ impl PolymerCoupling {
             .into_par_iter()
             .map(|p| {
                 // the means the polymer step formed, else from the fields (the same bits)
-                let main = self.means.as_ref().map_or_else(
+                let main = fs.means.as_ref().map_or_else(
                     || {
-                        let (qx, qy, qz) = self.fields.point(p);
+                        let (qx, qy, qz) = fs.fields.point(p);
                         observables::stress_means_xx_yy_xy(
                             &self.params.spring,
-                            self.fields.springs,
+                            fs.fields.springs,
                             qx,
                             qy,
                             qz,
@@ -242,7 +349,7 @@ impl PolymerCoupling {
                     },
                     |m| m[p],
                 );
-                let t = if let Some(cv) = &self.control {
+                let t = if let Some(cv) = &fs.control {
                     let ctrl = shared.unwrap_or_else(|| cv.control_means_xx_yy_xy(p));
                     match cv.corrected_means_from(main, p, ctrl) {
                         Some(t) => t,
@@ -261,27 +368,82 @@ impl PolymerCoupling {
 
     /// Kramers estimate at point `p` in n k T units (multiply by `g_p` for η₀U/L).
     /// With a control variate this is the corrected estimate (SEs from corrected samples).
+    /// Conformation model: the exact mean, every SE 0.
     pub fn estimate(&self, p: usize) -> StressEstimate {
-        if let Some(cv) = &self.control {
-            return cv.corrected_stress(&self.params.spring, &self.fields, p);
+        let fs = match &self.micro {
+            Micro::Fields(fs) => fs,
+            Micro::Moments(m) => return moment_estimate(m, p),
+        };
+        if let Some(cv) = &fs.control {
+            return cv.corrected_stress(&self.params.spring, &fs.fields, p);
         }
-        let (qx, qy, qz) = self.fields.point(p);
-        observables::stress(&self.params.spring, self.fields.springs, qx, qy, qz)
+        let (qx, qy, qz) = fs.fields.point(p);
+        observables::stress(&self.params.spring, fs.fields.springs, qx, qy, qz)
     }
 
-    /// Molecular information at point `p`.
-    pub fn molecular(&self, p: usize) -> MolecularEstimate {
-        let (qx, qy, qz) = self.fields.point(p);
-        observables::molecular(&self.params.spring, self.fields.springs, qx, qy, qz)
+    /// Molecular information at point `p` (`None` for the conformation model, whose scenes
+    /// refuse `observables.molecular`).
+    pub fn molecular(&self, p: usize) -> Option<MolecularEstimate> {
+        let fs = match &self.micro {
+            Micro::Fields(fs) => fs,
+            Micro::Moments(_) => return None,
+        };
+        let (qx, qy, qz) = fs.fields.point(p);
+        Some(observables::molecular(
+            &self.params.spring,
+            fs.fields.springs,
+            qx,
+            qy,
+            qz,
+        ))
     }
 }
 
-/// The evolving state of a [`PolymerCoupling`] (serialisable: checkpoints): the fields, the
-/// κ bookkeeping of the current polymer interval, the step and sweep counters and the control
-/// variate. Everything else is rebuilt from the scene.
+/// The exact stress of the moments at point `p` as a [`StressEstimate`] with zero SEs.
+fn moment_estimate(m: &RouseMoments, p: usize) -> StressEstimate {
+    let tau = m.mean_stress(p);
+    let s = m.sum(p);
+    let ns = m.modes() as f64;
+    StressEstimate {
+        tau,
+        tau_se: [0.0; 6],
+        n1: tau[0] - tau[1],
+        n1_se: 0.0,
+        n2: tau[1] - tau[2],
+        n2_se: 0.0,
+        q2: s.trace() / ns,
+        q2_se: 0.0,
+    }
+}
+
+/// The evolving microscopic state of a [`CouplingState`]: which model it belongs to is part
+/// of the serialised form, so a checkpoint of one model is refused by the other.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub enum MicroState {
+    /// `model = "fields"`: the fields and the control variate.
+    Fields {
+        fields: ConfigFields,
+        control: Option<ControlSnapshot>,
+    },
+    /// `model = "conformation"`: the Rouse-mode moments ([`RouseMoments::to_flat`]).
+    Moments { moments: Vec<f64> },
+}
+
+impl MicroState {
+    fn model(&self) -> PolymerModel {
+        match self {
+            MicroState::Fields { .. } => PolymerModel::Fields,
+            MicroState::Moments { .. } => PolymerModel::Conformation,
+        }
+    }
+}
+
+/// The evolving state of a [`PolymerCoupling`] (serialisable: checkpoints): the fields or
+/// moments, the κ bookkeeping of the current polymer interval, the step and sweep counters
+/// and the control variate. Everything else is rebuilt from the scene.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CouplingState {
-    pub fields: ConfigFields,
+    pub micro: MicroState,
     pub kappa_begin: Vec<Mat3>,
     pub kappa_last: Vec<Mat3>,
     pub kappa_sum: Vec<Mat3>,
@@ -289,14 +451,22 @@ pub struct CouplingState {
     pub dt_acc: f64,
     pub poly_steps: u64,
     pub sweeps: SweepStats,
-    pub control: Option<ControlSnapshot>,
 }
 
 impl PolymerCoupling {
     /// A copy of the evolving state.
     pub fn state(&self) -> CouplingState {
+        let micro = match &self.micro {
+            Micro::Fields(fs) => MicroState::Fields {
+                fields: fs.fields.clone(),
+                control: fs.control.as_ref().map(ControlSnapshot::of),
+            },
+            Micro::Moments(m) => MicroState::Moments {
+                moments: m.to_flat(),
+            },
+        };
         CouplingState {
-            fields: self.fields.clone(),
+            micro,
             kappa_begin: self.kappa_begin.clone(),
             kappa_last: self.kappa_last.clone(),
             kappa_sum: self.kappa_sum.clone(),
@@ -304,14 +474,21 @@ impl PolymerCoupling {
             dt_acc: self.dt_acc,
             poly_steps: self.poly_steps,
             sweeps: self.sweeps,
-            control: self.control.as_ref().map(ControlSnapshot::of),
         }
     }
 
-    /// Continue from a state taken by [`PolymerCoupling::state`] for the same scene.
+    /// Continue from a state taken by [`PolymerCoupling::state`] for the same scene. A state
+    /// of the other `polymer.model` is refused (nothing is changed then).
     pub fn restore(&mut self, s: CouplingState) -> Result<(), ShapeMismatch> {
-        self.means = None;
         let np = self.points();
+        let expected = format!("\"{}\"", self.model().key());
+        if s.micro.model() != self.model() {
+            return Err(ShapeMismatch {
+                what: "polymer.model",
+                found: format!("\"{}\"", s.micro.model().key()),
+                expected: expected.clone(),
+            });
+        }
         for (what, k) in [
             ("kappa_begin", &s.kappa_begin),
             ("kappa_last", &s.kappa_last),
@@ -325,8 +502,31 @@ impl PolymerCoupling {
                 });
             }
         }
-        restore_fields(&mut self.fields, s.fields, "connector fields")?;
-        restore_control(self.control.as_mut(), s.control)?;
+        match (&mut self.micro, s.micro) {
+            (Micro::Fields(fs), MicroState::Fields { fields, control }) => {
+                fs.means = None;
+                restore_fields(&mut fs.fields, fields, "connector fields")?;
+                restore_control(fs.control.as_mut(), control)?;
+            }
+            (Micro::Moments(m), MicroState::Moments { moments }) => {
+                let n = 9 * m.points() * m.modes();
+                if !m.set_flat(&moments) {
+                    return Err(ShapeMismatch {
+                        what: "conformation moments",
+                        found: format!("{} values", moments.len()),
+                        expected: format!("{n} values (9 per point and Rouse mode)"),
+                    });
+                }
+            }
+            // the models were compared above
+            (_, micro) => {
+                return Err(ShapeMismatch {
+                    what: "polymer.model",
+                    found: format!("\"{}\"", micro.model().key()),
+                    expected,
+                })
+            }
+        }
         self.kappa_begin = s.kappa_begin;
         self.kappa_last = s.kappa_last;
         self.kappa_sum = s.kappa_sum;

@@ -16,8 +16,9 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 /// File magic and format version (02: with the trailing checksum; 03: SPH state with the
-/// background pressure; 04: serde/postcard header + state, physics fingerprint).
-pub const MAGIC: &[u8; 8] = b"CHSPCK04";
+/// background pressure; 04: serde/postcard header + state, physics fingerprint; 05: the
+/// polymer state tagged by `polymer.model`, fields or conformation moments).
+pub const MAGIC: &[u8; 8] = b"CHSPCK05";
 
 /// FNV-1a 64-bit hash (the checkpoint checksum).
 pub fn checksum(data: &[u8]) -> u64 {

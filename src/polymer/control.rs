@@ -117,6 +117,11 @@ impl RouseMoments {
         self.points
     }
 
+    /// Number of Rouse modes M − 1.
+    pub fn modes(&self) -> usize {
+        self.ak.len()
+    }
+
     /// One step of length `dt` (λ_H) with κⁿ = `kn[p]`, κⁿ⁺¹ = `kn1[p]` (λ_H units; slices of
     /// length 1 apply to every point).
     pub fn step(&mut self, kn: &[Mat3], kn1: &[Mat3], dt: f64) {

@@ -22,5 +22,5 @@ pub use error::PolymerError;
 pub use fields::ConfigFields;
 pub use integrator::{ChainIntegrator, Mat3, Scheme, Scratch, StepContext, SweepStats, ZERO3};
 pub use noise::NoiseTable;
-pub use params::{PolymerParams, StressScale};
+pub use params::{PolymerModel, PolymerParams, StressScale};
 pub use spring::Spring;

@@ -14,11 +14,34 @@ pub enum StressScale {
     ZeroShear,
 }
 
+/// What the coupled flow carries at each material point (scene key `polymer.model`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PolymerModel {
+    /// Brownian configuration fields (BCF, METHOD.md §2.2): N_f stochastic chains per point.
+    #[default]
+    Fields,
+    /// The exact second moments of Hookean dumbbells or Rouse chains per point (the
+    /// Oldroyd-B fluid, multi-mode for M > 2; no noise, no fields): see
+    /// [`crate::coupling`]'s "conformation model" section.
+    Conformation,
+}
+
+impl PolymerModel {
+    /// The scene-file spelling.
+    pub fn key(&self) -> &'static str {
+        match self {
+            PolymerModel::Fields => "fields",
+            PolymerModel::Conformation => "conformation",
+        }
+    }
+}
+
 /// Validated `[polymer]` table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PolymerParams {
     pub spring: Spring,
     pub beads: usize,
+    /// N_f configuration fields per point; 0 for [`PolymerModel::Conformation`] (no fields).
     pub fields: usize,
     pub scheme: Scheme,
     pub seed: u64,
@@ -28,6 +51,8 @@ pub struct PolymerParams {
     pub substeps: usize,
     /// Control variate (`polymer.variance_reduction`, default none).
     pub variance_reduction: VarianceReduction,
+    /// `polymer.model` (default fields).
+    pub model: PolymerModel,
 }
 
 impl PolymerParams {

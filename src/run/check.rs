@@ -11,7 +11,7 @@ use super::channel::ChannelRun;
 use super::homogeneous::{history_row_cv, HomogeneousState};
 use crate::coupling::stress_prefactor;
 use crate::coupling::Solver;
-use crate::polymer::Spring;
+use crate::polymer::{PolymerModel, Spring};
 use crate::run::RunError;
 use crate::scene::{
     ChannelKind, ChannelScene, ChannelSolver, FlowType, HomogeneousScene, PolymerParams,
@@ -83,6 +83,10 @@ fn spring_name(p: &PolymerParams) -> String {
 /// point, `equilibrium`: one point).
 fn field_bytes(p: &PolymerParams, points: usize) -> (f64, f64) {
     let springs = (p.beads - 1) as f64;
+    if p.model == PolymerModel::Conformation {
+        // one 3×3 moment per Rouse mode per point, no noise table
+        return (9.0 * F64 * springs * points as f64, 0.0);
+    }
     let f = p.fields as f64;
     let control = match p.variance_reduction {
         crate::polymer::VarianceReduction::None => 0.0,
@@ -202,13 +206,24 @@ pub fn check_channel(scene: &ChannelScene, budget: Duration) -> Result<CheckRepo
     };
     let substeps = scene.polymer.as_ref().map_or(1, |p| p.substeps) as u64;
     if let (Some(p), Some(wi)) = (&scene.polymer, scene.wi) {
+        let micro = match p.model {
+            PolymerModel::Fields => format!(
+                "model \"fields\": N_f = {} fields per point → {} chains",
+                p.fields,
+                p.fields * points
+            ),
+            PolymerModel::Conformation => format!(
+                "model \"conformation\" (Oldroyd-B, {} mode{}: exact second moments, no noise, SE columns 0): {} moment tensors",
+                p.beads - 1,
+                if p.beads == 2 { "" } else { "s" },
+                (p.beads - 1) * points
+            ),
+        };
         r.lines.push((
             "polymer",
             format!(
-                "{}, N_f = {} fields per point → {} chains; G_p = {:.4} η₀U/L, λ₁ = {:.4} L/U",
+                "{}, {micro}; G_p = {:.4} η₀U/L, λ₁ = {:.4} L/U",
                 spring_name(p),
-                p.fields,
-                p.fields * points,
                 stress_prefactor(p, wi, scene.beta),
                 wi * p.longest_relaxation()
             ),
@@ -313,15 +328,30 @@ pub fn check_channel(scene: &ChannelScene, budget: Duration) -> Result<CheckRepo
     let (fb, nb) = match &scene.polymer {
         Some(p) => {
             let springs = (p.beads - 1) as f64;
-            let updates = n_poly as f64 * (p.fields * points) as f64 * springs;
-            r.lines.push((
-                "spring-updates",
-                format!(
-                    "{updates:.3e} (polymer steps × chains × {} spring{})",
-                    p.beads - 1,
-                    if p.beads == 2 { "" } else { "s" }
-                ),
-            ));
+            match p.model {
+                PolymerModel::Fields => {
+                    let updates = n_poly as f64 * (p.fields * points) as f64 * springs;
+                    r.lines.push((
+                        "spring-updates",
+                        format!(
+                            "{updates:.3e} (polymer steps × chains × {} spring{})",
+                            p.beads - 1,
+                            if p.beads == 2 { "" } else { "s" }
+                        ),
+                    ));
+                }
+                PolymerModel::Conformation => {
+                    let updates = n_poly as f64 * points as f64 * springs;
+                    r.lines.push((
+                        "moment-updates",
+                        format!(
+                            "{updates:.3e} (polymer steps × points × {} Rouse mode{}, one 3×3 congruence each)",
+                            p.beads - 1,
+                            if p.beads == 2 { "" } else { "s" }
+                        ),
+                    ));
+                }
+            }
             field_bytes(p, points)
         }
         None => (0.0, 0.0),
@@ -330,8 +360,12 @@ pub fn check_channel(scene: &ChannelScene, budget: Duration) -> Result<CheckRepo
         "memory",
         if scene.polymer.is_some() {
             format!(
-                "{} in all: field arrays {} (Q, 3 f64 per spring per chain), noise table {}, {} {}",
+                "{} in all: {} {}, noise table {}, {} {}",
                 human_bytes(fb + nb + extra_bytes),
+                match scene.polymer.as_ref().map(|p| p.model) {
+                    Some(PolymerModel::Conformation) => "moment arrays (9 f64 per mode per point)",
+                    _ => "field arrays (Q, 3 f64 per spring per chain)",
+                },
                 human_bytes(fb),
                 human_bytes(nb),
                 if scene.solver == ChannelSolver::Sph {

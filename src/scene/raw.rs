@@ -41,7 +41,7 @@ pub struct RawSceneTable {
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "a [polymer] table (spring, beads, fields, …)"
+    expecting = "a [polymer] table (model, spring, beads, fields, …)"
 )]
 pub struct RawPolymer {
     pub spring: Option<String>,
@@ -55,6 +55,8 @@ pub struct RawPolymer {
     pub stress_scale: Option<String>,
     pub substeps: Option<i64>,
     pub variance_reduction: Option<String>,
+    /// "fields" (default, BCF) or "conformation" (the Oldroyd-B moments, Hookean only).
+    pub model: Option<String>,
 }
 
 /// `[observables]`.

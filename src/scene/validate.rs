@@ -4,7 +4,7 @@ use super::error::SceneError;
 use super::fingerprint::Fingerprint;
 use super::raw::*;
 pub use crate::polymer::params::{PolymerParams, StressScale};
-use crate::polymer::{Scheme, Spring};
+use crate::polymer::{PolymerModel, Scheme, Spring};
 use crate::sph::channel::BackgroundPressure;
 pub use crate::sph::channel::ChannelKind;
 use crate::sph::walls::WallTauRule;
@@ -250,7 +250,62 @@ fn sig_figs(raw: &RawScene) -> Result<usize, SceneError> {
     }
 }
 
+/// Allowed values of `polymer.model`.
+const MODEL_ALLOWED: &str = "\"fields\" (Brownian configuration fields) | \"conformation\" (the exact Hookean second moments: the Oldroyd-B fluid; channel scenes)";
+
+/// `polymer.model`, and the keys the conformation model refuses: it has no fields, no noise
+/// and no corrector, and its moment equation is closed only for Hookean springs.
+fn polymer_model(p: &RawPolymer, channel: bool) -> Result<PolymerModel, SceneError> {
+    let model = match p.model.as_deref() {
+        None | Some("fields") => PolymerModel::Fields,
+        Some("conformation") => PolymerModel::Conformation,
+        Some(o) => {
+            return Err(SceneError::range(
+                "polymer.model",
+                format!("\"{o}\""),
+                MODEL_ALLOWED,
+            ))
+        }
+    };
+    if model == PolymerModel::Fields {
+        return Ok(model);
+    }
+    if !channel {
+        return Err(SceneError::conflict(
+            "polymer.model",
+            "\"conformation\"",
+            "the homogeneous driver advances configuration fields only; model = \"conformation\" applies to channel scenes (kind = \"couette\" | \"poiseuille\"), so use model = \"fields\" here",
+        ));
+    }
+    let needs_fields = "applies to model = \"fields\" only: model = \"conformation\" carries the exact second moments, with no configuration fields, noise or corrector";
+    if let Some(s) = p.spring.as_deref() {
+        if s != "hookean" {
+            return Err(SceneError::conflict(
+                "polymer.spring",
+                format!("\"{s}\""),
+                "model = \"conformation\" needs spring = \"hookean\" (the second-moment equation of FENE springs is not closed); use model = \"fields\" for FENE",
+            ));
+        }
+    }
+    reject(&p.fields, "polymer.fields", needs_fields)?;
+    reject(&p.seed, "polymer.seed", needs_fields)?;
+    reject(&p.tolerance, "polymer.tolerance", needs_fields)?;
+    reject(&p.max_sweeps, "polymer.max_sweeps", needs_fields)?;
+    match p.variance_reduction.as_deref() {
+        None | Some("none") => {}
+        Some(o) => {
+            return Err(SceneError::conflict(
+                "polymer.variance_reduction",
+                format!("\"{o}\""),
+                "model = \"conformation\" is exact (no statistical error to reduce): allowed \"none\"; a control variate needs model = \"fields\"",
+            ))
+        }
+    }
+    Ok(model)
+}
+
 fn polymer(p: &RawPolymer, channel: bool) -> Result<PolymerParams, SceneError> {
+    let model = polymer_model(p, channel)?;
     let spring_s = req(&p.spring, "polymer.spring", "\"hookean\" | \"fene\"")?;
     let spring = match spring_s.as_str() {
         "hookean" => {
@@ -281,12 +336,15 @@ fn polymer(p: &RawPolymer, channel: bool) -> Result<PolymerParams, SceneError> {
         2,
         1000,
     )? as usize;
-    let fields = check_int(
-        req(&p.fields, "polymer.fields", "integer N_f ≥ 2")?,
-        "polymer.fields",
-        2,
-        100_000_000,
-    )? as usize;
+    let fields = match model {
+        PolymerModel::Conformation => 0,
+        PolymerModel::Fields => check_int(
+            req(&p.fields, "polymer.fields", "integer N_f ≥ 2")?,
+            "polymer.fields",
+            2,
+            100_000_000,
+        )? as usize,
+    };
     let scheme = match p.integrator.as_deref().unwrap_or("semi_implicit") {
         "semi_implicit" => Scheme::SemiImplicit,
         "trapezoidal" => Scheme::Trapezoidal,
@@ -359,6 +417,7 @@ fn polymer(p: &RawPolymer, channel: bool) -> Result<PolymerParams, SceneError> {
         stress_scale,
         substeps,
         variance_reduction,
+        model,
     })
 }
 
@@ -731,6 +790,17 @@ fn channel(
         .as_ref()
         .and_then(|o| o.molecular)
         .unwrap_or(false);
+    if molecular
+        && polymer
+            .as_ref()
+            .is_some_and(|p| p.model == PolymerModel::Conformation)
+    {
+        return Err(SceneError::conflict(
+            "observables.molecular",
+            true,
+            "molecular observables (stretch, orientation angle, thickness) are sampled from configuration fields: use model = \"fields\", or molecular = false with model = \"conformation\"",
+        ));
+    }
     if molecular && polymer.is_none() {
         return Err(SceneError::conflict(
             "observables.molecular",

@@ -65,8 +65,10 @@ fn point_polymer(pc: &PolymerCoupling, molecular: bool) -> (Vec<[f64; 6]>, Vec<[
                 g * e.n1_se,
             ];
             let m = if molecular {
-                let m = pc.molecular(p);
-                [m.stretch, m.orientation_angle, m.thickness]
+                // validation refuses molecular output for the conformation model
+                pc.molecular(p).map_or([f64::NAN; 3], |m| {
+                    [m.stretch, m.orientation_angle, m.thickness]
+                })
             } else {
                 [0.0; 3]
             };
@@ -488,10 +490,15 @@ fn announce(scene: &ChannelScene, run: &ChannelRun, monitor: &mut dyn Monitor) {
         let g = stress_prefactor(p, wi, scene.beta);
         let c = p.zero_shear_factor();
         monitor.message(&format!(
-            "polymer: M = {}, {:?}, N_f = {}, {:?}, substeps {}; G_p = {:.6} η₀U/L, C = {:.6}, zero-shear η_p = {:.6} η₀, λ₁ = {:.6} L/U",
+            "polymer: M = {}, {:?}, {}, {:?}, substeps {}; G_p = {:.6} η₀U/L, C = {:.6}, zero-shear η_p = {:.6} η₀, λ₁ = {:.6} L/U",
             p.beads,
             p.spring,
-            p.fields,
+            match p.model {
+                crate::polymer::PolymerModel::Fields => format!("N_f = {}", p.fields),
+                crate::polymer::PolymerModel::Conformation =>
+                    "model conformation (exact Oldroyd-B moments, no fields; SE columns 0)"
+                        .to_string(),
+            },
             p.scheme,
             p.substeps,
             g,

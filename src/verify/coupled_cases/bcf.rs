@@ -23,11 +23,11 @@ fn variances(s: &Spring) -> (f64, f64) {
 
 /// Whether every point's fields equal point 0's bit for bit; else the largest |ΔQ|.
 fn fields_identical(pc: &PolymerCoupling) -> (usize, f64) {
-    let (x0, y0, z0) = pc.fields().point(0);
+    let (x0, y0, z0) = pc.fields().expect("a fields-model coupling").point(0);
     let mut differing = 0;
     let mut maxd = 0.0f64;
     for p in 1..pc.points() {
-        let (x, y, z) = pc.fields().point(p);
+        let (x, y, z) = pc.fields().expect("a fields-model coupling").point(p);
         let same = x == x0 && y == y0 && z == z0;
         if !same {
             differing += 1;
@@ -317,7 +317,7 @@ fn sph_checks(out: &mut CaseOutcome, heads: &mut Vec<String>, tier: Tier) {
     }
     let (differing, maxd) = fields_identical(&pc);
     let qscale = {
-        let (x, _, _) = pc.fields().point(0);
+        let (x, _, _) = pc.fields().expect("a fields-model coupling").point(0);
         (x.iter().map(|v| v * v).sum::<f64>() / x.len() as f64).sqrt()
     };
     out.checks.push(Check::abs(
@@ -360,9 +360,9 @@ fn sph_checks(out: &mut CaseOutcome, heads: &mut Vec<String>, tier: Tier) {
                     })
                     .collect();
                 let p0 = members[0];
-                let (x0, y0, z0) = pc.fields().point(p0);
+                let (x0, y0, z0) = pc.fields().expect("a fields-model coupling").point(p0);
                 for &p in &members[1..] {
-                    let (x, y, z) = pc.fields().point(p);
+                    let (x, y, z) = pc.fields().expect("a fields-model coupling").point(p);
                     for (a, c) in x
                         .iter()
                         .chain(y)

@@ -333,8 +333,11 @@ pub fn sample_var(x: &[f64]) -> f64 {
 /// Per-field Kramers sums at point `p`, in n k T: [Σᵢ f QxQx, Σᵢ f QyQy, Σᵢ f QxQy] − the
 /// equilibrium (M − 1) on the diagonal, so that their field mean is τ/(nkT).
 pub fn per_field(pc: &PolymerCoupling, p: usize) -> Vec<[f64; 3]> {
-    let (qx, qy, qz) = pc.fields().point(p);
-    fields_stress(&pc.params.spring, pc.fields().springs, qx, qy, qz)
+    let f = pc
+        .fields()
+        .expect("per-field values need a fields-model coupling");
+    let (qx, qy, qz) = f.point(p);
+    fields_stress(&pc.params.spring, f.springs, qx, qy, qz)
 }
 
 /// Per-field Kramers stress (τ_xx, τ_yy, τ_xy) in n k T of the chains in `qx, qy, qz`
@@ -377,7 +380,7 @@ pub fn per_field_at(run: &ChannelRun, n_bins: usize, yq: f64) -> Vec<[f64; 3]> {
         .collect();
     let w = interp_weights(&ycent, yq);
     let pc = run.polymer().expect("polymer run");
-    let nf = pc.fields().fields;
+    let nf = pc.fields().expect("a fields-model coupling").fields;
     let mut out = vec![[0.0; 3]; nf];
     match run {
         ChannelRun::OneD(_) => {

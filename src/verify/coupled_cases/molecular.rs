@@ -158,7 +158,7 @@ fn mol_at(run: &ChannelRun, n: usize, y: f64) -> [f64; 6] {
     let w = interp_weights(&yc, y);
     let mut out = [0.0; 6];
     let mut add = |p: usize, wt: f64| {
-        let m = pc.molecular(p);
+        let m = pc.molecular(p).expect("a fields-model coupling");
         for (o, v) in out.iter_mut().zip(m.columns()) {
             *o += wt * v;
         }
@@ -251,7 +251,7 @@ fn mol_run(spec: &Spec, times: &[f64], eq_thickness: f64) -> MolSeries {
         {
             let pc = run.polymer().expect("polymer");
             for (r, &p) in replays.iter().zip(&points) {
-                let m = pc.molecular(p);
+                let m = pc.molecular(p).expect("a fields-model coupling");
                 let h = r.molecular();
                 let c = [m.stretch, m.orientation_angle, m.thickness];
                 for q in 0..3 {
@@ -267,7 +267,7 @@ fn mol_run(spec: &Spec, times: &[f64], eq_thickness: f64) -> MolSeries {
         if i + 1 == all_times.len() {
             let pc = run.polymer().expect("polymer");
             for p in 0..pc.points() {
-                let m = pc.molecular(p);
+                let m = pc.molecular(p).expect("a fields-model coupling");
                 s.last_all_z = s
                     .last_all_z
                     .max((m.thickness - eq_thickness).abs() / m.thickness_se);
