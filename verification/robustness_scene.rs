@@ -2009,3 +2009,98 @@ fn fuzz_mutated_scenes() {
         "only {valid_err} validation errors: the fuzz mostly tests TOML syntax"
     );
 }
+
+/// The channel template with `polymer.model = "conformation"`: no fields, seed, corrector keys
+/// or molecular observables.
+fn conformation() -> String {
+    let mut t = set(CHANNEL, "polymer", "model", "\"conformation\"");
+    for k in ["fields", "seed", "tolerance", "max_sweeps"] {
+        t = del(&t, "polymer", k);
+    }
+    del(&t, "observables", "molecular")
+}
+
+/// Requirement: `polymer.model = "conformation"` (the Oldroyd-B moments) is accepted for a
+/// Hookean channel scene, and every key that needs configuration fields is refused with one
+/// message naming the key, the value and what is allowed: FENE springs, `fields`, `seed`,
+/// `tolerance`, `max_sweeps`, a variance reduction, molecular observables, a homogeneous
+/// scene and an unknown model. Against: the messages of `scene::validate`. Substring match.
+#[test]
+fn conformation_model_refusals() {
+    match parse_scene(&conformation()) {
+        Ok(Scene::Channel(c)) => {
+            let p = c.polymer.expect("polymer");
+            assert_eq!(p.model, chainsph::polymer::PolymerModel::Conformation);
+            assert_eq!(p.fields, 0);
+        }
+        other => panic!("conformation template: {other:?}\n{}", conformation()),
+    }
+    let c = conformation();
+    let fene = set(
+        &set(&c, "polymer", "spring", "\"fene\""),
+        "polymer",
+        "b",
+        "10.0",
+    );
+    let hom_conf = set(HOMOGENEOUS, "polymer", "model", "\"conformation\"");
+    let cases = vec![
+        case(
+            "conformation + fene",
+            fene,
+            &[
+                "polymer.spring",
+                "\"fene\"",
+                "hookean",
+                "model = \"fields\"",
+            ],
+        ),
+        case(
+            "conformation + fields",
+            set(&c, "polymer", "fields", "100"),
+            &["polymer.fields", "100", "model = \"fields\""],
+        ),
+        case(
+            "conformation + seed",
+            set(&c, "polymer", "seed", "3"),
+            &["polymer.seed", "3", "model = \"fields\""],
+        ),
+        case(
+            "conformation + tolerance",
+            set(&c, "polymer", "tolerance", "1e-8"),
+            &["polymer.tolerance", "model = \"fields\""],
+        ),
+        case(
+            "conformation + max_sweeps",
+            set(&c, "polymer", "max_sweeps", "10"),
+            &["polymer.max_sweeps", "10", "model = \"fields\""],
+        ),
+        case(
+            "conformation + hookean control",
+            set(&c, "polymer", "variance_reduction", "\"hookean\""),
+            &["polymer.variance_reduction", "\"hookean\"", "\"none\""],
+        ),
+        case(
+            "conformation + molecular",
+            set(&c, "observables", "molecular", "true"),
+            &["observables.molecular", "true", "model = \"fields\""],
+        ),
+        case(
+            "conformation in a homogeneous scene",
+            hom_conf,
+            &["polymer.model", "\"conformation\"", "channel scenes"],
+        ),
+        case(
+            "unknown model",
+            set(&c, "polymer", "model", "\"moments\""),
+            &[
+                "polymer.model",
+                "\"moments\"",
+                "\"fields\"",
+                "\"conformation\"",
+            ],
+        ),
+    ];
+    run_cases(&cases);
+    // variance_reduction = "none" is allowed with the conformation model
+    assert!(parse_scene(&set(&c, "polymer", "variance_reduction", "\"none\"")).is_ok());
+}

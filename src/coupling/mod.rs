@@ -15,6 +15,45 @@
 //! Δt_Q = nΔt. For n = 1 the step uses κⁿ and κⁿ⁺¹ exactly (METHOD.md §4.7); for n > 1 both
 //! are replaced by the trapezoidal time average of κ over the interval (a first-order
 //! coupling error, measured in the verification suite).
+//!
+//! # The conformation model (`polymer.model = "conformation"`): the Oldroyd-B fluid
+//!
+//! With Hookean springs every scheme of the chain integrator is linear in the connectors, so
+//! the second moments obey a closed recursion. In Rouse modes Yₖ = Σᵢ Uᵢₖ **Q**ᵢ (A = UΛUᵀ,
+//! aₖ = 4 sin²(kπ/2M), METHOD.md §1.3) the step of §3 (Euler; semi-implicit = converged
+//! Somasi, θ = 1; trapezoidal, θ = ½; a = Δt̂/4) reads Lₖ Yₖⁿ⁺¹ = Rₖ Yₖⁿ + **ξ**ₖ with
+//! Lₖ = (1 + θ a aₖ)I − ½Δt̂ κ̂ⁿ⁺¹, Rₖ = (1 − (1 − θ) a aₖ)I + ½Δt̂ κ̂ⁿ (Euler: Lₖ = I,
+//! Rₖ = (1 − a aₖ)I + Δt̂ κ̂ⁿ) and mode noise ⟨**ξ**ₖ**ξ**ₖᵀ⟩ = ½aₖΔt̂ I independent of Yⁿ
+//! (connector noise covariance ½Δt̂ A, METHOD.md §2.1). Hence, exactly,
+//!
+//!   Cₖⁿ⁺¹ = Lₖ⁻¹ (Rₖ Cₖⁿ Rₖᵀ + ½aₖΔt̂ I) Lₖ⁻ᵀ,   Cₖ = ⟨YₖYₖᵀ⟩,  Cₖ(0) = I,
+//!
+//! the recursion [`RouseMoments`] implements (derived in the `polymer::control` module doc,
+//! where it is the Hookean control variate's exact mean). The modes stay uncorrelated
+//! (independent isotropic equilibrium start, diagonal mode noise), so Σᵢ⟨**Q**ᵢ**Q**ᵢ⟩ = Σₖ Cₖ
+//! and τ_p = G_p [Σₖ Cₖ − (M − 1)**I**] (METHOD.md §1.2), with the same G_p
+//! ([`stress_prefactor`]) and the same κⁿ, κⁿ⁺¹, Δt_Q and substep averages as the fields:
+//! both models share this struct's κ bookkeeping, only the microscopic state differs.
+//!
+//! **Why it is the mean of the BCF scheme.** For a given κ history the recursion is the
+//! expectation of the fields' own discrete step (same scheme, same Δt̂, the Gaussian noise
+//! entering linearly), so E[τ_BCF] − τ_conformation = 0 at every step, not only as Δt → 0
+//! (the semi-implicit chain step is the converged fixed point, to the corrector tolerance).
+//! That makes the conformation model the cleanest comparator of BCF: any difference beyond
+//! the fields' SE is a bug or, in a coupled flow, the O(1/N_f) feedback of the fields' own
+//! random κ history (verification case `coupled_conformation`).
+//!
+//! **Multi-mode Oldroyd-B.** Each Cₖ obeys the upper-convected Maxwell equation with
+//! relaxation time λₖ = 2λ_H/aₖ (METHOD.md §1.3): Cₖ − I relaxes like a UCM mode of modulus
+//! G_p, so the Rouse chain is an (M − 1)-mode Oldroyd-B fluid with the Rouse spectrum,
+//! viscosity weights G_p λₖ = (1 − β) λₖ/λ_H (`stress_scale = "dumbbell"`) or
+//! (1 − β) λₖ/Σλ (`"zero_shear"`), as in `analytic::oldroyd_couette::WeightConvention`;
+//! M = 2 is the single-mode Oldroyd-B fluid with λ = λ_H.
+//!
+//! Outputs: the same CSV columns as a fields run; every SE column is 0 (the mean is exact)
+//! and the corrector-sweep counters stay empty. Only Hookean springs (the FENE moment
+//! equation is not closed), no fields, seed, corrector keys or variance reduction, no
+//! molecular observables, channel scenes only (scene validation refuses the rest).
 
 pub mod channel;
 

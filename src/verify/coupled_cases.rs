@@ -8,6 +8,7 @@
 
 mod bcf;
 mod common;
+mod conformation;
 mod coverage;
 mod fene;
 mod molecular;
@@ -44,6 +45,13 @@ pub fn cases() -> Vec<Case> {
             reference: "OldroydCouette::rouse_chain(re, wi_h, beta, 3, WeightConvention::Dumbbell | ZeroShear) (METHOD.md §1.3, §7.4).",
             tolerance: "As coupled_hookean_couette (the tau_p bound scaled by C_true/C_used = 8/3 for the dumbbell scale). The two conventions differ by a factor 8/3 in G_p: steady tau_p(0.5) = 2.4 vs 0.9, far outside the tolerance, so each run can only pass against its own convention.",
             run: startup::rouse_couette,
+        },
+        Case {
+            name: "coupled_conformation",
+            requirement: "The conformation model (polymer.model = \"conformation\": exact Hookean second moments per point, the Oldroyd-B fluid) shall reproduce (1) the start-up Couette (Re, Wi, beta) = (0.1, 1, 0.1) and Poiseuille (0.1, 1, 0.5) series of Hookean dumbbells, u at the probes and tau_p,xy at y = 0.5 / 0.25, for the 1-D solver and SPH; (2) the multi-mode series of M = 3 Rouse chains in Couette under both stress-scale conventions (1-D; SPH for the dumbbell scale); with SE columns exactly 0; and (3) agree with Hookean configuration fields (BCF) in the same coupled 1-D Couette flow.",
+            reference: "(1)-(2) OldroydCouette::single_mode, WatersKing::new, OldroydCouette::rouse_chain(.., 3, Dumbbell | ZeroShear) (METHOD.md §1.3, §7.4, §7.5); (3) the seed mean of BCF runs (N_f = 250, 16 seeds quick; 1000, 24 full) of the same scene with model = \"fields\".",
+            tolerance: "(1)-(2): SAFETY = 2 x the committed Newtonian start-up error bounds of each solver at the same resolution, Re and window (startup::committed_1d_bound / committed_sph_bound: eps_u max(1, |u|) for u, (1-beta)(C_true/C_used) eps_kappa(probe) for tau_p; SPH Poiseuille + DIV_REL of the polymer share of u), as coupled_hookean_couette but with no statistical term (the model is deterministic); the coupled_hookean_* cases re-measure these bounds at the same settings. (3): k SE, k = Student-t at R-1 dof for the 4-sigma tail, SE over seeds never below the per-field SE of the seed mean (tau_p); the fields' mean differs from the moments only by an O(1/N_f) feedback bias of the random kappa history. Quick: 12 across / cells, moments every flow step (BCF comparison: dt_Q = 1.75e-3 for both models), SPH t <= 1, 1-D t <= 5 (Poiseuille 3). G_p x 1.05 moves steady tau_p(0.5) by 0.045, beyond the 1-D tolerance 0.028; a model that ignores kappa keeps tau_p = 0.",
+            run: conformation::conformation_model,
         },
         Case {
             name: "coupled_fene_sph_vs_1d",

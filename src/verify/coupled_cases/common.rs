@@ -108,6 +108,9 @@ pub struct Spec {
     pub molecular: bool,
     /// `[polymer] variance_reduction = "hookean"` (false: none).
     pub hookean_control: bool,
+    /// `[polymer] model = "conformation"` (no fields, seed: the exact Hookean moments;
+    /// false: the configuration fields).
+    pub conformation: bool,
 }
 
 impl Spec {
@@ -140,6 +143,7 @@ impl Spec {
             solvent_viscous_limit: false,
             molecular: false,
             hookean_control: false,
+            conformation: false,
         }
     }
 
@@ -162,6 +166,7 @@ impl Spec {
             solvent_viscous_limit: false,
             molecular: false,
             hookean_control: false,
+            conformation: false,
         }
     }
 
@@ -192,14 +197,23 @@ impl Spec {
                 Spring::Hookean => s.push_str("spring = \"hookean\"\n"),
                 Spring::Fene { b } => s.push_str(&format!("spring = \"fene\"\nb = {b:?}\n")),
             }
-            s.push_str(&format!(
-                "beads = {}\nfields = {}\nintegrator = \"semi_implicit\"\nseed = {}\nstress_scale = \"{}\"\nsubsteps = {}\n",
-                m.beads,
-                self.fields,
-                self.seed,
-                self.scale.key(),
-                self.substeps
-            ));
+            if self.conformation {
+                s.push_str(&format!(
+                    "model = \"conformation\"\nbeads = {}\nintegrator = \"semi_implicit\"\nstress_scale = \"{}\"\nsubsteps = {}\n",
+                    m.beads,
+                    self.scale.key(),
+                    self.substeps
+                ));
+            } else {
+                s.push_str(&format!(
+                    "beads = {}\nfields = {}\nintegrator = \"semi_implicit\"\nseed = {}\nstress_scale = \"{}\"\nsubsteps = {}\n",
+                    m.beads,
+                    self.fields,
+                    self.seed,
+                    self.scale.key(),
+                    self.substeps
+                ));
+            }
             if self.hookean_control {
                 s.push_str("variance_reduction = \"hookean\"\n");
             }

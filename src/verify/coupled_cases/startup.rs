@@ -32,18 +32,18 @@ use crate::verify::{CaseOutcome, Check, Tier};
 /// Safety factor on the measured Newtonian discretisation error (≤ 2 per the issue).
 pub const SAFETY: f64 = 2.0;
 /// First comparison time (L/U).
-const T_FIRST: f64 = 0.05;
+pub(super) const T_FIRST: f64 = 0.05;
 
 /// The exact reference of a set.
 #[derive(Clone)]
-enum Reference {
+pub(super) enum Reference {
     Couette(OldroydCouette),
     Poiseuille(WatersKing),
 }
 
 impl Reference {
     /// u at `ys` and τ_p,xy at `yt`, time `t`.
-    fn eval(&self, t: f64, ys: &[f64], yt: f64) -> (Vec<f64>, f64) {
+    pub(super) fn eval(&self, t: f64, ys: &[f64], yt: f64) -> (Vec<f64>, f64) {
         match self {
             Reference::Couette(o) => {
                 let s = o.snapshot(t);
@@ -123,7 +123,7 @@ fn sample_run(spec: &Spec, times: &[f64], probes: &[f64], probe_tau: f64) -> (Ve
 
 /// The stable SPH step of a scene (built once; the 1-D replicas are forced to it so that the
 /// noise streams of SPH and 1-D runs of one seed coincide step by step).
-fn sph_dt(spec: &Spec) -> f64 {
+pub(super) fn sph_dt(spec: &Spec) -> f64 {
     let mut s = spec.clone();
     s.solver = "sph";
     let sc = s.scene();
