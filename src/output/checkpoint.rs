@@ -17,8 +17,9 @@ use serde::Serialize;
 
 /// File magic and format version (02: with the trailing checksum; 03: SPH state with the
 /// background pressure; 04: serde/postcard header + state, physics fingerprint; 05: particle
-/// kinds `Fluid | Wall(boundary)` instead of `Fluid | BottomWall | TopWall`).
-pub const MAGIC: &[u8; 8] = b"CHSPCK05";
+/// kinds `Fluid | Wall(boundary)` instead of `Fluid | BottomWall | TopWall`; 06: the polymer
+/// state tagged by `polymer.model`, fields or conformation moments).
+pub const MAGIC: &[u8; 8] = b"CHSPCK06";
 
 /// FNV-1a 64-bit hash (the checkpoint checksum).
 pub fn checksum(data: &[u8]) -> u64 {

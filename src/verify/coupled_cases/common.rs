@@ -108,6 +108,9 @@ pub struct Spec {
     pub molecular: bool,
     /// `[polymer] variance_reduction = "hookean"` (false: none).
     pub hookean_control: bool,
+    /// `[polymer] model = "conformation"` (no fields, seed: the exact Hookean moments;
+    /// false: the configuration fields).
+    pub conformation: bool,
 }
 
 impl Spec {
@@ -140,6 +143,7 @@ impl Spec {
             solvent_viscous_limit: false,
             molecular: false,
             hookean_control: false,
+            conformation: false,
         }
     }
 
@@ -162,6 +166,7 @@ impl Spec {
             solvent_viscous_limit: false,
             molecular: false,
             hookean_control: false,
+            conformation: false,
         }
     }
 
@@ -192,14 +197,23 @@ impl Spec {
                 Spring::Hookean => s.push_str("spring = \"hookean\"\n"),
                 Spring::Fene { b } => s.push_str(&format!("spring = \"fene\"\nb = {b:?}\n")),
             }
-            s.push_str(&format!(
-                "beads = {}\nfields = {}\nintegrator = \"semi_implicit\"\nseed = {}\nstress_scale = \"{}\"\nsubsteps = {}\n",
-                m.beads,
-                self.fields,
-                self.seed,
-                self.scale.key(),
-                self.substeps
-            ));
+            if self.conformation {
+                s.push_str(&format!(
+                    "model = \"conformation\"\nbeads = {}\nintegrator = \"semi_implicit\"\nstress_scale = \"{}\"\nsubsteps = {}\n",
+                    m.beads,
+                    self.scale.key(),
+                    self.substeps
+                ));
+            } else {
+                s.push_str(&format!(
+                    "beads = {}\nfields = {}\nintegrator = \"semi_implicit\"\nseed = {}\nstress_scale = \"{}\"\nsubsteps = {}\n",
+                    m.beads,
+                    self.fields,
+                    self.seed,
+                    self.scale.key(),
+                    self.substeps
+                ));
+            }
             if self.hookean_control {
                 s.push_str("variance_reduction = \"hookean\"\n");
             }
@@ -333,8 +347,11 @@ pub fn sample_var(x: &[f64]) -> f64 {
 /// Per-field Kramers sums at point `p`, in n k T: [Σᵢ f QxQx, Σᵢ f QyQy, Σᵢ f QxQy] − the
 /// equilibrium (M − 1) on the diagonal, so that their field mean is τ/(nkT).
 pub fn per_field(pc: &PolymerCoupling, p: usize) -> Vec<[f64; 3]> {
-    let (qx, qy, qz) = pc.fields().point(p);
-    fields_stress(&pc.params.spring, pc.fields().springs, qx, qy, qz)
+    let f = pc
+        .fields()
+        .expect("per-field values need a fields-model coupling");
+    let (qx, qy, qz) = f.point(p);
+    fields_stress(&pc.params.spring, f.springs, qx, qy, qz)
 }
 
 /// Per-field Kramers stress (τ_xx, τ_yy, τ_xy) in n k T of the chains in `qx, qy, qz`
@@ -419,7 +436,7 @@ fn per_field_at_with(
         .collect();
     let w = interp_weights(&ycent, yq);
     let pc = run.polymer().expect("polymer run");
-    let nf = pc.fields().fields;
+    let nf = pc.fields().expect("a fields-model coupling").fields;
     let mut out = vec![[0.0; 3]; nf];
     match run {
         ChannelRun::OneD(_) => {
