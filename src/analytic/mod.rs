@@ -10,10 +10,13 @@
 //!   (1970) series (§7.5);
 //! * [`fene_equilibrium`] — FENE spring equilibrium distribution and moments
 //!   (§2.2 rule 6, §3.3, §7.1);
-//! * `newtonian` — Newtonian start-up series (owned by the SPH work).
+//! * `newtonian` — Newtonian start-up series (owned by the SPH work);
+//! * [`stokes_mode`] — the slowest even decaying Stokes eigenmode of the periodic channel
+//!   (root finder, velocity, pressure, decay rate).
 
 pub mod fene_equilibrium;
 pub mod newtonian;
 pub mod oldroyd_couette;
 pub mod rouse;
+pub mod stokes_mode;
 pub mod waters_king;

@@ -625,6 +625,22 @@ impl SphSystem {
         &self.params
     }
 
+    /// Replace the body force per unit mass `f` (both components), e.g. a gravity `(0, −g)`
+    /// for a hydrostatic test. The sound speed and the time step were chosen when the system
+    /// was built and are not changed: keep `|f|` at or below the magnitude they were chosen
+    /// for (a channel's [`crate::sph::ChannelConfig::body_force`]), so that the density
+    /// variation stays within `δ` and the body-force step limit holds. Fails on a non-finite
+    /// component.
+    pub fn set_body_force(&mut self, f: [f64; 2]) -> Result<(), SphError> {
+        for v in f {
+            if !v.is_finite() {
+                return Err(super::invalid("body_force", v, "must be finite"));
+            }
+        }
+        self.params.body_force = f;
+        Ok(())
+    }
+
     /// The kernel bound to `h`.
     pub fn kernel(&self) -> &KernelEval {
         &self.kernel

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 
 pub mod coupled_cases;
 pub mod polymer_cases;
+pub mod sph_2d_cases;
 pub mod sph_cases;
 pub mod tradeoff;
 
@@ -173,6 +174,7 @@ pub fn registry() -> Vec<Case> {
     let mut v = Vec::new();
     v.extend(polymer_cases::cases());
     v.extend(sph_cases::cases());
+    v.extend(sph_2d_cases::cases());
     v.extend(coupled_cases::cases());
     v.extend(tradeoff::cases());
     v
