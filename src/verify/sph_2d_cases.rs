@@ -13,6 +13,16 @@
 //! All runs use the Poiseuille channel (both walls at rest) with its `x` body force replaced
 //! through [`crate::sph::SphSystem::set_body_force`]; its sound speed and time step were chosen
 //! for `|f| = 8/Re`, the magnitude used here (METHOD.md §4.4: `c² ≥ |f|L/δ`).
+//!
+//! **Mutation record** (2026-12-24, each applied alone to `src/sph/equations.rs`, quick tier;
+//! `verification/sph_newtonian_channel.rs` passed under every one of them):
+//!
+//! | mutation | fails |
+//! |---|---|
+//! | `ay -= pt * gy;` → `ay -= 1.05 * pt * gy;` | hydrostatic (slope error 4.9e-2 at 20 across vs 2.4e-3), normal stress |
+//! | `(pa + nb.p_rho2)` → `(2.0 * pa)` | all three (rest runs leave the density band; σ −7.4 % at 40 across) |
+//! | `ay += visc * dvy_v;` → `ay += 1.05 * visc * dvy_v;` | Stokes mode (σ +3.09 % at 40 across vs 3.7e-3) |
+//! | `(txy * gx + tyy * gy)` → `(txy * gx - tyy * gy)` in `ay` | normal stress (slope error 2.0) |
 
 use super::{Case, CaseOutcome, Check, Figure, Series, Style, Table, Tier};
 use crate::analytic::stokes_mode::StokesChannelMode;
