@@ -391,7 +391,7 @@ pub fn fields_stress(
 /// the run has no control. Paired differences of these between runs on the same noise
 /// streams estimate the difference of the reported (corrected) stresses with a true SE.
 pub fn per_field_reported(pc: &PolymerCoupling, p: usize) -> Vec<[f64; 3]> {
-    let Some(cv) = pc.control.as_ref() else {
+    let Some(cv) = pc.control() else {
         return per_field(pc, p);
     };
     let c = match cv.coefficient {
@@ -400,14 +400,17 @@ pub fn per_field_reported(pc: &PolymerCoupling, p: usize) -> Vec<[f64; 3]> {
             panic!("per-field samples need a fixed control-variate coefficient")
         }
     };
-    let ns = pc.fields().springs as f64;
+    let fields = pc
+        .fields()
+        .expect("a control variate comes with configuration fields");
+    let ns = fields.springs as f64;
     let spring = pc.params.spring;
     // Sample layout of `corrected_field_samples`: 0 Σ f QxQx, 1 Σ f QyQy, 3 Σ f QxQy.
     let q: Vec<Vec<f64>> = [0, 1, 3]
         .iter()
-        .map(|&q| cv.corrected_field_samples(&spring, pc.fields(), p, q, c))
+        .map(|&q| cv.corrected_field_samples(&spring, fields, p, q, c))
         .collect();
-    (0..pc.fields().fields)
+    (0..fields.fields)
         .map(|k| [q[0][k] - ns, q[1][k] - ns, q[2][k]])
         .collect()
 }
