@@ -385,47 +385,11 @@ pub fn fields_stress(
         .collect()
 }
 
-/// Per-field values at point `p` whose field mean is the stress the run reports: [`per_field`]
-/// corrected by the run's control variate, xₖ − c (yₖ^ctrl − m_c) with the coupling's fixed
-/// coefficient c (`ControlVariate::corrected_field_samples`), or [`per_field`] itself when
-/// the run has no control. Paired differences of these between runs on the same noise
-/// streams estimate the difference of the reported (corrected) stresses with a true SE.
-pub fn per_field_reported(pc: &PolymerCoupling, p: usize) -> Vec<[f64; 3]> {
-    let Some(cv) = pc.control() else {
-        return per_field(pc, p);
-    };
-    let c = match cv.coefficient {
-        crate::polymer::Coefficient::Fixed(c) => c,
-        crate::polymer::Coefficient::Optimal => {
-            panic!("per-field samples need a fixed control-variate coefficient")
-        }
-    };
-    let fields = pc
-        .fields()
-        .expect("a control variate comes with configuration fields");
-    let ns = fields.springs as f64;
-    let spring = pc.params.spring;
-    // Sample layout of `corrected_field_samples`: 0 Σ f QxQx, 1 Σ f QyQy, 3 Σ f QxQy.
-    let q: Vec<Vec<f64>> = [0, 1, 3]
-        .iter()
-        .map(|&q| cv.corrected_field_samples(&spring, fields, p, q, c))
-        .collect();
-    (0..fields.fields)
-        .map(|k| [q[0][k] - ns, q[1][k] - ns, q[2][k]])
-        .collect()
-}
-
 /// Per-field values at height `yq` for a run: the weighted combination (interpolation
 /// weights over the bins/cells at `y`) of per-field values, SPH bins averaging their particles.
 /// Returns `fields` rows of [xx, yy, xy] in n k T (uncorrected: [`per_field`]).
 pub fn per_field_at(run: &ChannelRun, n_bins: usize, yq: f64) -> Vec<[f64; 3]> {
     per_field_at_with(run, n_bins, yq, per_field)
-}
-
-/// [`per_field_at`] of the reported (control-corrected) per-field values
-/// ([`per_field_reported`]); their field mean is the run's τ_p/G_p at `yq`.
-pub fn per_field_reported_at(run: &ChannelRun, n_bins: usize, yq: f64) -> Vec<[f64; 3]> {
-    per_field_at_with(run, n_bins, yq, per_field_reported)
 }
 
 fn per_field_at_with(
