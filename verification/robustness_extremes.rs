@@ -221,7 +221,7 @@ fn max_ratio2(run: &ChannelRun) -> f64 {
     let Spring::Fene { b } = pc.params.spring else {
         panic!("FENE expected")
     };
-    let f = pc.fields();
+    let f = pc.fields().expect("a fields-model coupling");
     let mut m = 0.0f64;
     for i in 0..f.qx.len() {
         let q2 = f.qx[i] * f.qx[i] + f.qy[i] * f.qy[i] + f.qz[i] * f.qz[i];
