@@ -461,7 +461,7 @@ fn moment_estimate(m: &RouseMoments, p: usize) -> StressEstimate {
 pub enum MicroState {
     /// `model = "fields"`: the fields and the control variate.
     Fields {
-        fields: ConfigFields,
+        fields: Box<ConfigFields>,
         control: Option<ControlSnapshot>,
     },
     /// `model = "conformation"`: the Rouse-mode moments ([`RouseMoments::to_flat`]).
@@ -497,7 +497,7 @@ impl PolymerCoupling {
     pub fn state(&self) -> CouplingState {
         let micro = match &self.micro {
             Micro::Fields(fs) => MicroState::Fields {
-                fields: fs.fields.clone(),
+                fields: Box::new(fs.fields.clone()),
                 control: fs.control.as_ref().map(ControlSnapshot::of),
             },
             Micro::Moments(m) => MicroState::Moments {
@@ -544,7 +544,7 @@ impl PolymerCoupling {
         match (&mut self.micro, s.micro) {
             (Micro::Fields(fs), MicroState::Fields { fields, control }) => {
                 fs.means = None;
-                restore_fields(&mut fs.fields, fields, "connector fields")?;
+                restore_fields(&mut fs.fields, *fields, "connector fields")?;
                 restore_control(fs.control.as_mut(), control)?;
             }
             (Micro::Moments(m), MicroState::Moments { moments }) => {

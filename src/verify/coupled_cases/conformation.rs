@@ -88,8 +88,11 @@ fn spec_with(set: &Set, r: &Res, solver: &'static str, dt_q: Option<f64>) -> Spe
     s
 }
 
-/// Samples (t, u at the probes, τ_p,xy at the τ probe, its SE column) at the marks ≤ t_end.
-fn samples(spec: &Spec, probes: &[f64], probe_tau: f64) -> (Vec<(f64, Vec<f64>, f64, f64)>, f64) {
+/// One output's sample: t, u at the probes, τ_p,xy at the τ probe, its SE column.
+type Sample = (f64, Vec<f64>, f64, f64);
+
+/// The [`Sample`]s at the marks ≤ t_end, and the run's wall time.
+fn samples(spec: &Spec, probes: &[f64], probe_tau: f64) -> (Vec<Sample>, f64) {
     let times: Vec<f64> = MARKS
         .iter()
         .cloned()

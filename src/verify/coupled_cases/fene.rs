@@ -88,12 +88,15 @@ pub(super) fn paired_u(sph: &[f64], one_d: &[f64]) -> MeanSe {
     MeanSe::from_samples(&d)
 }
 
+/// One seed's per-field values at the probe, (SPH, 1-D), for [`paired_tau_xy`].
+pub(super) type FieldPair<'a> = (&'a [[f64; 3]], &'a [[f64; 3]]);
+
 /// Paired τ_p,xy difference (n k T) of SPH and 1-D runs on the same noise streams, from the
 /// per-field values at the probe of each (SPH, 1-D) pair of seeds: per-field paired
 /// differences within each seed, then the mean over seeds; the SE is the larger of the
 /// pooled per-field SE and the SE over the seeds' means (both true SEs: independent fields,
 /// independent seeds). `n` of the result is the number of seeds.
-pub(super) fn paired_tau_xy(pairs: &[(&[[f64; 3]], &[[f64; 3]])]) -> MeanSe {
+pub(super) fn paired_tau_xy(pairs: &[FieldPair]) -> MeanSe {
     let seeds = pairs.len() as f64;
     let per_seed: Vec<MeanSe> = pairs.iter().map(|(a, b)| paired(a, b, 2)).collect();
     let mean = per_seed.iter().map(|m| m.mean).sum::<f64>() / seeds;
@@ -252,7 +255,7 @@ pub fn sph_vs_1d(tier: Tier) -> CaseOutcome {
                     }
                 }
                 // τ_p,xy: per-field paired differences within each seed, then over seeds.
-                let pairs: Vec<(&[[f64; 3]], &[[f64; 3]])> = recs
+                let pairs: Vec<FieldPair> = recs
                     .iter()
                     .map(|r| (&r.0[i].fields[..], &r.1[i].fields[..]))
                     .collect();
