@@ -258,6 +258,52 @@ fn rest_speed_ceiling(n: usize) -> f64 {
     }
 }
 
+/// The three checks of a balance at rest (`kind` names the case): the interior slope
+/// against its per-resolution ceiling `slope_ceiling`, the wall-to-wall difference and the
+/// residual speed.
+fn rest_checks(out: &mut CaseOutcome, kind: &str, n: usize, b: &Balance, slope_ceiling: f64) {
+    out.checks.push(Check::at_most(
+        format!("{kind} interior dp/dy relative error at {n} across"),
+        b.slope_rel_err,
+        0.0,
+        slope_ceiling,
+    ));
+    out.checks.push(Check::at_most(
+        format!("{kind} wall-to-wall pressure difference relative error at {n} across"),
+        b.diff_rel_err,
+        0.0,
+        REST_DIFF_CEILING,
+    ));
+    out.checks.push(Check::at_most(
+        format!("{kind} residual max |v| at t={REST_T_END}, {n} across (U)"),
+        b.residual_speed,
+        0.0,
+        rest_speed_ceiling(n),
+    ));
+}
+
+/// A balance run's pressure profile (relative to the lowest row) beside the exact one, as
+/// table rows and a figure series.
+fn rest_profile(
+    table: &mut Table,
+    prof: &mut Figure,
+    n: usize,
+    run: &RestRun,
+    pe: &impl Fn(f64) -> f64,
+) {
+    let (p0, e0) = (run.bins[0].p, pe(run.bins[0].y));
+    for r in &run.bins {
+        table.rows.push(vec![n as f64, r.y, r.p - p0, pe(r.y) - e0]);
+    }
+    prof.series.push(Series {
+        label: format!("SPH, {n} across"),
+        x: run.bins.iter().map(|r| r.y).collect(),
+        y: run.bins.iter().map(|r| r.p - p0).collect(),
+        yerr: None,
+        style: Style::Points,
+    });
+}
+
 fn hydrostatic(tier: Tier) -> CaseOutcome {
     let ny: Vec<usize> = match tier {
         Tier::Quick => vec![10, 20],
@@ -319,36 +365,9 @@ fn hydrostatic(tier: Tier) -> CaseOutcome {
             b.residual_speed,
             run.steps
         ));
-        out.checks.push(Check::at_most(
-            format!("hydrostatic interior dp/dy relative error at {n} across"),
-            b.slope_rel_err,
-            0.0,
-            hydro_slope_ceiling(n),
-        ));
-        out.checks.push(Check::at_most(
-            format!("hydrostatic wall-to-wall pressure difference relative error at {n} across"),
-            b.diff_rel_err,
-            0.0,
-            REST_DIFF_CEILING,
-        ));
-        out.checks.push(Check::at_most(
-            format!("hydrostatic residual max |v| at t={REST_T_END}, {n} across (U)"),
-            b.residual_speed,
-            0.0,
-            rest_speed_ceiling(n),
-        ));
+        rest_checks(&mut out, "hydrostatic", n, &b, hydro_slope_ceiling(n));
         errs.push(b.slope_rel_err);
-        let (p0, e0) = (run.bins[0].p, pe(run.bins[0].y));
-        for r in &run.bins {
-            table.rows.push(vec![n as f64, r.y, r.p - p0, pe(r.y) - e0]);
-        }
-        prof.series.push(Series {
-            label: format!("SPH, {n} across"),
-            x: run.bins.iter().map(|r| r.y).collect(),
-            y: run.bins.iter().map(|r| r.p - p0).collect(),
-            yerr: None,
-            style: Style::Points,
-        });
+        rest_profile(&mut table, &mut prof, n, &run, &pe);
         if n == ny[ny.len() - 1] {
             let ys: Vec<f64> = (0..=100).map(|i| i as f64 / 100.0).collect();
             let y0 = run.bins[0].y;
@@ -641,36 +660,9 @@ fn normal_stress(tier: Tier) -> CaseOutcome {
             b.diff_rel_err,
             b.residual_speed
         ));
-        out.checks.push(Check::at_most(
-            format!("normal-stress interior dp/dy relative error at {n} across"),
-            b.slope_rel_err,
-            0.0,
-            tau_slope_ceiling(n),
-        ));
-        out.checks.push(Check::at_most(
-            format!("normal-stress wall-to-wall pressure difference relative error at {n} across"),
-            b.diff_rel_err,
-            0.0,
-            REST_DIFF_CEILING,
-        ));
-        out.checks.push(Check::at_most(
-            format!("normal-stress residual max |v| at t={REST_T_END}, {n} across (U)"),
-            b.residual_speed,
-            0.0,
-            rest_speed_ceiling(n),
-        ));
+        rest_checks(&mut out, "normal-stress", n, &b, tau_slope_ceiling(n));
         errs.push(b.slope_rel_err);
-        let (p0, e0) = (run.bins[0].p, pe(run.bins[0].y));
-        for r in &run.bins {
-            table.rows.push(vec![n as f64, r.y, r.p - p0, pe(r.y) - e0]);
-        }
-        prof.series.push(Series {
-            label: format!("SPH, {n} across"),
-            x: run.bins.iter().map(|r| r.y).collect(),
-            y: run.bins.iter().map(|r| r.p - p0).collect(),
-            yerr: None,
-            style: Style::Points,
-        });
+        rest_profile(&mut table, &mut prof, n, &run, &pe);
         if n == ny[ny.len() - 1] {
             let y0 = run.bins[0].y;
             prof.series.push(Series {
