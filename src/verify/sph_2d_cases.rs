@@ -258,6 +258,23 @@ fn rest_speed_ceiling(n: usize) -> f64 {
     }
 }
 
+/// Checks that the error `errs[w]` at `ny[w]` across does not exceed the error at the
+/// coarser `ny[w − 1]` (`what` names the error).
+fn no_growth_checks(out: &mut CaseOutcome, what: &str, ny: &[usize], errs: &[f64]) {
+    for w in 1..errs.len() {
+        out.checks.push(Check::at_most(
+            format!(
+                "{what} at {} across does not exceed that at {} across",
+                ny[w],
+                ny[w - 1]
+            ),
+            errs[w],
+            errs[w - 1],
+            0.0,
+        ));
+    }
+}
+
 /// The three checks of a balance at rest (`kind` names the case): the interior slope
 /// against its per-resolution ceiling `slope_ceiling`, the wall-to-wall difference and the
 /// residual speed.
@@ -387,18 +404,7 @@ fn hydrostatic(tier: Tier) -> CaseOutcome {
             style: Style::Line,
         });
     }
-    for w in 1..errs.len() {
-        out.checks.push(Check::at_most(
-            format!(
-                "hydrostatic interior slope error at {} across does not exceed that at {} across",
-                ny[w],
-                ny[w - 1]
-            ),
-            errs[w],
-            errs[w - 1],
-            0.0,
-        ));
-    }
+    no_growth_checks(&mut out, "hydrostatic interior slope error", &ny, &errs);
     out.headline = headline.join("; ");
     out.tables = vec![table];
     out.figures = vec![prof, speed_fig];
@@ -574,18 +580,7 @@ fn stokes_mode(tier: Tier) -> CaseOutcome {
         yerr: None,
         style: Style::Line,
     });
-    for w in 1..errs.len() {
-        out.checks.push(Check::at_most(
-            format!(
-                "Stokes-mode |sigma error| at {} across does not exceed that at {} across",
-                ny[w],
-                ny[w - 1]
-            ),
-            errs[w],
-            errs[w - 1],
-            0.0,
-        ));
-    }
+    no_growth_checks(&mut out, "Stokes-mode |sigma error|", &ny, &errs);
     out.headline = headline.join("; ");
     out.tables = vec![table];
     out.figures = vec![fig];
@@ -674,18 +669,7 @@ fn normal_stress(tier: Tier) -> CaseOutcome {
             });
         }
     }
-    for w in 1..errs.len() {
-        out.checks.push(Check::at_most(
-            format!(
-                "normal-stress interior slope error at {} across does not exceed that at {} across",
-                ny[w],
-                ny[w - 1]
-            ),
-            errs[w],
-            errs[w - 1],
-            0.0,
-        ));
-    }
+    no_growth_checks(&mut out, "normal-stress interior slope error", &ny, &errs);
     out.headline = headline.join("; ");
     out.tables = vec![table];
     out.figures = vec![prof];
