@@ -314,17 +314,20 @@ fn real_main() -> Result<()> {
                     anyhow::bail!("invalid value for `--checkpoint-every`: {t} (allowed: a positive simulated time)");
                 }
             }
-            if let Scene::Channel(c) = &sc {
-                // checks that need the SPH set-up (stability limit of sph.dt), before anything is written
-                chainsph::run::channel::preflight(c)
-                    .with_context(|| format!("scene {}", path.display()))?;
+            // checks that need the SPH set-up (stability limit of sph.dt), before anything is written
+            match &sc {
+                Scene::Channel(c) => chainsph::run::channel::preflight(c),
+                Scene::Cylinder(c) => chainsph::run::cylinder::preflight(c),
+                Scene::Homogeneous(_) => Ok(()),
             }
+            .with_context(|| format!("scene {}", path.display()))?;
             if check {
                 // a short calibration of the real set-up; nothing is written
                 let budget = std::time::Duration::from_millis(1500);
                 let plan = match &sc {
                     Scene::Homogeneous(h) => chainsph::run::check::check_homogeneous(h, budget),
                     Scene::Channel(c) => chainsph::run::check::check_channel(c, budget),
+                    Scene::Cylinder(c) => chainsph::run::check::check_cylinder(c, budget),
                 }
                 .with_context(|| format!("calibrating scene {}", path.display()))?;
                 println!(
@@ -364,12 +367,14 @@ fn real_main() -> Result<()> {
                     chainsph::run::homogeneous::run_with(h, &out, &mut bar, &opts)
                 }
                 Scene::Channel(c) => chainsph::run::channel::run_with(c, &out, &mut bar, &opts),
+                Scene::Cylinder(c) => chainsph::run::cylinder::run_with(c, &out, &mut bar, &opts),
             };
             bar.0.finish_and_clear();
             // figures from whatever the run wrote: also after an instability or a signal
             let wants_figures = match &sc {
                 Scene::Homogeneous(h) => h.figures,
                 Scene::Channel(c) => c.figures,
+                Scene::Cylinder(c) => c.figures,
             };
             if wants_figures {
                 write_figures(&sc, &out);

@@ -57,7 +57,10 @@
 
 pub mod channel;
 
-pub use channel::{CoupledChannel, CoupledChannelState, CoupledStepError};
+pub use channel::{
+    Coupled, CoupledChannel, CoupledChannelState, CoupledCylinder, CoupledState, CoupledStepError,
+    ParticleFlow,
+};
 
 use crate::polymer::observables::{self, MolecularEstimate, StressEstimate};
 use crate::polymer::snapshot::{restore_control, restore_fields, ControlSnapshot, ShapeMismatch};

@@ -414,6 +414,7 @@ pub fn figures_for(scene: &Scene, dir: &Path) -> Result<Vec<Figure>, RunFiguresE
     match scene {
         Scene::Channel(c) => channel_figures(c, dir),
         Scene::Homogeneous(h) => homogeneous_figures(h, dir),
+        Scene::Cylinder(_) => Ok(Vec::new()),
     }
 }
 

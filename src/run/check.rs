@@ -545,3 +545,73 @@ mod tests {
         assert_eq!(human_seconds(7200.0), "2.0 h");
     }
 }
+
+/// `run --check` of a cylinder scene: the set-up, the time step and its limits, and the wall
+/// time from timing the real coupled step for `budget` (at least 3 steps).
+pub fn check_cylinder(
+    scene: &crate::scene::CylinderScene,
+    budget: Duration,
+) -> Result<CheckReport, RunError> {
+    use crate::run::cylinder::CylinderRun;
+    let mut r = CheckReport::default();
+    let mut run = CylinderRun::new(scene)?;
+    let sim = &run.0.sim;
+    let l = *sim.limits();
+    let (nx, ny) = sim.config().lattice_size();
+    r.lines.push((
+        "scene",
+        format!(
+            "confined cylinder, blockage R/H = {}, cell {} R, Re = {}, {}",
+            scene.blockage,
+            scene.cell_length,
+            scene.re,
+            match (&scene.polymer, scene.wi) {
+                (Some(p), Some(wi)) => format!(
+                    "polymer M = {}, {:?}, Wi = {wi}, β = {}",
+                    p.beads, p.spring, scene.beta
+                ),
+                _ => "Newtonian".to_string(),
+            }
+        ),
+    ));
+    r.lines.push((
+        "particles",
+        format!(
+            "{} fluid ({} per radius, lattice {nx} × {ny}), {} wall",
+            sim.fluid_count(),
+            scene.particles_per_radius,
+            sim.system().particles().len() - sim.fluid_count()
+        ),
+    ));
+    r.lines.push((
+        "time step",
+        format!(
+            "dt = {:.4e} R/U ({} limit; CFL 0.25h/c = {:.3e} with c = {:.4} U, viscous {:.3e}, body force {:.3e})",
+            l.dt,
+            l.limiting(),
+            l.cfl,
+            l.sound_speed,
+            l.viscous,
+            l.body_force
+        ),
+    ));
+    let steps = (scene.t_end / l.dt).ceil();
+    let start = Instant::now();
+    let mut n = 0u64;
+    while n < 3 || (start.elapsed() < budget && n < 10_000) {
+        Solver::step(&mut run)?;
+        n += 1;
+    }
+    let per = start.elapsed().as_secs_f64() / n as f64;
+    r.estimated_seconds = per * steps;
+    r.lines.push((
+        "estimate",
+        format!(
+            "{steps:.0} steps × {:.3e} s = {:.0} s on {} thread(s) (timed over {n} steps; output rows add their cost)",
+            per,
+            r.estimated_seconds,
+            rayon::current_num_threads()
+        ),
+    ));
+    Ok(r)
+}

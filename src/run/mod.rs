@@ -14,6 +14,7 @@
 
 pub mod channel;
 pub mod check;
+pub mod cylinder;
 pub mod driver;
 pub mod homogeneous;
 
@@ -167,6 +168,10 @@ pub enum RunError {
         "unstable run stopped at step {step}, t = {t:.6} (L/U): {at}; the output up to the previous output time is complete"
     )]
     NonFinite { step: u64, t: f64, at: NonFiniteAt },
+    #[error(
+        "unstable cylinder run stopped at step {step}, t = {t:.6} (R/U): {what}; the output up to the previous output time is complete"
+    )]
+    CylinderUnstable { step: u64, t: f64, what: String },
 }
 
 /// Where a channel frame had a non-finite value (see [`RunError::NonFinite`]).

@@ -16,6 +16,7 @@ pub struct RawScene {
     pub flow: Option<RawFlow>,
     pub sph: Option<RawSph>,
     pub output: Option<RawOutput>,
+    pub geometry: Option<RawGeometry>,
 }
 
 /// `[scene]`.
@@ -78,14 +79,31 @@ pub struct RawFlow {
     pub beta: Option<f64>,
 }
 
-/// `[sph]` (channel scenes).
+/// `[geometry]` (cylinder scenes).
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(
     deny_unknown_fields,
-    expecting = "an [sph] table (particles_across, kernel, …)"
+    expecting = "a [geometry] table (blockage, cell_length)"
+)]
+pub struct RawGeometry {
+    /// R/H.
+    pub blockage: Option<f64>,
+    /// Periodic cell length in R.
+    pub cell_length: Option<f64>,
+}
+
+/// `[sph]` (channel and cylinder scenes).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(
+    deny_unknown_fields,
+    expecting = "an [sph] table (particles_across or particles_per_radius, kernel, …)"
 )]
 pub struct RawSph {
     pub particles_across: Option<i64>,
+    /// Cylinder scenes: lattice particles per radius.
+    pub particles_per_radius: Option<i64>,
+    /// Cylinder scenes: the sound speed in U (default from the gap's scales).
+    pub sound_speed: Option<f64>,
     pub kernel: Option<String>,
     pub columns: Option<i64>,
     pub dt: Option<f64>,

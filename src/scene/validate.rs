@@ -126,11 +126,42 @@ pub struct ChannelScene {
     pub fingerprint: Fingerprint,
 }
 
+/// Validated cylinder scene (units R, U, η₀: time R/U, stress η₀U/R).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CylinderScene {
+    pub t_end: f64,
+    pub output_interval: f64,
+    /// Re = ρUR/η₀, U the mean velocity.
+    pub re: f64,
+    /// Wi = λU/R (None: Newtonian).
+    pub wi: Option<f64>,
+    /// β = η_s/η₀.
+    pub beta: f64,
+    pub polymer: Option<PolymerParams>,
+    /// R/H.
+    pub blockage: f64,
+    /// Cell length in R.
+    pub cell_length: f64,
+    pub particles_per_radius: usize,
+    pub kernel: KernelChoice,
+    pub dt: Option<f64>,
+    pub allow_unstable_dt: bool,
+    pub density_error_limit: f64,
+    /// `[sph] sound_speed` (U); None: the rule of [`crate::sph::CylinderConfig::sound_speed`].
+    pub sound_speed: Option<f64>,
+    pub background_pressure: BackgroundPressure,
+    pub vtk: bool,
+    pub significant_figures: usize,
+    pub figures: bool,
+    pub fingerprint: Fingerprint,
+}
+
 /// A validated scene.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Scene {
     Homogeneous(HomogeneousScene),
     Channel(ChannelScene),
+    Cylinder(CylinderScene),
 }
 
 fn req<T: Clone>(v: &Option<T>, key: &str, allowed: &str) -> Result<T, SceneError> {
@@ -206,20 +237,19 @@ fn figures_flag(raw: &RawScene) -> bool {
     raw.output.as_ref().and_then(|o| o.figures).unwrap_or(true)
 }
 
+/// The scene kinds.
+const KIND_ALLOWED: &str = "\"homogeneous\" | \"couette\" | \"poiseuille\" | \"cylinder\"";
+
 /// Parse and validate scene text. Nothing is written.
 pub fn parse_scene(text: &str) -> Result<Scene, SceneError> {
     let raw: RawScene = toml::from_str(text).map_err(|e| SceneError::Parse(e.to_string()))?;
     let st = raw.scene.clone().ok_or_else(|| {
         SceneError::missing(
             "scene",
-            "a [scene] table with kind = \"homogeneous\" | \"couette\" | \"poiseuille\"",
+            "a [scene] table with kind = \"homogeneous\" | \"couette\" | \"poiseuille\" | \"cylinder\"",
         )
     })?;
-    let kind = req(
-        &st.kind,
-        "scene.kind",
-        "\"homogeneous\" | \"couette\" | \"poiseuille\"",
-    )?;
+    let kind = req(&st.kind, "scene.kind", KIND_ALLOWED)?;
     let fp = Fingerprint::of_text(text)?;
     match kind.as_str() {
         "homogeneous" => Ok(Scene::Homogeneous(homogeneous(&raw, &st, fp)?)),
@@ -235,10 +265,11 @@ pub fn parse_scene(text: &str) -> Result<Scene, SceneError> {
             ChannelKind::Poiseuille,
             fp,
         )?)),
+        "cylinder" => Ok(Scene::Cylinder(cylinder(&raw, &st, fp)?)),
         other => Err(SceneError::range(
             "scene.kind",
             format!("\"{other}\""),
-            "\"homogeneous\" | \"couette\" | \"poiseuille\"",
+            KIND_ALLOWED,
         )),
     }
 }
@@ -560,6 +591,127 @@ fn homogeneous(
     })
 }
 
+/// `[flow] wi, beta` and `[polymer]` of a flow scene (channel or cylinder): Wi and β are
+/// required with a polymer and refused (β ≠ 1) without.
+fn flow_polymer(
+    raw: &RawScene,
+    fl: &crate::scene::raw::RawFlow,
+) -> Result<(Option<f64>, f64, Option<PolymerParams>), SceneError> {
+    let out = match &raw.polymer {
+        Some(p) => {
+            let wi = check_f64(
+                req(
+                    &fl.wi,
+                    "flow.wi",
+                    "Wi = λ_H U/L > 0 (required with [polymer])",
+                )?,
+                "flow.wi",
+                |w| w > 0.0 && w <= 1e4,
+                "0 < wi ≤ 1e4",
+            )?;
+            let beta = check_f64(
+                req(
+                    &fl.beta,
+                    "flow.beta",
+                    "0 < β = η_s/η₀ < 1 (required with [polymer])",
+                )?,
+                "flow.beta",
+                |b| b > 0.0 && b < 1.0,
+                "0 < beta < 1",
+            )?;
+            (Some(wi), beta, Some(polymer(p, true)?))
+        }
+        None => {
+            reject(
+                &fl.wi,
+                "flow.wi",
+                "a Newtonian scene (no [polymer] table) has no Weissenberg number",
+            )?;
+            if let Some(b) = fl.beta {
+                if b != 1.0 {
+                    return Err(SceneError::conflict(
+                        "flow.beta",
+                        b,
+                        "a Newtonian scene (no [polymer] table) has beta = 1",
+                    ));
+                }
+            }
+            (None, 1.0, None)
+        }
+    };
+    Ok(out)
+}
+
+/// `[sph] kernel`.
+fn kernel_key(sph: &crate::scene::raw::RawSph) -> Result<KernelChoice, SceneError> {
+    Ok(match sph.kernel.as_deref().unwrap_or("quintic") {
+        "quintic" => KernelChoice::Quintic,
+        "wendland_c2" => KernelChoice::WendlandC2,
+        o => {
+            return Err(SceneError::range(
+                "sph.kernel",
+                format!("\"{o}\""),
+                "\"quintic\" | \"wendland_c2\"",
+            ))
+        }
+    })
+}
+
+/// `[sph] dt, allow_unstable_dt, density_error_limit`.
+fn step_keys(
+    sph: &crate::scene::raw::RawSph,
+    t_end: f64,
+) -> Result<(Option<f64>, bool, f64), SceneError> {
+    let dt = match sph.dt {
+        Some(d) => Some(check_f64(
+            d,
+            "sph.dt",
+            |d| d > 0.0 && d <= t_end,
+            &format!("0 < dt ≤ t_end = {t_end} (scene time units)"),
+        )?),
+        None => None,
+    };
+    let allow_unstable_dt = sph.allow_unstable_dt.unwrap_or(false);
+    if allow_unstable_dt && dt.is_none() {
+        return Err(SceneError::conflict(
+            "sph.allow_unstable_dt",
+            true,
+            "only meaningful together with an explicit sph.dt",
+        ));
+    }
+    let density_error_limit = check_f64(
+        sph.density_error_limit.unwrap_or(0.05),
+        "sph.density_error_limit",
+        |d| d > 0.0 && d < 1.0,
+        "0 < density_error_limit < 1",
+    )?;
+    Ok((dt, allow_unstable_dt, density_error_limit))
+}
+
+/// `[sph] background_pressure`.
+fn background_pressure_key(
+    sph: &crate::scene::raw::RawSph,
+) -> Result<BackgroundPressure, SceneError> {
+    let bp_allowed = "\"auto\" (1.5 × the largest principal polymer stress seen) or a number 0 ≤ p_b ≤ 1e6 (η₀U/L)";
+    Ok(match &sph.background_pressure {
+        None => BackgroundPressure::default(),
+        Some(NumberOrWord::Word(w)) if w == "auto" => BackgroundPressure::default(),
+        Some(NumberOrWord::Word(w)) => {
+            return Err(SceneError::range(
+                "sph.background_pressure",
+                format!("\"{w}\""),
+                bp_allowed,
+            ))
+        }
+        Some(NumberOrWord::Number(v)) => BackgroundPressure::Fixed(check_f64(
+            *v,
+            "sph.background_pressure",
+            |p| (0.0..=1e6).contains(&p),
+            bp_allowed,
+        )?),
+    })
+}
+
 fn channel(
     raw: &RawScene,
     st: &RawSceneTable,
@@ -621,48 +773,7 @@ fn channel(
         |r| r > 0.0 && r <= 1e4,
         "0 < re ≤ 1e4",
     )?;
-    let (wi, beta, polymer) = match &raw.polymer {
-        Some(p) => {
-            let wi = check_f64(
-                req(
-                    &fl.wi,
-                    "flow.wi",
-                    "Wi = λ_H U/L > 0 (required with [polymer])",
-                )?,
-                "flow.wi",
-                |w| w > 0.0 && w <= 1e4,
-                "0 < wi ≤ 1e4",
-            )?;
-            let beta = check_f64(
-                req(
-                    &fl.beta,
-                    "flow.beta",
-                    "0 < β = η_s/η₀ < 1 (required with [polymer])",
-                )?,
-                "flow.beta",
-                |b| b > 0.0 && b < 1.0,
-                "0 < beta < 1",
-            )?;
-            (Some(wi), beta, Some(polymer(p, true)?))
-        }
-        None => {
-            reject(
-                &fl.wi,
-                "flow.wi",
-                "a Newtonian scene (no [polymer] table) has no Weissenberg number",
-            )?;
-            if let Some(b) = fl.beta {
-                if b != 1.0 {
-                    return Err(SceneError::conflict(
-                        "flow.beta",
-                        b,
-                        "a Newtonian scene (no [polymer] table) has beta = 1",
-                    ));
-                }
-            }
-            (None, 1.0, None)
-        }
-    };
+    let (wi, beta, polymer) = flow_polymer(raw, &fl)?;
     let sph = raw.sph.clone().unwrap_or_default();
     let particles_across = check_int(
         req(
@@ -674,44 +785,12 @@ fn channel(
         4,
         2000,
     )? as usize;
-    let kernel = match sph.kernel.as_deref().unwrap_or("quintic") {
-        "quintic" => KernelChoice::Quintic,
-        "wendland_c2" => KernelChoice::WendlandC2,
-        o => {
-            return Err(SceneError::range(
-                "sph.kernel",
-                format!("\"{o}\""),
-                "\"quintic\" | \"wendland_c2\"",
-            ))
-        }
-    };
+    let kernel = kernel_key(&sph)?;
     let columns = match sph.columns {
         Some(c) => Some(check_int(c, "sph.columns", 1, 100_000)? as usize),
         None => None,
     };
-    let dt = match sph.dt {
-        Some(d) => Some(check_f64(
-            d,
-            "sph.dt",
-            |d| d > 0.0 && d <= t_end,
-            &format!("0 < dt ≤ t_end = {t_end} (L/U)"),
-        )?),
-        None => None,
-    };
-    let allow_unstable_dt = sph.allow_unstable_dt.unwrap_or(false);
-    if allow_unstable_dt && dt.is_none() {
-        return Err(SceneError::conflict(
-            "sph.allow_unstable_dt",
-            true,
-            "only meaningful together with an explicit sph.dt",
-        ));
-    }
-    let density_error_limit = check_f64(
-        sph.density_error_limit.unwrap_or(0.05),
-        "sph.density_error_limit",
-        |d| d > 0.0 && d < 1.0,
-        "0 < density_error_limit < 1",
-    )?;
+    let (dt, allow_unstable_dt, density_error_limit) = step_keys(&sph, t_end)?;
     let wall_stress = match sph.wall_stress.as_deref().unwrap_or("extrapolate") {
         "extrapolate" => WallTauRule::Extrapolate,
         "mirror" => WallTauRule::Mirror,
@@ -723,24 +802,7 @@ fn channel(
             ))
         }
     };
-    let bp_allowed = "\"auto\" (1.5 × the largest principal polymer stress seen) or a number 0 ≤ p_b ≤ 1e6 (η₀U/L)";
-    let background_pressure = match &sph.background_pressure {
-        None => BackgroundPressure::default(),
-        Some(NumberOrWord::Word(w)) if w == "auto" => BackgroundPressure::default(),
-        Some(NumberOrWord::Word(w)) => {
-            return Err(SceneError::range(
-                "sph.background_pressure",
-                format!("\"{w}\""),
-                bp_allowed,
-            ))
-        }
-        Some(NumberOrWord::Number(v)) => BackgroundPressure::Fixed(check_f64(
-            *v,
-            "sph.background_pressure",
-            |p| (0.0..=1e6).contains(&p),
-            bp_allowed,
-        )?),
-    };
+    let background_pressure = background_pressure_key(&sph)?;
     let artificial_stress = check_f64(
         sph.artificial_stress.unwrap_or(0.0),
         "sph.artificial_stress",
@@ -840,6 +902,179 @@ fn channel(
         bins,
         probes,
         vtk,
+        significant_figures: sig_figs(raw)?,
+        figures: figures_flag(raw),
+        fingerprint,
+    })
+}
+
+/// A cylinder scene: `[scene] t_end, output_interval`, `[flow] re (wi, beta)`, `[geometry]
+/// blockage, cell_length`, `[sph] particles_per_radius, kernel, dt, sound_speed, …`,
+/// `[polymer]` as in channel scenes.
+fn cylinder(
+    raw: &RawScene,
+    st: &RawSceneTable,
+    fingerprint: Fingerprint,
+) -> Result<CylinderScene, SceneError> {
+    let homogeneous_only = "applies to kind = \"homogeneous\"";
+    reject(&st.flow, "scene.flow", homogeneous_only)?;
+    reject(&st.rate, "scene.rate", homogeneous_only)?;
+    reject(&st.flow_stop, "scene.flow_stop", homogeneous_only)?;
+    reject(
+        &st.dt,
+        "scene.dt",
+        "cylinder scenes choose dt from the stability limits; set [sph] dt to force a smaller one",
+    )?;
+    reject(
+        &st.solver,
+        "scene.solver",
+        "the cylinder is solved by SPH only (the 1-D solver is for channels)",
+    )?;
+    let t_end = check_f64(
+        req(&st.t_end, "scene.t_end", "t_end > 0 in R/U")?,
+        "scene.t_end",
+        |t| t > 0.0 && t <= 1e6,
+        "0 < t_end ≤ 1e6 (R/U)",
+    )?;
+    let output_interval = check_f64(
+        req(
+            &st.output_interval,
+            "scene.output_interval",
+            "0 < output_interval ≤ t_end",
+        )?,
+        "scene.output_interval",
+        |o| o > 0.0 && o <= t_end * (1.0 + 1e-9),
+        &format!("0 < output_interval ≤ t_end = {t_end}"),
+    )?;
+    let fl = raw.flow.clone().ok_or_else(|| {
+        SceneError::missing(
+            "flow",
+            "a [flow] table with re = ρUR/η₀ (and wi = λU/R, beta for a polymer)",
+        )
+    })?;
+    let re = check_f64(
+        req(&fl.re, "flow.re", "Re = ρUR/η₀ > 0")?,
+        "flow.re",
+        |r| r > 0.0 && r <= 100.0,
+        "0 < re ≤ 100",
+    )?;
+    let (wi, beta, polymer) = flow_polymer(raw, &fl)?;
+    let geo = raw.geometry.clone().unwrap_or_default();
+    let blockage = check_f64(
+        geo.blockage.unwrap_or(0.5),
+        "geometry.blockage",
+        |b| b > 0.0 && b < 0.9,
+        "0 < blockage = R/H < 0.9",
+    )?;
+    let cell_length = check_f64(
+        geo.cell_length.unwrap_or(15.0),
+        "geometry.cell_length",
+        |l| (4.0..=1000.0).contains(&l),
+        "4 ≤ cell_length ≤ 1000 (R)",
+    )?;
+    let sph = raw.sph.clone().unwrap_or_default();
+    reject(
+        &sph.particles_across,
+        "sph.particles_across",
+        "cylinder scenes set the resolution by [sph] particles_per_radius",
+    )?;
+    reject(
+        &sph.columns,
+        "sph.columns",
+        "cylinder scenes set the cell by [geometry] cell_length",
+    )?;
+    reject(
+        &sph.wall_stress,
+        "sph.wall_stress",
+        "cylinder scenes use the linear extrapolation of τ_p into every wall",
+    )?;
+    reject(
+        &sph.artificial_stress,
+        "sph.artificial_stress",
+        "not available in cylinder scenes",
+    )?;
+    reject(
+        &sph.transverse_velocity_limit,
+        "sph.transverse_velocity_limit",
+        "the channel's transverse-velocity monitor does not apply past a cylinder",
+    )?;
+    reject(
+        &sph.viscous_limit,
+        "sph.viscous_limit",
+        "cylinder scenes use the total η₀",
+    )?;
+    let n = check_int(
+        sph.particles_per_radius.unwrap_or(20),
+        "sph.particles_per_radius",
+        4,
+        400,
+    )? as usize;
+    let whole = |v: f64| (v - v.round()).abs() < 1e-9 * v.max(1.0);
+    if !whole(n as f64 * cell_length) {
+        return Err(SceneError::range(
+            "geometry.cell_length",
+            cell_length,
+            &format!(
+                "a multiple of 1/particles_per_radius = 1/{n} (a whole number of particle columns)"
+            ),
+        ));
+    }
+    if !whole(2.0 * n as f64 / blockage) {
+        return Err(SceneError::range(
+            "geometry.blockage",
+            blockage,
+            &format!(
+                "a value with 2·particles_per_radius/blockage = 2·{n}/blockage a whole number of particle rows"
+            ),
+        ));
+    }
+    let kernel = kernel_key(&sph)?;
+    let (dt, allow_unstable_dt, density_error_limit) = step_keys(&sph, t_end)?;
+    let sound_speed = match sph.sound_speed {
+        Some(c) => Some(check_f64(
+            c,
+            "sph.sound_speed",
+            |c| c > 0.0 && c <= 1e5,
+            "0 < sound_speed ≤ 1e5 (U)",
+        )?),
+        None => None,
+    };
+    let background_pressure = background_pressure_key(&sph)?;
+    let out = raw.output.clone().unwrap_or_default();
+    reject(
+        &out.bins,
+        "output.bins",
+        "cylinder scenes bin their field on the particle lattice",
+    )?;
+    reject(
+        &out.probes,
+        "output.probes",
+        "cylinder scenes write the wake centreline instead of probes",
+    )?;
+    if raw.observables.as_ref().and_then(|o| o.molecular) == Some(true) {
+        return Err(SceneError::conflict(
+            "observables.molecular",
+            true,
+            "molecular observables are not yet written for cylinder scenes",
+        ));
+    }
+    Ok(CylinderScene {
+        t_end,
+        output_interval,
+        re,
+        wi,
+        beta,
+        polymer,
+        blockage,
+        cell_length,
+        particles_per_radius: n,
+        kernel,
+        dt,
+        allow_unstable_dt,
+        density_error_limit,
+        sound_speed,
+        background_pressure,
+        vtk: out.vtk.unwrap_or(false),
         significant_figures: sig_figs(raw)?,
         figures: figures_flag(raw),
         fingerprint,

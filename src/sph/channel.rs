@@ -16,7 +16,9 @@
 //! This module only builds and runs the simulation and exposes its data; writing files and
 //! parsing scenes are done by the caller.
 
+pub use super::equations::{max_principal_stress, BackgroundPressure, TENSION_SAFETY};
 use super::equations::{sound_speed, EquationOfState, FluidParams, SoundSpeedInputs};
+pub use super::integrator::{KappaView, TauViewMut};
 use super::integrator::{SphSystem, StabilityGuard, TimeStepLimits, ViscousLimit};
 use super::kernel::Kernel;
 use super::particles::{BoundaryId, ParticleInit, ParticleKind, Particles};
@@ -46,55 +48,6 @@ pub const TOP: BoundaryId = 1;
 
 /// Target relative density variation `δ` of the sound-speed rule (METHOD.md §4.4).
 pub const SOUND_SPEED_DELTA: f64 = 0.01;
-
-/// Default safety factor of [`BackgroundPressure::Tension`]: the background pressure is kept
-/// at 1.5 × the largest principal polymer stress seen so far.
-///
-/// Why (measured 2026-12-15, start-up Poiseuille, Hookean dumbbells, (Re, Wi, β) = (1, 1, 0.5),
-/// 16 across, N_f = 200, substeps 5, to t = 12, largest principal τ_p ≈ 16 at the walls): with
-/// `p_b = 0` the largest bin-averaged |v| grows from 1e-4 U at t = 5 to 6e-2 U at t = 7 (the
-/// tensile instability of SPH: the total stress −p I + τ_p is tensile along the streamlines);
-/// `p_b = 5` (below the tension) delays it to t ≈ 11; `p_b = 20` keeps |v| ≤ 2.6e-4 U to t = 12
-/// with the steady centreline speed and wall stress within the N_f = 200 noise; a large
-/// `p_b = ρ₀c² = 800` (Morris's p = c²ρ) is stable too but biases the centreline speed by
-/// −3.6 % (the background pressure acts on the lattice disorder); Monaghan's artificial stress
-/// (ε = 0.2) is stable but biases it by +4.5 %.
-pub const TENSION_SAFETY: f64 = 1.5;
-
-/// How the uniform background pressure `p_b` of the equation of state is chosen.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub enum BackgroundPressure {
-    /// A fixed value (η₀U/L).
-    Fixed(f64),
-    /// `p_b = factor × max_a σ₁(τ_p,a)` (σ₁ the largest principal value of the polymer
-    /// stress over all fluid particles), raised whenever the polymer stress is updated and
-    /// never lowered, so the total stress `−p I + τ_p` stays compressive (no tensile
-    /// instability). Zero for a Newtonian fluid.
-    Tension {
-        /// Safety factor (default [`TENSION_SAFETY`]).
-        factor: f64,
-    },
-}
-
-impl Default for BackgroundPressure {
-    fn default() -> Self {
-        BackgroundPressure::Tension {
-            factor: TENSION_SAFETY,
-        }
-    }
-}
-
-/// Largest principal value of the 2-D stresses `(xx, xy, yy)` over all entries (0 if none
-/// is positive).
-pub fn max_principal_stress(xx: &[f64], xy: &[f64], yy: &[f64]) -> f64 {
-    let mut m: f64 = 0.0;
-    for i in 0..xx.len() {
-        let mean = 0.5 * (xx[i] + yy[i]);
-        let half = 0.5 * (xx[i] - yy[i]);
-        m = m.max(mean + (half * half + xy[i] * xy[i]).sqrt());
-    }
-    m
-}
 
 /// Channel configuration. [`ChannelConfig::default`] gives a Newtonian Couette start-up at
 /// `Re = 1`, 40 particles across.
@@ -309,38 +262,6 @@ pub struct ProfileRow {
     pub count: usize,
 }
 
-/// Read-only view of `κ` at the fluid particles (`κ_{αβ} = ∂v_α/∂x_β`), current and previous.
-#[derive(Clone, Copy, Debug)]
-pub struct KappaView<'a> {
-    /// `κ_xx`, current.
-    pub xx: &'a [f64],
-    /// `κ_xy`, current.
-    pub xy: &'a [f64],
-    /// `κ_yx`, current.
-    pub yx: &'a [f64],
-    /// `κ_yy`, current.
-    pub yy: &'a [f64],
-    /// `κ_xx` before the last step.
-    pub xx_prev: &'a [f64],
-    /// `κ_xy` before the last step.
-    pub xy_prev: &'a [f64],
-    /// `κ_yx` before the last step.
-    pub yx_prev: &'a [f64],
-    /// `κ_yy` before the last step.
-    pub yy_prev: &'a [f64],
-}
-
-/// Mutable view of `τ_p` at the fluid particles.
-#[derive(Debug)]
-pub struct TauViewMut<'a> {
-    /// `τ_xx`.
-    pub xx: &'a mut [f64],
-    /// `τ_xy`.
-    pub xy: &'a mut [f64],
-    /// `τ_yy`.
-    pub yy: &'a mut [f64],
-}
-
 /// A running channel simulation.
 #[derive(Clone, Debug)]
 pub struct ChannelSim {
@@ -539,44 +460,20 @@ impl ChannelSim {
 
     /// `κ` at the fluid particles, current and previous.
     pub fn kappa(&self) -> KappaView<'_> {
-        let p = self.system.particles();
-        let n = p.fluid_count();
-        KappaView {
-            xx: &p.kxx()[..n],
-            xy: &p.kxy()[..n],
-            yx: &p.kyx()[..n],
-            yy: &p.kyy()[..n],
-            xx_prev: &p.kxx_prev()[..n],
-            xy_prev: &p.kxy_prev()[..n],
-            yx_prev: &p.kyx_prev()[..n],
-            yy_prev: &p.kyy_prev()[..n],
-        }
+        self.system.kappa_view()
     }
 
     /// `τ_p` at the fluid particles, mutable. After writing, call
     /// [`ChannelSim::sync_wall_tau`] before the next step.
     pub fn tau_mut(&mut self) -> TauViewMut<'_> {
-        let n = self.system.particles().fluid_count();
-        let (xx, xy, yy) = self.system.tau_mut();
-        TauViewMut {
-            xx: &mut xx[..n],
-            xy: &mut xy[..n],
-            yy: &mut yy[..n],
-        }
+        self.system.tau_view_mut()
     }
 
     /// After new `τ_p` was written at the fluid particles: give the wall particles theirs by
     /// the configured [`WallTauRule`], and raise the background pressure if the
     /// configuration asks for [`BackgroundPressure::Tension`].
     pub fn sync_wall_tau(&mut self) -> Result<(), SphError> {
-        self.system.wall_tau()?;
-        if let BackgroundPressure::Tension { factor } = self.config.background_pressure {
-            let n = self.fluid_count();
-            let p = self.system.particles();
-            let s = max_principal_stress(&p.tau_xx[..n], &p.tau_xy[..n], &p.tau_yy[..n]);
-            self.system.raise_background_pressure(factor * s);
-        }
-        Ok(())
+        self.system.sync_wall_tau(self.config.background_pressure)
     }
 
     /// The background pressure in use (η₀U/L).

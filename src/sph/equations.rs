@@ -79,6 +79,55 @@ impl EquationOfState {
     }
 }
 
+/// Default safety factor of [`BackgroundPressure::Tension`]: the background pressure is kept
+/// at 1.5 × the largest principal polymer stress seen so far.
+///
+/// Why (measured 2026-12-15, start-up Poiseuille, Hookean dumbbells, (Re, Wi, β) = (1, 1, 0.5),
+/// 16 across, N_f = 200, substeps 5, to t = 12, largest principal τ_p ≈ 16 at the walls): with
+/// `p_b = 0` the largest bin-averaged |v| grows from 1e-4 U at t = 5 to 6e-2 U at t = 7 (the
+/// tensile instability of SPH: the total stress −p I + τ_p is tensile along the streamlines);
+/// `p_b = 5` (below the tension) delays it to t ≈ 11; `p_b = 20` keeps |v| ≤ 2.6e-4 U to t = 12
+/// with the steady centreline speed and wall stress within the N_f = 200 noise; a large
+/// `p_b = ρ₀c² = 800` (Morris's p = c²ρ) is stable too but biases the centreline speed by
+/// −3.6 % (the background pressure acts on the lattice disorder); Monaghan's artificial stress
+/// (ε = 0.2) is stable but biases it by +4.5 %.
+pub const TENSION_SAFETY: f64 = 1.5;
+
+/// How the uniform background pressure `p_b` of the equation of state is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum BackgroundPressure {
+    /// A fixed value (η₀U/L).
+    Fixed(f64),
+    /// `p_b = factor × max_a σ₁(τ_p,a)` (σ₁ the largest principal value of the polymer
+    /// stress over all fluid particles), raised whenever the polymer stress is updated and
+    /// never lowered, so the total stress `−p I + τ_p` stays compressive (no tensile
+    /// instability). Zero for a Newtonian fluid.
+    Tension {
+        /// Safety factor (default [`TENSION_SAFETY`]).
+        factor: f64,
+    },
+}
+
+impl Default for BackgroundPressure {
+    fn default() -> Self {
+        BackgroundPressure::Tension {
+            factor: TENSION_SAFETY,
+        }
+    }
+}
+
+/// Largest principal value of the 2-D stresses `(xx, xy, yy)` over all entries (0 if none
+/// is positive).
+pub fn max_principal_stress(xx: &[f64], xy: &[f64], yy: &[f64]) -> f64 {
+    let mut m: f64 = 0.0;
+    for i in 0..xx.len() {
+        let mean = 0.5 * (xx[i] + yy[i]);
+        let half = 0.5 * (xx[i] - yy[i]);
+        m = m.max(mean + (half * half + xy[i] * xy[i]).sqrt());
+    }
+    m
+}
+
 /// Inputs of the sound-speed rule of METHOD.md §4.4.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SoundSpeedInputs {
@@ -230,6 +279,19 @@ impl FluidParams {
     pub fn pressure(&self, rho: f64) -> f64 {
         self.eos.pressure(rho, self.rho0, self.sound_speed) + self.background_pressure
     }
+
+    /// The density of pressure `p`, the inverse of [`FluidParams::pressure`]:
+    /// `ρ₀ + (p − p_b)/c²` (linear) or `ρ₀ [1 + γ(p − p_b)/(ρ₀c²)]^{1/γ}` (Tait).
+    pub fn density(&self, p: f64) -> f64 {
+        let c2 = self.sound_speed * self.sound_speed;
+        let dp = p - self.background_pressure;
+        match self.eos {
+            EquationOfState::Linear => self.rho0 + dp / c2,
+            EquationOfState::Tait { gamma } => {
+                self.rho0 * (1.0 + gamma * dp / (self.rho0 * c2)).powf(1.0 / gamma)
+            }
+        }
+    }
 }
 
 /// Time derivatives of one particle.
@@ -352,38 +414,9 @@ pub fn compute_rates(
 ) {
     let n = particles.len();
     out.rows.resize(n, Rate::default());
-    pack_neighbor_data(particles, walls, &mut out.nbr);
-    let polymer = particles.has_polymer_stress();
-    let eps2 = params.viscous_epsilon * params.viscous_epsilon * params.h * params.h;
-    let art_on = params.artificial_stress > 0.0;
-    out.art.clear();
-    if art_on {
-        let e = params.artificial_stress;
-        out.art.extend((0..n).map(|i| {
-            artificial_stress(
-                e,
-                particles.p[i],
-                particles.rho[i],
-                particles.tau_xx[i],
-                particles.tau_xy[i],
-                particles.tau_yy[i],
-            )
-        }));
-    }
-    let w_dx = params.kernel.value(params.spacing, params.h);
-    let ctx = RateCtx {
-        p: particles,
-        nl,
-        walls,
-        params,
-        nbr: &out.nbr,
-        n_fluid: particles.fluid_count(),
-        eps2,
-        art: &out.art,
-        inv_w_dx: 1.0 / w_dx,
-        wall_velocity,
-    };
-    let rows = &mut out.rows;
+    let Rates { rows, nbr, art } = out;
+    let (ctx, polymer) = rate_context(particles, nl, walls, params, wall_velocity, nbr, art);
+    let eps2 = ctx.eps2;
     macro_rules! run {
         ($poly:literal, $eps:literal) => {
             gather_loop!(
@@ -400,6 +433,123 @@ pub fn compute_rates(
         (false, true) => run!(false, true),
         (true, true) => run!(true, true),
     }
+}
+
+/// Fill the per-particle scratch (neighbour data, artificial stress) and build the context
+/// of the pair terms; also returns whether any particle carries polymer stress.
+fn rate_context<'a>(
+    particles: &'a Particles,
+    nl: &'a NeighborList,
+    walls: &'a WallSet,
+    params: &'a FluidParams,
+    wall_velocity: Option<&'a [[f64; 2]]>,
+    nbr: &'a mut Vec<NbrData>,
+    art: &'a mut Vec<[f64; 3]>,
+) -> (RateCtx<'a>, bool) {
+    let n = particles.len();
+    pack_neighbor_data(particles, walls, nbr);
+    let polymer = particles.has_polymer_stress();
+    let eps2 = params.viscous_epsilon * params.viscous_epsilon * params.h * params.h;
+    art.clear();
+    if params.artificial_stress > 0.0 {
+        let e = params.artificial_stress;
+        art.extend((0..n).map(|i| {
+            artificial_stress(
+                e,
+                particles.p[i],
+                particles.rho[i],
+                particles.tau_xx[i],
+                particles.tau_xy[i],
+                particles.tau_yy[i],
+            )
+        }));
+    }
+    let w_dx = params.kernel.value(params.spacing, params.h);
+    let ctx = RateCtx {
+        p: particles,
+        nl,
+        walls,
+        params,
+        nbr,
+        n_fluid: particles.fluid_count(),
+        eps2,
+        art,
+        inv_w_dx: 1.0 / w_dx,
+        wall_velocity,
+    };
+    (ctx, polymer)
+}
+
+/// The force one boundary's wall particles receive from the fluid, by part (units of force
+/// per unit length, `η₀U`, in the scene's units). Each part is
+/// `F_S = −Σ_{a fluid} Σ_{B ∈ S} m_a t_aB`, `t_aB` the pair's acceleration term of that part in
+/// `a`'s momentum equation ([`compute_rates`]): the pair forces are equal and opposite
+/// (pressure, polymer and artificial stress are symmetric in `a, b`; the viscous force is the
+/// one the wall's artificial velocity exerts on the fluid), so this is the force of the fluid
+/// on the body, the sum of the pairwise forces that the momentum equation uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BoundaryForce {
+    /// Pressure part `(F_x, F_y)`.
+    pub pressure: [f64; 2],
+    /// Solvent (Morris viscous) part.
+    pub viscous: [f64; 2],
+    /// Polymer-stress part.
+    pub polymer: [f64; 2],
+    /// Monaghan artificial-stress part (zero when off).
+    pub artificial: [f64; 2],
+}
+
+impl BoundaryForce {
+    /// The total force `(F_x, F_y)`.
+    pub fn total(&self) -> [f64; 2] {
+        let mut f = [0.0; 2];
+        for k in 0..2 {
+            f[k] = self.pressure[k] + self.viscous[k] + self.polymer[k] + self.artificial[k];
+        }
+        f
+    }
+}
+
+/// The force of the fluid on every boundary ([`BoundaryForce`]), one entry per boundary of
+/// `walls`, from the same pair terms as [`compute_rates`] at the same state. Serial over the
+/// fluid particles in index order (deterministic); cost one pass over the fluid pairs, so
+/// call it at output times. `scratch` is resized as needed.
+pub fn boundary_forces(
+    particles: &Particles,
+    nl: &NeighborList,
+    walls: &WallSet,
+    params: &FluidParams,
+    wall_velocity: Option<&[[f64; 2]]>,
+    scratch: &mut Rates,
+) -> Vec<BoundaryForce> {
+    let mut out = vec![BoundaryForce::default(); walls.boundaries.len()];
+    let Rates { nbr, art, .. } = scratch;
+    let (ctx, polymer) = rate_context(particles, nl, walls, params, wall_velocity, nbr, art);
+    let eps = ctx.eps2 > 0.0;
+    for a in 0..ctx.n_fluid {
+        let me = ctx.fluid_side(a);
+        for pr in nl.of(a) {
+            let b = pr.j as usize;
+            if b < ctx.n_fluid {
+                continue;
+            }
+            let t = match (polymer, eps) {
+                (false, false) => ctx.pair_terms::<false, false>(&me, pr),
+                (true, false) => ctx.pair_terms::<true, false>(&me, pr),
+                (false, true) => ctx.pair_terms::<false, true>(&me, pr),
+                (true, true) => ctx.pair_terms::<true, true>(&me, pr),
+            };
+            let m = particles.mass[a];
+            let f = &mut out[ctx.nbr[b].boundary as usize];
+            for k in 0..2 {
+                f.pressure[k] -= m * t.pressure[k];
+                f.viscous[k] -= m * t.viscous[k];
+                f.polymer[k] -= m * t.polymer[k];
+                f.artificial[k] -= m * t.artificial[k];
+            }
+        }
+    }
+    out
 }
 
 struct RateCtx<'a> {
@@ -421,7 +571,6 @@ struct RateCtx<'a> {
 impl RateCtx<'_> {
     #[inline(always)]
     fn rates<const POLYMER: bool, const EPS: bool>(&self, a: usize) -> Rate {
-        let p = self.p;
         let pairs = self.nl.of(a);
         let me = self.nbr[a];
         let (vxa, vya) = (me.vx, me.vy);
@@ -442,68 +591,23 @@ impl RateCtx<'_> {
                 ay: 0.0,
             };
         }
-        let inv_rho_a = 1.0 / p.rho[a];
-        let pa = me.p_rho2;
-        let two_eta_over_rho_a = 2.0 * self.params.eta_s * inv_rho_a;
-        let (txa, tya, tyya) = if POLYMER {
-            let s = inv_rho_a * inv_rho_a;
-            (p.tau_xx[a] * s, p.tau_xy[a] * s, p.tau_yy[a] * s)
-        } else {
-            (0.0, 0.0, 0.0)
-        };
-        let ya = p.y[a];
+        let me_a = self.fluid_side_with::<POLYMER>(a);
         let (mut drho, mut ax, mut ay) = (0.0, 0.0, 0.0);
         for pr in pairs {
-            let b = pr.j as usize;
-            let nb = &self.nbr[b];
-            let gx = pr.f * pr.dx;
-            let gy = pr.f * pr.dy;
-            let dvx = vxa - nb.vx;
-            let dvy = vya - nb.vy;
-            drho += nb.mass * (dvx * gx + dvy * gy);
-            // Pressure: −m_b (p_a/ρ_a² + p_b/ρ_b²) ∇W.
-            let pt = nb.mass * (pa + nb.p_rho2);
-            ax -= pt * gx;
-            ay -= pt * gy;
-            // Morris: m_b 2η_s F/(ρ_a ρ_b) v_ab = (2η_s/ρ_a) V_b F v_ab.
-            let mut visc = two_eta_over_rho_a * nb.vol * pr.f;
-            if EPS {
-                let r2 = pr.dx * pr.dx + pr.dy * pr.dy;
-                visc *= r2 / (r2 + self.eps2);
-            }
-            let (mut dvx_v, mut dvy_v) = (dvx, dvy);
-            if b >= self.n_fluid {
-                if let Some(wv) = self.wall_velocity {
-                    // Wall neighbour with its extended velocity.
-                    let v = wv[b - self.n_fluid];
-                    dvx_v = vxa - v[0];
-                    dvy_v = vya - v[1];
-                } else {
-                    // Wall neighbour: v_a − v_B = β (v_a − v_w), v_w = (vx_b, vy_b).
-                    let da = wall_pair_distance(self.walls, nb, pr.dx, ya);
-                    visc *= self.walls.beta_from_distances(da, nb.wall_depth);
-                }
-            }
-            ax += visc * dvx_v;
-            ay += visc * dvy_v;
+            let t = self.pair_terms::<POLYMER, EPS>(&me_a, pr);
+            drho += t.drho;
+            // The same additions in the same order as one accumulation per term.
+            ax += t.pressure[0];
+            ay += t.pressure[1];
+            ax += t.viscous[0];
+            ay += t.viscous[1];
             if POLYMER {
-                let ir = 1.0 / p.rho[b];
-                let s = ir * ir;
-                let txx = txa + p.tau_xx[b] * s;
-                let txy = tya + p.tau_xy[b] * s;
-                let tyy = tyya + p.tau_yy[b] * s;
-                ax += nb.mass * (txx * gx + txy * gy);
-                ay += nb.mass * (txy * gx + tyy * gy);
+                ax += t.polymer[0];
+                ay += t.polymer[1];
             }
             if !self.art.is_empty() {
-                // Monaghan: m_b f_ab⁴ (R_a + R_b)·∇W, f_ab = W(r)/W(Δx).
-                let r = (pr.dx * pr.dx + pr.dy * pr.dy).sqrt();
-                let fab = self.params.kernel.value(r, self.params.h) * self.inv_w_dx;
-                let fn_ = fab.powi(ARTIFICIAL_STRESS_EXPONENT);
-                let (ra, rb) = (self.art[a], self.art[b]);
-                let m = nb.mass * fn_;
-                ax += m * ((ra[0] + rb[0]) * gx + (ra[1] + rb[1]) * gy);
-                ay += m * ((ra[1] + rb[1]) * gx + (ra[2] + rb[2]) * gy);
+                ax += t.artificial[0];
+                ay += t.artificial[1];
             }
         }
         let f = self.params.body_force;
@@ -513,6 +617,139 @@ impl RateCtx<'_> {
             ay: ay + f[1],
         }
     }
+
+    /// The fluid particle `a`'s side of its pair terms.
+    #[inline(always)]
+    fn fluid_side_with<const POLYMER: bool>(&self, a: usize) -> FluidSide {
+        let p = self.p;
+        let me = self.nbr[a];
+        let inv_rho_a = 1.0 / p.rho[a];
+        let (txa, tya, tyya) = if POLYMER {
+            let s = inv_rho_a * inv_rho_a;
+            (p.tau_xx[a] * s, p.tau_xy[a] * s, p.tau_yy[a] * s)
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        FluidSide {
+            a,
+            vxa: me.vx,
+            vya: me.vy,
+            pa: me.p_rho2,
+            two_eta_over_rho_a: 2.0 * self.params.eta_s * inv_rho_a,
+            txa,
+            tya,
+            tyya,
+            ya: p.y[a],
+        }
+    }
+
+    /// [`RateCtx::fluid_side_with`] with the polymer terms (zero stress gives zero terms).
+    fn fluid_side(&self, a: usize) -> FluidSide {
+        self.fluid_side_with::<true>(a)
+    }
+
+    /// The terms of pair `(a, b)` in fluid particle `a`'s rates (module documentation):
+    /// `m_b v_ab·∇W` for the density and, per unit mass of `a`, the pressure, Morris viscous,
+    /// polymer and artificial-stress accelerations. One definition serves the rates and the
+    /// forces on the boundaries ([`boundary_forces`]).
+    #[inline(always)]
+    fn pair_terms<const POLYMER: bool, const EPS: bool>(
+        &self,
+        me: &FluidSide,
+        pr: &super::neighbors::Pair,
+    ) -> PairTerms {
+        let p = self.p;
+        let b = pr.j as usize;
+        let nb = &self.nbr[b];
+        let gx = pr.f * pr.dx;
+        let gy = pr.f * pr.dy;
+        let dvx = me.vxa - nb.vx;
+        let dvy = me.vya - nb.vy;
+        let drho = nb.mass * (dvx * gx + dvy * gy);
+        // Pressure: −m_b (p_a/ρ_a² + p_b/ρ_b²) ∇W.
+        let pt = nb.mass * (me.pa + nb.p_rho2);
+        let pressure = [-(pt * gx), -(pt * gy)];
+        // Morris: m_b 2η_s F/(ρ_a ρ_b) v_ab = (2η_s/ρ_a) V_b F v_ab.
+        let mut visc = me.two_eta_over_rho_a * nb.vol * pr.f;
+        if EPS {
+            let r2 = pr.dx * pr.dx + pr.dy * pr.dy;
+            visc *= r2 / (r2 + self.eps2);
+        }
+        let (mut dvx_v, mut dvy_v) = (dvx, dvy);
+        if b >= self.n_fluid {
+            if let Some(wv) = self.wall_velocity {
+                // Wall neighbour with its extended velocity.
+                let v = wv[b - self.n_fluid];
+                dvx_v = me.vxa - v[0];
+                dvy_v = me.vya - v[1];
+            } else {
+                // Wall neighbour: v_a − v_B = β (v_a − v_w), v_w = (vx_b, vy_b).
+                let da = wall_pair_distance(self.walls, nb, pr.dx, me.ya);
+                visc *= self.walls.beta_from_distances(da, nb.wall_depth);
+            }
+        }
+        let viscous = [visc * dvx_v, visc * dvy_v];
+        let polymer = if POLYMER {
+            let ir = 1.0 / p.rho[b];
+            let s = ir * ir;
+            let txx = me.txa + p.tau_xx[b] * s;
+            let txy = me.tya + p.tau_xy[b] * s;
+            let tyy = me.tyya + p.tau_yy[b] * s;
+            [
+                nb.mass * (txx * gx + txy * gy),
+                nb.mass * (txy * gx + tyy * gy),
+            ]
+        } else {
+            [0.0; 2]
+        };
+        let artificial = if !self.art.is_empty() {
+            // Monaghan: m_b f_ab⁴ (R_a + R_b)·∇W, f_ab = W(r)/W(Δx).
+            let r = (pr.dx * pr.dx + pr.dy * pr.dy).sqrt();
+            let fab = self.params.kernel.value(r, self.params.h) * self.inv_w_dx;
+            let fn_ = fab.powi(ARTIFICIAL_STRESS_EXPONENT);
+            let (ra, rb) = (self.art[me.a], self.art[b]);
+            let m = nb.mass * fn_;
+            [
+                m * ((ra[0] + rb[0]) * gx + (ra[1] + rb[1]) * gy),
+                m * ((ra[1] + rb[1]) * gx + (ra[2] + rb[2]) * gy),
+            ]
+        } else {
+            [0.0; 2]
+        };
+        PairTerms {
+            drho,
+            pressure,
+            viscous,
+            polymer,
+            artificial,
+        }
+    }
+}
+
+/// What a pair's terms need of the fluid particle `a` (computed once per particle).
+struct FluidSide {
+    a: usize,
+    vxa: f64,
+    vya: f64,
+    /// `p_a/ρ_a²`.
+    pa: f64,
+    /// `2η_s/ρ_a`.
+    two_eta_over_rho_a: f64,
+    /// `τ_p,a/ρ_a²` (zeros without polymer).
+    txa: f64,
+    tya: f64,
+    tyya: f64,
+    ya: f64,
+}
+
+/// One pair's contributions to fluid particle `a`'s rates ([`RateCtx::pair_terms`]).
+#[derive(Clone, Copy, Debug)]
+struct PairTerms {
+    drho: f64,
+    pressure: [f64; 2],
+    viscous: [f64; 2],
+    polymer: [f64; 2],
+    artificial: [f64; 2],
 }
 
 /// Threshold on the normalised determinant `4 det M/(tr M)²` below which the correction matrix

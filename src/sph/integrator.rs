@@ -39,13 +39,16 @@
 //! particle's sums run sequentially over its pairs in ascending neighbour index, so results
 //! are bit-identical for any thread count. The `O(N)` kick–drift and the guard are serial.
 
-use super::equations::{compute_rates, velocity_gradient, FluidParams, GradientScratch, Rates};
+use super::equations::{
+    boundary_forces, compute_rates, max_principal_stress, velocity_gradient, BackgroundPressure,
+    BoundaryForce, FluidParams, GradientScratch, Rates,
+};
 use super::kernel::KernelEval;
 use super::neighbors::{CellList, NeighborList};
 use super::particles::{ParticleKind, Particles};
 use super::walls::{
-    extrapolate_wall_tau, extrapolate_wall_velocity, mirror_wall_tau, WallSet, WallTauRule,
-    WallVelocityRule,
+    extrapolate_wall_pressure, extrapolate_wall_tau, extrapolate_wall_velocity, mirror_wall_tau,
+    WallPressureRule, WallSet, WallTauRule, WallVelocityRule,
 };
 use super::SphError;
 
@@ -342,6 +345,38 @@ fn wrap(x: f64, lx: f64) -> f64 {
     x
 }
 
+/// Read-only view of `κ` at the fluid particles (`κ_{αβ} = ∂v_α/∂x_β`), current and previous.
+#[derive(Clone, Copy, Debug)]
+pub struct KappaView<'a> {
+    /// `κ_xx`, current.
+    pub xx: &'a [f64],
+    /// `κ_xy`, current.
+    pub xy: &'a [f64],
+    /// `κ_yx`, current.
+    pub yx: &'a [f64],
+    /// `κ_yy`, current.
+    pub yy: &'a [f64],
+    /// `κ_xx` before the last step.
+    pub xx_prev: &'a [f64],
+    /// `κ_xy` before the last step.
+    pub xy_prev: &'a [f64],
+    /// `κ_yx` before the last step.
+    pub yx_prev: &'a [f64],
+    /// `κ_yy` before the last step.
+    pub yy_prev: &'a [f64],
+}
+
+/// Mutable view of `τ_p` at the fluid particles.
+#[derive(Debug)]
+pub struct TauViewMut<'a> {
+    /// `τ_xx`.
+    pub xx: &'a mut [f64],
+    /// `τ_xy`.
+    pub xy: &'a mut [f64],
+    /// `τ_yy`.
+    pub yy: &'a mut [f64],
+}
+
 /// Verlet skin as a fraction of the kernel support: candidates are kept within `1.1 r_c` and
 /// rebuilt once a particle has moved `0.05 r_c` (every ~6 steps at the CFL limit with `U = 1`,
 /// `c = 10`; every ~50 at the viscous limit of `Re = 1`, 40 across). Reduced where the strip
@@ -376,6 +411,10 @@ pub struct SphSystem {
     lx: f64,
     time: f64,
     steps: u64,
+    /// Coefficient `A` of the particle shifting (0: off; [`SphSystem::set_shifting`]).
+    shifting: f64,
+    /// Scratch: the shifting displacements of the fluid particles.
+    shift: Vec<[f64; 2]>,
 }
 
 impl SphSystem {
@@ -444,6 +483,8 @@ impl SphSystem {
             lx,
             time: 0.0,
             steps: 0,
+            shifting: 0.0,
+            shift: Vec::new(),
         };
         for i in 0..n {
             let rho = sys.particles.rho[i];
@@ -553,7 +594,13 @@ impl SphSystem {
             ext,
             &mut self.rates,
         );
+        if self.shifting > 0.0 {
+            self.shifting_displacements(dt);
+        }
         self.kick_drift(dt);
+        if self.walls.pressure_rule == WallPressureRule::Extrapolate {
+            self.wall_pressure()?;
+        }
         self.time += dt;
         self.steps += 1;
         self.guard
@@ -561,6 +608,60 @@ impl SphSystem {
         self.update_neighbors()?;
         self.particles.store_kappa_as_previous();
         self.gradient()
+    }
+
+    /// Particle shifting (Lind et al. 2012, J. Comput. Phys. 231:1499; the diffusion
+    /// coefficient of Skillen et al. 2013, CMAME 265:163): every fluid particle is displaced by
+    /// `δr_a = −D ∇C_a`, `∇C_a = Σ_b V_b ∇_a W_ab` (the gradient of the particle concentration,
+    /// wall particles included, so a particle is not pushed into a wall), `D = A h U Δt` with
+    /// `U = 1` the velocity scale, and `|δr_a| ≤ 0.1 h`; its velocity is corrected to the new
+    /// position to first order, `v_a ← v_a + κ_a δr_a`. The shift keeps the particle
+    /// distribution near-uniform where the flow strains it (the wake of a body), which the
+    /// Morris viscous operator and the pressure gradient need for their accuracy. Density and
+    /// the polymer state are not corrected (first-order in `δr`, which is `O(h · A Δt)` per
+    /// step).
+    pub fn set_shifting(&mut self, coefficient: f64) -> Result<(), SphError> {
+        if !(coefficient.is_finite() && coefficient >= 0.0) {
+            return Err(super::invalid(
+                "shifting",
+                coefficient,
+                "must be finite and non-negative",
+            ));
+        }
+        self.shifting = coefficient;
+        Ok(())
+    }
+
+    fn shifting_displacements(&mut self, dt: f64) {
+        use rayon::prelude::*;
+        let h = self.params.h;
+        let d = self.shifting * h * dt;
+        let max = 0.1 * h;
+        let p = &self.particles;
+        let nl = &self.neighbors;
+        let n = p.fluid_count();
+        self.shift.resize(n, [0.0; 2]);
+        let body = |(a, o): (usize, &mut [f64; 2])| {
+            let (mut gx, mut gy) = (0.0, 0.0);
+            for pr in nl.of(a) {
+                let b = pr.j as usize;
+                let v = p.mass[b] / p.rho[b];
+                gx += v * pr.f * pr.dx;
+                gy += v * pr.f * pr.dy;
+            }
+            let (mut sx, mut sy) = (-d * gx, -d * gy);
+            let len = (sx * sx + sy * sy).sqrt();
+            if len > max {
+                sx *= max / len;
+                sy *= max / len;
+            }
+            *o = [sx, sy];
+        };
+        if super::neighbors::use_parallel(n) {
+            self.shift.par_iter_mut().enumerate().for_each(body);
+        } else {
+            self.shift.iter_mut().enumerate().for_each(body);
+        }
     }
 
     /// Kick, drift, density and pressure update. Serial: `O(N)` with a few flops per particle,
@@ -571,12 +672,20 @@ impl SphSystem {
         let params = self.params;
         let p = &mut self.particles;
         let translates = &self.wall_translates;
+        let shifting = self.shifting > 0.0;
         for (i, r) in self.rates.rows.iter().enumerate() {
             let drift = match p.kind[i] {
                 ParticleKind::Fluid => {
                     p.vx[i] += dt * r.ax;
                     p.vy[i] += dt * r.ay;
                     p.y[i] += dt * p.vy[i];
+                    if shifting {
+                        let [sx, sy] = self.shift[i];
+                        p.x[i] = wrap(p.x[i] + sx, lx);
+                        p.y[i] += sy;
+                        p.vx[i] += p.kxx[i] * sx + p.kxy[i] * sy;
+                        p.vy[i] += p.kyx[i] * sx + p.kyy[i] * sy;
+                    }
                     true
                 }
                 // Wall particles of a plane translate rigidly with their (constant) wall
@@ -589,6 +698,19 @@ impl SphSystem {
             p.rho[i] += dt * r.drho;
             p.p[i] = params.pressure(p.rho[i]);
         }
+    }
+
+    /// The wall particles' pressure and density by [`WallPressureRule::Extrapolate`].
+    fn wall_pressure(&mut self) -> Result<(), SphError> {
+        self.mirror_cells
+            .build(&self.particles.x, &self.particles.y)?;
+        extrapolate_wall_pressure(
+            &mut self.particles,
+            &self.mirror_cells,
+            &self.walls,
+            &self.kernel,
+            &self.params,
+        )
     }
 
     /// Set the wall particles' `τ_p` by the wall's [`WallTauRule`]
@@ -608,6 +730,48 @@ impl SphSystem {
                 mirror_wall_tau(&mut self.particles, &self.mirror_cells, &self.walls)
             }
         }
+    }
+
+    /// `κ` at the fluid particles, current and previous.
+    pub fn kappa_view(&self) -> KappaView<'_> {
+        let p = &self.particles;
+        let n = p.fluid_count();
+        KappaView {
+            xx: &p.kxx()[..n],
+            xy: &p.kxy()[..n],
+            yx: &p.kyx()[..n],
+            yy: &p.kyy()[..n],
+            xx_prev: &p.kxx_prev()[..n],
+            xy_prev: &p.kxy_prev()[..n],
+            yx_prev: &p.kyx_prev()[..n],
+            yy_prev: &p.kyy_prev()[..n],
+        }
+    }
+
+    /// `τ_p` at the fluid particles, mutable. After writing, call
+    /// [`SphSystem::sync_wall_tau`] before the next step.
+    pub fn tau_view_mut(&mut self) -> TauViewMut<'_> {
+        let n = self.particles.fluid_count();
+        let (xx, xy, yy) = self.tau_mut();
+        TauViewMut {
+            xx: &mut xx[..n],
+            xy: &mut xy[..n],
+            yy: &mut yy[..n],
+        }
+    }
+
+    /// After new `τ_p` was written at the fluid particles: give the wall particles theirs by
+    /// the wall's [`WallTauRule`], and raise the background pressure to `factor` × the
+    /// largest principal polymer stress for [`BackgroundPressure::Tension`].
+    pub fn sync_wall_tau(&mut self, rule: BackgroundPressure) -> Result<(), SphError> {
+        self.wall_tau()?;
+        if let BackgroundPressure::Tension { factor } = rule {
+            let n = self.particles.fluid_count();
+            let p = &self.particles;
+            let s = max_principal_stress(&p.tau_xx[..n], &p.tau_xy[..n], &p.tau_yy[..n]);
+            self.raise_background_pressure(factor * s);
+        }
+        Ok(())
     }
 
     /// Raise the uniform background pressure to `p_b` if it is higher than the current one
@@ -668,6 +832,27 @@ impl SphSystem {
         }
         self.params.body_force = f;
         Ok(())
+    }
+
+    /// The force of the fluid on every boundary at the current state
+    /// ([`crate::sph::equations::boundary_forces`], with the wall velocities of the viscous
+    /// term's [`WallVelocityRule`]).
+    pub fn boundary_forces(&mut self) -> Result<Vec<BoundaryForce>, SphError> {
+        let ext = match self.walls.viscous_rule {
+            WallVelocityRule::Quadratic => {
+                self.fit_wall_velocity()?;
+                Some(&self.wall_velocity[..])
+            }
+            WallVelocityRule::Linear => None,
+        };
+        Ok(boundary_forces(
+            &self.particles,
+            &self.neighbors,
+            &self.walls,
+            &self.params,
+            ext,
+            &mut self.rates,
+        ))
     }
 
     /// The kernel bound to `h`.

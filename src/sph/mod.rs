@@ -15,6 +15,7 @@
 //! | [`equations`] | equation of state, sound speed, continuity + momentum rates, `κ` |
 //! | [`integrator`] | time-step limits, symplectic-Euler stepping, the stability guard |
 //! | [`channel`] | the periodic plane channel (Couette / Poiseuille) set-up and runner |
+//! | [`cylinder`] | the confined cylinder in a periodic cell: set-up, flow-rate controller, drag and lift |
 //!
 //! The time step is split as METHOD.md §4.7 recommends so that the Brownian-configuration-
 //! field integrator can sit inside it: [`integrator::SphSystem::step`] uses the current
@@ -24,6 +25,7 @@
 //! [`integrator::SphSystem::mirror_wall_tau`] before the next step.
 
 pub mod channel;
+pub mod cylinder;
 pub mod equations;
 pub mod integrator;
 pub mod kernel;
@@ -31,7 +33,11 @@ pub mod neighbors;
 pub mod particles;
 pub mod walls;
 
-pub use channel::{ChannelConfig, ChannelKind, ChannelSim, ProfileRow, BOTTOM, TOP};
+pub use channel::{
+    BackgroundPressure, ChannelConfig, ChannelKind, ChannelSim, ProfileRow, BOTTOM, TOP,
+};
+pub use cylinder::{CylinderConfig, CylinderForces, CylinderSim};
+pub use equations::BoundaryForce;
 pub use equations::{EquationOfState, FluidParams};
 pub use integrator::{SphState, SphSystem, StabilityGuard, TimeStepLimits, ViscousLimit};
 pub use kernel::Kernel;

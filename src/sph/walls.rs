@@ -103,6 +103,23 @@ pub enum WallVelocityRule {
     Linear,
 }
 
+/// How wall particles get their density and pressure.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum WallPressureRule {
+    /// The continuity equation with the wall's rigid velocity and the equation of state
+    /// (Morris et al. 1997; the plane channel's rule, exact there because the flow is
+    /// parallel to the lattice rows).
+    #[default]
+    Continuity,
+    /// The fluid pressure extrapolated linearly along the local normal
+    /// ([`extrapolate_wall_pressure`]) and the density from the equation of state. Needed
+    /// where the fluid flows past a curved wall: there the one-sided continuity sum of a wall
+    /// particle does not vanish for a steady flow and its density drifts (measured on the
+    /// cylinder at 10 particles per radius, Re = 0.1, c = 250 U: the largest wall-particle
+    /// |ρ/ρ₀ − 1| grew 1.2, 2.2, 2.8 % at t = 0.1, 0.2, 0.3 R/U with continuity).
+    Extrapolate,
+}
+
 /// The boundaries and the wall rules.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct WallSet {
@@ -117,6 +134,9 @@ pub struct WallSet {
     pub kappa_rule: WallVelocityRule,
     /// Rule for the wall velocities seen by the Morris viscous term.
     pub viscous_rule: WallVelocityRule,
+    /// Rule for the wall particles' density and pressure.
+    #[serde(default)]
+    pub pressure_rule: WallPressureRule,
     /// Period in `x` of the strip (set by [`crate::sph::SphSystem::new`]); shapes anchored in
     /// `x` are evaluated at the periodic image nearest to their anchor.
     period: Option<f64>,
@@ -132,6 +152,7 @@ impl WallSet {
             tau_rule: WallTauRule::default(),
             kappa_rule: WallVelocityRule::default(),
             viscous_rule: WallVelocityRule::default(),
+            pressure_rule: WallPressureRule::default(),
             period: None,
         }
     }
@@ -505,21 +526,66 @@ pub fn extrapolate_wall_tau(
     walls: &WallSet,
     kernel: &super::kernel::KernelEval,
 ) -> Result<(), SphError> {
+    let fitted = extrapolate_linear(particles, cells, walls, kernel, |p, b| {
+        [p.tau_xx[b], p.tau_xy[b], p.tau_yy[b]]
+    })?;
+    let n_fluid = particles.fluid_count();
+    for (k, t) in fitted.into_iter().enumerate() {
+        particles.tau_xx[n_fluid + k] = t[0];
+        particles.tau_xy[n_fluid + k] = t[1];
+        particles.tau_yy[n_fluid + k] = t[2];
+    }
+    Ok(())
+}
+
+/// Set every wall particle's pressure by the linear extrapolation along the local normal of
+/// [`extrapolate_wall_tau`] applied to the fluid pressure, and its density from the equation
+/// of state ([`WallPressureRule::Extrapolate`]). The fit is exact for a pressure linear in the
+/// wall-normal distance, so it carries the normal pressure gradient of the fluid, including
+/// a hydrostatic one, into the wall (the role of Adami, Hu & Adams 2012's body-force term).
+pub fn extrapolate_wall_pressure(
+    particles: &mut Particles,
+    cells: &CellList,
+    walls: &WallSet,
+    kernel: &super::kernel::KernelEval,
+    params: &super::equations::FluidParams,
+) -> Result<(), SphError> {
+    let fitted = extrapolate_linear(particles, cells, walls, kernel, |p, b| [p.p[b]])?;
+    let n_fluid = particles.fluid_count();
+    for (k, [pw]) in fitted.into_iter().enumerate() {
+        particles.p[n_fluid + k] = pw;
+        particles.rho[n_fluid + k] = params.density(pw);
+    }
+    Ok(())
+}
+
+/// The weighted linear least-squares fit in the wall-normal coordinate of the `K` fluid
+/// quantities `value(b)` around every wall particle's mirror image, evaluated at the wall
+/// particle (formulas at [`extrapolate_wall_tau`]); one row per wall particle, in order.
+fn extrapolate_linear<const K: usize>(
+    particles: &Particles,
+    cells: &CellList,
+    walls: &WallSet,
+    kernel: &super::kernel::KernelEval,
+    value: impl Fn(&Particles, usize) -> [f64; K],
+) -> Result<Vec<[f64; K]>, SphError> {
     let radius = cells.radius();
     let n_fluid = particles.fluid_count();
     let mut cand: Vec<Candidate> = Vec::new();
+    let mut out = Vec::with_capacity(particles.len() - n_fluid);
     for w in n_fluid..particles.len() {
         let id = boundary_of(particles, w)?;
         mirror_candidates(particles, cells, walls, w, id, &mut cand)?;
         let (mut sw, mut sn) = (0.0, 0.0);
-        let mut st = [0.0; 3];
+        let mut st = [0.0; K];
         for &(b, r2, n) in &cand {
             let wt = kernel.value(r2.sqrt());
             sw += wt;
             sn += wt * n;
-            st[0] += wt * particles.tau_xx[b];
-            st[1] += wt * particles.tau_xy[b];
-            st[2] += wt * particles.tau_yy[b];
+            let v = value(particles, b);
+            for c in 0..K {
+                st[c] += wt * v[c];
+            }
         }
         if sw <= 0.0 {
             // Only candidates on the rim of the support: use the nearest one.
@@ -528,36 +594,37 @@ pub fn extrapolate_wall_tau(
                 .min_by(|p, q| p.1.total_cmp(&q.1))
                 .map(|c| c.0)
                 .unwrap_or(cand[0].0);
-            particles.tau_xx[w] = particles.tau_xx[b];
-            particles.tau_xy[w] = particles.tau_xy[b];
-            particles.tau_yy[w] = particles.tau_yy[b];
+            out.push(value(particles, b));
             continue;
         }
         let nbar = sn / sw;
-        let tbar = [st[0] / sw, st[1] / sw, st[2] / sw];
-        let (mut snn, mut snt) = (0.0, [0.0; 3]);
+        let mut tbar = [0.0; K];
+        for c in 0..K {
+            tbar[c] = st[c] / sw;
+        }
+        let (mut snn, mut snt) = (0.0, [0.0; K]);
         for &(b, r2, n) in &cand {
             let wt = kernel.value(r2.sqrt());
             let dn = n - nbar;
             snn += wt * dn * dn;
-            snt[0] += wt * dn * (particles.tau_xx[b] - tbar[0]);
-            snt[1] += wt * dn * (particles.tau_xy[b] - tbar[1]);
-            snt[2] += wt * dn * (particles.tau_yy[b] - tbar[2]);
+            let v = value(particles, b);
+            for c in 0..K {
+                snt[c] += wt * dn * (v[c] - tbar[c]);
+            }
         }
         let spread = 1e-6 * radius;
         let nw = walls.signed_distance(id, [particles.x[w], particles.y[w]]) - nbar;
-        let value = |c: usize| {
-            if snn > sw * spread * spread {
+        let mut row = [0.0; K];
+        for c in 0..K {
+            row[c] = if snn > sw * spread * spread {
                 tbar[c] + snt[c] / snn * nw
             } else {
                 tbar[c]
-            }
-        };
-        particles.tau_xx[w] = value(0);
-        particles.tau_xy[w] = value(1);
-        particles.tau_yy[w] = value(2);
+            };
+        }
+        out.push(row);
     }
-    Ok(())
+    Ok(out)
 }
 
 /// Velocities of the wall particles for the velocity gradient `κ` ([`WallVelocityRule::Quadratic`]):

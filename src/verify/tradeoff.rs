@@ -475,7 +475,7 @@ fn timed_channel_run(
 ) -> Result<(f64, f64, f64, f64), String> {
     let sc = match scene::parse_scene(text).map_err(|e| e.to_string())? {
         Scene::Channel(c) => c,
-        Scene::Homogeneous(_) => return Err("not a channel scene".into()),
+        _ => return Err("not a channel scene".into()),
     };
     let start = Instant::now();
     let (res, tables) = crate::run::channel::collect(&sc, &mut Silent);
@@ -598,7 +598,7 @@ fn run_homogeneous(
     }
     let sc = match scene::parse_scene(&text).map_err(|e| format!("scene rejected: {e}"))? {
         Scene::Homogeneous(h) => h,
-        Scene::Channel(_) => return Err("not a homogeneous scene".into()),
+        _ => return Err("not a homogeneous scene".into()),
     };
     let p = &sc.polymer;
     let springs = p.beads - 1;
