@@ -47,7 +47,7 @@
 //! `M_a` is symmetric here (`∇W ∥ x_ab`).
 
 use super::kernel::Kernel;
-use super::neighbors::{gather_loop, NeighborList};
+use super::neighbors::{gather_loop, use_parallel, NeighborList, Pair, PAR_MIN_CHUNK};
 use super::particles::{ParticleKind, Particles};
 use super::walls::WallSet;
 use super::SphError;
@@ -298,27 +298,36 @@ struct NbrData {
 }
 
 fn pack_neighbor_data(p: &Particles, walls: &WallSet, out: &mut Vec<NbrData>) {
-    out.clear();
-    out.extend((0..p.len()).map(|i| {
-        let (wall_depth, wall_x, boundary) = match p.kind[i] {
-            ParticleKind::Fluid => (0.0, 0.0, 0),
-            ParticleKind::Wall(id) => {
-                let q = walls.image(id, [p.x[i], p.y[i]]);
-                (-walls.shape(id).signed_distance(q), q[0], id as u32)
-            }
-        };
-        let rho = p.rho[i];
-        NbrData {
-            vx: p.vx[i],
-            vy: p.vy[i],
-            mass: p.mass[i],
-            vol: p.mass[i] / rho,
-            p_rho2: p.p[i] / (rho * rho),
-            wall_depth,
-            wall_x,
-            boundary,
+    out.resize(p.len(), NbrData::default());
+    gather_loop!(
+        p.len(),
+        min_len = PAR_MIN_CHUNK,
+        out.par_iter_mut().enumerate(),
+        out.iter_mut().enumerate(),
+        |(i, o): (usize, &mut NbrData)| *o = neighbor_data(p, walls, i)
+    );
+}
+
+#[inline(always)]
+fn neighbor_data(p: &Particles, walls: &WallSet, i: usize) -> NbrData {
+    let (wall_depth, wall_x, boundary) = match p.kind[i] {
+        ParticleKind::Fluid => (0.0, 0.0, 0),
+        ParticleKind::Wall(id) => {
+            let q = walls.image(id, [p.x[i], p.y[i]]);
+            (-walls.shape(id).signed_distance(q), q[0], id as u32)
         }
-    }));
+    };
+    let rho = p.rho[i];
+    NbrData {
+        vx: p.vx[i],
+        vy: p.vy[i],
+        mass: p.mass[i],
+        vol: p.mass[i] / rho,
+        p_rho2: p.p[i] / (rho * rho),
+        wall_depth,
+        wall_x,
+        boundary,
+    }
 }
 
 /// Signed distance `d_a` of fluid particle `a` (at `y_a`, pair separation `x_ab = (dx, dy)`)
@@ -560,101 +569,179 @@ pub fn velocity_gradient(
     step: u64,
 ) -> Result<(), SphError> {
     let n_fluid = particles.fluid_count();
+    {
+        let (ctx, rows) = gradient_pass(particles, walls, params, wall_velocity, scratch);
+        gather_loop!(
+            n_fluid,
+            rows.par_iter_mut().enumerate(),
+            rows.iter_mut().enumerate(),
+            move |(a, o): (usize, &mut GradientRow)| *o = ctx.row(a, nl.of(a))
+        );
+    }
+    finish_gradient(particles, &scratch.rows, params.kappa_correction, step)
+}
+
+/// Pack the neighbour data for `κ` at the current state and size `scratch.rows`; returns the
+/// per-particle evaluator and the rows to fill (one per fluid particle), for
+/// [`velocity_gradient`] or a pass fused into the pair refresh
+/// ([`crate::sph::neighbors::NeighborList::update_with`]). Then call [`finish_gradient`].
+pub(crate) fn gradient_pass<'a>(
+    particles: &'a Particles,
+    walls: &'a WallSet,
+    params: &FluidParams,
+    wall_velocity: Option<&'a [[f64; 2]]>,
+    scratch: &'a mut GradientScratch,
+) -> (GradientCtx<'a>, &'a mut [GradientRow]) {
+    let n_fluid = particles.fluid_count();
     let GradientScratch { rows, nbr } = scratch;
     rows.resize(n_fluid, GradientRow::default());
     pack_neighbor_data(particles, walls, nbr);
-    let nbr: &[NbrData] = nbr;
-    let p: &Particles = particles;
-    let correct = params.kappa_correction;
-    gather_loop!(
-        n_fluid,
-        rows.par_iter_mut().enumerate(),
-        rows.iter_mut().enumerate(),
-        move |(a, o): (usize, &mut GradientRow)| {
-            let (vxa, vya, ya) = (nbr[a].vx, nbr[a].vy, p.y[a]);
-            let (mut kxx, mut kxy, mut kyx, mut kyy) = (0.0, 0.0, 0.0, 0.0);
-            let (mut mxx, mut mxy, mut myy) = (0.0, 0.0, 0.0);
-            for pr in nl.of(a) {
-                let b = pr.j as usize;
-                let nb = &nbr[b];
-                let (mut dvx, mut dvy) = (nb.vx - vxa, nb.vy - vya);
-                if let (true, Some(wv)) = (b >= n_fluid, wall_velocity) {
-                    // Extended wall velocity (one value per wall particle).
-                    let v = wv[b - n_fluid];
-                    dvx = v[0] - vxa;
-                    dvy = v[1] - vya;
-                } else if b >= n_fluid {
-                    // Wall: v_B − v_a = −β (v_a − v_w) = β (v_w − v_a).
-                    let da = wall_pair_distance(walls, nb, pr.dx, ya);
-                    let beta = walls.beta_from_distances(da, nb.wall_depth);
-                    dvx *= beta;
-                    dvy *= beta;
-                }
-                let w = nb.vol * pr.f;
-                let gx = w * pr.dx;
-                let gy = w * pr.dy;
-                kxx += dvx * gx;
-                kxy += dvx * gy;
-                kyx += dvy * gx;
-                kyy += dvy * gy;
-                // (x_b − x_a) = −(dx, dy).
-                mxx -= pr.dx * gx;
-                mxy -= pr.dx * gy;
-                myy -= pr.dy * gy;
+    (
+        GradientCtx {
+            y: &particles.y,
+            nbr,
+            walls,
+            wall_velocity,
+            n_fluid,
+            correct: params.kappa_correction,
+        },
+        rows,
+    )
+}
+
+/// What the `κ` of one fluid particle reads.
+#[derive(Clone, Copy)]
+pub(crate) struct GradientCtx<'a> {
+    y: &'a [f64],
+    nbr: &'a [NbrData],
+    walls: &'a WallSet,
+    wall_velocity: Option<&'a [[f64; 2]]>,
+    n_fluid: usize,
+    correct: bool,
+}
+
+impl GradientCtx<'_> {
+    /// `κ` and the normalised determinant of fluid particle `a` with neighbours `pairs`.
+    #[inline(always)]
+    pub(crate) fn row(&self, a: usize, pairs: &[Pair]) -> GradientRow {
+        let (nbr, walls, n_fluid) = (self.nbr, self.walls, self.n_fluid);
+        let (vxa, vya, ya) = (nbr[a].vx, nbr[a].vy, self.y[a]);
+        let (mut kxx, mut kxy, mut kyx, mut kyy) = (0.0, 0.0, 0.0, 0.0);
+        let (mut mxx, mut mxy, mut myy) = (0.0, 0.0, 0.0);
+        for pr in pairs {
+            let b = pr.j as usize;
+            let nb = &nbr[b];
+            let (mut dvx, mut dvy) = (nb.vx - vxa, nb.vy - vya);
+            if let (true, Some(wv)) = (b >= n_fluid, self.wall_velocity) {
+                // Extended wall velocity (one value per wall particle).
+                let v = wv[b - n_fluid];
+                dvx = v[0] - vxa;
+                dvy = v[1] - vya;
+            } else if b >= n_fluid {
+                // Wall: v_B − v_a = −β (v_a − v_w) = β (v_w − v_a).
+                let da = wall_pair_distance(walls, nb, pr.dx, ya);
+                let beta = walls.beta_from_distances(da, nb.wall_depth);
+                dvx *= beta;
+                dvy *= beta;
             }
-            *o = if correct {
-                let d = mxx * myy - mxy * mxy;
-                let tr = mxx + myy;
-                let nd = 4.0 * d / (tr * tr);
-                if nd > SINGULAR_NORMALISED_DET {
-                    let inv = 1.0 / d;
-                    let (ixx, ixy, iyy) = (myy * inv, -mxy * inv, mxx * inv);
-                    GradientRow {
-                        kxx: kxx * ixx + kxy * ixy,
-                        kxy: kxx * ixy + kxy * iyy,
-                        kyx: kyx * ixx + kyy * ixy,
-                        kyy: kyx * ixy + kyy * iyy,
-                        det: nd,
-                    }
-                } else {
-                    GradientRow {
-                        kxx: f64::NAN,
-                        kxy: f64::NAN,
-                        kyx: f64::NAN,
-                        kyy: f64::NAN,
-                        det: nd,
-                    }
+            let w = nb.vol * pr.f;
+            let gx = w * pr.dx;
+            let gy = w * pr.dy;
+            kxx += dvx * gx;
+            kxy += dvx * gy;
+            kyx += dvy * gx;
+            kyy += dvy * gy;
+            // (x_b − x_a) = −(dx, dy).
+            mxx -= pr.dx * gx;
+            mxy -= pr.dx * gy;
+            myy -= pr.dy * gy;
+        }
+        if self.correct {
+            let d = mxx * myy - mxy * mxy;
+            let tr = mxx + myy;
+            let nd = 4.0 * d / (tr * tr);
+            if nd > SINGULAR_NORMALISED_DET {
+                let inv = 1.0 / d;
+                let (ixx, ixy, iyy) = (myy * inv, -mxy * inv, mxx * inv);
+                GradientRow {
+                    kxx: kxx * ixx + kxy * ixy,
+                    kxy: kxx * ixy + kxy * iyy,
+                    kyx: kyx * ixx + kyy * ixy,
+                    kyy: kyx * ixy + kyy * iyy,
+                    det: nd,
                 }
             } else {
                 GradientRow {
-                    kxx,
-                    kxy,
-                    kyx,
-                    kyy,
-                    det: 1.0,
+                    kxx: f64::NAN,
+                    kxy: f64::NAN,
+                    kyx: f64::NAN,
+                    kyy: f64::NAN,
+                    det: nd,
                 }
-            };
+            }
+        } else {
+            GradientRow {
+                kxx,
+                kxy,
+                kyx,
+                kyy,
+                det: 1.0,
+            }
         }
-    );
-    for (a, r) in rows.iter().enumerate() {
-        particles.kxx[a] = r.kxx;
-        particles.kxy[a] = r.kxy;
-        particles.kyx[a] = r.kyx;
-        particles.kyy[a] = r.kyy;
     }
-    for k in [
-        &mut particles.kxx,
-        &mut particles.kxy,
-        &mut particles.kyx,
-        &mut particles.kyy,
-    ] {
+}
+
+/// Write the `κ` rows into the particles' `k??` arrays (wall particles get `κ = 0`) and check
+/// the correction determinants (the error of [`velocity_gradient`]).
+pub(crate) fn finish_gradient(
+    particles: &mut Particles,
+    rows: &[GradientRow],
+    correct: bool,
+    step: u64,
+) -> Result<(), SphError> {
+    let n_fluid = particles.fluid_count();
+    let Particles {
+        kxx, kxy, kyx, kyy, ..
+    } = particles;
+    let body = |(r, (xx, (xy, (yx, yy)))): (
+        &GradientRow,
+        (&mut f64, (&mut f64, (&mut f64, &mut f64))),
+    )| {
+        *xx = r.kxx;
+        *xy = r.kxy;
+        *yx = r.kyx;
+        *yy = r.kyy;
+    };
+    if use_parallel(n_fluid) {
+        rows.par_iter()
+            .zip(
+                kxx.par_iter_mut().zip(
+                    kxy.par_iter_mut()
+                        .zip(kyx.par_iter_mut().zip(kyy.par_iter_mut())),
+                ),
+            )
+            .with_min_len(PAR_MIN_CHUNK)
+            .for_each(body);
+    } else {
+        rows.iter()
+            .zip(
+                kxx.iter_mut()
+                    .zip(kxy.iter_mut().zip(kyx.iter_mut().zip(kyy.iter_mut()))),
+            )
+            .for_each(body);
+    }
+    for k in [kxx, kxy, kyx, kyy] {
         k[n_fluid..].iter_mut().for_each(|v| *v = 0.0);
     }
     if correct {
-        if let Some(a) = rows
-            .iter()
-            .position(|r| r.det.is_nan() || r.det <= SINGULAR_NORMALISED_DET)
-        {
+        let bad = |r: &GradientRow| r.det.is_nan() || r.det <= SINGULAR_NORMALISED_DET;
+        let any = if use_parallel(n_fluid) {
+            rows.par_iter().with_min_len(PAR_MIN_CHUNK).any(bad)
+        } else {
+            rows.iter().any(bad)
+        };
+        if any {
+            let a = rows.iter().position(bad).unwrap_or(0);
             return Err(SphError::SingularCorrection {
                 step,
                 index: a,

@@ -39,15 +39,18 @@
 //! particle's sums run sequentially over its pairs in ascending neighbour index, so results
 //! are bit-identical for any thread count. The `O(N)` kick–drift and the guard are serial.
 
-use super::equations::{compute_rates, velocity_gradient, FluidParams, GradientScratch, Rates};
+use super::equations::{
+    compute_rates, finish_gradient, gradient_pass, FluidParams, GradientScratch, Rate, Rates,
+};
 use super::kernel::KernelEval;
-use super::neighbors::{CellList, NeighborList};
+use super::neighbors::{use_parallel, CellList, NeighborList, PAR_MIN_CHUNK};
 use super::particles::{ParticleKind, Particles};
 use super::walls::{
     extrapolate_wall_tau, extrapolate_wall_velocity, mirror_wall_tau, WallSet, WallTauRule,
     WallVelocityRule,
 };
 use super::SphError;
+use rayon::prelude::*;
 
 /// The stability limits on `Δt` and the chosen step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -262,6 +265,20 @@ impl StabilityGuard {
     /// Check `x, y, vx, vy, ρ, p` for non-finite values and `|ρ/ρ₀ − 1|` against the bound, at
     /// every particle; report the lowest offending index.
     pub fn check_state(&self, p: &Particles, rho0: f64, step: u64) -> Result<(), SphError> {
+        // A parallel scan for any failure; the error (lowest index) from the serial scan below.
+        let limit = self.density_error_limit;
+        let bad = |i: usize| {
+            !(p.x[i].is_finite()
+                && p.y[i].is_finite()
+                && p.vx[i].is_finite()
+                && p.vy[i].is_finite()
+                && p.rho[i].is_finite()
+                && p.p[i].is_finite())
+                || (p.rho[i] / rho0 - 1.0).abs() > limit
+        };
+        if !any_particle(p.len(), bad) {
+            return Ok(());
+        }
         for i in 0..p.len() {
             let fields: [(&'static str, f64); 6] = [
                 ("x", p.x[i]),
@@ -300,6 +317,15 @@ impl StabilityGuard {
 
     /// Check `κ` at the fluid particles for non-finite values.
     pub fn check_kappa(&self, p: &Particles, step: u64) -> Result<(), SphError> {
+        let bad = |i: usize| {
+            !(p.kxx[i].is_finite()
+                && p.kxy[i].is_finite()
+                && p.kyx[i].is_finite()
+                && p.kyy[i].is_finite())
+        };
+        if !any_particle(p.fluid_count(), bad) {
+            return Ok(());
+        }
         for i in 0..p.fluid_count() {
             let fields: [(&'static str, f64); 4] = [
                 ("kappa_xx", p.kxx[i]),
@@ -324,6 +350,16 @@ impl StabilityGuard {
     }
 }
 
+/// True if `bad(i)` for some `i < n` (a parallel scan when worthwhile; the guards then find
+/// the lowest such index serially, so their errors do not depend on the thread count).
+fn any_particle(n: usize, bad: impl Fn(usize) -> bool + Sync + Send) -> bool {
+    if use_parallel(n) {
+        (0..n).into_par_iter().with_min_len(PAR_MIN_CHUNK).any(bad)
+    } else {
+        (0..n).any(bad)
+    }
+}
+
 /// Wrap `x` into `[0, lx)`; NaN stays NaN (the guard reports it).
 #[inline(always)]
 fn wrap(x: f64, lx: f64) -> f64 {
@@ -341,6 +377,12 @@ fn wrap(x: f64, lx: f64) -> f64 {
     }
     x
 }
+
+/// One particle's data in [`SphSystem::kick_drift`].
+type KickItem<'a> = (
+    ((&'a Rate, &'a ParticleKind), (&'a mut f64, &'a mut f64)),
+    ((&'a mut f64, &'a mut f64), (&'a mut f64, &'a mut f64)),
+);
 
 /// Verlet skin as a fraction of the kernel support: candidates are kept within `1.1 r_c` and
 /// rebuilt once a particle has moved `0.05 r_c` (every ~6 steps at the CFL limit with `U = 1`,
@@ -459,13 +501,15 @@ impl SphSystem {
     /// the particle arrays were edited through [`SphSystem::particles_mut`]. `κ_prev` is left
     /// unchanged.
     pub fn refresh(&mut self) -> Result<(), SphError> {
-        self.rebuild_neighbors()?;
-        self.gradient()
+        self.neighbors.invalidate();
+        self.update_neighbors_and_gradient(false)
     }
 
-    /// `κ` at the current state (with the wall velocities of the wall's
-    /// [`WallVelocityRule`]), then the `κ` guard.
-    fn gradient(&mut self) -> Result<(), SphError> {
+    /// Update the neighbour lists at the current positions and compute `κ` there (with the
+    /// wall velocities of the wall's [`WallVelocityRule`]) in the same sweep over the pairs
+    /// ([`NeighborList::update_with`]); `κ → κ_prev` first if `store_previous`. Then the `κ`
+    /// guard.
+    fn update_neighbors_and_gradient(&mut self, store_previous: bool) -> Result<(), SphError> {
         let ext = match self.walls.kappa_rule {
             WallVelocityRule::Quadratic => {
                 self.fit_wall_velocity()?;
@@ -473,13 +517,27 @@ impl SphSystem {
             }
             WallVelocityRule::Linear => None,
         };
-        velocity_gradient(
+        let p = &self.particles;
+        let n_fluid = p.fluid_count();
+        let kernel = self.kernel;
+        let (ctx, rows) = gradient_pass(p, &self.walls, &self.params, ext, &mut self.gradient);
+        self.neighbors.update_with(
+            &mut self.cells,
+            &p.x,
+            &p.y,
+            // Wall particles need only fluid neighbours (continuity of a rigid wall).
+            |a, b| a < n_fluid || b < n_fluid,
+            |r2| kernel.gradient_factor_inside(r2),
+            rows,
+            |a, pairs| ctx.row(a, pairs),
+        )?;
+        if store_previous {
+            self.particles.store_kappa_as_previous();
+        }
+        finish_gradient(
             &mut self.particles,
-            &self.neighbors,
-            &self.walls,
-            &self.params,
-            ext,
-            &mut self.gradient,
+            &self.gradient.rows,
+            self.params.kappa_correction,
             self.steps,
         )?;
         self.guard.check_kappa(&self.particles, self.steps)
@@ -558,25 +616,33 @@ impl SphSystem {
         self.steps += 1;
         self.guard
             .check_state(&self.particles, self.params.rho0, self.steps)?;
-        self.update_neighbors()?;
-        self.particles.store_kappa_as_previous();
-        self.gradient()
+        self.update_neighbors_and_gradient(true)
     }
 
-    /// Kick, drift, density and pressure update. Serial: `O(N)` with a few flops per particle,
-    /// cheaper than a dispatch to the thread pool at the particle counts of the channel.
+    /// Kick, drift, density and pressure update: `O(N)` with a few flops per particle,
+    /// parallel over particles when worthwhile (each particle's update is the same sequential
+    /// code either way).
     fn kick_drift(&mut self, dt: f64) {
         self.wall_velocity_fresh = false;
         let lx = self.lx;
         let params = self.params;
-        let p = &mut self.particles;
         let translates = &self.wall_translates;
-        for (i, r) in self.rates.rows.iter().enumerate() {
-            let drift = match p.kind[i] {
+        let Particles {
+            x,
+            y,
+            vx,
+            vy,
+            rho,
+            p,
+            kind,
+            ..
+        } = &mut self.particles;
+        let body = |(((r, kind), (x, y)), ((vx, vy), (rho, p))): KickItem| {
+            let drift = match *kind {
                 ParticleKind::Fluid => {
-                    p.vx[i] += dt * r.ax;
-                    p.vy[i] += dt * r.ay;
-                    p.y[i] += dt * p.vy[i];
+                    *vx += dt * r.ax;
+                    *vy += dt * r.ay;
+                    *y += dt * *vy;
                     true
                 }
                 // Wall particles of a plane translate rigidly with their (constant) wall
@@ -584,10 +650,33 @@ impl SphSystem {
                 ParticleKind::Wall(id) => translates[id as usize],
             };
             if drift {
-                p.x[i] = wrap(p.x[i] + dt * p.vx[i], lx);
+                *x = wrap(*x + dt * *vx, lx);
             }
-            p.rho[i] += dt * r.drho;
-            p.p[i] = params.pressure(p.rho[i]);
+            *rho += dt * r.drho;
+            *p = params.pressure(*rho);
+        };
+        let rows = &self.rates.rows;
+        if use_parallel(rows.len()) {
+            rows.par_iter()
+                .zip(kind.par_iter())
+                .zip(x.par_iter_mut().zip(y.par_iter_mut()))
+                .zip(
+                    vx.par_iter_mut()
+                        .zip(vy.par_iter_mut())
+                        .zip(rho.par_iter_mut().zip(p.par_iter_mut())),
+                )
+                .with_min_len(PAR_MIN_CHUNK)
+                .for_each(body);
+        } else {
+            rows.iter()
+                .zip(kind.iter())
+                .zip(x.iter_mut().zip(y.iter_mut()))
+                .zip(
+                    vx.iter_mut()
+                        .zip(vy.iter_mut())
+                        .zip(rho.iter_mut().zip(p.iter_mut())),
+                )
+                .for_each(body);
         }
     }
 

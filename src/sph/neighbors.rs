@@ -23,6 +23,10 @@ use rayon::prelude::*;
 /// Particles handled per rayon task; keeps scheduling overhead small.
 pub(crate) const PAR_MIN_LEN: usize = 32;
 
+/// Items per rayon task of the `O(N)` loops with a few operations per particle (packing,
+/// kick–drift, guards), so that a task is a few µs of work.
+pub(crate) const PAR_MIN_CHUNK: usize = 1024;
+
 /// Largest number of cell rows accepted; a larger `y` extent means particles have escaped.
 const MAX_CELL_ROWS: usize = 1 << 22;
 
@@ -287,12 +291,21 @@ pub(crate) const PAR_MIN_PARTICLES: usize = 128;
 
 /// Run `body` over the items of a rayon indexed iterator `$par` or of its serial twin `$ser`
 /// (same item type), choosing with [`use_parallel`].
+/// `gather_loop!(min_len = L, …)` sets the items per rayon task (default [`PAR_MIN_LEN`]).
 macro_rules! gather_loop {
-    ($n:expr, $par:expr, $ser:expr, $body:expr) => {{
+    ($n:expr, $par:expr, $ser:expr, $body:expr) => {
+        $crate::sph::neighbors::gather_loop!(
+            $n,
+            min_len = $crate::sph::neighbors::PAR_MIN_LEN,
+            $par,
+            $ser,
+            $body
+        )
+    };
+    ($n:expr, min_len = $len:expr, $par:expr, $ser:expr, $body:expr) => {{
         let body = $body;
         if $crate::sph::neighbors::use_parallel($n) {
-            $par.with_min_len($crate::sph::neighbors::PAR_MIN_LEN)
-                .for_each(&body)
+            $par.with_min_len($len).for_each(&body)
         } else {
             $ser.for_each(&body)
         }
@@ -327,6 +340,67 @@ fn insertion_sort(v: &mut [u32]) {
             j -= 1;
         }
         v[j] = x;
+    }
+}
+
+/// What the pair refresh of one particle reads.
+struct RefreshCtx<'a, G> {
+    pos: &'a [[f64; 2]],
+    cand: &'a [u32],
+    cand_counts: &'a [u32],
+    stride: usize,
+    lx: f64,
+    half: f64,
+    r2max: f64,
+    grad: &'a G,
+}
+
+impl<G: Fn(f64) -> f64> RefreshCtx<'_, G> {
+    /// Write the pairs of particle `a` (candidates with `r_ab < r_c`, in candidate order)
+    /// into the front of `slot`; returns their number. Not inlined, so that the kernel
+    /// loop stays vectorised whatever pass is fused after it (inlined together with the `κ`
+    /// pass it ran scalar: 2.2× the instructions of this loop, callgrind).
+    #[inline(never)]
+    fn refresh(&self, a: usize, slot: &mut [Pair]) -> usize {
+        let (lx, half, r2max) = (self.lx, self.half, self.r2max);
+        let pos = self.pos;
+        let [xa, ya] = pos[a];
+        let s = a * self.stride;
+        let c = &self.cand[s..s + self.cand_counts[a] as usize];
+        let slot = &mut slot[..c.len()];
+        // Contiguous copy of the pairs' r², so that the kernel evaluation below (square
+        // root and division bound) runs as a vectorisable loop.
+        let mut buf = [0.0f64; REFRESH_BUF];
+        let mut k = 0usize;
+        for &b in c {
+            let [xb, yb] = pos[b as usize];
+            let dx = min_image(xa - xb, lx, half);
+            let dy = ya - yb;
+            let r2 = dx * dx + dy * dy;
+            // Branch-free compaction (k ≤ index of b < slot length).
+            slot[k] = Pair {
+                j: b,
+                dx,
+                dy,
+                f: r2,
+            };
+            buf[k.min(REFRESH_BUF - 1)] = r2;
+            k += (r2 < r2max) as usize;
+        }
+        let grad = self.grad;
+        if k <= REFRESH_BUF {
+            for v in &mut buf[..k] {
+                *v = grad(*v);
+            }
+            for (p, &f) in slot[..k].iter_mut().zip(&buf[..k]) {
+                p.f = f;
+            }
+        } else {
+            for p in &mut slot[..k] {
+                p.f = grad(p.f);
+            }
+        }
+        k
     }
 }
 
@@ -440,7 +514,39 @@ impl NeighborList {
         K: Fn(usize, usize) -> bool + Sync,
         G: Fn(f64) -> f64 + Sync,
     {
+        self.update_with(cells, x, y, keep, grad, &mut [], |_, _| ())
+    }
+
+    /// [`NeighborList::update`] with a per-particle pass fused into the pair refresh: for
+    /// every `a < rows.len()`, `rows[a] = post(a, pairs of a)` runs right after `a`'s pairs
+    /// are written, while they are still in the L1 cache (the velocity gradient at the end of
+    /// a step: one sweep over the pair storage instead of two). `post` sees exactly what
+    /// [`NeighborList::of`] returns afterwards. Fails as `update` does, and with
+    /// [`SphError::InconsistentParticles`] if `rows` is longer than `x`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update_with<K, G, R, P>(
+        &mut self,
+        cells: &mut CellList,
+        x: &[f64],
+        y: &[f64],
+        keep: K,
+        grad: G,
+        rows: &mut [R],
+        post: P,
+    ) -> Result<bool, SphError>
+    where
+        K: Fn(usize, usize) -> bool + Sync,
+        G: Fn(f64) -> f64 + Sync,
+        R: Send,
+        P: Fn(usize, &[Pair]) -> R + Sync,
+    {
         let n = x.len();
+        if rows.len() > n {
+            return Err(SphError::InconsistentParticles(format!(
+                "{} rows for a fused pass over {n} particles",
+                rows.len()
+            )));
+        }
         if y.len() != n {
             return Err(SphError::InconsistentParticles(format!(
                 "neighbour update for {} x but {} y",
@@ -457,17 +563,21 @@ impl NeighborList {
         }
         let rebuild = !self.valid || self.x_ref.len() != n || {
             let half_skin2 = 0.25 * self.skin * self.skin;
-            let mut exceeded = false;
-            for i in 0..n {
-                let dx = cells.min_image(x[i] - self.x_ref[i]);
-                let dy = y[i] - self.y_ref[i];
+            let (x_ref, y_ref, cl) = (&self.x_ref, &self.y_ref, &*cells);
+            let moved = |i: usize| {
+                let dx = cl.min_image(x[i] - x_ref[i]);
+                let dy = y[i] - y_ref[i];
                 let d2 = dx * dx + dy * dy;
-                if d2.is_nan() || d2 > half_skin2 {
-                    exceeded = true;
-                    break;
-                }
+                d2.is_nan() || d2 > half_skin2
+            };
+            if use_parallel(n) {
+                (0..n)
+                    .into_par_iter()
+                    .with_min_len(PAR_MIN_CHUNK)
+                    .any(moved)
+            } else {
+                (0..n).any(moved)
             }
-            exceeded
         };
         if rebuild {
             cells.build(x, y)?;
@@ -479,7 +589,7 @@ impl NeighborList {
             self.valid = true;
             self.rebuilds += 1;
         }
-        self.refresh_pairs(cells, x, y, &grad);
+        self.refresh_pairs(cells, x, y, &grad, rows, &post);
         Ok(rebuild)
     }
 
@@ -540,65 +650,73 @@ impl NeighborList {
         self.pairs.resize(n * self.stride, Pair::default());
     }
 
-    fn refresh_pairs<G>(&mut self, cells: &CellList, x: &[f64], y: &[f64], grad: &G)
-    where
+    fn refresh_pairs<G, R, P>(
+        &mut self,
+        cells: &CellList,
+        x: &[f64],
+        y: &[f64],
+        grad: &G,
+        rows: &mut [R],
+        post: &P,
+    ) where
         G: Fn(f64) -> f64 + Sync,
+        R: Send,
+        P: Fn(usize, &[Pair]) -> R + Sync,
     {
         let n = x.len();
+        let m = rows.len();
         let stride = self.stride;
-        let r2max = self.radius * self.radius;
-        self.pos.clear();
-        self.pos.extend(x.iter().zip(y).map(|(&x, &y)| [x, y]));
-        let pos = &self.pos;
-        let (lx, half) = (cells.lx, 0.5 * cells.lx);
-        let cand = &self.cand;
-        let cand_counts = &self.cand_counts;
+        self.pos.resize(n, [0.0; 2]);
         gather_loop!(
             n,
-            self.pairs
+            min_len = PAR_MIN_CHUNK,
+            self.pos.par_iter_mut().enumerate(),
+            self.pos.iter_mut().enumerate(),
+            |(i, q): (usize, &mut [f64; 2])| *q = [x[i], y[i]]
+        );
+        let ctx = RefreshCtx {
+            pos: &self.pos,
+            cand: &self.cand,
+            cand_counts: &self.cand_counts,
+            stride,
+            lx: cells.lx,
+            half: 0.5 * cells.lx,
+            r2max: self.radius * self.radius,
+            grad,
+        };
+        // Particles `0..m` with the fused pass, the rest without.
+        let (pairs_lo, pairs_hi) = self.pairs.split_at_mut(m * stride);
+        let (counts_lo, counts_hi) = self.counts.split_at_mut(m);
+        gather_loop!(
+            m,
+            pairs_lo
                 .par_chunks_mut(stride)
-                .zip(self.counts.par_iter_mut())
+                .zip(counts_lo.par_iter_mut())
+                .zip(rows.par_iter_mut())
                 .enumerate(),
-            self.pairs
+            pairs_lo
                 .chunks_mut(stride)
-                .zip(self.counts.iter_mut())
+                .zip(counts_lo.iter_mut())
+                .zip(rows.iter_mut())
                 .enumerate(),
-            move |(a, (slot, count)): (usize, (&mut [Pair], &mut u32))| {
-                let [xa, ya] = pos[a];
-                let c = &cand[a * stride..a * stride + cand_counts[a] as usize];
-                let slot = &mut slot[..c.len()];
-                // Contiguous copy of the pairs' r², so that the kernel evaluation below (square
-                // root and division bound) runs as a vectorisable loop.
-                let mut buf = [0.0f64; REFRESH_BUF];
-                let mut k = 0usize;
-                for &b in c {
-                    let [xb, yb] = pos[b as usize];
-                    let dx = min_image(xa - xb, lx, half);
-                    let dy = ya - yb;
-                    let r2 = dx * dx + dy * dy;
-                    // Branch-free compaction (k ≤ index of b < slot length).
-                    slot[k] = Pair {
-                        j: b,
-                        dx,
-                        dy,
-                        f: r2,
-                    };
-                    buf[k.min(REFRESH_BUF - 1)] = r2;
-                    k += (r2 < r2max) as usize;
-                }
-                if k <= REFRESH_BUF {
-                    for v in &mut buf[..k] {
-                        *v = grad(*v);
-                    }
-                    for (p, &f) in slot[..k].iter_mut().zip(&buf[..k]) {
-                        p.f = f;
-                    }
-                } else {
-                    for p in &mut slot[..k] {
-                        p.f = grad(p.f);
-                    }
-                }
+            |(a, ((slot, count), row)): (usize, ((&mut [Pair], &mut u32), &mut R))| {
+                let k = ctx.refresh(a, slot);
                 *count = k as u32;
+                *row = post(a, &slot[..k]);
+            }
+        );
+        gather_loop!(
+            n - m,
+            pairs_hi
+                .par_chunks_mut(stride)
+                .zip(counts_hi.par_iter_mut())
+                .enumerate(),
+            pairs_hi
+                .chunks_mut(stride)
+                .zip(counts_hi.iter_mut())
+                .enumerate(),
+            |(i, (slot, count)): (usize, (&mut [Pair], &mut u32))| {
+                *count = ctx.refresh(m + i, slot) as u32;
             }
         );
     }
