@@ -47,7 +47,7 @@
 //! `M_a` is symmetric here (`∇W ∥ x_ab`).
 
 use super::kernel::Kernel;
-use super::neighbors::{gather_loop, use_parallel, NeighborList, Pair, PAR_MIN_CHUNK};
+use super::neighbors::{gather_loop, use_parallel_min, NeighborList, Pair, PAR_MIN_CHUNK};
 use super::particles::{ParticleKind, Particles};
 use super::walls::WallSet;
 use super::SphError;
@@ -712,7 +712,7 @@ pub(crate) fn finish_gradient(
         *yx = r.kyx;
         *yy = r.kyy;
     };
-    if use_parallel(n_fluid) {
+    if use_parallel_min(n_fluid, PAR_MIN_CHUNK) {
         rows.par_iter()
             .zip(
                 kxx.par_iter_mut().zip(
@@ -735,7 +735,7 @@ pub(crate) fn finish_gradient(
     }
     if correct {
         let bad = |r: &GradientRow| r.det.is_nan() || r.det <= SINGULAR_NORMALISED_DET;
-        let any = if use_parallel(n_fluid) {
+        let any = if use_parallel_min(n_fluid, PAR_MIN_CHUNK) {
             rows.par_iter().with_min_len(PAR_MIN_CHUNK).any(bad)
         } else {
             rows.iter().any(bad)

@@ -37,13 +37,19 @@
 //! particles, run on the rayon pool when there are at least
 //! `PAR_MIN_PARTICLES` (128, `neighbors.rs`) particles and more than one thread; each
 //! particle's sums run sequentially over its pairs in ascending neighbour index, so results
-//! are bit-identical for any thread count. The `O(N)` kick–drift and the guard are serial.
+//! are bit-identical for any thread count. `κ` is computed inside the pair refresh
+//! ([`NeighborList::update_with`]), one sweep over the pair storage instead of two. The
+//! `O(N)` loops (kick–drift, packing the neighbour data, the guards, the Verlet displacement
+//! check, copying `κ`) run in tasks of `PAR_MIN_CHUNK` (1024) particles from 4096 particles
+//! on: at 22 500 particles they were 8 % of the one-thread step, enough to hold two threads
+//! to 1.85× by themselves. The guards scan in parallel for any failure and then find the
+//! lowest failing index serially, so their errors do not depend on the thread count.
 
 use super::equations::{
     compute_rates, finish_gradient, gradient_pass, FluidParams, GradientScratch, Rate, Rates,
 };
 use super::kernel::KernelEval;
-use super::neighbors::{use_parallel, CellList, NeighborList, PAR_MIN_CHUNK};
+use super::neighbors::{use_parallel_min, CellList, NeighborList, PAR_MIN_CHUNK};
 use super::particles::{ParticleKind, Particles};
 use super::walls::{
     extrapolate_wall_tau, extrapolate_wall_velocity, mirror_wall_tau, WallSet, WallTauRule,
@@ -353,7 +359,7 @@ impl StabilityGuard {
 /// True if `bad(i)` for some `i < n` (a parallel scan when worthwhile; the guards then find
 /// the lowest such index serially, so their errors do not depend on the thread count).
 fn any_particle(n: usize, bad: impl Fn(usize) -> bool + Sync + Send) -> bool {
-    if use_parallel(n) {
+    if use_parallel_min(n, PAR_MIN_CHUNK) {
         (0..n).into_par_iter().with_min_len(PAR_MIN_CHUNK).any(bad)
     } else {
         (0..n).any(bad)
@@ -656,7 +662,7 @@ impl SphSystem {
             *p = params.pressure(*rho);
         };
         let rows = &self.rates.rows;
-        if use_parallel(rows.len()) {
+        if use_parallel_min(rows.len(), PAR_MIN_CHUNK) {
             rows.par_iter()
                 .zip(kind.par_iter())
                 .zip(x.par_iter_mut().zip(y.par_iter_mut()))

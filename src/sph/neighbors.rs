@@ -16,6 +16,19 @@
 //!   particle writes only its own slot, and its pairs are in ascending neighbour index, which
 //!   depends neither on the number of threads nor on the rebuild history. The cost is linear
 //!   in the particle count.
+//! * [`NeighborList::update_with`] runs a per-particle pass right after each particle's pairs
+//!   are refreshed (the integrator computes `κ` there). At scale the pair storage does not
+//!   fit in any cache (32 B a pair, ~28 pairs a particle: 20 MB at 22 500 fluid particles,
+//!   73 MB at 81 000), so every sweep over it streams from memory; fused, the end of a step
+//!   sweeps it once instead of twice. Measured at 81 000 fluid particles (callgrind, 8 MB
+//!   last-level cache): last-level read misses 4.4 → 2.9 per particle-step… see
+//!   `docs/performance.md` for the current figures.
+//!
+//! **Particle order.** The lists are built for the particles in storage order. The channel
+//! lattice is stored row by row, and a row stays a row in a channel flow, so a particle's
+//! neighbours lie in a band of seven rows around its own and the gathers hit the caches
+//! (at 150 × 150 the band is 67 kB of packed neighbour data); sorting the particles along a
+//! space-filling curve would not remove misses here (measured, `docs/performance.md`).
 
 use super::SphError;
 use rayon::prelude::*;
@@ -277,6 +290,14 @@ pub(crate) fn use_parallel(n: usize) -> bool {
     n >= PAR_MIN_PARTICLES && rayon::current_num_threads() > 1
 }
 
+/// [`use_parallel`] for a loop run in tasks of at least `min_len` items: also needs four
+/// tasks' worth of items, so that the cheap `O(N)` loops ([`PAR_MIN_CHUNK`]) stay serial in
+/// small scenes, where a dispatch to the pool costs more than they do.
+#[inline]
+pub(crate) fn use_parallel_min(n: usize, min_len: usize) -> bool {
+    n >= 4 * min_len && use_parallel(n)
+}
+
 /// Smallest particle count for which the per-particle gather loops go parallel. First set
 /// to 1024 on 2026-12-15, when every parallel call from the main thread cost two thread
 /// wake-ups (an SPH step at 460 particles took 337 µs parallel against 175–187 µs serial).
@@ -304,8 +325,9 @@ macro_rules! gather_loop {
     };
     ($n:expr, min_len = $len:expr, $par:expr, $ser:expr, $body:expr) => {{
         let body = $body;
-        if $crate::sph::neighbors::use_parallel($n) {
-            $par.with_min_len($len).for_each(&body)
+        let len = $len;
+        if $crate::sph::neighbors::use_parallel_min($n, len) {
+            $par.with_min_len(len).for_each(&body)
         } else {
             $ser.for_each(&body)
         }
@@ -570,7 +592,7 @@ impl NeighborList {
                 let d2 = dx * dx + dy * dy;
                 d2.is_nan() || d2 > half_skin2
             };
-            if use_parallel(n) {
+            if use_parallel_min(n, PAR_MIN_CHUNK) {
                 (0..n)
                     .into_par_iter()
                     .with_min_len(PAR_MIN_CHUNK)

@@ -71,6 +71,7 @@ use super::neighbors::CellList;
 use super::particles::{BoundaryId, ParticleInit, ParticleKind, Particles};
 use super::SphError;
 use crate::geometry::{Plane, Shape, Vec2};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Default clip of the artificial-velocity factor `β` (see the module documentation).
@@ -579,16 +580,14 @@ pub fn extrapolate_wall_velocity(
     out: &mut Vec<[f64; 2]>,
 ) -> Result<(), SphError> {
     let n_fluid = particles.fluid_count();
-    out.clear();
-    let mut cand: Vec<Candidate> = Vec::new();
-    for w in n_fluid..particles.len() {
+    let fit = |cand: &mut Vec<Candidate>, w: usize| -> Result<[f64; 2], SphError> {
         let id = boundary_of(particles, w)?;
         // The wall's velocity is the wall particle's own (rigid) velocity.
         let vw = [particles.vx[w], particles.vy[w]];
-        mirror_candidates(particles, cells, walls, w, id, &mut cand)?;
+        mirror_candidates(particles, cells, walls, w, id, cand)?;
         let (mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0);
         let (mut r1, mut r2) = ([0.0; 2], [0.0; 2]);
-        for &(b, rr, n) in &cand {
+        for &(b, rr, n) in cand.iter() {
             let wt = kernel.value(rr.sqrt());
             let dv = [particles.vx[b] - vw[0], particles.vy[b] - vw[1]];
             let (n2, n3) = (n * n, n * n * n);
@@ -617,7 +616,26 @@ pub fn extrapolate_wall_velocity(
             };
             v[c] += a * nw + q * nw * nw;
         }
-        out.push(v);
+        Ok(v)
+    };
+    out.clear();
+    // Each wall particle's fit is independent (about 6000 instructions each, serial it was
+    // 5 % of a step at 22 500 fluid particles): parallel when worthwhile. Every fit is the
+    // same sequential code either way, and the error reported is the lowest wall index's.
+    if super::neighbors::use_parallel(particles.len() - n_fluid) {
+        let fits: Vec<Result<[f64; 2], SphError>> = (n_fluid..particles.len())
+            .into_par_iter()
+            .with_min_len(super::neighbors::PAR_MIN_LEN)
+            .map_init(Vec::new, |cand, w| fit(cand, w))
+            .collect();
+        for v in fits {
+            out.push(v?);
+        }
+    } else {
+        let mut cand: Vec<Candidate> = Vec::new();
+        for w in n_fluid..particles.len() {
+            out.push(fit(&mut cand, w)?);
+        }
     }
     Ok(())
 }
