@@ -691,6 +691,12 @@ impl GradientCtx<'_> {
     }
 }
 
+/// One fluid particle's row and `κ` entries in [`finish_gradient`].
+type KappaItem<'a> = (
+    &'a GradientRow,
+    (&'a mut f64, (&'a mut f64, (&'a mut f64, &'a mut f64))),
+);
+
 /// Write the `κ` rows into the particles' `k??` arrays (wall particles get `κ = 0`) and check
 /// the correction determinants (the error of [`velocity_gradient`]).
 pub(crate) fn finish_gradient(
@@ -703,10 +709,7 @@ pub(crate) fn finish_gradient(
     let Particles {
         kxx, kxy, kyx, kyy, ..
     } = particles;
-    let body = |(r, (xx, (xy, (yx, yy)))): (
-        &GradientRow,
-        (&mut f64, (&mut f64, (&mut f64, &mut f64))),
-    )| {
+    let body = |(r, (xx, (xy, (yx, yy)))): KappaItem| {
         *xx = r.kxx;
         *xy = r.kxy;
         *yx = r.kyx;

@@ -20,9 +20,9 @@
 //!   are refreshed (the integrator computes `κ` there). At scale the pair storage does not
 //!   fit in any cache (32 B a pair, ~28 pairs a particle: 20 MB at 22 500 fluid particles,
 //!   73 MB at 81 000), so every sweep over it streams from memory; fused, the end of a step
-//!   sweeps it once instead of twice. Measured at 81 000 fluid particles (callgrind, 8 MB
-//!   last-level cache): last-level read misses 4.4 → 2.9 per particle-step… see
-//!   `docs/performance.md` for the current figures.
+//!   sweeps it once instead of twice: at 81 000 fluid particles (callgrind, 8 MB last-level
+//!   cache) the step's last-level read misses fell from 36 to 23 cache lines per fluid
+//!   particle-step, at the same instruction count.
 //!
 //! **Particle order.** The lists are built for the particles in storage order. The channel
 //! lattice is stored row by row, and a row stays a row in a channel flow, so a particle's
