@@ -63,3 +63,15 @@ fn stokes_mode_decay() {
 fn normal_stress_balance() {
     chainsph::verify::assert_case("sph_normal_stress_balance");
 }
+
+/// Requirement: Newtonian creeping flow past the confined cylinder (blockage 0.5, cell 15 R,
+/// Re = 0.1) at 10 particles per radius gives the drag within a committed ceiling of the
+/// finite-element reference 132.35966, lift below 0.5 % of K, the mean velocity held, the
+/// density in its band and a fore–aft symmetric centreline speed.
+///
+/// Reference and tolerance: `src/verify/cylinder_cases.rs` (the ceilings are committed
+/// constants measured once, 2026-12-24; the 12 % drag ceiling detects gross errors only).
+#[test]
+fn cylinder_newtonian() {
+    chainsph::verify::assert_case("cylinder_newtonian");
+}

@@ -3,8 +3,8 @@
 //!
 //! Output (units R, U, η₀: time R/U, lengths R, velocity U, stress and pressure η₀U/R, drag
 //! and lift per unit length in η₀U):
-//! * `history.csv`, one row per output time: `t`, `drag` (K = (F_x + G A_cyl)/(η₀U)), `lift`
-//!   (F_y/(η₀U)), `mean_velocity` (Ū/U), `body_force` (G = ρ₀g, η₀U/R²), the parts of the
+//! * `history.csv`, one row per output time: `t`, `drag` (K = (F_x + G A_cyl)/(η₀Ū)), `lift`
+//!   (F_y/(η₀Ū)), `mean_velocity` (Ū/U), `body_force` (G = ρ₀g, η₀U/R²), the parts of the
 //!   cylinder's `x`-force `drag_pressure`, `drag_viscous`, `drag_polymer` (without the
 //!   G A_cyl term), and `max_density_deviation` (largest fluid |ρ/ρ₀ − 1|);
 //! * `profile.csv`, the binned 2-D field: one row per bin of [`FIELD_BIN`] × [`FIELD_BIN`] per

@@ -583,6 +583,21 @@ mod tests {
                     assert_eq!((&file.header, &file.rows), (&t.header, &t.rows), "{name}");
                 }
             }
+            Scene::Cylinder(c) => {
+                crate::run::cylinder::run_with(&c, dir.path(), &mut Silent, &Default::default())
+                    .expect("run");
+                let (res, mem) = crate::run::cylinder::collect(&c, &mut Silent);
+                res.expect("collect");
+                for (name, t) in [
+                    ("history.csv", &mem.history),
+                    ("profile.csv", &mem.profile),
+                    ("wake.csv", &mem.wake),
+                ] {
+                    let file = CsvTable::read(&dir.path().join(name)).expect("read");
+                    assert!(!file.rows.is_empty(), "{name} has rows");
+                    assert_eq!((&file.header, &file.rows), (&t.header, &t.rows), "{name}");
+                }
+            }
         }
     }
 

@@ -28,9 +28,15 @@
 //! the integral only has to correct the drag's departure from `K₀`. Why these gains: the mean
 //! momentum responds to `G` on the channel's slowest viscous time `τ_v = ρ₀(2H)²/(π²η₀)`
 //! (0.16 R/U at Re = 0.1, blockage 0.5) and to the polymer on `λ`; an integral time
-//! `τ_i = max(`[`CONTROLLER_MIN_TIME`]`, τ_v/2)` with `k_p =` [`CONTROLLER_GAIN`] holds `U` to
-//! 10⁻³ within a few `τ_i` without overshoot in the Newtonian runs (measured in the module's
-//! verification case `cylinder_newtonian`). At steady state `e = 0` exactly, whatever `G₀`.
+//! `τ_i = max(`[`CONTROLLER_MIN_TIME`]`, τ_v)` with `k_p =` [`CONTROLLER_GAIN`] holds `U` to
+//! the mean velocity within a few per cent from t ≈ 0.1 R/U without the start-up transient
+//! leaving the density band (measured 2026-12-24 at 10 particles per radius, Re = 0.1:
+//! `(k_p, τ_i) = (1, 0.08)` oscillates, U between 0.97 and 1.03; `(5, 0.1)` and `(10, 0.04)`
+//! stop at t ≈ 0.1 with a wall-particle density deviation of 5 % from the start-up force
+//! `G₀(1 + k_p)`; `(3, 0.16)` runs, with Ū at 0.97–0.99 U while the drag still drifts up by
+//! ≈ 2 % per R/U). At steady state `e = 0` exactly, whatever `G₀`; the drag coefficient is
+//! normalised by the measured `Ū` (Stokes drag is linear in `U`), so a residual controller
+//! error does not bias `K`.
 //!
 //! **The drag.** The force of the fluid on the cylinder is the sum of the pairwise forces of
 //! the momentum equation between fluid particles and the cylinder's wall particles
@@ -43,7 +49,7 @@
 //! drag is 12.3, 8.8, 5.3 % low at `L = 10, 15, 30` and with it equal to the isolated
 //! cylinder's to 10⁻⁶). Hence the drag coefficient
 //!
-//! `K = (F_x + G A_cyl)/(η₀U)`,   `A_cyl = 2HL − N_f Δx²`,
+//! `K = (F_x + G A_cyl)/(η₀Ū)`,   `A_cyl = 2HL − N_f Δx²`,
 //!
 //! the solid's area as the lattice represents it (the complement of the fluid volume on which
 //! the body force acts), and the lift coefficient `F_y/(η₀U)`.
@@ -73,7 +79,7 @@ pub const CYLINDER: BoundaryId = 2;
 pub const FEED_FORWARD_DRAG: f64 = 132.36;
 
 /// Proportional gain `k_p` of the flow-rate controller (module documentation).
-pub const CONTROLLER_GAIN: f64 = 1.0;
+pub const CONTROLLER_GAIN: f64 = 3.0;
 
 /// Smallest integral time `τ_i` of the controller, `R/U`.
 pub const CONTROLLER_MIN_TIME: f64 = 0.05;
@@ -171,13 +177,13 @@ impl CylinderConfig {
         3.0 / (h * h) + FEED_FORWARD_DRAG / (2.0 * h * self.cell_length)
     }
 
-    /// The controller's integral time `τ_i = max(0.05, ρ₀(2H)²/(2π²η₀))`.
+    /// The controller's integral time `τ_i = max(0.05, τ_v)`, `τ_v = ρ₀(2H)²/(π²η₀)`.
     pub fn controller_time(&self) -> f64 {
         if let Some(t) = self.controller_time {
             return t;
         }
         let w = 2.0 * self.half_width();
-        CONTROLLER_MIN_TIME.max(0.5 * self.re * w * w / (std::f64::consts::PI.powi(2)))
+        CONTROLLER_MIN_TIME.max(self.re * w * w / (std::f64::consts::PI.powi(2)))
     }
 
     /// The sound speed: the configured value, or METHOD.md §4.4's rule with the scales of the
@@ -320,9 +326,9 @@ impl FlowController {
 /// What the observers read of a cylinder run at one time (units in the module documentation).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CylinderForces {
-    /// Drag coefficient `K = (F_x + G A_cyl)/(η₀U)`.
+    /// Drag coefficient `K = (F_x + G A_cyl)/(η₀Ū)`.
     pub drag: f64,
-    /// Lift coefficient `F_y/(η₀U)`.
+    /// Lift coefficient `F_y/(η₀Ū)`.
     pub lift: f64,
     /// The force on the cylinder by part (without the `G A_cyl` term).
     pub parts: BoundaryForce,
@@ -482,11 +488,12 @@ impl CylinderSim {
         let parts = self.system.boundary_forces()?[CYLINDER as usize];
         let g = self.system.params().body_force[0] * self.config.re;
         let f = parts.total();
+        let u = self.mean_velocity();
         Ok(CylinderForces {
-            drag: f[0] + g * self.solid_area,
-            lift: f[1],
+            drag: (f[0] + g * self.solid_area) / u,
+            lift: f[1] / u,
             parts,
-            mean_velocity: self.mean_velocity(),
+            mean_velocity: u,
             body_force: g,
         })
     }

@@ -11,6 +11,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 pub mod coupled_cases;
+pub mod cylinder_cases;
 pub mod polymer_cases;
 pub mod sph_2d_cases;
 pub mod sph_cases;
@@ -176,6 +177,7 @@ pub fn registry() -> Vec<Case> {
     v.extend(sph_cases::cases());
     v.extend(sph_2d_cases::cases());
     v.extend(coupled_cases::cases());
+    v.extend(cylinder_cases::cases());
     v.extend(tradeoff::cases());
     v
 }
