@@ -229,6 +229,7 @@ fn general_linear_field_exact_away_from_walls() {
                 background_pressure: 0.0,
                 artificial_stress: 0.0,
                 spacing: 0.03,
+                viscosity: Default::default(),
             };
             let sys =
                 SphSystem::new(p, walls, params, 5.0, StabilityGuard::default()).expect("system");

@@ -17,6 +17,7 @@
 //! parsing scenes are done by the caller.
 
 use super::equations::{sound_speed, EquationOfState, FluidParams, SoundSpeedInputs};
+use super::implicit::Viscosity;
 use super::integrator::{SphSystem, StabilityGuard, TimeStepLimits, ViscousLimit};
 use super::kernel::Kernel;
 use super::particles::{BoundaryId, ParticleInit, ParticleKind, Particles};
@@ -148,6 +149,9 @@ pub struct ChannelConfig {
     pub artificial_stress: f64,
     /// Which viscosity bounds the viscous time-step limit (default the total `η₀`).
     pub viscous_limit: ViscousLimit,
+    /// Explicit (default: the verified results stay bit-identical) or implicit solvent
+    /// viscosity ([`crate::sph::implicit`]); implicit drops the solvent's viscous step limit.
+    pub viscosity: Viscosity,
 }
 
 impl Default for ChannelConfig {
@@ -174,6 +178,7 @@ impl Default for ChannelConfig {
             background_pressure: BackgroundPressure::default(),
             artificial_stress: 0.0,
             viscous_limit: ViscousLimit::Total,
+            viscosity: Viscosity::Explicit,
         }
     }
 }
@@ -220,6 +225,7 @@ impl ChannelConfig {
 
     /// Check every field's range.
     pub fn validate(&self) -> Result<(), SphError> {
+        self.viscosity.validate()?;
         if !(self.re.is_finite() && self.re > 0.0) {
             return Err(invalid("re", self.re, "must be positive and finite"));
         }
@@ -371,9 +377,12 @@ impl ChannelSim {
             rho0,
             delta: SOUND_SPEED_DELTA,
         })?;
-        let (limits, warning) =
-            TimeStepLimits::with_viscous_limit(h, c, rho0, eta0, g, &config.viscous_limit)?
-                .with_requested(config.dt, config.allow_unstable_dt)?;
+        let mut limits =
+            TimeStepLimits::with_viscous_limit(h, c, rho0, eta0, g, &config.viscous_limit)?;
+        if config.viscosity.is_implicit() {
+            limits = limits.with_implicit_solvent(config.eta_s, &config.viscous_limit);
+        }
+        let (limits, warning) = limits.with_requested(config.dt, config.allow_unstable_dt)?;
         let lid = match config.kind {
             ChannelKind::Couette => 1.0,
             ChannelKind::Poiseuille => 0.0,
@@ -429,6 +438,7 @@ impl ChannelSim {
             },
             artificial_stress: config.artificial_stress,
             spacing: dx,
+            viscosity: config.viscosity,
         };
         let guard = StabilityGuard {
             density_error_limit: config.density_error_limit,
@@ -884,6 +894,7 @@ mod tests {
             background_pressure: 0.0,
             artificial_stress: 0.0,
             spacing: 0.03,
+            viscosity: Default::default(),
         };
         let mut walls = WallSet::plane_channel(0.0, 1.0, 0.0, 0.0).expect("walls");
         walls.viscous_rule = WallVelocityRule::Linear;

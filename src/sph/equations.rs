@@ -166,6 +166,9 @@ pub struct FluidParams {
     pub artificial_stress: f64,
     /// Lattice spacing `Δx` (the reference distance of the artificial stress).
     pub spacing: f64,
+    /// Time integration of the Morris term: in the rates (explicit, default) or by the
+    /// implicit solve of [`crate::sph::implicit`] (then [`compute_rates`] omits it).
+    pub viscosity: crate::sph::implicit::Viscosity,
 }
 
 /// Exponent `n` of Monaghan's artificial-stress factor `f_ab^n`, `f_ab = W(r_ab)/W(Δx)`.
@@ -213,6 +216,7 @@ impl FluidParams {
                 "must be finite",
             ));
         }
+        self.viscosity.validate()?;
         if let EquationOfState::Tait { gamma } = self.eos {
             if !(gamma.is_finite() && gamma >= 1.0) {
                 return Err(super::invalid(
@@ -341,7 +345,9 @@ impl Rates {
 /// Compute the [`Rates`] of every particle (formulas in the module documentation). Wall
 /// particles get `dρ/dt` from their fluid neighbours only (wall–wall pairs of one rigid wall
 /// contribute nothing). `nl` must be up to date with the current positions. Gather over
-/// particles (parallel when worthwhile): bit-identical for any number of threads.
+/// particles (parallel when worthwhile): bit-identical for any number of threads. With
+/// [`crate::sph::Viscosity::Implicit`] in `params` the Morris term is left out (the
+/// integrator solves it implicitly).
 pub fn compute_rates(
     particles: &Particles,
     nl: &NeighborList,
@@ -385,20 +391,22 @@ pub fn compute_rates(
     };
     let rows = &mut out.rows;
     macro_rules! run {
-        ($poly:literal, $eps:literal) => {
+        ($poly:literal, $eps:literal, $visc:literal) => {
             gather_loop!(
                 n,
                 rows.par_iter_mut().enumerate(),
                 rows.iter_mut().enumerate(),
-                move |(a, o): (usize, &mut Rate)| *o = ctx.rates::<$poly, $eps>(a)
+                move |(a, o): (usize, &mut Rate)| *o = ctx.rates::<$poly, $eps, $visc>(a)
             )
         };
     }
-    match (polymer, eps2 > 0.0) {
-        (false, false) => run!(false, false),
-        (true, false) => run!(true, false),
-        (false, true) => run!(false, true),
-        (true, true) => run!(true, true),
+    match (polymer, eps2 > 0.0, !params.viscosity.is_implicit()) {
+        (false, false, true) => run!(false, false, true),
+        (true, false, true) => run!(true, false, true),
+        (false, true, true) => run!(false, true, true),
+        (true, true, true) => run!(true, true, true),
+        (false, _, false) => run!(false, false, false),
+        (true, _, false) => run!(true, false, false),
     }
 }
 
@@ -420,7 +428,7 @@ struct RateCtx<'a> {
 
 impl RateCtx<'_> {
     #[inline(always)]
-    fn rates<const POLYMER: bool, const EPS: bool>(&self, a: usize) -> Rate {
+    fn rates<const POLYMER: bool, const EPS: bool, const VISC: bool>(&self, a: usize) -> Rate {
         let p = self.p;
         let pairs = self.nl.of(a);
         let me = self.nbr[a];
@@ -465,27 +473,29 @@ impl RateCtx<'_> {
             let pt = nb.mass * (pa + nb.p_rho2);
             ax -= pt * gx;
             ay -= pt * gy;
-            // Morris: m_b 2η_s F/(ρ_a ρ_b) v_ab = (2η_s/ρ_a) V_b F v_ab.
-            let mut visc = two_eta_over_rho_a * nb.vol * pr.f;
-            if EPS {
-                let r2 = pr.dx * pr.dx + pr.dy * pr.dy;
-                visc *= r2 / (r2 + self.eps2);
-            }
-            let (mut dvx_v, mut dvy_v) = (dvx, dvy);
-            if b >= self.n_fluid {
-                if let Some(wv) = self.wall_velocity {
-                    // Wall neighbour with its extended velocity.
-                    let v = wv[b - self.n_fluid];
-                    dvx_v = vxa - v[0];
-                    dvy_v = vya - v[1];
-                } else {
-                    // Wall neighbour: v_a − v_B = β (v_a − v_w), v_w = (vx_b, vy_b).
-                    let da = wall_pair_distance(self.walls, nb, pr.dx, ya);
-                    visc *= self.walls.beta_from_distances(da, nb.wall_depth);
+            if VISC {
+                // Morris: m_b 2η_s F/(ρ_a ρ_b) v_ab = (2η_s/ρ_a) V_b F v_ab.
+                let mut visc = two_eta_over_rho_a * nb.vol * pr.f;
+                if EPS {
+                    let r2 = pr.dx * pr.dx + pr.dy * pr.dy;
+                    visc *= r2 / (r2 + self.eps2);
                 }
+                let (mut dvx_v, mut dvy_v) = (dvx, dvy);
+                if b >= self.n_fluid {
+                    if let Some(wv) = self.wall_velocity {
+                        // Wall neighbour with its extended velocity.
+                        let v = wv[b - self.n_fluid];
+                        dvx_v = vxa - v[0];
+                        dvy_v = vya - v[1];
+                    } else {
+                        // Wall neighbour: v_a − v_B = β (v_a − v_w), v_w = (vx_b, vy_b).
+                        let da = wall_pair_distance(self.walls, nb, pr.dx, ya);
+                        visc *= self.walls.beta_from_distances(da, nb.wall_depth);
+                    }
+                }
+                ax += visc * dvx_v;
+                ay += visc * dvy_v;
             }
-            ax += visc * dvx_v;
-            ay += visc * dvy_v;
             if POLYMER {
                 let ir = 1.0 / p.rho[b];
                 let s = ir * ir;

@@ -40,6 +40,7 @@
 //! are bit-identical for any thread count. The `O(N)` kick–drift and the guard are serial.
 
 use super::equations::{compute_rates, velocity_gradient, FluidParams, GradientScratch, Rates};
+use super::implicit::{SolveInput, SolveStats, Viscosity, ViscousSolver};
 use super::kernel::KernelEval;
 use super::neighbors::{CellList, NeighborList};
 use super::particles::{ParticleKind, Particles};
@@ -64,6 +65,13 @@ pub struct TimeStepLimits {
     pub viscous_viscosity: f64,
     /// `0.25 √(h/|f|)`; infinite without body force.
     pub body_force: f64,
+    /// The solvent viscosity is implicit ([`crate::sph::Viscosity::Implicit`]): `viscous` is
+    /// reported but not binding; `explicit_viscous` takes its place.
+    pub implicit_viscosity: bool,
+    /// With implicit solvent viscosity, the limit of what stays explicit, the polymer's
+    /// viscous response (see [`TimeStepLimits::with_implicit_solvent`]); infinite for a
+    /// Newtonian fluid, and equal to `viscous` when the viscosity is explicit.
+    pub explicit_viscous: f64,
     /// The step in use: the smallest limit unless a step was requested.
     pub dt: f64,
 }
@@ -181,23 +189,68 @@ impl TimeStepLimits {
             viscous,
             viscous_viscosity,
             body_force,
+            implicit_viscosity: false,
+            explicit_viscous: viscous,
             dt: 0.0,
         };
         l.dt = l.stable();
         Ok(l)
     }
 
-    /// The smallest of the three limits.
-    pub fn stable(&self) -> f64 {
-        self.cfl.min(self.viscous).min(self.body_force)
+    /// These limits with the solvent viscosity `eta_s` integrated implicitly
+    /// ([`crate::sph::implicit`]): the viscous limit `viscous` is kept for the report, and
+    /// what stays explicit is the polymer's viscous response, bounded like the explicit rule
+    /// with the solvent removed: `Δt = 0.125 h²ρ₀/(η₀ − η_s)` for [`ViscousLimit::Total`]
+    /// (the polymer viscosity), and `G n Δt² = 0.125 h²ρ₀` for [`ViscousLimit::Solvent`]
+    /// (its `η_s Δt` term gone). Both are infinite for a Newtonian fluid, so `Δt` is then set
+    /// by the CFL and body-force limits alone. `dt` is reset to the new smallest limit.
+    pub fn with_implicit_solvent(mut self, eta_s: f64, rule: &ViscousLimit) -> Self {
+        let v = self.viscous * self.viscous_viscosity;
+        self.explicit_viscous = match *rule {
+            ViscousLimit::Total => {
+                let eta_p = self.viscous_viscosity - eta_s;
+                if eta_p > 0.0 {
+                    v / eta_p
+                } else {
+                    f64::INFINITY
+                }
+            }
+            ViscousLimit::Solvent {
+                modulus, substeps, ..
+            } => {
+                let a = modulus * substeps.max(1) as f64;
+                if a > 0.0 {
+                    (v / a).sqrt()
+                } else {
+                    f64::INFINITY
+                }
+            }
+        };
+        self.implicit_viscosity = true;
+        self.dt = self.stable();
+        self
     }
 
-    /// Name of the smallest limit: `"CFL"`, `"viscous"` or `"body force"`.
+    /// The smallest of the binding limits (CFL, body force, and the viscous limit or, with
+    /// implicit viscosity, the explicit polymer remainder).
+    pub fn stable(&self) -> f64 {
+        let visc = if self.implicit_viscosity {
+            self.explicit_viscous
+        } else {
+            self.viscous
+        };
+        self.cfl.min(visc).min(self.body_force)
+    }
+
+    /// Name of the smallest limit: `"CFL"`, `"viscous"` (with implicit viscosity: `"polymer
+    /// viscous"`) or `"body force"`.
     pub fn limiting(&self) -> &'static str {
         let s = self.stable();
         if s == self.cfl {
             "CFL"
-        } else if s == self.viscous {
+        } else if self.implicit_viscosity && s == self.explicit_viscous {
+            "polymer viscous"
+        } else if !self.implicit_viscosity && s == self.viscous {
             "viscous"
         } else {
             "body force"
@@ -373,6 +426,8 @@ pub struct SphSystem {
     neighbors: NeighborList,
     rates: Rates,
     gradient: GradientScratch,
+    /// Scratch and counters of the implicit viscous solve (unused when explicit).
+    viscous: ViscousSolver,
     lx: f64,
     time: f64,
     steps: u64,
@@ -441,6 +496,7 @@ impl SphSystem {
             neighbors,
             rates: Rates::new(),
             gradient: GradientScratch::default(),
+            viscous: ViscousSolver::default(),
             lx,
             time: 0.0,
             steps: 0,
@@ -537,6 +593,13 @@ impl SphSystem {
                 "particles were added since the last neighbour build; call refresh()".into(),
             ));
         }
+        if let Viscosity::Implicit {
+            tolerance,
+            max_iterations,
+        } = self.params.viscosity
+        {
+            return self.step_implicit(dt, tolerance, max_iterations);
+        }
         let ext = match self.walls.viscous_rule {
             WallVelocityRule::Quadratic => {
                 // Usually fitted by the κ update at this same state (end of the last step).
@@ -554,6 +617,75 @@ impl SphSystem {
             &mut self.rates,
         );
         self.kick_drift(dt);
+        self.finish_step(dt)
+    }
+
+    /// [`SphSystem::step`] with the implicit solvent viscosity ([`crate::sph::implicit`]):
+    /// rates without the Morris term, kick to `v*`, the solve for `vⁿ⁺¹` at the current
+    /// positions, then drift, density and pressure as in the explicit step.
+    fn step_implicit(
+        &mut self,
+        dt: f64,
+        tolerance: f64,
+        max_iterations: usize,
+    ) -> Result<(), SphError> {
+        compute_rates(
+            &self.particles,
+            &self.neighbors,
+            &self.walls,
+            &self.params,
+            None,
+            &mut self.rates,
+        );
+        self.wall_velocity_fresh = false;
+        for (i, r) in self.rates.rows.iter().enumerate() {
+            if self.particles.kind[i] == ParticleKind::Fluid {
+                self.particles.vx[i] += dt * r.ax;
+                self.particles.vy[i] += dt * r.ay;
+            }
+        }
+        if self.walls.viscous_rule == WallVelocityRule::Quadratic {
+            self.mirror_cells
+                .build(&self.particles.x, &self.particles.y)?;
+        }
+        let (e, h) = (self.params.viscous_epsilon, self.params.h);
+        self.viscous.solve(
+            &mut self.particles,
+            &SolveInput {
+                nl: &self.neighbors,
+                walls: &self.walls,
+                kernel: &self.kernel,
+                mirror_cells: &self.mirror_cells,
+                eta_s: self.params.eta_s,
+                eps2: e * e * h * h,
+            },
+            dt,
+            tolerance,
+            max_iterations,
+            self.steps + 1,
+        )?;
+        let lx = self.lx;
+        let params = self.params;
+        let p = &mut self.particles;
+        for (i, r) in self.rates.rows.iter().enumerate() {
+            let drift = match p.kind[i] {
+                ParticleKind::Fluid => {
+                    p.y[i] += dt * p.vy[i];
+                    true
+                }
+                ParticleKind::Wall(id) => self.wall_translates[id as usize],
+            };
+            if drift {
+                p.x[i] = wrap(p.x[i] + dt * p.vx[i], lx);
+            }
+            p.rho[i] += dt * r.drho;
+            p.p[i] = params.pressure(p.rho[i]);
+        }
+        self.finish_step(dt)
+    }
+
+    /// Steps 3–5 of the module documentation: time, guard, neighbours, `κ`.
+    fn finish_step(&mut self, dt: f64) -> Result<(), SphError> {
         self.time += dt;
         self.steps += 1;
         self.guard
@@ -685,9 +817,15 @@ impl SphSystem {
         &self.neighbors
     }
 
-    /// The rates computed in the last step (at the state before it).
+    /// The rates computed in the last step (at the state before it; without the Morris term
+    /// when the viscosity is implicit).
     pub fn rates(&self) -> &Rates {
         &self.rates
+    }
+
+    /// Counters of the implicit viscous solves (all zero when the viscosity is explicit).
+    pub fn viscous_solve_stats(&self) -> &SolveStats {
+        self.viscous.stats()
     }
 
     /// Normalised determinants `4 det M/(tr M)²` of the gradient correction, per fluid particle

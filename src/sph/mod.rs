@@ -13,6 +13,7 @@
 //! | [`neighbors`] | the cell list (periodic in `x`, minimum image) and per-particle pair lists |
 //! | [`walls`] | wall sets of any shape ([`crate::geometry::Shape`]), wall lattices, Morris artificial velocities along the local normal, the wall `τ_p` and velocity extrapolations |
 //! | [`equations`] | equation of state, sound speed, continuity + momentum rates, `κ` |
+//! | [`implicit`] | the implicit (backward-Euler) solvent viscosity: matrix-free BiCGSTAB / CG solve of the Morris operator with the walls' artificial velocities |
 //! | [`integrator`] | time-step limits, symplectic-Euler stepping, the stability guard |
 //! | [`channel`] | the periodic plane channel (Couette / Poiseuille) set-up and runner |
 //!
@@ -25,6 +26,7 @@
 
 pub mod channel;
 pub mod equations;
+pub mod implicit;
 pub mod integrator;
 pub mod kernel;
 pub mod neighbors;
@@ -33,6 +35,7 @@ pub mod walls;
 
 pub use channel::{ChannelConfig, ChannelKind, ChannelSim, ProfileRow, BOTTOM, TOP};
 pub use equations::{EquationOfState, FluidParams};
+pub use implicit::{SolveStats, Viscosity};
 pub use integrator::{SphState, SphSystem, StabilityGuard, TimeStepLimits, ViscousLimit};
 pub use kernel::Kernel;
 pub use particles::{BoundaryId, ParticleKind, Particles};
@@ -167,6 +170,22 @@ pub enum SphError {
         my: f64,
         /// Search radius used.
         radius: f64,
+    },
+    /// The implicit viscous solve ([`implicit`]) did not reach its tolerance.
+    #[error(
+        "step {step}: the implicit viscous solve did not converge: relative residual \
+         {residual:e} after {iterations} iterations, tolerance {tolerance:e} (raise \
+         viscous_tolerance or reduce dt)"
+    )]
+    ViscousSolve {
+        /// Step number (the step being taken).
+        step: u64,
+        /// Krylov iterations done.
+        iterations: usize,
+        /// Relative residual `‖b − A x‖/‖b‖` reached.
+        residual: f64,
+        /// The tolerance asked for.
+        tolerance: f64,
     },
     /// A boundary shape is invalid.
     #[error(transparent)]

@@ -622,6 +622,64 @@ pub fn extrapolate_wall_velocity(
     Ok(())
 }
 
+/// The quadratic wall-velocity extension of [`extrapolate_wall_velocity`] as an affine map of
+/// the fluid velocities, for the implicit viscous solve ([`crate::sph::implicit`]): wall particle
+/// `w` gets `v_w + Σ_b ω_wb (v_b − v_w)`, with the weights of the same least-squares fit,
+///
+/// `ω_wb = W_b [n_w (n_b S₄ − n_b² S₃) + n_w² (S₂ n_b² − S₃ n_b)]/det` (quadratic fit),
+/// `ω_wb = W_b n_b n_w/S₂` (linear fallback), `ω_wb = 0` (no fit),
+///
+/// which follow from `a = (R₁S₄ − R₂S₃)/det`, `c = (S₂R₂ − S₃R₁)/det` with `R_k = Σ W_b n_bᵏ δv_b`.
+/// The fit's branch depends on the positions only, so the map is affine in the velocities at
+/// fixed positions. For wall particle `w` (in order), its candidates are
+/// `index[offsets[k]..offsets[k + 1]]` with `weight[…]` (`k = w − n_fluid`). Agrees with
+/// [`extrapolate_wall_velocity`] to round-off (tested).
+pub fn wall_velocity_weights(
+    particles: &Particles,
+    cells: &CellList,
+    walls: &WallSet,
+    kernel: &super::kernel::KernelEval,
+    offsets: &mut Vec<usize>,
+    index: &mut Vec<u32>,
+    weight: &mut Vec<f64>,
+) -> Result<(), SphError> {
+    let n_fluid = particles.fluid_count();
+    offsets.clear();
+    index.clear();
+    weight.clear();
+    offsets.push(0);
+    let mut cand: Vec<Candidate> = Vec::new();
+    for w in n_fluid..particles.len() {
+        let id = boundary_of(particles, w)?;
+        mirror_candidates(particles, cells, walls, w, id, &mut cand)?;
+        let (mut s2, mut s3, mut s4) = (0.0, 0.0, 0.0);
+        for &(_, rr, n) in &cand {
+            let wt = kernel.value(rr.sqrt());
+            let n2 = n * n;
+            s2 += wt * n2;
+            s3 += wt * n2 * n;
+            s4 += wt * n2 * n2;
+        }
+        let nw = walls.signed_distance(id, [particles.x[w], particles.y[w]]);
+        let det = s2 * s4 - s3 * s3;
+        let quadratic = s2 > 0.0 && det > 1e-8 * s2 * s4;
+        for &(b, rr, n) in &cand {
+            let wt = kernel.value(rr.sqrt());
+            let om = if quadratic {
+                wt * (nw * (n * s4 - n * n * s3) + nw * nw * (s2 * n * n - s3 * n)) / det
+            } else if s2 > 0.0 {
+                wt * n * nw / s2
+            } else {
+                0.0
+            };
+            index.push(b as u32);
+            weight.push(om);
+        }
+        offsets.push(index.len());
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 pub(crate) mod test_support {
     use super::*;
@@ -685,6 +743,7 @@ pub(crate) mod test_support {
             background_pressure: 0.0,
             artificial_stress: 0.0,
             spacing: DX,
+            viscosity: Default::default(),
         };
         SphSystem::new(p, walls, params, LX, StabilityGuard::default()).expect("system")
     }
