@@ -159,6 +159,10 @@ pub struct ViscousSolver {
     /// Morris rule, per fluid particle: `Σ_B K_aB β_aB` and `Σ_B K_aB β_aB v_w`.
     lin_diag: Vec<f64>,
     lin_aff: Vec<V2>,
+    /// Fluid rows of `L` (CSR over the pair lists).
+    k_off: Vec<usize>,
+    k_idx: Vec<u32>,
+    k_val: Vec<f64>,
     /// Jacobi diagonal.
     diag: Vec<f64>,
     /// Wall values of the vector being multiplied.
@@ -169,13 +173,14 @@ pub struct ViscousSolver {
 
 /// Everything the operator reads, borrowed for one solve.
 struct Op<'a> {
-    nl: &'a NeighborList,
     n_fluid: usize,
-    coef: &'a [f64],
-    vol: &'a [f64],
-    eps2: f64,
     dt: f64,
     quadratic: bool,
+    /// Fluid rows of `L` as CSR over the pair lists: `K_ab` and `b` (walls only with the
+    /// quadratic rule; `b ≥ n_fluid` reads the wall value).
+    k_off: &'a [usize],
+    k_idx: &'a [u32],
+    k_val: &'a [f64],
     w_off: &'a [usize],
     w_idx: &'a [u32],
     w_val: &'a [f64],
@@ -185,22 +190,12 @@ struct Op<'a> {
 }
 
 impl Op<'_> {
-    /// `K_ab` of pair `pr` of fluid particle `a` (the explicit code's operation order).
-    #[inline(always)]
-    fn k(&self, a: usize, b: usize, pr: &super::neighbors::Pair) -> f64 {
-        let mut visc = self.coef[a] * self.vol[b] * pr.f;
-        if self.eps2 > 0.0 {
-            let r2 = pr.dx * pr.dx + pr.dy * pr.dy;
-            visc *= r2 / (r2 + self.eps2);
-        }
-        visc
-    }
-
     /// `out = u − Δt L u` (`affine`: with the constant wall part, i.e. the full affine map;
-    /// otherwise its linear part).
-    fn apply(&self, u: &[V2], affine: bool, wu: &mut Vec<V2>, out: &mut [V2]) {
+    /// otherwise its linear part). `uf` is scratch: `u` followed by the wall values.
+    fn apply(&self, u: &[V2], affine: bool, uf: &mut Vec<V2>, out: &mut [V2]) {
         let nf = self.n_fluid;
-        wu.clear();
+        uf.clear();
+        uf.extend_from_slice(u);
         if self.quadratic {
             for k in 0..self.w_off.len() - 1 {
                 let (mut sx, mut sy) = if affine {
@@ -213,10 +208,10 @@ impl Op<'_> {
                     sx += w * u[c][0];
                     sy += w * u[c][1];
                 }
-                wu.push([sx, sy]);
+                uf.push([sx, sy]);
             }
         }
-        let wu: &[V2] = wu;
+        let uf: &[V2] = uf;
         gather_loop!(
             nf,
             out.par_iter_mut().enumerate(),
@@ -224,16 +219,9 @@ impl Op<'_> {
             move |(a, o): (usize, &mut V2)| {
                 let ua = u[a];
                 let (mut sx, mut sy) = (0.0, 0.0);
-                for pr in self.nl.of(a) {
-                    let b = pr.j as usize;
-                    let ub = if b < nf {
-                        u[b]
-                    } else if self.quadratic {
-                        wu[b - nf]
-                    } else {
-                        continue;
-                    };
-                    let k = self.k(a, b, pr);
+                let (lo, hi) = (self.k_off[a], self.k_off[a + 1]);
+                for (&b, &k) in self.k_idx[lo..hi].iter().zip(&self.k_val[lo..hi]) {
+                    let ub = uf[b as usize];
                     sx += k * (ua[0] - ub[0]);
                     sy += k * (ua[1] - ub[1]);
                 }
@@ -359,19 +347,40 @@ impl ViscousSolver {
                 self.lin_aff.push([cx, cy]);
             }
         }
+        // K_ab = 2η_s m_b F r²/(ρ_a ρ_b (r² + ε²h²)), in the explicit code's operation order.
+        self.k_off.clear();
+        self.k_idx.clear();
+        self.k_val.clear();
+        self.k_off.push(0);
+        for a in 0..nf {
+            let ca = self.coef[a];
+            for pr in inp.nl.of(a) {
+                let b = pr.j as usize;
+                if b >= nf && !quadratic {
+                    continue;
+                }
+                let mut visc = ca * self.vol[b] * pr.f;
+                if inp.eps2 > 0.0 {
+                    let r2 = pr.dx * pr.dx + pr.dy * pr.dy;
+                    visc *= r2 / (r2 + inp.eps2);
+                }
+                self.k_idx.push(pr.j);
+                self.k_val.push(visc);
+            }
+            self.k_off.push(self.k_idx.len());
+        }
         Ok(())
     }
 
     /// The operator on the prepared coefficients.
     fn op<'a>(&'a self, inp: &SolveInput<'a>, n_fluid: usize, dt: f64) -> Op<'a> {
         Op {
-            nl: inp.nl,
             n_fluid,
-            coef: &self.coef,
-            vol: &self.vol,
-            eps2: inp.eps2,
             dt,
             quadratic: inp.walls.viscous_rule == WallVelocityRule::Quadratic,
+            k_off: &self.k_off,
+            k_idx: &self.k_idx,
+            k_val: &self.k_val,
             w_off: &self.w_off,
             w_idx: &self.w_idx,
             w_val: &self.w_val,
@@ -403,13 +412,7 @@ impl ViscousSolver {
         // Jacobi diagonal 1 − Δt Σ_b K_ab (the wall weights' self-coupling left out).
         diag.clear();
         for a in 0..nf {
-            let mut s = 0.0;
-            for pr in inp.nl.of(a) {
-                let b = pr.j as usize;
-                if b < nf || quadratic {
-                    s += op.k(a, b, pr);
-                }
-            }
+            let mut s: f64 = op.k_val[op.k_off[a]..op.k_off[a + 1]].iter().sum();
             if !quadratic {
                 s += op.lin_diag[a];
             }
