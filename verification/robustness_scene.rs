@@ -1078,6 +1078,44 @@ fn channel_range_checks() {
             ],
         ),
         case(
+            "viscosity word",
+            chan("sph", "viscosity", "\"semi\""),
+            &[
+                "`sph.viscosity`",
+                "\"semi\"",
+                "\"explicit\"",
+                "\"implicit\"",
+            ],
+        ),
+        case(
+            "viscous_tolerance 0.5",
+            set(
+                &chan("sph", "viscosity", "\"implicit\""),
+                "sph",
+                "viscous_tolerance",
+                "0.5",
+            ),
+            &[
+                "`sph.viscous_tolerance`",
+                ": 0.5 ",
+                "1e-12 ≤ viscous_tolerance ≤ 1e-3",
+            ],
+        ),
+        case(
+            "viscous_tolerance 0",
+            set(
+                &chan("sph", "viscosity", "\"implicit\""),
+                "sph",
+                "viscous_tolerance",
+                "0.0",
+            ),
+            &[
+                "`sph.viscous_tolerance`",
+                ": 0 ",
+                "1e-12 ≤ viscous_tolerance",
+            ],
+        ),
+        case(
             "density_error_limit 0",
             chan("sph", "density_error_limit", "0.0"),
             &[
@@ -1208,6 +1246,15 @@ fn combination_checks() {
             "b with hookean (chan)",
             chan("polymer", "b", "10.0"),
             &["`polymer.b`", "10", "spring = \"fene\""],
+        ),
+        case(
+            "viscous_tolerance without implicit",
+            chan("sph", "viscous_tolerance", "1e-6"),
+            &[
+                "`sph.viscous_tolerance`",
+                "0.000001",
+                "sph.viscosity = \"implicit\"",
+            ],
         ),
         case(
             "stress_scale in homogeneous",

@@ -257,6 +257,20 @@ pub fn check_channel(scene: &ChannelScene, budget: Duration) -> Result<CheckRepo
                 fmt_lim(l.viscous),
                 fmt_lim(l.body_force)
             );
+            if let crate::sph::Viscosity::Implicit { tolerance, .. } = scene.viscosity {
+                let _ = write!(
+                    limits,
+                    "; the viscous limit is not binding: sph.viscosity = \"implicit\" (backward Euler, relative residual {tolerance:e}; {:.1}× the viscous limit)",
+                    l.stable() / l.viscous
+                );
+                if l.explicit_viscous.is_finite() {
+                    let _ = write!(
+                        limits,
+                        ", the polymer's explicit viscous response limits Δt to {}",
+                        fmt_lim(l.explicit_viscous)
+                    );
+                }
+            }
             if !scene.solvent_viscous_limit && scene.polymer.is_some() && scene.beta > 0.0 {
                 // What the solvent rule would allow (README "SPH time step").
                 let mut alt = scene.clone();

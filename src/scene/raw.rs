@@ -96,6 +96,10 @@ pub struct RawSph {
     pub background_pressure: Option<NumberOrWord>,
     pub artificial_stress: Option<f64>,
     pub viscous_limit: Option<String>,
+    /// "explicit" (default) or "implicit" solvent viscosity.
+    pub viscosity: Option<String>,
+    /// Relative residual of the implicit viscous solve.
+    pub viscous_tolerance: Option<f64>,
 }
 
 /// `[output]`.

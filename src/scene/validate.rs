@@ -84,6 +84,16 @@ pub enum KernelChoice {
 /// while the tensile instability grows through 10⁻² U within about one L/U of its onset.
 pub const DEFAULT_TRANSVERSE_VELOCITY_LIMIT: f64 = 1e-2;
 
+/// Smallest `[sph] viscous_tolerance`: the tightest tolerance the verification runs use
+/// (`verification/sph_implicit_viscosity.rs`, reached in ≤ 25 iterations); much below it the
+/// residual's round-off floor (~10⁻¹⁶ × the condition number) comes within reach.
+pub const VISCOUS_TOLERANCE_MIN: f64 = 1e-12;
+
+/// Largest `[sph] viscous_tolerance`: at 10⁻³ the solve error (5.7·10⁻³ U at 20 across,
+/// Re = 0.1, t = 0.01, measured 2026-12-24) is as large as backward Euler's time error at
+/// the CFL step; above it the solve would dominate the error.
+pub const VISCOUS_TOLERANCE_MAX: f64 = 1e-3;
+
 /// Validated channel (Couette / Poiseuille) scene; time in L/U.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChannelScene {
@@ -116,6 +126,9 @@ pub struct ChannelScene {
     /// viscosity plus the polymer's response within one polymer step
     /// ([`crate::sph::ViscousLimit::Solvent`]); false (`"total"`, default): the total η₀.
     pub solvent_viscous_limit: bool,
+    /// `[sph] viscosity` (`"explicit"`, default, or `"implicit"`) with `viscous_tolerance`
+    /// ([`crate::sph::Viscosity`]).
+    pub viscosity: crate::sph::Viscosity,
     pub bins: usize,
     pub probes: Vec<f64>,
     pub vtk: bool,
@@ -758,6 +771,37 @@ fn channel(
             ))
         }
     };
+    let viscosity = match sph.viscosity.as_deref().unwrap_or("explicit") {
+        "explicit" => {
+            if let Some(t) = sph.viscous_tolerance {
+                return Err(SceneError::conflict(
+                    "sph.viscous_tolerance",
+                    t,
+                    "only meaningful with sph.viscosity = \"implicit\"",
+                ));
+            }
+            crate::sph::Viscosity::Explicit
+        }
+        "implicit" => crate::sph::Viscosity::Implicit {
+            tolerance: check_f64(
+                sph.viscous_tolerance
+                    .unwrap_or(crate::sph::implicit::DEFAULT_TOLERANCE),
+                "sph.viscous_tolerance",
+                |t| (VISCOUS_TOLERANCE_MIN..=VISCOUS_TOLERANCE_MAX).contains(&t),
+                &format!(
+                    "{VISCOUS_TOLERANCE_MIN:e} ≤ viscous_tolerance ≤ {VISCOUS_TOLERANCE_MAX:e} (relative residual of the implicit viscous solve)"
+                ),
+            )?,
+            max_iterations: crate::sph::implicit::DEFAULT_MAX_ITERATIONS,
+        },
+        o => {
+            return Err(SceneError::range(
+                "sph.viscosity",
+                format!("\"{o}\""),
+                "\"explicit\" (in the rates, Δt ≤ 0.125 h²ρ₀/η) | \"implicit\" (backward Euler by a Krylov solve; Δt set by the CFL and body-force limits)",
+            ))
+        }
+    };
     let transverse_velocity_limit = check_f64(
         sph.transverse_velocity_limit
             .unwrap_or(DEFAULT_TRANSVERSE_VELOCITY_LIMIT),
@@ -837,6 +881,7 @@ fn channel(
         background_pressure,
         artificial_stress,
         solvent_viscous_limit,
+        viscosity,
         bins,
         probes,
         vtk,

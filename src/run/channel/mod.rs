@@ -97,6 +97,7 @@ pub fn sph_config(scene: &ChannelScene) -> ChannelConfig {
     cfg.wall_tau = scene.wall_stress;
     cfg.background_pressure = scene.background_pressure;
     cfg.artificial_stress = scene.artificial_stress;
+    cfg.viscosity = scene.viscosity;
     if let (Some(p), Some(wi)) = (&scene.polymer, scene.wi) {
         cfg.g_p = stress_prefactor(p, wi, scene.beta);
     }
