@@ -49,8 +49,35 @@
 //! extension and all dot products and updates are serial loops in index order, so the result
 //! is bit-identical for any thread count.
 //!
-//! **Measured** (see `verification/sph_implicit_viscosity.rs` and the README of issue 31).
-//! DEFAULT_TOLERANCE_NOTE
+//! **Measured** (2026-12-24, `verification/sph_implicit_viscosity.rs`; quintic kernel,
+//! 10 columns, default quadratic wall rule, Δt = the CFL limit unless said):
+//! * *Operator.* `L vⁿ` equals the explicit Morris acceleration to `≤ 10⁻¹¹` of its largest
+//!   value for both wall rules, `ε = 0` and `0.1`, on a channel and around a rotating circle
+//!   (unit test `operator_is_the_explicit_morris_term`).
+//! * *Iterations.* BiCGSTAB, tolerance 10⁻⁸, Re = 0.1: 7.7 per step (max 21, the impulsive
+//!   start) for Couette at 40 across (Δt = 25× the viscous limit), 9.1–9.4 (max 12) for
+//!   Poiseuille at 40 across (9×), 13.3 (max 18) at 80 across (18×).
+//! * *Tolerance.* Max bin difference from a 10⁻¹² solve after the start-up to t = 0.01 at 20
+//!   across (Couette / Poiseuille): 5.7·10⁻³ / 9.8·10⁻³ U at 10⁻³, 8.0·10⁻⁴ / 1.0·10⁻³ at
+//!   10⁻⁴, 3.5·10⁻⁶ / 1.0·10⁻⁵ at 10⁻⁶, 2.6·10⁻⁸ / 8.8·10⁻⁸ at 10⁻⁸ (5.0 / 5.2, 8.1 / 7.2
+//!   iterations per step at 10⁻⁶, 10⁻⁸). The time error of backward Euler at the CFL step is
+//!   2.5·10⁻³–5.5·10⁻³ U there, so 10⁻⁶ would do; the default [`DEFAULT_TOLERANCE`] = 10⁻⁸
+//!   keeps the solve error below 10⁻⁷ U, far under the spatial error (~10⁻⁴ U) too, for
+//!   ~60 % more iterations than 10⁻⁶, and leaves margin for long runs in which a per-step
+//!   solve error could accumulate over the slowest mode's `1/(Δt λ_min)` ≈ 25 steps.
+//! * *Accuracy.* Start-up at Re = 0.1, 40 across, against the exact series (max bin error at
+//!   t/Re = 0.05, 0.1, 0.2, 0.5, 1, and steady): Couette 5.3·10⁻³, 2.6·10⁻³, 1.6·10⁻³,
+//!   2.3·10⁻⁴, 2.8·10⁻⁵, 2.9·10⁻⁵ (explicit: 3.9·10⁻⁴, 2.8·10⁻⁴, 1.5·10⁻⁴, 3.3·10⁻⁶,
+//!   2.4·10⁻⁵, 2.9·10⁻⁵); Poiseuille 1.2·10⁻³, 1.7·10⁻³, 1.6·10⁻³, 7.5·10⁻⁴, 9.9·10⁻⁵,
+//!   1.4·10⁻⁴ (explicit 1.3·10⁻⁴ … 6.1·10⁻⁴, steady 1.4·10⁻⁴). The transient carries the
+//!   first-order time error (measured order 1.04–1.07, Couette, 20 across); the steady state
+//!   is the explicit scheme's.
+//! * *Cost* (Poiseuille Re = 0.1 to t = 0.05, one thread, the machine shared with other
+//!   builds, load average 5–7 on 2 cores, so ±30 %): 40 across (400 fluid), explicit 6400
+//!   steps 3.8 s, implicit 716 steps 1.1–2.4 s; 80 across (800 fluid), explicit 25 600 steps
+//!   32 s, implicit 1432 steps 5.1 s. An implicit step costs 2.5–5× an explicit one
+//!   (≈ 22–29 operator applications, each a fifth to a tenth of the rates), so the gain grows
+//!   with the ratio of the CFL to the viscous limit, i.e. with resolution and with 1/Re.
 
 use super::kernel::KernelEval;
 use super::neighbors::{gather_loop, CellList, NeighborList};
