@@ -62,10 +62,15 @@ fn measure_cost() {
             ("explicit", Viscosity::Explicit),
             ("implicit", Viscosity::implicit()),
         ] {
+            // The smaller wall time of two runs (the machine is shared).
+            let mut wall = f64::INFINITY;
             let mut sim = ChannelSim::new(&cfg(kind, re, n, v, None)).unwrap();
-            let t0 = Instant::now();
-            sim.advance_to(t).unwrap();
-            let wall = t0.elapsed().as_secs_f64();
+            for _ in 0..2 {
+                sim = ChannelSim::new(&cfg(kind, re, n, v, None)).unwrap();
+                let t0 = Instant::now();
+                sim.advance_to(t).unwrap();
+                wall = wall.min(t0.elapsed().as_secs_f64());
+            }
             let st = sim.system().viscous_solve_stats();
             println!(
                 "{kind:?} Re={re} n={n} ({} fluid) {label}: threads {}, dt={:.3e} ({}), steps {}, wall {:.2} s ({:.3} ms/step), it/step {:.2} (max {}), applications/step {:.2}; max error vs series at t={t}: {:.3e}",

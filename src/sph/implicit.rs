@@ -72,12 +72,16 @@
 //!   1.4·10⁻⁴ (explicit 1.3·10⁻⁴ … 6.1·10⁻⁴, steady 1.4·10⁻⁴). The transient carries the
 //!   first-order time error (measured order 1.04–1.07, Couette, 20 across); the steady state
 //!   is the explicit scheme's.
-//! * *Cost* (Poiseuille Re = 0.1 to t = 0.05, one thread, the machine shared with other
-//!   builds, load average 5–7 on 2 cores, so ±30 %): 40 across (400 fluid), explicit 6400
-//!   steps 3.8 s, implicit 716 steps 1.1–2.4 s; 80 across (800 fluid), explicit 25 600 steps
-//!   32 s, implicit 1432 steps 5.1 s. An implicit step costs 2.5–5× an explicit one
-//!   (≈ 22–29 operator applications, each a fifth to a tenth of the rates), so the gain grows
-//!   with the ratio of the CFL to the viscous limit, i.e. with resolution and with 1/Re.
+//! * *Cost* (Poiseuille Re = 0.1 to t = 0.05, the faster of two runs, the machine shared
+//!   with other builds at load average 4.5–5.8 on 2 cores, so ±30 %; `measure_cost`):
+//!   40 across (400 fluid): explicit 6400 steps 3.18 s, implicit 716 steps 0.84 s (3.8×) on
+//!   one thread; 5.73 s / 1.81 s (3.2×) on two. 80 across (800 fluid): explicit 25 600 steps
+//!   22.0 s, implicit 1432 steps 3.63 s (6.1×) on one thread; 20.7 s / 3.94 s (5.2×) on two
+//!   (the second thread gains nothing on the loaded machine). An implicit step costs 2.4–2.9×
+//!   an explicit one (22–29 operator applications, each over a precomputed CSR of the pair
+//!   coefficients), so the gain grows with the ratio of the CFL to the viscous limit, i.e.
+//!   with resolution and with 1/Re; the error at t = 0.05 is 7.5·10⁻⁴ / 6.6·10⁻⁴ U against
+//!   6.1·10⁻⁴ / 5.9·10⁻⁴ explicit.
 
 use super::kernel::KernelEval;
 use super::neighbors::{gather_loop, CellList, NeighborList};

@@ -25,6 +25,12 @@
 //! The coupling then advances the configuration fields with `(κ_prev, κ)`, writes `τ_pⁿ⁺¹` at
 //! the fluid particles and calls [`SphSystem::mirror_wall_tau`]; the next `step` uses them.
 //!
+//! **Implicit solvent viscosity** ([`crate::sph::Viscosity::Implicit`], [`crate::sph::implicit`]):
+//! step 2 becomes kick without the Morris term (`v*`), the backward-Euler solve
+//! `(I − Δt L) vⁿ⁺¹ = v* + Δt c` at the current positions, then drift, density and pressure
+//! with `vⁿ⁺¹`; the explicit path is unchanged (bit for bit). The time-step limits then
+//! report the viscous limit without binding it ([`TimeStepLimits::with_implicit_solvent`]).
+//!
 //! **Time-step limits** (METHOD.md §4.5): `Δt_CFL = 0.25 h/c`, `Δt_visc = 0.125 h² ρ₀/η_v`,
 //! `Δt_f = 0.25 √(h/|f|)`, with `h` the kernel's smoothing length (`Δx` quintic, `1.5Δx`
 //! Wendland C2; the Wendland runs of the verification suite are stable at its 2.25× larger
