@@ -56,7 +56,8 @@
 //!   (unit test `operator_is_the_explicit_morris_term`).
 //! * *Iterations.* BiCGSTAB, tolerance 10⁻⁸, Re = 0.1: 7.7 per step (max 21, the impulsive
 //!   start) for Couette at 40 across (Δt = 25× the viscous limit), 9.1–9.4 (max 12) for
-//!   Poiseuille at 40 across (9×), 13.3 (max 18) at 80 across (18×).
+//!   Poiseuille at 40 across (9×), 13.3 (max 18) at 80 across (18×). CG with the Morris
+//!   rule: 9.9 per step (max 20), Couette 20 across (12.6×), steady error 2.8·10⁻⁵ U.
 //! * *Tolerance.* Max bin difference from a 10⁻¹² solve after the start-up to t = 0.01 at 20
 //!   across (Couette / Poiseuille): 5.7·10⁻³ / 9.8·10⁻³ U at 10⁻³, 8.0·10⁻⁴ / 1.0·10⁻³ at
 //!   10⁻⁴, 3.5·10⁻⁶ / 1.0·10⁻⁵ at 10⁻⁶, 2.6·10⁻⁸ / 8.8·10⁻⁸ at 10⁻⁸ (5.0 / 5.2, 8.1 / 7.2
@@ -852,6 +853,34 @@ mod tests {
         let one = run(1);
         assert_eq!(one, run(2));
         assert_eq!(one, run(3));
+    }
+
+    /// The Morris (per-pair, symmetric) wall rule is solved by CG in the mass inner product:
+    /// start-up Couette at `Re = 0.1`, 20 across, at the CFL step reaches the linear steady
+    /// profile (`t = 0.15`, slowest mode `4·10⁻⁷`) within `10⁻⁴` U (measured 2.8·10⁻⁵) in under 20
+    /// iterations per step (measured 9.9, max 20).
+    #[test]
+    fn morris_rule_solved_by_cg() {
+        let cfg = ChannelConfig {
+            viscous_wall_velocity: WallVelocityRule::Linear,
+            viscosity: Viscosity::implicit(),
+            ..ChannelConfig::couette(0.1, 20)
+        };
+        let mut sim = ChannelSim::new(&cfg).unwrap();
+        sim.advance_to(0.15).unwrap();
+        let err = sim
+            .profile(20)
+            .iter()
+            .map(|r| (r.u - r.y).abs())
+            .fold(0.0, f64::max);
+        let st = *sim.system().viscous_solve_stats();
+        let per_step = st.iterations as f64 / st.solves as f64;
+        println!(
+            "Morris rule, CG: steady error {err:.3e}, {per_step:.2} iterations/step (max {})",
+            st.max_iterations
+        );
+        assert!(err < 1e-4, "steady error {err}");
+        assert!(per_step < 20.0 && st.last_residual <= 1e-8);
     }
 
     /// A solve that cannot reach its tolerance stops the step with an error naming the step,
