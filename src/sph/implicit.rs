@@ -857,8 +857,8 @@ mod tests {
 
     /// The Morris (per-pair, symmetric) wall rule is solved by CG in the mass inner product:
     /// start-up Couette at `Re = 0.1`, 20 across, at the CFL step reaches the linear steady
-    /// profile (`t = 0.15`, slowest mode `4·10⁻⁷`) within `10⁻⁴` U (measured 2.8·10⁻⁵) in under 20
-    /// iterations per step (measured 9.9, max 20).
+    /// profile (`t = 0.15`, slowest mode `4·10⁻⁷`) within `10⁻⁴` U (measured 2.8·10⁻⁵) in
+    /// under 20 iterations per step (measured 9.9, max 20).
     #[test]
     fn morris_rule_solved_by_cg() {
         let cfg = ChannelConfig {
