@@ -33,9 +33,12 @@
 //! the Morris rule by preconditioned CG in the mass inner product; both with the Jacobi
 //! preconditioner `D_a = 1 − Δt Σ_b K_ab` (the wall weights' own contribution `ω_Ba` is left
 //! out of it). The alternative the issue names, CG on the symmetric part with the wall
-//! extension lagged (`u_B` from `vⁿ`), was not taken: it keeps an explicit coupling
-//! `Δt Σ_B K_aB ω_Bb` whose weights reach `|ω| ≈ 3` for the deepest wall rows, i.e. it
-//! reintroduces an explicit step bound of the size of the viscous limit it is meant to remove.
+//! extension lagged (`u_B` from `vⁿ`), was not taken: it leaves the coupling
+//! `Δt Σ_B K_aB Σ_b ω_Bb u_bⁿ` explicit, and the extension weights are large: at 40 across
+//! `Σ_b |ω_Bb|` = 1.6, 5.2, 7.4 and `Σ_b ω_Bb` = −1.4, −2.6, −2.9 for the three wall rows
+//! (measured, `wall_weight_sizes`), so the explicit part is several times the implicit
+//! diagonal `Δt Σ_B |K_aB|` it leaves, which (argued, not measured) brings back a step bound
+//! of the order of the viscous limit next to the walls.
 //! BiCGSTAB needs two operator applications per iteration, and at the channel settings it
 //! converges in few iterations (measured numbers below), so exactness costs little.
 //!
@@ -853,6 +856,39 @@ mod tests {
         let one = run(1);
         assert_eq!(one, run(2));
         assert_eq!(one, run(3));
+    }
+
+    #[test]
+    #[ignore = "measurement"]
+    fn wall_weight_sizes() {
+        let sim = ChannelSim::new(&ChannelConfig::couette(0.1, 40)).unwrap();
+        let sys = sim.system();
+        let p = sys.particles();
+        let mut cells = CellList::new(sys.lx(), sys.kernel().radius).unwrap();
+        cells.build(p.x(), p.y()).unwrap();
+        let (mut off, mut idx, mut w) = (vec![], vec![], vec![]);
+        wall_velocity_weights(
+            p,
+            &cells,
+            sys.walls(),
+            sys.kernel(),
+            &mut off,
+            &mut idx,
+            &mut w,
+        )
+        .unwrap();
+        for k in 0..off.len() - 1 {
+            let ws = &w[off[k]..off[k + 1]];
+            let sabs: f64 = ws.iter().map(|v| v.abs()).sum();
+            let sum: f64 = ws.iter().sum();
+            let mx = ws.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if k % 10 == 0 {
+                println!(
+                    "wall {k} y={:.4}: sum {sum:.3}, sum|w| {sabs:.3}, max|w| {mx:.3}",
+                    p.y()[p.fluid_count() + k]
+                );
+            }
+        }
     }
 
     /// The Morris (per-pair, symmetric) wall rule is solved by CG in the mass inner product:
