@@ -858,6 +858,8 @@ mod tests {
         assert_eq!(one, run(3));
     }
 
+    /// Measurement for the module documentation (the lagged-symmetric alternative): sizes of
+    /// the quadratic wall-extension weights per wall row, 40 across.
     #[test]
     #[ignore = "measurement"]
     fn wall_weight_sizes() {
