@@ -59,6 +59,7 @@ pub fn sph_config(scene: &CylinderScene) -> CylinderConfig {
         sound_speed: scene.sound_speed,
         density_error_limit: scene.density_error_limit,
         background_pressure: scene.background_pressure,
+        viscosity: scene.viscosity,
         ..CylinderConfig::default()
     };
     if let (Some(p), Some(wi)) = (&scene.polymer, scene.wi) {

@@ -57,6 +57,7 @@
 use super::equations::{
     sound_speed, BoundaryForce, EquationOfState, FluidParams, SoundSpeedInputs,
 };
+use super::implicit::Viscosity;
 use super::integrator::{SphSystem, StabilityGuard, TimeStepLimits, ViscousLimit};
 use super::kernel::Kernel;
 use super::particles::{BoundaryId, ParticleInit, ParticleKind, Particles};
@@ -126,6 +127,8 @@ pub struct CylinderConfig {
     pub controller_time: Option<f64>,
     /// Particle-shifting coefficient `A` ([`SphSystem::set_shifting`]; 0: off).
     pub shifting: f64,
+    /// Explicit or implicit solvent viscosity ([`crate::sph::implicit`]).
+    pub viscosity: Viscosity,
 }
 
 impl Default for CylinderConfig {
@@ -147,6 +150,7 @@ impl Default for CylinderConfig {
             controller_gain: CONTROLLER_GAIN,
             controller_time: None,
             shifting: DEFAULT_SHIFTING,
+            viscosity: Viscosity::Explicit,
         }
     }
 }
@@ -299,7 +303,7 @@ impl CylinderConfig {
                 return Err(invalid("dt", dt, "must be positive and finite"));
             }
         }
-        Ok(())
+        self.viscosity.validate()
     }
 }
 
@@ -376,15 +380,18 @@ impl CylinderSim {
         let mass = rho0 * dx * dx;
         let c = config.sound_speed()?;
         let g0 = config.feed_forward_force();
-        let (limits, warning) = TimeStepLimits::with_viscous_limit(
+        let mut limits = TimeStepLimits::with_viscous_limit(
             kernel_h,
             c,
             rho0,
             1.0,
             g0 / rho0,
             &config.viscous_limit,
-        )?
-        .with_requested(config.dt, config.allow_unstable_dt)?;
+        )?;
+        if config.viscosity.is_implicit() {
+            limits = limits.with_implicit_solvent(config.eta_s, &config.viscous_limit);
+        }
+        let (limits, warning) = limits.with_requested(config.dt, config.allow_unstable_dt)?;
         let circle = Circle::new([0.5 * lx, h_half], 1.0, 0.0)?;
         let mut walls = WallSet::new(vec![
             Plane::horizontal(0.0, true, 0.0)?.into(),
@@ -439,6 +446,7 @@ impl CylinderSim {
             },
             artificial_stress: 0.0,
             spacing: dx,
+            viscosity: config.viscosity,
         };
         let guard = StabilityGuard {
             density_error_limit: config.density_error_limit,

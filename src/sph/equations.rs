@@ -215,6 +215,9 @@ pub struct FluidParams {
     pub artificial_stress: f64,
     /// Lattice spacing `Δx` (the reference distance of the artificial stress).
     pub spacing: f64,
+    /// Time integration of the Morris term: in the rates (explicit, default) or by the
+    /// implicit solve of [`crate::sph::implicit`] (then [`compute_rates`] omits it).
+    pub viscosity: crate::sph::implicit::Viscosity,
 }
 
 /// Exponent `n` of Monaghan's artificial-stress factor `f_ab^n`, `f_ab = W(r_ab)/W(Δx)`.
@@ -262,6 +265,7 @@ impl FluidParams {
                 "must be finite",
             ));
         }
+        self.viscosity.validate()?;
         if let EquationOfState::Tait { gamma } = self.eos {
             if !(gamma.is_finite() && gamma >= 1.0) {
                 return Err(super::invalid(
@@ -412,7 +416,9 @@ impl Rates {
 /// Compute the [`Rates`] of every particle (formulas in the module documentation). Wall
 /// particles get `dρ/dt` from their fluid neighbours only (wall–wall pairs of one rigid wall
 /// contribute nothing). `nl` must be up to date with the current positions. Gather over
-/// particles (parallel when worthwhile): bit-identical for any number of threads.
+/// particles (parallel when worthwhile): bit-identical for any number of threads. With
+/// [`crate::sph::Viscosity::Implicit`] in `params` the Morris term is left out (the
+/// integrator solves it implicitly).
 pub fn compute_rates(
     particles: &Particles,
     nl: &NeighborList,
@@ -427,20 +433,22 @@ pub fn compute_rates(
     let (ctx, polymer) = rate_context(particles, nl, walls, params, wall_velocity, nbr, art);
     let eps2 = ctx.eps2;
     macro_rules! run {
-        ($poly:literal, $eps:literal) => {
+        ($poly:literal, $eps:literal, $visc:literal) => {
             gather_loop!(
                 n,
                 rows.par_iter_mut().enumerate(),
                 rows.iter_mut().enumerate(),
-                move |(a, o): (usize, &mut Rate)| *o = ctx.rates::<$poly, $eps>(a)
+                move |(a, o): (usize, &mut Rate)| *o = ctx.rates::<$poly, $eps, $visc>(a)
             )
         };
     }
-    match (polymer, eps2 > 0.0) {
-        (false, false) => run!(false, false),
-        (true, false) => run!(true, false),
-        (false, true) => run!(false, true),
-        (true, true) => run!(true, true),
+    match (polymer, eps2 > 0.0, !params.viscosity.is_implicit()) {
+        (false, false, true) => run!(false, false, true),
+        (true, false, true) => run!(true, false, true),
+        (false, true, true) => run!(false, true, true),
+        (true, true, true) => run!(true, true, true),
+        (false, _, false) => run!(false, false, false),
+        (true, _, false) => run!(true, false, false),
     }
 }
 
@@ -579,7 +587,7 @@ struct RateCtx<'a> {
 
 impl RateCtx<'_> {
     #[inline(always)]
-    fn rates<const POLYMER: bool, const EPS: bool>(&self, a: usize) -> Rate {
+    fn rates<const POLYMER: bool, const EPS: bool, const VISC: bool>(&self, a: usize) -> Rate {
         let pairs = self.nl.of(a);
         let me = self.nbr[a];
         let (vxa, vya) = (me.vx, me.vy);
@@ -608,8 +616,10 @@ impl RateCtx<'_> {
             // The same additions in the same order as one accumulation per term.
             ax += t.pressure[0];
             ay += t.pressure[1];
-            ax += t.viscous[0];
-            ay += t.viscous[1];
+            if VISC {
+                ax += t.viscous[0];
+                ay += t.viscous[1];
+            }
             if POLYMER {
                 ax += t.polymer[0];
                 ay += t.polymer[1];
