@@ -72,7 +72,7 @@ fn bench(c: &mut Criterion) {
         // the field update alone, with the same κ at every particle as the coupled run has now
         let (kappa, p) = match &run {
             ChannelRun::Sph(c) => (
-                chainsph::coupling::CoupledChannel::kappa_of(&c.sim),
+                chainsph::coupling::CoupledChannel::kappa_of(c.sim.system()),
                 c.polymer.as_ref().expect("polymer").params.clone(),
             ),
             _ => unreachable!(),

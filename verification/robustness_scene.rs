@@ -1965,6 +1965,15 @@ fn invariants(s: &Scene) -> Vec<String> {
                 "3 ≤ significant_figures ≤ 17",
             );
         }
+        Scene::Cylinder(c) => {
+            ck(c.t_end.is_finite() && c.t_end > 0.0, "finite t_end > 0");
+            ck(c.re.is_finite() && c.re > 0.0, "finite re > 0");
+            ck(c.blockage > 0.0 && c.blockage < 0.9, "0 < blockage < 0.9");
+            ck(c.particles_per_radius >= 4, "particles_per_radius ≥ 4");
+            if let Some(p) = &c.polymer {
+                poly(p, &mut ck);
+            }
+        }
     }
     bad
 }
