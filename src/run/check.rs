@@ -539,27 +539,6 @@ pub fn check_homogeneous(
     Ok(r)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn step_count_matches_the_driver_loop() {
-        // t_end a whole multiple of dt: exactly t_end/dt steps; otherwise one more
-        assert_eq!(flow_steps(1.0, 0.25), 4);
-        assert_eq!(flow_steps(1.0, 0.3), 4);
-        assert_eq!(flow_steps(0.3, 0.1), 3);
-    }
-
-    #[test]
-    fn units() {
-        assert_eq!(human_bytes(2.5e6), "2.5 MB");
-        assert_eq!(human_seconds(30.0), "30.0 s");
-        assert_eq!(human_seconds(600.0), "10.0 min");
-        assert_eq!(human_seconds(7200.0), "2.0 h");
-    }
-}
-
 /// `run --check` of a cylinder scene: the set-up, the time step and its limits, and the wall
 /// time from timing the real coupled step for `budget` (at least 3 steps).
 pub fn check_cylinder(
@@ -628,4 +607,25 @@ pub fn check_cylinder(
         ),
     ));
     Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_count_matches_the_driver_loop() {
+        // t_end a whole multiple of dt: exactly t_end/dt steps; otherwise one more
+        assert_eq!(flow_steps(1.0, 0.25), 4);
+        assert_eq!(flow_steps(1.0, 0.3), 4);
+        assert_eq!(flow_steps(0.3, 0.1), 3);
+    }
+
+    #[test]
+    fn units() {
+        assert_eq!(human_bytes(2.5e6), "2.5 MB");
+        assert_eq!(human_seconds(30.0), "30.0 s");
+        assert_eq!(human_seconds(600.0), "10.0 min");
+        assert_eq!(human_seconds(7200.0), "2.0 h");
+    }
 }
