@@ -409,12 +409,79 @@ pub fn homogeneous_figures(
     Ok(figs)
 }
 
+/// The benchmark's creeping-flow drag (Alves et al. 2001), drawn in the drag history.
+const CYLINDER_BENCHMARK_DRAG: f64 = 132.36;
+
+/// Figures of a cylinder run: the drag history (with the Newtonian benchmark for a Newtonian
+/// scene) and the wake centreline at the last output time (u and, with a polymer, τ_p,xx).
+pub fn cylinder_figures(
+    scene: &crate::scene::CylinderScene,
+    dir: &Path,
+) -> Result<Vec<Figure>, RunFiguresError> {
+    let hist = CsvTable::read(&dir.join("history.csv"))?;
+    if hist.rows.len() < 2 {
+        return Ok(Vec::new());
+    }
+    let t = hist.column("t")?;
+    // the first row (t = 0) has no flow yet
+    let t1: Vec<f64> = t[1..].to_vec();
+    let k: Vec<f64> = hist.column("drag")?[1..].to_vec();
+    let mut series = vec![line("K, SPH", t1.clone(), k)];
+    if scene.polymer.is_none() {
+        let ends = vec![t1[0], *t1.last().unwrap_or(&t1[0])];
+        series.push(super::plot::dashed(
+            "K = 132.36, benchmark (Alves et al. 2001)",
+            ends,
+            vec![CYLINDER_BENCHMARK_DRAG; 2],
+        ));
+    }
+    let mut figs = vec![Figure {
+        name: "history_drag".into(),
+        title: format!(
+            "Drag coefficient, blockage {}, Re = {}, {} particles per radius",
+            scene.blockage, scene.re, scene.particles_per_radius
+        ),
+        x_label: "t [R/U]".into(),
+        y_label: "K = F_x/(η₀U)".into(),
+        series,
+        ..Default::default()
+    }];
+    let wake = CsvTable::read(&dir.join("wake.csv"))?;
+    let wt = wake.column("t")?;
+    if let Some(&last) = wt.last() {
+        let rows: Vec<usize> = (0..wt.len()).filter(|&i| wt[i] == last).collect();
+        let x = wake.column("x")?;
+        let xs: Vec<f64> = rows.iter().map(|&i| x[i]).collect();
+        let mut add = |col: &str, label: &str, ylabel: &str| -> Result<(), RunFiguresError> {
+            let v = wake.column(col)?;
+            figs.push(Figure {
+                name: format!("wake_{col}"),
+                title: format!("{label} on the centreline y = H at t = {last:.4} R/U"),
+                x_label: "x [R] (cylinder at the cell centre)".into(),
+                y_label: ylabel.into(),
+                series: vec![line(
+                    label,
+                    xs.clone(),
+                    rows.iter().map(|&i| v[i]).collect(),
+                )],
+                ..Default::default()
+            });
+            Ok(())
+        };
+        add("u", "u", "u [U]")?;
+        if wake.has("tau_p_xx") {
+            add("tau_p_xx", "τ_p,xx", "τ_p,xx [η₀U/R]")?;
+        }
+    }
+    Ok(figs)
+}
+
 /// The figures of a run of `scene` whose CSVs are in `dir` (not rendered).
 pub fn figures_for(scene: &Scene, dir: &Path) -> Result<Vec<Figure>, RunFiguresError> {
     match scene {
         Scene::Channel(c) => channel_figures(c, dir),
         Scene::Homogeneous(h) => homogeneous_figures(h, dir),
-        Scene::Cylinder(_) => Ok(Vec::new()),
+        Scene::Cylinder(c) => cylinder_figures(c, dir),
     }
 }
 

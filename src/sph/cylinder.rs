@@ -36,7 +36,7 @@
 //! `G₀(1 + k_p)`; `(3, 0.16)` runs, with Ū at 0.97–0.99 U while the drag still drifts up by
 //! ≈ 2 % per R/U). At steady state `e = 0` exactly, whatever `G₀`; the drag coefficient is
 //! normalised by the measured `Ū` (Stokes drag is linear in `U`), so a residual controller
-//! error does not bias `K`.
+//! error does not bias `K` (by `U` while `|Ū| < 10⁻³ U`, at the start of a run).
 //!
 //! **The drag.** The force of the fluid on the cylinder is the sum of the pairwise forces of
 //! the momentum equation between fluid particles and the cylinder's wall particles
@@ -497,9 +497,11 @@ impl CylinderSim {
         let g = self.system.params().body_force[0] * self.config.re;
         let f = parts.total();
         let u = self.mean_velocity();
+        // Normalised by Ū once the flow has started (by U while |Ū| < 10⁻³ U: the start).
+        let norm = if u.abs() >= 1e-3 { u } else { 1.0 };
         Ok(CylinderForces {
-            drag: (f[0] + g * self.solid_area) / u,
-            lift: f[1] / u,
+            drag: (f[0] + g * self.solid_area) / norm,
+            lift: f[1] / norm,
             parts,
             mean_velocity: u,
             body_force: g,
