@@ -70,7 +70,7 @@ fn normal_stress_balance() {
 /// density in its band and a fore–aft symmetric centreline speed.
 ///
 /// Reference and tolerance: `src/verify/cylinder_cases.rs` (the ceilings are committed
-/// constants measured once, 2026-12-24; the 12 % drag ceiling detects gross errors only).
+/// constants measured once, 2026-12-24: K −0.73 % at 10/R, ceiling 1.5 %).
 #[test]
 fn cylinder_newtonian() {
     chainsph::verify::assert_case("cylinder_newtonian");

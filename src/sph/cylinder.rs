@@ -85,8 +85,17 @@ pub const CONTROLLER_GAIN: f64 = 3.0;
 /// Smallest integral time `τ_i` of the controller, `R/U`.
 pub const CONTROLLER_MIN_TIME: f64 = 0.05;
 
-/// Default particle-shifting coefficient `A` (module documentation).
-pub const DEFAULT_SHIFTING: f64 = 2.0;
+/// Default particle-shifting coefficient `A` ([`SphSystem::set_shifting`]).
+///
+/// Why 20 (measured 2026-12-24, Newtonian, Re = 0.1, 10 particles per radius, c = 257 U,
+/// controller (3, 0.16), K normalised by Ū, against the FEM 132.36): with `A = 0` the wake
+/// disorders and the lattice reaching the front stagnation point forms a slowly moving plug,
+/// K rises to 150–162 by t = 0.7–1.9; `A = 2` gives K = 131–134 until t ≈ 0.55, then 140–148
+/// (the plug: centreline u 18 % low 2 R upstream); `A = 6` gives 136 at t = 1.5; `A = 20`
+/// keeps K at 131.3–132.9 over t ∈ [0.6, 1.5] with the centreline speed at ±2 R fore–aft
+/// symmetric to 0.5 % (1.007 / 1.012 U, FEM 1.00) and the largest |ρ/ρ₀ − 1| at 0.8 %. The
+/// shift per step stays below `A h U Δt |∇C| ≤ 0.1 h`.
+pub const DEFAULT_SHIFTING: f64 = 20.0;
 
 /// Target relative density variation `δ` of the sound speed (METHOD.md §4.4).
 pub const SOUND_SPEED_DELTA: f64 = 0.01;

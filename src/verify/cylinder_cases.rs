@@ -12,19 +12,24 @@ use crate::sph::cylinder::{CylinderConfig, CylinderSim, CYLINDER};
 /// The finite-element drag at Re = 0.1, L = 15 R, blockage 0.5 (extrapolated, `K + G A_cyl`).
 pub const FEM_DRAG_RE01: f64 = 132.35966;
 
-/// Committed ceiling on |K_SPH/K_FEM − 1| at 10 particles per radius (quick tier). Measured
-/// 2026-12-24 (Re = 0.1, c = 257 U, shifting A = 2, controller (3, 0.16), K averaged over
-/// t ∈ [0.5, 1] R/U): see [`cases`]' tolerance text.
-pub const DRAG_CEILING_10: f64 = 0.08;
+/// Committed ceiling on |K_SPH/K_FEM − 1| at 10 particles per radius (quick tier): 2× the
+/// −7.3·10⁻³ measured 2026-12-24 (Re = 0.1, c = 257 U, shifting A = 20, controller
+/// (3, 0.16 R/U), K averaged over t ∈ [0.5, 1] R/U; within the window K moves by ±0.8 as the
+/// controller settles).
+pub const DRAG_CEILING_10: f64 = 0.015;
 
 /// Ceiling on |lift|/K (the issue's 0.5 %).
 pub const LIFT_CEILING: f64 = 5e-3;
 
 /// Ceiling on |Ū − U| averaged over the window (controller hold at 10 per radius).
-pub const MEAN_VELOCITY_CEILING: f64 = 0.035;
+pub const MEAN_VELOCITY_CEILING: f64 = 0.02;
 
 /// Ceiling on the largest fluid |ρ/ρ₀ − 1| over the window.
-pub const DENSITY_CEILING: f64 = 0.025;
+pub const DENSITY_CEILING: f64 = 0.012;
+
+/// Ceiling on the fore–aft asymmetry of the centreline speed, max over s ∈ [1.2, 3] R of
+/// |u(x_c − s) − u(x_c + s)|/U (zero for Stokes flow; measured 7.2·10⁻² at t = 1).
+pub const SYMMETRY_CEILING: f64 = 0.09;
 
 /// Shepard interpolation of `v_x` of the fluid at `(x, y)` (minimum image in `x`).
 fn centreline_u(sim: &CylinderSim, x: f64, y: f64) -> f64 {
@@ -132,6 +137,12 @@ fn newtonian(tier: Tier) -> CaseOutcome {
         0.0,
         DENSITY_CEILING,
     ));
+    out.checks.push(Check::at_most(
+        "fore-aft asymmetry of centreline u (U)",
+        asym,
+        0.0,
+        SYMMETRY_CEILING,
+    ));
     out.tables.push(Table {
         name: "cylinder_newtonian_history".into(),
         header: [
@@ -159,7 +170,7 @@ pub fn cases() -> Vec<Case> {
         name: "cylinder_newtonian",
         requirement: "Newtonian creeping flow (Re = 0.1) past the confined cylinder (blockage 0.5, periodic cell 15 R) at 10 particles per radius shall give the drag coefficient K = (F_x + G A_cyl)/(eta0 U) within a committed ceiling of the finite-element reference, a lift below 0.5 % of K, the mean velocity held by the controller, the density within its band and a fore-aft symmetric centreline speed.",
         reference: "reference_data/cylinder (scikit-fem Taylor-Hood P2-P1, 4 meshes, Richardson-extrapolated): K + G A_cyl = 132.35966 +- 8e-5 for the periodic cell L = 15 R at Re = 0.1, equal to the isolated cylinder's 132.35965 (benchmark 132.36, Alves et al. 2001). Exact flow: no lift, fore-aft symmetric (Stokes reversibility).",
-        tolerance: "Quick tier: 10 particles per radius, t = 1 R/U, averages over t in [0.5, 1]. Committed ceilings 1.25x the values measured 2026-12-24 on the first version of the cylinder (Re = 0.1, c = 257 U, shifting A = 2, controller (3, 0.16 R/U)): K +6.40 % above the FEM value (ceiling 8 %: a bias at 10/R not yet resolved, 20/R not yet measured); |U_mean - U| 2.85e-2 (ceiling 3.5e-2: the controller lags the drifting drag); largest |rho/rho0 - 1| 1.67e-2 (ceiling 2.5e-2); lift 0.5 % of K (the issue's bound; measured 2e-12). The fore-aft asymmetry of the centreline speed is reported in the headline, not checked: measured 0.49 U (upstream u(x_c - 2R) = 0.82 U against the FEM 1.00, downstream 0.95), the open defect of this version. These ceilings hold the current state against regressions; the accuracy the issue asks for (1 % at 20/R) is not shown.",
+        tolerance: "Quick tier: 10 particles per radius, t = 1 R/U, averages over t in [0.5, 1]. Committed ceilings from the values measured 2026-12-24 (Re = 0.1, c = 257 U, particle shifting A = 20, controller (3, 0.16 R/U)): K -0.73 % from the FEM value (ceiling 1.5 %, 2x: K moves by +-0.8 within the window while the controller settles); |U_mean - U| 1.61e-2 (ceiling 2e-2); largest |rho/rho0 - 1| 0.93e-2 (ceiling 1.2e-2); fore-aft asymmetry of the centreline speed over s in [1.2, 3] R 7.2e-2 U (ceiling 9e-2; the Stokes flow is symmetric); lift 0.5 % of K (the issue's bound; measured 1e-12). A mean velocity computed over the fluid area instead of the cell (the controller holding a 5.5 % wrong U) moves K by -5 %; a dropped pressure part of the force, by about -60 %. The resolution study (20 and 40 per radius) is not yet part of the case",
         run: newtonian,
     }]
 }
