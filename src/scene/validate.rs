@@ -762,6 +762,28 @@ fn viscosity_key(sph: &crate::scene::raw::RawSph) -> Result<crate::sph::Viscosit
     })
 }
 
+/// `[scene] t_end, output_interval` of a flow scene, with the scene's time unit in the
+/// messages.
+fn time_keys(st: &RawSceneTable, unit: &str) -> Result<(f64, f64), SceneError> {
+    let t_end = check_f64(
+        req(&st.t_end, "scene.t_end", &format!("t_end > 0 in {unit}"))?,
+        "scene.t_end",
+        |t| t > 0.0 && t <= 1e6,
+        &format!("0 < t_end ≤ 1e6 ({unit})"),
+    )?;
+    let output_interval = check_f64(
+        req(
+            &st.output_interval,
+            "scene.output_interval",
+            "0 < output_interval ≤ t_end",
+        )?,
+        "scene.output_interval",
+        |o| o > 0.0 && o <= t_end * (1.0 + 1e-9),
+        &format!("0 < output_interval ≤ t_end = {t_end}"),
+    )?;
+    Ok((t_end, output_interval))
+}
+
 fn channel(
     raw: &RawScene,
     st: &RawSceneTable,
@@ -795,22 +817,7 @@ fn channel(
             ))
         }
     };
-    let t_end = check_f64(
-        req(&st.t_end, "scene.t_end", "t_end > 0 in L/U")?,
-        "scene.t_end",
-        |t| t > 0.0 && t <= 1e6,
-        "0 < t_end ≤ 1e6 (L/U)",
-    )?;
-    let output_interval = check_f64(
-        req(
-            &st.output_interval,
-            "scene.output_interval",
-            "0 < output_interval ≤ t_end",
-        )?,
-        "scene.output_interval",
-        |o| o > 0.0 && o <= t_end * (1.0 + 1e-9),
-        &format!("0 < output_interval ≤ t_end = {t_end}"),
-    )?;
+    let (t_end, output_interval) = time_keys(st, "L/U")?;
     let fl = raw.flow.clone().ok_or_else(|| {
         SceneError::missing(
             "flow",
@@ -982,22 +989,7 @@ fn cylinder(
         "scene.solver",
         "the cylinder is solved by SPH only (the 1-D solver is for channels)",
     )?;
-    let t_end = check_f64(
-        req(&st.t_end, "scene.t_end", "t_end > 0 in R/U")?,
-        "scene.t_end",
-        |t| t > 0.0 && t <= 1e6,
-        "0 < t_end ≤ 1e6 (R/U)",
-    )?;
-    let output_interval = check_f64(
-        req(
-            &st.output_interval,
-            "scene.output_interval",
-            "0 < output_interval ≤ t_end",
-        )?,
-        "scene.output_interval",
-        |o| o > 0.0 && o <= t_end * (1.0 + 1e-9),
-        &format!("0 < output_interval ≤ t_end = {t_end}"),
-    )?;
+    let (t_end, output_interval) = time_keys(st, "R/U")?;
     let fl = raw.flow.clone().ok_or_else(|| {
         SceneError::missing(
             "flow",
